@@ -1,0 +1,10 @@
+# One Google Benchmark program per bench/*.cpp: bench/analytic.cpp -> bench_analytic.
+find_package(benchmark REQUIRED)
+file(GLOB FLEXINV_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
+foreach(src IN LISTS FLEXINV_BENCH_SOURCES)
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(bench_${name} ${src})
+  target_include_directories(bench_${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+  target_link_libraries(bench_${name} PRIVATE flexinv::flexinv benchmark::benchmark_main flexinv_warnings)
+  target_compile_definitions(bench_${name} PRIVATE FLEXINV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+endforeach()

@@ -1,0 +1,4 @@
+#pragma once
+/// \file inversion.hpp
+/// Umbrella of flexinv::inversion (include/flexinv/inversion/). One line per header.
+

@@ -1,0 +1,4 @@
+#pragma once
+/// \file io.hpp
+/// Umbrella of flexinv::io (include/flexinv/io/). One line per header.
+

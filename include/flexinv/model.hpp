@@ -1,0 +1,4 @@
+#pragma once
+/// \file model.hpp
+/// Umbrella of flexinv::model (include/flexinv/model/). One line per header.
+

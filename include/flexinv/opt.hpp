@@ -1,0 +1,4 @@
+#pragma once
+/// \file opt.hpp
+/// Umbrella of flexinv::opt (include/flexinv/opt/). One line per header.
+
