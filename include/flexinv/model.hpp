@@ -2,3 +2,4 @@
 /// \file model.hpp
 /// Umbrella of flexinv::model (include/flexinv/model/). One line per header.
 
+#include "flexinv/model/interface.hpp"
