@@ -2,3 +2,5 @@
 /// \file io.hpp
 /// Umbrella of flexinv::io (include/flexinv/io/). One line per header.
 
+#include "flexinv/io/csv.hpp"
+#include "flexinv/io/json.hpp"
