@@ -2,3 +2,5 @@
 /// \file traj.hpp
 /// Umbrella of flexinv::traj (include/flexinv/traj/). One line per header.
 
+#include "flexinv/traj/transition.hpp"
+#include "flexinv/traj/bspline.hpp"
