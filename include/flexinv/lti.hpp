@@ -3,3 +3,7 @@
 /// Umbrella of flexinv::lti (include/flexinv/lti/). One line per header.
 
 #include "flexinv/lti/state_space.hpp"
+#include "flexinv/lti/expm.hpp"
+#include "flexinv/lti/piecewise.hpp"
+#include "flexinv/lti/exp_poly.hpp"
+#include "flexinv/lti/forced_response.hpp"
