@@ -1,0 +1,355 @@
+#pragma once
+/// \file inversion/analytic.hpp
+/// Exact stable inversion of a proper SISO plant for a transition-polynomial
+/// output (Piazzi & Visioli, eqs. (9)–(13)), in closed form over (−∞, ∞).
+///
+/// G(s)⁻¹ = P(s) + Σᵢ ρᵢ/(s − zᵢ) (P the direct polynomial of degree r, the
+/// relative degree; zᵢ the simple zeros of G). Each mode xᵢ obeys
+/// ẋᵢ = zᵢ xᵢ + y(t): stable zeros take the causal solution (xᵢ(−∞) = 0), unstable
+/// zeros the anti-causal one (xᵢ bounded as t → +∞); that is θ_u + θ_c of
+/// eqs. (9), (12), (13). With y the transition polynomial of eq. (7), every
+/// piece of θ is a real polynomial plus exponentials, and so are θ̇, θ̈, θ⃛.
+///
+/// Everything is stored in normalized time s = t/τ (so the polynomial part
+/// lives on [0, 1] with O(1) coefficients and the exponential rates are zτ).
+
+#include "flexinv/common.hpp"
+#include "flexinv/error.hpp"
+#include "flexinv/traj/transition.hpp"
+
+#include <cmath>
+#include <complex>
+#include <vector>
+
+namespace flexinv::inversion {
+
+/// A SISO plant G(s) = gain · Π(s − zᵢ) / Π(s − pⱼ) in zero-pole-gain form.
+/// Non-real zeros / poles come in conjugate pairs (checked by validate()).
+template <class Scalar = double>
+struct ZpkPlant {
+  using Complex = std::complex<Scalar>;
+  CVector<Scalar> zeros;  ///< zᵢ (m of them)
+  CVector<Scalar> poles;  ///< pⱼ (n of them)
+  Scalar gain = 1;        ///< ratio of leading coefficients
+
+  /// G(s) at a complex s.
+  Complex operator()(const Complex& s) const {
+    Complex v(gain);
+    for (Eigen::Index i = 0; i < zeros.size(); ++i) v *= s - zeros[i];
+    for (Eigen::Index j = 0; j < poles.size(); ++j) v /= s - poles[j];
+    return v;
+  }
+  /// G(0); throws InvalidArgument if a pole lies at the origin.
+  Scalar dc_gain() const {
+    for (Eigen::Index j = 0; j < poles.size(); ++j)
+      flexinv::detail::require(std::abs(poles[j]) > Scalar(0), "plant pole ", j,
+                      " lies at s = 0, so G(0) and θ_f = y1/G(0) are undefined; "
+                      "the method needs a plant without integrators (hub angle to tip position)");
+    return std::real((*this)(Complex(0)));
+  }
+  /// n − m.
+  int relative_degree() const { return int(poles.size() - zeros.size()); }
+
+  /// The same zeros and poles with the gain chosen so that G(0) = g0.
+  static ZpkPlant with_dc_gain(CVector<Scalar> z, CVector<Scalar> p, Scalar g0) {
+    flexinv::detail::require_finite("dc_gain", g0);
+    flexinv::detail::require(g0 != Scalar(0), "dc_gain must be nonzero (got 0)");
+    ZpkPlant g{std::move(z), std::move(p), Scalar(1)};
+    const Scalar unit = g.dc_gain();
+    flexinv::detail::require(unit != Scalar(0), "plant has a zero at s = 0, so G(0) = 0 cannot be set to ",
+                    g0);
+    g.gain = g0 / unit;
+    return g;
+  }
+
+  /// Throws InvalidArgument for non-finite data, a zero gain, or roots that are
+  /// not closed under conjugation.
+  void validate() const {
+    flexinv::detail::require_all_finite("plant zeros", zeros);
+    flexinv::detail::require_all_finite("plant poles", poles);
+    flexinv::detail::require_finite("plant gain", gain);
+    flexinv::detail::require(gain != Scalar(0), "plant gain must be nonzero (got 0)");
+    check_conjugates("zeros", zeros);
+    check_conjugates("poles", poles);
+  }
+
+ private:
+  static void check_conjugates(const char* what, const CVector<Scalar>& r) {
+    for (Eigen::Index i = 0; i < r.size(); ++i) {
+      if (std::imag(r[i]) == Scalar(0)) continue;
+      Scalar best = std::numeric_limits<Scalar>::infinity();
+      for (Eigen::Index j = 0; j < r.size(); ++j)
+        if (j != i) best = std::min(best, std::abs(r[j] - std::conj(r[i])));
+      flexinv::detail::require(best <= Scalar(1e-9) * std::max(Scalar(1), std::abs(r[i])), "plant ", what,
+                      ": ", r[i], " has no complex-conjugate partner; a real plant lists both ",
+                      "a ± bi");
+    }
+  }
+};
+
+/// Settings of the analytic inversion (plant-level checks).
+template <class Scalar = double>
+struct AnalyticSettings {
+  /// A zero with |Re z| ≤ imag_axis_tolerance · |z| counts as lying on the
+  /// imaginary axis (the method does not apply). Default: Tolerances::imag_axis.
+  Scalar imag_axis_tolerance = Tolerances<Scalar>::imag_axis;
+  /// Two zeros closer than this (relative) count as one repeated zero, which
+  /// this implementation does not handle. Default: Tolerances::root_merge.
+  Scalar repeated_tolerance = Tolerances<Scalar>::root_merge;
+};
+
+/// G(s)⁻¹ = P(s) + Σᵢ ρᵢ/(s − zᵢ): the plant-only part of the inversion,
+/// computed once and reused for every τ. Complex pairs are stored once (the
+/// member with Im z > 0, weight 2). Invariant: simple zeros off the imaginary axis.
+template <class Scalar = double>
+struct InverseExpansion {
+  using Complex = std::complex<Scalar>;
+  /// One simple zero of G with its residue in G⁻¹.
+  struct Mode {
+    Complex zero;     ///< zᵢ
+    Complex residue;  ///< ρᵢ
+    Scalar weight;    ///< 1 for a real zero, 2 for the representative of a pair
+    bool unstable;    ///< Re zᵢ > 0: anti-causal solution
+  };
+  Vector<Scalar> direct;    ///< ascending coefficients of P(s), degree r
+  std::vector<Mode> modes;  ///< the zeros, one per real zero or conjugate pair
+  int relative_degree = 0;  ///< r = n − m
+  Scalar dc_gain = 1;       ///< G(0)
+  int unstable_zeros = 0;   ///< number of zeros with Re z > 0 (counting pairs twice)
+
+  /// Builds the expansion; throws NotApplicable for an improper plant, zeros on
+  /// the imaginary axis or repeated zeros, InvalidArgument for a bad plant.
+  static InverseExpansion from_plant(const ZpkPlant<Scalar>& g,
+                                     const AnalyticSettings<Scalar>& settings = {}) {
+    g.validate();
+    const Eigen::Index m = g.zeros.size(), n = g.poles.size();
+    flexinv::detail::require<NotApplicable>(
+        m <= n, "improper plant: ", m, " zeros and ", n,
+        " poles; the inversion needs a proper G(s) (at most as many zeros as poles): add poles "
+        "(e.g. actuator or sensor dynamics) or use the B-spline pseudo-inversion");
+    for (Eigen::Index i = 0; i < m; ++i) {
+      const Complex z = g.zeros[i];
+      flexinv::detail::require<NotApplicable>(
+          std::abs(std::real(z)) > settings.imag_axis_tolerance * std::abs(z) &&
+              std::abs(z) > Scalar(0),
+          "zero at ", std::real(z), (std::imag(z) < 0 ? "" : "+"), std::imag(z),
+          "i lies on (or within ", settings.imag_axis_tolerance,
+          " relative of) the imaginary axis: the analytic stable inversion needs none (its mode "
+          "neither decays forward nor backward); use the B-spline pseudo-inversion "
+          "(inversion/pseudo.hpp)");
+      for (Eigen::Index j = 0; j < i; ++j)
+        flexinv::detail::require<NotApplicable>(
+            std::abs(z - g.zeros[j]) > settings.repeated_tolerance * std::max(Scalar(1), std::abs(z)),
+            "zeros ", g.zeros[j], " and ", z,
+            " coincide (repeated zero): this analytic inversion handles simple zeros only; "
+            "separate them slightly or use the B-spline pseudo-inversion");
+    }
+    InverseExpansion e;
+    e.relative_degree = int(n - m);
+    e.dc_gain = g.dc_gain();
+    // P(s) = quotient of Π(s − p) by Π(s − z), divided by the gain.
+    CVector<Scalar> num = poly_from_roots(g.poles), den = poly_from_roots(g.zeros);
+    CVector<Scalar> quot = CVector<Scalar>::Zero(n - m + 1);
+    for (Eigen::Index k = n - m; k >= 0; --k) {
+      const Complex q = num[k + m] / den[m];
+      quot[k] = q;
+      for (Eigen::Index j = 0; j <= m; ++j) num[k + j] -= q * den[j];
+    }
+    e.direct.resize(n - m + 1);
+    for (Eigen::Index k = 0; k <= n - m; ++k) e.direct[k] = std::real(quot[k]) / g.gain;
+    for (Eigen::Index i = 0; i < m; ++i) {
+      const Complex z = g.zeros[i];
+      if (std::real(z) > 0) ++e.unstable_zeros;
+      if (std::imag(z) < 0) continue;  // the Im > 0 member stands for the pair
+      Complex rho(Scalar(1) / g.gain);
+      for (Eigen::Index j = 0; j < n; ++j) rho *= z - g.poles[j];
+      for (Eigen::Index j = 0; j < m; ++j)
+        if (j != i) rho /= z - g.zeros[j];
+      const bool real = std::imag(z) == Scalar(0);
+      e.modes.push_back(Mode{real ? Complex(std::real(z), 0) : z,
+                             real ? Complex(std::real(rho), 0) : rho, real ? Scalar(1) : Scalar(2),
+                             std::real(z) > 0});
+    }
+    return e;
+  }
+
+  /// Ascending coefficients of Π(s − rᵢ).
+  static CVector<Scalar> poly_from_roots(const CVector<Scalar>& r) {
+    CVector<Scalar> c = CVector<Scalar>::Zero(r.size() + 1);
+    c[0] = 1;
+    for (Eigen::Index i = 0; i < r.size(); ++i) {
+      for (Eigen::Index k = i + 1; k >= 1; --k) c[k] = c[k - 1] - r[i] * c[k];
+      c[0] = -r[i] * c[0];
+    }
+    return c;
+  }
+};
+
+/// One exponential term weight · Re(coefficient · e^{rate (s − anchor)}) in normalized time s.
+template <class Scalar = double>
+struct ExpTerm {
+  std::complex<Scalar> rate;         ///< λ = zτ
+  std::complex<Scalar> coefficient;  ///< c
+  Scalar anchor;                     ///< s at which the exponential is 1 (0 or 1)
+  Scalar weight;                     ///< 1 (real zero) or 2 (conjugate pair)
+};
+
+/// f(s) = poly(s) + Σ weight · Re(c e^{λ(s − anchor)}) on one region of normalized time.
+template <class Scalar = double>
+struct ExpPolyRegion {
+  Vector<Scalar> poly;                      ///< ascending coefficients in s (may be empty)
+  std::vector<ExpTerm<Scalar>> terms;       ///< exponential terms
+
+  /// d-th derivative with respect to s at s.
+  Scalar derivative(Scalar s, int d) const {
+    Scalar v = traj::TransitionPolynomial<Scalar>::normalized_derivative(poly, s, d);
+    for (const auto& t : terms) {
+      std::complex<Scalar> c = t.coefficient;
+      for (int k = 0; k < d; ++k) c *= t.rate;
+      v += t.weight * std::real(c * std::exp(t.rate * (s - t.anchor)));
+    }
+    return v;
+  }
+
+  /// An upper bound of |d^d f/ds^d| over [a, b] (Taylor coefficients of the
+  /// polynomial about the midpoint, |e^{λ(s−anchor)}| at the worse end).
+  Scalar abs_bound(Scalar a, Scalar b, int d) const {
+    Scalar bound = 0;
+    const Eigen::Index n = poly.size();
+    if (n > d) {
+      const Scalar mid = (a + b) / 2, half = (b - a) / 2;
+      // coefficients of f^(d), then a Taylor shift to the midpoint (Horner)
+      Scalar g[64];
+      const Eigen::Index deg = n - 1 - d;
+      for (Eigen::Index j = 0; j <= deg; ++j) {
+        Scalar fall = 1;
+        for (int q = 0; q < d; ++q) fall *= Scalar(j + d - q);
+        g[j] = fall * poly[j + d];
+      }
+      for (Eigen::Index i = 0; i < deg; ++i)
+        for (Eigen::Index j = deg - 1; j >= i; --j) g[j] += mid * g[j + 1];
+      Scalar hk = 1;
+      for (Eigen::Index k = 0; k <= deg; ++k) {
+        bound += std::abs(g[k]) * hk;
+        hk *= half;
+      }
+    }
+    for (const auto& t : terms) {
+      const Scalar mu = std::real(t.rate);
+      const Scalar worst = (mu > 0 ? b : a) - t.anchor;
+      bound += t.weight * std::abs(t.coefficient) * std::pow(std::abs(t.rate), Scalar(d)) *
+               std::exp(mu * worst);
+    }
+    return bound;
+  }
+};
+
+/// The exact stable inversion θ(t; τ) of Piazzi & Visioli eq. (13) for the
+/// transition polynomial of order l, amplitude y1 and time τ: three regions
+/// in s = t/τ, left (s < 0: anti-causal modes only, → 0 as s → −∞), middle
+/// (0 ≤ s ≤ 1) and right (s > 1: causal modes decaying to θ_f).
+/// Invariant: θ ∈ C^(l − r) over R (Proposition 1 generalized by the relative degree r).
+template <class Scalar = double>
+class ExactInversion {
+ public:
+  using Complex = std::complex<Scalar>;
+
+  /// Throws InvalidArgument if l < r (θ would not be continuous; say which l).
+  ExactInversion(const InverseExpansion<Scalar>& e, const traj::TransitionPolynomial<Scalar>& y)
+      : l_(y.order()), r_(e.relative_degree), y1_(y.amplitude()), tau_(y.tau()) {
+    flexinv::detail::require(l_ >= r_, "transition order l = ", l_, " is below the relative degree r = ",
+                    r_, " of G: θ would contain impulses; use l >= ", r_,
+                    " (l >= r + 2 for a continuous hub acceleration)");
+    theta_f_ = y1_ / e.dc_gain;
+    const Vector<Scalar>& p = y.normalized();
+    const Eigen::Index N = p.size();
+    middle_.poly = Vector<Scalar>::Zero(N);
+    right_.poly = Vector<Scalar>::Zero(1);
+    // direct part Σ_j P_j τ^(−j) p^(j)(s)
+    Scalar tpow = 1;
+    for (Eigen::Index j = 0; j < e.direct.size(); ++j) {
+      for (Eigen::Index k = 0; k + j < N; ++k) {
+        Scalar fall = 1;
+        for (Eigen::Index q = 0; q < j; ++q) fall *= Scalar(k + j - q);
+        middle_.poly[k] += e.direct[j] * tpow * fall * p[k + j];
+      }
+      tpow /= tau_;
+    }
+    right_.poly[0] += e.direct[0];
+    CVector<Scalar> up(N);
+    for (const auto& mode : e.modes) {
+      const Complex lam = mode.zero * tau_;
+      const Complex rho = mode.residue * tau_;
+      // particular solution u_p of u' = λu + p: u_k = ((k+1) u_{k+1} − p_k)/λ
+      Complex next(0);
+      for (Eigen::Index k = N - 1; k >= 0; --k) {
+        up[k] = (Scalar(k + 1) * next - p[k]) / lam;
+        next = up[k];
+      }
+      for (Eigen::Index k = 0; k < N; ++k) middle_.poly[k] += mode.weight * std::real(rho * up[k]);
+      right_.poly[0] += mode.weight * std::real(-rho / lam);
+      Complex up1(0);
+      for (Eigen::Index k = N - 1; k >= 0; --k) up1 = up1 + up[k];
+      if (!mode.unstable) {
+        const Complex c0 = -up[0];
+        middle_.terms.push_back({lam, rho * c0, Scalar(0), mode.weight});
+        const Complex u1 = up1 + c0 * std::exp(lam);
+        right_.terms.push_back({lam, rho * (u1 + Scalar(1) / lam), Scalar(1), mode.weight});
+      } else {
+        const Complex c1 = -Scalar(1) / lam - up1;
+        middle_.terms.push_back({lam, rho * c1, Scalar(1), mode.weight});
+        const Complex u0 = up[0] + c1 * std::exp(-lam);
+        left_.terms.push_back({lam, rho * u0, Scalar(0), mode.weight});
+      }
+    }
+    // fold in the amplitude
+    for (ExpPolyRegion<Scalar>* r : {&left_, &middle_, &right_}) {
+      r->poly *= y1_;
+      for (auto& t : r->terms) t.coefficient *= y1_;
+    }
+  }
+
+  /// Convenience: builds the expansion of `plant` first.
+  ExactInversion(const ZpkPlant<Scalar>& plant, int order, Scalar y1, Scalar tau)
+      : ExactInversion(InverseExpansion<Scalar>::from_plant(plant),
+                       traj::TransitionPolynomial<Scalar>(order, y1, tau)) {}
+
+  /// d^d θ/dt^d at t (d = 0: θ, 1: θ̇, 2: θ̈, 3: θ⃛, ...), any real t.
+  Scalar derivative(Scalar t, int d = 0) const {
+    const Scalar s = t / tau_;
+    return region_at(s).derivative(s, d) / std::pow(tau_, Scalar(d));
+  }
+  /// θ(t; τ).
+  Scalar operator()(Scalar t) const { return derivative(t, 0); }
+
+  /// The region holding normalized time s (middle includes both ends).
+  const ExpPolyRegion<Scalar>& region_at(Scalar s) const {
+    return s < 0 ? left_ : (s <= 1 ? middle_ : right_);
+  }
+  /// s < 0: anti-causal modes only.
+  const ExpPolyRegion<Scalar>& left() const { return left_; }
+  /// 0 ≤ s ≤ 1.
+  const ExpPolyRegion<Scalar>& middle() const { return middle_; }
+  /// s > 1: θ_f plus decaying causal modes.
+  const ExpPolyRegion<Scalar>& right() const { return right_; }
+
+  /// θ_f = y1/G(0), the final hub position.
+  Scalar theta_f() const { return theta_f_; }
+  /// τ.
+  Scalar tau() const { return tau_; }
+  /// y1.
+  Scalar amplitude() const { return y1_; }
+  /// Transition order l.
+  int order() const { return l_; }
+  /// Relative degree r of G.
+  int relative_degree() const { return r_; }
+  /// Highest derivative of θ that is continuous over R: l − r.
+  int max_continuous_derivative() const { return l_ - r_; }
+
+ private:
+  int l_, r_;
+  Scalar y1_, tau_, theta_f_ = 0;
+  ExpPolyRegion<Scalar> left_, middle_, right_;
+};
+
+}  // namespace flexinv::inversion
