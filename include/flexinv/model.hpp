@@ -3,3 +3,5 @@
 /// Umbrella of flexinv::model (include/flexinv/model/). One line per header.
 
 #include "flexinv/model/interface.hpp"
+#include "flexinv/model/lumped.hpp"
+#include "flexinv/model/flexarm.hpp"

@@ -1,0 +1,233 @@
+// FLEXARM preset and the lumped two-link model: B symmetric positive definite,
+// Ḃ − 2C skew-symmetric (Ḃ by finite differences), c(q, q̇) against the
+// Euler–Lagrange equations evaluated by finite differences of the kinetic
+// energy, the modes with the joints held, the preset file, bad parameters.
+
+#include "flexinv/model/flexarm.hpp"
+#include "support/random.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <numbers>
+
+using flexinv::MatrixXd;
+using flexinv::VectorXd;
+using namespace flexinv::model;
+namespace ft = flexinv::testing;
+
+namespace {
+
+// A random configuration with physically small deformations (tip deflection
+// |Σ φ_i(ℓ2) δ_i| well under 0.1 m), joint angles anywhere.
+VectorXd random_q(ft::Rng& rng, int n) {
+  VectorXd q(n);
+  q(0) = ft::uniform(rng, -std::numbers::pi, std::numbers::pi);
+  q(1) = ft::uniform(rng, -std::numbers::pi, std::numbers::pi);
+  for (int i = 2; i < n; ++i) q(i) = ft::uniform(rng, -0.03, 0.03);
+  return q;
+}
+
+VectorXd random_qdot(ft::Rng& rng, int n) {
+  VectorXd v(n);
+  for (int i = 0; i < n; ++i) v(i) = ft::uniform(rng, -3.0, 3.0);
+  return v;
+}
+
+// dB/ds of B(q + s v) at s = 0 by the fourth-order central difference
+// (an independent path from the dual numbers that build C).
+MatrixXd bdot_fd(const LumpedArm& m, const VectorXd& q, const VectorXd& v) {
+  const double h = 1e-3;
+  return (8.0 * (m.inertia(q + h * v) - m.inertia(q - h * v)) -
+          (m.inertia(q + 2 * h * v) - m.inertia(q - 2 * h * v))) /
+         (12.0 * h);
+}
+
+double kinetic(const LumpedArm& m, const VectorXd& q, const VectorXd& qdot) {
+  return 0.5 * qdot.dot(m.inertia(q) * qdot);
+}
+
+// c = d/dt(∂T/∂q̇) − ∂T/∂q at q̈ = 0, every derivative of the scalar T by
+// fourth-order central differences.
+VectorXd lagrange_bias_fd(const LumpedArm& m, const VectorXd& q, const VectorXd& qdot) {
+  const int n = m.dofs();
+  const double h = 1e-3;
+  auto d4 = [&](auto&& f) { return (8.0 * (f(h) - f(-h)) - (f(2 * h) - f(-2 * h))) / (12.0 * h); };
+  VectorXd c(n);
+  for (int i = 0; i < n; ++i) {
+    const VectorXd ei = VectorXd::Unit(n, i);
+    // ∂T/∂q̇_i along the motion q(s) = q + s q̇ (q̈ = 0), differentiated in s.
+    auto p_i = [&](double s) {
+      return d4([&](double e) { return kinetic(m, q + s * qdot, qdot + e * ei); });
+    };
+    const double dpdt = d4(p_i);
+    const double dTdq = d4([&](double e) { return kinetic(m, q + e * ei, qdot); });
+    c(i) = dpdt - dTdq;
+  }
+  return c;
+}
+
+}  // namespace
+
+TEST_CASE("FLEXARM inertia is symmetric positive definite at random q") {
+  const auto seed = ft::seed();
+  CAPTURE(seed);
+  ft::Rng rng(seed);
+  for (InertiaForm form : {InertiaForm::full, InertiaForm::undeformed}) {
+    const LumpedArm arm = flexarm(form);
+    for (int trial = 0; trial < ft::count(200); ++trial) {
+      const VectorXd q = random_q(rng, arm.dofs());
+      CAPTURE(trial, q.transpose());
+      const MatrixXd b = arm.inertia(q);
+      REQUIRE(b.rows() == 4);
+      CHECK((b - b.transpose()).cwiseAbs().maxCoeff() == 0.0);
+      const double lmin = Eigen::SelfAdjointEigenSolver<MatrixXd>(b).eigenvalues().minCoeff();
+      CHECK(lmin > 1e-3);
+    }
+  }
+}
+
+TEST_CASE("FLEXARM: Bdot - 2C is skew-symmetric and c = C qdot") {
+  const auto seed = ft::seed(7);
+  CAPTURE(seed);
+  ft::Rng rng(seed);
+  for (InertiaForm form : {InertiaForm::full, InertiaForm::undeformed}) {
+    const LumpedArm arm = flexarm(form);
+    for (int trial = 0; trial < ft::count(100); ++trial) {
+      const VectorXd q = random_q(rng, arm.dofs());
+      const VectorXd qd = random_qdot(rng, arm.dofs());
+      CAPTURE(trial, q.transpose(), qd.transpose());
+      const MatrixXd n = bdot_fd(arm, q, qd) - 2.0 * arm.christoffel(q, qd);
+      CHECK((n + n.transpose()).cwiseAbs().maxCoeff() < 1e-10);
+      CHECK((arm.christoffel(q, qd) * qd - arm.bias(q, qd)).cwiseAbs().maxCoeff() < 1e-13);
+    }
+  }
+}
+
+TEST_CASE("FLEXARM: Christoffel c(q, qdot) matches Euler-Lagrange by finite differences") {
+  const auto seed = ft::seed(11);
+  CAPTURE(seed);
+  ft::Rng rng(seed);
+  for (InertiaForm form : {InertiaForm::full, InertiaForm::undeformed}) {
+    const LumpedArm arm = flexarm(form);
+    for (int trial = 0; trial < ft::count(30); ++trial) {
+      const VectorXd q = random_q(rng, arm.dofs());
+      const VectorXd qd = random_qdot(rng, arm.dofs());
+      CAPTURE(trial, q.transpose(), qd.transpose());
+      const VectorXd c = arm.bias(q, qd);
+      const VectorXd c_fd = lagrange_bias_fd(arm, q, qd);
+      CHECK((c - c_fd).cwiseAbs().maxCoeff() < 1e-8 * (1.0 + c_fd.cwiseAbs().maxCoeff()));
+    }
+  }
+}
+
+TEST_CASE("FLEXARM: hand-derived centrifugal terms of the rigid part") {
+  // With δ = δ̇ = 0 the rigid two-link terms are textbook: c1 = −h3 sin θ2
+  // (2 θ̇1 θ̇2 + θ̇2²), c2 = h3 sin θ2 θ̇1², c_δi = h_i sin θ2 θ̇1 θ̇2 … derived
+  // on paper from b11, b12, b1δ: c_δi = ½ ∂/∂δ... (δ terms of b11, b12).
+  const LumpedArm arm = flexarm(InertiaForm::full);
+  const double t2 = 0.7, w1 = 1.3, w2 = -0.4;
+  VectorXd q = VectorXd::Zero(4), qd = VectorXd::Zero(4);
+  q(1) = t2;
+  qd(0) = w1;
+  qd(1) = w2;
+  const VectorXd c = arm.bias(q, qd);
+  const double h3 = 0.195, s = std::sin(t2);
+  CHECK(c(0) == Approx(-h3 * s * (2 * w1 * w2 + w2 * w2)).epsilon(1e-13));
+  CHECK(c(1) == Approx(h3 * s * w1 * w1).epsilon(1e-13));
+  // c_δi = d/dt(b_1δi θ̇1) − ½ ∂(q̇ᵀBq̇)/∂δ_i = −h_i s θ̇2 θ̇1 + h_i s (θ̇1² + θ̇1 θ̇2)
+  //      = h_i sin θ2 θ̇1².
+  CHECK(c(2) == Approx(0.336 * s * w1 * w1).epsilon(1e-13));
+  CHECK(c(3) == Approx(0.126 * s * w1 * w1).epsilon(1e-13));
+  // Under Assumption 3 B does not depend on δ, so c_δ = −½ ∂T/∂δ vanishes
+  // apart from d/dt(b_1δ θ̇1) = −h_i s θ̇1 θ̇2.
+  const VectorXd c3 = flexarm(InertiaForm::undeformed).bias(q, qd);
+  CHECK(c3(2) == Approx(-0.336 * s * w1 * w2).epsilon(1e-13));
+}
+
+TEST_CASE("FLEXARM: two flexible modes at 4.716 and 14.395 Hz with the joints held") {
+  // Joints held (θ̈ = 0): the deformation rows give B_δδ δ̈ + D δ̇ + K δ = 0;
+  // undamped frequencies from the generalized eigenproblem K v = ω² B_δδ v.
+  const LumpedArm arm = flexarm();
+  for (double t2 : {0.0, 1.0, 2.5}) {
+    VectorXd q = VectorXd::Zero(4);
+    q(1) = t2;
+    const MatrixXd bdd = arm.inertia(q).bottomRightCorner(2, 2);
+    const MatrixXd kdd = arm.stiffness().bottomRightCorner(2, 2);
+    Eigen::GeneralizedSelfAdjointEigenSolver<MatrixXd> es(kdd, bdd);
+    const VectorXd f = es.eigenvalues().cwiseSqrt() / (2 * std::numbers::pi);
+    CHECK(f(0) == Approx(4.716).epsilon(1e-12));
+    CHECK(f(1) == Approx(14.395).epsilon(1e-12));
+  }
+}
+
+TEST_CASE("FLEXARM: maps and preset file") {
+  const LumpedArm arm = flexarm();
+  const MatrixXd g = arm.input_map();
+  REQUIRE(g.rows() == 4);
+  REQUIRE(g.cols() == 2);
+  CHECK(g(2, 1) == 5.74);
+  CHECK(g(3, 1) == 11.64);
+  CHECK(g(2, 0) == 0.0);
+  const MatrixXd phi = arm.output_map();
+  CHECK(phi(1, 2) == Approx(-1.446 / 0.7));
+  CHECK(phi(1, 3) == Approx(1.369 / 0.7));
+  CHECK(phi(0, 2) == 0.0);
+  VectorXd q(4);
+  q << 0.1, 0.2, 0.01, -0.02;
+  CHECK((arm.joint_angle_map() * q)(1) == Approx(0.2 + 5.74 * 0.01 - 11.64 * 0.02));
+  // Tip position against the planar geometry at a straight forearm.
+  q << 0.3, 0.4, 0.0, 0.0;
+  const Eigen::Vector2d tip = arm.tip_position(q);
+  CHECK(tip(0) == Approx(0.3 * std::cos(0.3) + 0.7 * std::cos(0.7)));
+  CHECK(tip(1) == Approx(0.3 * std::sin(0.3) + 0.7 * std::sin(0.7)));
+
+  const LumpedArm file = load_lumped_model(FLEXINV_SOURCE_DIR "/scenarios/flexarm.json");
+  const auto& a = file.parameters();
+  const auto b = flexarm_parameters();
+  CHECK(a.J1 == b.J1);
+  CHECK(a.J2 == b.J2);
+  CHECK(a.h3 == b.h3);
+  CHECK(a.h == b.h);
+  CHECK(a.frequency_hz == b.frequency_hz);
+  CHECK(a.damping_ratio == b.damping_ratio);
+  CHECK(a.slope_at_base == b.slope_at_base);
+  CHECK(a.tip == b.tip);
+  CHECK(a.l1 == b.l1);
+  CHECK(a.l2 == b.l2);
+  CHECK(a.inertia_form == InertiaForm::full);
+  // Round trip through JSON.
+  const auto c = lumped_parameters_from_json(to_json(b), "round trip");
+  CHECK(c.h == b.h);
+  CHECK(c.tip == b.tip);
+}
+
+TEST_CASE("Lumped arm: bad parameters throw clear errors") {
+  using flexinv::InvalidArgument;
+  auto p = flexarm_parameters();
+  p.J2 = -0.25;
+  CHECK_THROWS_WITH(LumpedArm(p), Catch::Contains("J2") && Catch::Contains("-0.25"));
+  p = flexarm_parameters();
+  p.l2 = 0.0;
+  CHECK_THROWS_AS(LumpedArm(p), InvalidArgument);
+  p = flexarm_parameters();
+  p.frequency_hz(1) = std::nan("");
+  CHECK_THROWS_WITH(LumpedArm(p), Catch::Contains("frequency_hz[1]"));
+  p = flexarm_parameters();
+  p.h.resize(0);
+  CHECK_THROWS_WITH(LumpedArm(p), Catch::Contains("0 modes"));
+  p = flexarm_parameters();
+  p.tip.resize(3);
+  CHECK_THROWS_AS(LumpedArm(p), flexinv::DimensionError);
+  p = flexarm_parameters();
+  p.h3 = 0.5;  // J1 J2 < h3²: not positive definite
+  CHECK_THROWS_WITH(LumpedArm(p), Catch::Contains("positive definite"));
+  const LumpedArm arm = flexarm();
+  CHECK_THROWS_AS(arm.inertia(VectorXd::Zero(3)), flexinv::DimensionError);
+  VectorXd q = VectorXd::Zero(4);
+  q(2) = std::nan("");
+  CHECK_THROWS_AS(arm.bias(q, VectorXd::Zero(4)), InvalidArgument);
+  CHECK_THROWS_AS(load_lumped_model(FLEXINV_SOURCE_DIR "/scenarios/no_such_file.json"),
+                  flexinv::ScenarioError);
+}
