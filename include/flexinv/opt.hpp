@@ -2,3 +2,4 @@
 /// \file opt.hpp
 /// Umbrella of flexinv::opt (include/flexinv/opt/). One line per header.
 
+#include "flexinv/opt/box_lsq.hpp"

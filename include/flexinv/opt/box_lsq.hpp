@@ -1,0 +1,402 @@
+#pragma once
+/// \file opt/box_lsq.hpp
+/// Box-constrained linear least squares  min ‖D f − b‖²  s.t.  lo ≤ f ≤ hi
+/// (Jetto, Orsini & Romagnoli, eqs. (11)–(13) and (35)), by a bounded-variable
+/// active-set method in the style of Stark & Parker's BVLS, working on the
+/// normal equations with an up/down-dated Cholesky factor of the free block and
+/// a final corrected semi-normal refinement step on D itself.
+
+#include "flexinv/common.hpp"
+#include "flexinv/error.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Core>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
+
+namespace flexinv::opt {
+
+/// How a box-constrained least-squares solve ended.
+enum class BoxLsqStatus {
+  optimal,         ///< KKT conditions hold within Settings::kkt_tolerance
+  max_iterations,  ///< iteration cap reached; x is feasible, KKT residual reported
+};
+
+/// Where each variable sits at the returned point.
+enum class BoundState : std::int8_t { lower = -1, free = 0, upper = 1 };
+
+/// Settings of solve_box_lsq; every default is documented beside it.
+template <class Scalar = double>
+struct BoxLsqSettings {
+  /// Cap on active-set changes (one variable freed or bound = one iteration);
+  /// 0 means 10 (n + 1).
+  int max_iterations = 0;
+  /// Optimality: projected-gradient KKT residual ≤ kkt_tolerance · scale with
+  /// scale = max(‖Dᵀb‖∞, max_j ‖D e_j‖² · ‖f‖∞, tiny).
+  Scalar kkt_tolerance = Scalar(1e-10);
+  /// D is called rank deficient when a Cholesky pivot of DᵀD falls below
+  /// rank_tolerance times its diagonal entry (about cond(D) > 1/sqrt(rank_tolerance)).
+  Scalar rank_tolerance = Scalar(1e-14);
+  /// Steps of corrected semi-normal refinement on D for the final free block
+  /// (only when D itself is given); 1 restores QR-like accuracy.
+  int refinement_steps = 1;
+};
+
+/// Outcome of solve_box_lsq.
+template <class Scalar = double>
+struct BoxLsqResult {
+  Vector<Scalar> x;                 ///< the solution, always inside the box
+  std::vector<BoundState> state;    ///< active set at x
+  BoxLsqStatus status = BoxLsqStatus::optimal;
+  int iterations = 0;               ///< active-set changes made
+  /// Max KKT violation in gradient units, w = Dᵀ(b − Dx): free |w_j|, at lower
+  /// max(w_j, 0), at upper max(−w_j, 0) (projected gradient / complementarity).
+  Scalar kkt_residual = 0;
+  Scalar kkt_scale = 1;             ///< the scale the tolerance was applied to
+  Scalar objective = 0;             ///< ‖D x − b‖²
+  double wall_time_s = 0;           ///< wall time of the solve (factorization included)
+};
+
+/// Optional warm start: a point (projected onto the box) and/or an active set.
+template <class Scalar = double>
+struct BoxLsqWarmStart {
+  Vector<Scalar> x;                ///< initial point (empty: unconstrained solution, clipped)
+  std::vector<BoundState> state;   ///< initial active set (empty: from x)
+};
+
+namespace detail {
+
+/// Cholesky factor L Lᵀ = G(F, F) of the free block, kept for an ordered free
+/// list F and up/down-dated when a variable enters or leaves F (O(|F|²) each).
+template <class Scalar>
+class FreeCholesky {
+ public:
+  FreeCholesky(const Matrix<Scalar>& G, Scalar rank_tol) : G_(G), tol_(rank_tol), L_(G.rows(), G.rows()) {}
+
+  const std::vector<int>& free() const { return F_; }
+  int size() const { return static_cast<int>(F_.size()); }
+
+  /// Full factorization of G(F,F); false when a pivot is too small.
+  bool factor(const std::vector<int>& F) {
+    F_ = F;
+    const int k = size();
+    for (int c = 0; c < k; ++c)
+      for (int r = c; r < k; ++r) L_(r, c) = G_(F_[r], F_[c]);
+    auto block = L_.topLeftCorner(k, k);
+    Eigen::LLT<Eigen::Ref<Matrix<Scalar>>> llt(block);  // in place
+    if (llt.info() != Eigen::Success) return false;
+    for (int c = 0; c < k; ++c)
+      if (!(L_(c, c) * L_(c, c) > tol_ * G_(F_[c], F_[c]))) return false;
+    return true;
+  }
+
+  /// Appends variable j; false (and no change) when it would make the block singular.
+  bool add(int j) {
+    const int k = size();
+    Vector<Scalar> l(k);
+    for (int r = 0; r < k; ++r) l(r) = G_(F_[r], j);
+    if (k > 0) L_.topLeftCorner(k, k).template triangularView<Eigen::Lower>().solveInPlace(l);
+    const Scalar d2 = G_(j, j) - l.squaredNorm();
+    if (!(d2 > tol_ * G_(j, j))) return false;
+    L_.row(k).head(k) = l.transpose();
+    L_(k, k) = std::sqrt(d2);
+    F_.push_back(j);
+    return true;
+  }
+
+  /// Removes the variable at position p of F (rank-one update of the trailing block).
+  void remove(int p) {
+    const int k = size();
+    const int m = k - p - 1;  // trailing size
+    Vector<Scalar> x = L_.col(p).segment(p + 1, m);
+    // shift rows/cols p+1.. up/left by one
+    for (int c = 0; c < k - 1; ++c) {
+      const int src_c = c < p ? c : c + 1;
+      for (int r = std::max(c, p); r < k - 1; ++r) L_(r, c) = L_(r + 1, src_c);
+    }
+    // rank-one update of the trailing m×m block starting at (p, p)
+    for (int i = 0; i < m; ++i) {
+      const int a = p + i;
+      const Scalar Lii = L_(a, a);
+      const Scalar r = std::hypot(Lii, x(i));
+      const Scalar c = r / Lii, s = x(i) / Lii;
+      L_(a, a) = r;
+      const int rest = m - i - 1;
+      if (rest > 0) {
+        auto col = L_.col(a).segment(a + 1, rest);
+        auto xs = x.segment(i + 1, rest);
+        col = (col + s * xs) / c;
+        xs = c * xs - s * col;
+      }
+    }
+    F_.erase(F_.begin() + p);
+  }
+
+  /// Solves G(F,F) z = rhs in place (rhs ordered like F).
+  void solve(Vector<Scalar>& rhs) const {
+    const int k = size();
+    if (k == 0) return;
+    L_.topLeftCorner(k, k).template triangularView<Eigen::Lower>().solveInPlace(rhs);
+    L_.topLeftCorner(k, k).transpose().template triangularView<Eigen::Upper>().solveInPlace(rhs);
+  }
+
+ private:
+  const Matrix<Scalar>& G_;
+  Scalar tol_;
+  Matrix<Scalar> L_;
+  std::vector<int> F_;
+};
+
+template <class Scalar>
+void check_bounds(const Vector<Scalar>& lo, const Vector<Scalar>& hi, Eigen::Index n) {
+  ::flexinv::detail::require_size("lo", lo.size(), n, "one lower bound per unknown (use -inf for none)");
+  ::flexinv::detail::require_size("hi", hi.size(), n, "one upper bound per unknown (use +inf for none)");
+  for (Eigen::Index j = 0; j < n; ++j) {
+    ::flexinv::detail::require(!std::isnan(lo(j)) && !std::isnan(hi(j)), "bounds of unknown ", j, " are NaN");
+    ::flexinv::detail::require(lo(j) < std::numeric_limits<Scalar>::infinity() && hi(j) > -std::numeric_limits<Scalar>::infinity(),
+            "bounds of unknown ", j, " exclude every finite value (lo = ", lo(j), ", hi = ", hi(j), ")");
+    if (lo(j) > hi(j))
+      throw Infeasible(::flexinv::detail::message("lo > hi for unknown ", j, " (lo = ", lo(j), ", hi = ", hi(j),
+                               "): the box is empty; swap or widen the bounds"));
+  }
+}
+
+}  // namespace detail
+
+/// Solves min ‖D f − b‖² s.t. lo ≤ f ≤ hi from the normal equations G = DᵀD,
+/// g = Dᵀb, btb = bᵀb. If D and b are passed too (may be null), the final free
+/// block is refined on D (corrected semi-normal equations) and the objective is
+/// evaluated from the residual. Throws InvalidArgument when D is rank deficient,
+/// Infeasible when lo > hi somewhere, DimensionError on sizes.
+template <class Scalar = double>
+BoxLsqResult<Scalar> solve_box_lsq_normal(const Matrix<Scalar>& G, const Vector<Scalar>& g, Scalar btb,
+                                          const Vector<Scalar>& lo, const Vector<Scalar>& hi,
+                                          const BoxLsqSettings<Scalar>& settings = {},
+                                          const BoxLsqWarmStart<Scalar>& warm = {},
+                                          const Matrix<Scalar>* D = nullptr,
+                                          const Vector<Scalar>* b = nullptr) {
+  using State = BoundState;
+  const auto t_start = std::chrono::steady_clock::now();
+  const Eigen::Index n = G.rows();
+  ::flexinv::detail::require<DimensionError>(G.cols() == n, "G must be square (got ", G.rows(), "x", G.cols(), ")");
+  ::flexinv::detail::require_size("g", g.size(), n, "g = D^T b has one entry per unknown");
+  ::flexinv::detail::require_all_finite("G (D^T D)", G);
+  ::flexinv::detail::require_all_finite("g (D^T b)", g);
+  detail::check_bounds(lo, hi, n);
+  ::flexinv::detail::require(settings.kkt_tolerance > 0, "kkt_tolerance must be > 0 (got ", settings.kkt_tolerance, ")");
+  for (Eigen::Index j = 0; j < n; ++j)
+    ::flexinv::detail::require(G(j, j) > 0, "D is rank deficient: column ", j,
+                               " is zero; remove that unknown or fix its bounds (lo = hi)");
+
+  BoxLsqResult<Scalar> res;
+  const int max_it = settings.max_iterations > 0 ? settings.max_iterations : 10 * (static_cast<int>(n) + 1);
+  detail::FreeCholesky<Scalar> chol(G, settings.rank_tolerance);
+
+  // Full-rank check once: Cholesky of the whole G.
+  {
+    std::vector<int> all(static_cast<size_t>(n));
+    for (int j = 0; j < n; ++j) all[static_cast<size_t>(j)] = j;
+    if (!chol.factor(all))
+      throw InvalidArgument(::flexinv::detail::message(
+          "D is rank deficient (a Cholesky pivot of D^T D is below rank_tolerance = ",
+          settings.rank_tolerance, " of its diagonal): the least-squares solution is not unique; "
+          "remove dependent columns or add regularization"));
+  }
+
+  auto clip = [&](Vector<Scalar>& x) { x = x.cwiseMax(lo).cwiseMin(hi); };
+  Vector<Scalar> x(n);
+  std::vector<State> st(static_cast<size_t>(n), State::free);
+  if (warm.x.size() == n) {
+    x = warm.x;
+    ::flexinv::detail::require_all_finite("warm start x", x);
+  } else {
+    ::flexinv::detail::require(warm.x.size() == 0, "warm start x has size ", warm.x.size(), ", expected ", n, " or 0");
+    x = g;
+    chol.solve(x);  // unconstrained solution (eq. (6))
+  }
+  clip(x);
+  if (warm.state.size() == static_cast<size_t>(n)) {
+    st = warm.state;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      if (st[j] == State::lower && std::isfinite(lo(j))) x(j) = lo(j);
+      else if (st[j] == State::upper && std::isfinite(hi(j))) x(j) = hi(j);
+      else st[j] = State::free;
+    }
+  } else {
+    for (Eigen::Index j = 0; j < n; ++j)
+      st[j] = (x(j) <= lo(j)) ? State::lower : (x(j) >= hi(j)) ? State::upper : State::free;
+  }
+  for (Eigen::Index j = 0; j < n; ++j)
+    if (lo(j) == hi(j)) st[j] = State::lower;  // fixed unknowns stay bound
+
+  std::vector<int> F;
+  for (int j = 0; j < n; ++j)
+    if (st[j] == State::free) F.push_back(j);
+  if (static_cast<Eigen::Index>(F.size()) != n) {
+    const bool ok = chol.factor(F);
+    ::flexinv::detail::require(ok, "D is rank deficient on the free unknowns");
+  }
+
+  const Scalar gscale = g.cwiseAbs().maxCoeff();
+  const Scalar gdiag = G.diagonal().maxCoeff();
+  // KKT residual: free |w_j|, at lower max(w_j, 0), at upper max(-w_j, 0), w = -grad.
+  auto kkt_plain = [&](const Vector<Scalar>& w, Scalar& scale) {
+    Scalar r = 0;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      Scalar v;
+      if (st[j] == State::free) v = std::abs(w(j));
+      else if (st[j] == State::lower) v = std::max(w(j), Scalar(0));
+      else v = std::max(-w(j), Scalar(0));
+      if (lo(j) == hi(j)) v = 0;
+      r = std::max(r, v);
+    }
+    scale = std::max({gscale, gdiag * x.cwiseAbs().maxCoeff(), std::numeric_limits<Scalar>::min()});
+    return r;
+  };
+
+  Vector<Scalar> w(n), rhs;
+  int it = 0;
+  std::vector<char> blocked(static_cast<size_t>(n), 0);
+  bool done = false;
+  // Inner phase: move towards the minimizer over the current free set,
+  // binding variables that reach the box on the way.
+  auto inner = [&]() {
+    while (true) {
+      w.noalias() = g - G * x;
+      const int k = chol.size();
+      if (k == 0) return;
+      rhs.resize(k);
+      for (int i = 0; i < k; ++i) rhs(i) = w(chol.free()[static_cast<size_t>(i)]);
+      chol.solve(rhs);  // step on F
+      Scalar alpha = 1;
+      int hit = -1;
+      for (int i = 0; i < k; ++i) {
+        const int j = chol.free()[static_cast<size_t>(i)];
+        const Scalar z = x(j) + rhs(i);
+        if (z < lo(j) || z > hi(j)) {
+          const Scalar bound = z < lo(j) ? lo(j) : hi(j);
+          const Scalar a = (bound - x(j)) / rhs(i);
+          if (a < alpha) { alpha = std::max(a, Scalar(0)); hit = i; }
+        }
+      }
+      for (int i = 0; i < k; ++i) x(chol.free()[static_cast<size_t>(i)]) += alpha * rhs(i);
+      if (hit < 0) return;  // reached the free minimizer
+      // bind every free variable at (or, by rounding, beyond) its bounds
+      for (int i = chol.size() - 1; i >= 0; --i) {
+        const int j = chol.free()[static_cast<size_t>(i)];
+        const bool at_lo = (i == hit && x(j) + (1 - alpha) * rhs(i) < lo(j)) || x(j) <= lo(j);
+        const bool at_hi = (i == hit && x(j) + (1 - alpha) * rhs(i) > hi(j)) || x(j) >= hi(j);
+        if (at_lo || at_hi) {
+          x(j) = at_lo ? lo(j) : hi(j);
+          st[static_cast<size_t>(j)] = at_lo ? State::lower : State::upper;
+          chol.remove(i);
+          ++it;
+        }
+      }
+      if (it >= max_it) return;
+    }
+  };
+
+  inner();
+  while (!done) {
+    w.noalias() = g - G * x;
+    Scalar scale;
+    res.kkt_residual = kkt_plain(w, scale);
+    res.kkt_scale = scale;
+    if (res.kkt_residual <= settings.kkt_tolerance * scale) break;
+    if (it >= max_it) break;
+    // free the bound variable with the largest KKT violation
+    int t = -1;
+    Scalar best = 0;
+    for (int j = 0; j < n; ++j) {
+      if (st[j] == State::free || lo(j) == hi(j) || blocked[static_cast<size_t>(j)]) continue;
+      const Scalar v = st[j] == State::lower ? w(j) : -w(j);
+      if (v > best) { best = v; t = j; }
+    }
+    if (t < 0) {
+      // only free variables violate (rounding): re-solve the free block
+      std::fill(blocked.begin(), blocked.end(), 0);
+      const Vector<Scalar> before = x;
+      inner();
+      ++it;
+      if ((x - before).cwiseAbs().maxCoeff() == 0) break;
+      continue;
+    }
+    if (!chol.add(t)) {
+      blocked[static_cast<size_t>(t)] = 1;
+      continue;
+    }
+    const State prev = st[static_cast<size_t>(t)];
+    st[static_cast<size_t>(t)] = State::free;
+    ++it;
+    const Vector<Scalar> before = x;
+    inner();
+    if (st[static_cast<size_t>(t)] == prev && (x - before).cwiseAbs().maxCoeff() == 0) {
+      blocked[static_cast<size_t>(t)] = 1;  // freeing t made no progress: try the next one
+    } else {
+      std::fill(blocked.begin(), blocked.end(), 0);
+    }
+  }
+
+  // Corrected semi-normal refinement of the free block on D itself.
+  if (D != nullptr && b != nullptr && chol.size() > 0) {
+    for (int s = 0; s < settings.refinement_steps; ++s) {
+      const Vector<Scalar> r = *b - *D * x;
+      const int k = chol.size();
+      rhs.resize(k);
+      for (int i = 0; i < k; ++i) rhs(i) = D->col(chol.free()[static_cast<size_t>(i)]).dot(r);
+      chol.solve(rhs);
+      for (int i = 0; i < k; ++i) {
+        const int j = chol.free()[static_cast<size_t>(i)];
+        x(j) = std::min(std::max(x(j) + rhs(i), lo(j)), hi(j));
+      }
+    }
+  }
+
+  w.noalias() = g - G * x;
+  Scalar scale;
+  res.kkt_residual = kkt_plain(w, scale);
+  res.kkt_scale = scale;
+  res.status = res.kkt_residual <= settings.kkt_tolerance * scale ? BoxLsqStatus::optimal
+                                                                   : BoxLsqStatus::max_iterations;
+  if (D != nullptr && b != nullptr) {
+    res.objective = (*D * x - *b).squaredNorm();
+  } else {
+    res.objective = std::max(Scalar(0), x.dot(G * x) - 2 * g.dot(x) + btb);
+  }
+  res.x = std::move(x);
+  res.state = std::move(st);
+  res.iterations = it;
+  res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
+  return res;
+}
+
+/// Solves min ‖D f − b‖² s.t. lo ≤ f ≤ hi (entries may be ±inf). Forms the
+/// normal equations, runs the active-set method and refines on D. Exact (to
+/// rounding) on the unconstrained problem, eq. (6) of Jetto, Orsini & Romagnoli.
+template <class Scalar = double>
+BoxLsqResult<Scalar> solve_box_lsq(const Matrix<Scalar>& D, const Vector<Scalar>& b, const Vector<Scalar>& lo,
+                                   const Vector<Scalar>& hi, const BoxLsqSettings<Scalar>& settings = {},
+                                   const BoxLsqWarmStart<Scalar>& warm = {}) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ::flexinv::detail::require_size("b", b.size(), D.rows(), "one entry per row of D");
+  ::flexinv::detail::require(D.rows() >= D.cols(), "D has fewer rows (", D.rows(), ") than unknowns (", D.cols(),
+                             "): it is rank deficient; add rows or remove unknowns");
+  ::flexinv::detail::require_all_finite("D", D);
+  ::flexinv::detail::require_all_finite("b", b);
+  const Eigen::Index n = D.cols();
+  Matrix<Scalar> G = Matrix<Scalar>::Zero(n, n);
+  G.template selfadjointView<Eigen::Lower>().rankUpdate(D.transpose());
+  G.template triangularView<Eigen::StrictlyUpper>() = G.transpose();
+  const Vector<Scalar> g = D.transpose() * b;
+  auto res = solve_box_lsq_normal<Scalar>(G, g, b.squaredNorm(), lo, hi, settings, warm, &D, &b);
+  res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
+
+}  // namespace flexinv::opt
