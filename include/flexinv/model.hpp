@@ -5,3 +5,4 @@
 #include "flexinv/model/interface.hpp"
 #include "flexinv/model/lumped.hpp"
 #include "flexinv/model/flexarm.hpp"
+#include "flexinv/model/beam.hpp"
