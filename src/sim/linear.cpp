@@ -1,16 +1,25 @@
 // Exact-response simulations of the linearized model (cross-checks of the
-// CVODE simulations in simulate.cpp): Van Loan augmented matrix exponential.
+// CVODE simulations in simulate.cpp) through lti::forced_response.
 
 #include "flexinv/sim/linear.hpp"
 
+// GCC 12 reports a false -Wuse-after-free inside Eigen's aligned_free when it
+// inlines lti::PiecewisePolynomial::local_derivative (`acc = acc * tau + ...`)
+// here; the code is correct. Silenced for this file only.
+#if defined(__GNUC__) && !defined(__clang__) && __GNUC__ >= 12
+#pragma GCC diagnostic ignored "-Wuse-after-free"
+#endif
+
 #include "flexinv/error.hpp"
+#include "flexinv/lti/forced_response.hpp"
+#include "flexinv/lti/piecewise.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
-#include <unsupported/Eigen/MatrixFunctions>
 
 #include <chrono>
 #include <cmath>
+#include <vector>
 
 namespace flexinv::sim {
 
@@ -160,48 +169,36 @@ MatrixXd exact_response(const MatrixXd& A, const MatrixXd& B, const Signal& v, d
                         const VectorXd& x0, const VectorXd& times, int degree) {
   const Eigen::Index n = A.rows(), m = B.cols();
   const int p = degree;
-  // Interpolation at σ_i = i/p on [0, 1]: a = V⁻¹ samples, v(σ) = Σ a_j σ^j.
+  // Interpolation at σ_i = i/p on [0, 1] of each interval: a = V⁻¹ samples,
+  // v(t_k + σ h) = Σ a_j σ^j = Σ (a_j / h^j) (t − t_k)^j.
   MatrixXd V(p + 1, p + 1);
   for (int i = 0; i <= p; ++i)
     for (int j = 0; j <= p; ++j) V(i, j) = std::pow(p == 0 ? 0.0 : double(i) / p, j);
   const Eigen::PartialPivLU<MatrixXd> Vlu(V);
-  std::vector<double> factorial(p + 1, 1.0);
-  for (int j = 1; j <= p; ++j) factorial[j] = factorial[j - 1] * j;
 
-  MatrixXd X(n, times.size());
-  VectorXd x = x0;
-  double t_prev = t0, h_cached = -1.0;
-  MatrixXd E;  // exp of the augmented matrix for step h_cached
+  std::vector<double> breaks;
+  std::vector<MatrixXd> coeffs;
+  double t_prev = t0;
   for (Eigen::Index k = 0; k < times.size(); ++k) {
     const double h = times(k) - t_prev;
     if (h > 0) {
-      if (std::abs(h - h_cached) > 1e-13 * h) {
-        // Van Loan: z = (x, w_0..w_p), dx/dσ = hA x + hB w_0, dw_j/dσ = w_{j+1}, w_p' = 0,
-        // with w_j(0) = d^j v/dσ^j (0) = j! a_j.
-        const Eigen::Index na = n + m * (p + 1);
-        MatrixXd Ma = MatrixXd::Zero(na, na);
-        Ma.topLeftCorner(n, n) = h * A;
-        Ma.block(0, n, n, m) = h * B;
-        for (int j = 0; j < p; ++j)
-          Ma.block(n + m * j, n + m * (j + 1), m, m).setIdentity();
-        E = Ma.exp().topRows(n);
-        h_cached = h;
-      }
       MatrixXd S(p + 1, m);
       for (int i = 0; i <= p; ++i) {
         const double ti = p == 0 ? t_prev : t_prev + h * double(i) / p;
         S.row(i) = eval(v, ti, m, "input").transpose();
       }
-      const MatrixXd a = Vlu.solve(S);  // (p+1) × m
-      VectorXd xn = E.leftCols(n) * x;
-      for (int j = 0; j <= p; ++j)
-        xn += E.block(0, n + m * j, n, m) * (factorial[j] * a.row(j).transpose());
-      x = xn;
+      MatrixXd a = Vlu.solve(S);  // (p+1) × m, ascending in σ
+      for (int j = 1; j <= p; ++j) a.row(j) /= std::pow(h, j);
+      breaks.push_back(t_prev);
+      coeffs.push_back(std::move(a));
     }
-    X.col(k) = x;
     t_prev = times(k);
   }
-  return X;
+  if (breaks.empty()) return x0.replicate(1, times.size());
+  // The last piece would continue past the grid; nothing is asked beyond it.
+  const lti::StateSpace<double> sys(A, B, MatrixXd::Zero(0, n), MatrixXd::Zero(0, m));
+  const lti::PiecewisePolynomial<double> u(std::move(breaks), std::move(coeffs));
+  return lti::forced_response(sys, u, x0, t0, times).x;
 }
 
 }  // namespace detail

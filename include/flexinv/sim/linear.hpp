@@ -9,8 +9,8 @@
 /// On each interval between two consecutive output times (and from t0 to the
 /// first one) every input signal is replaced by its interpolating polynomial
 /// of degree `LinearSettings::degree` at equispaced points (end points
-/// included), and the state is propagated exactly through one matrix
-/// exponential of the augmented system (Van Loan). The response is therefore
+/// included), and the state is propagated by the lti core's exact forced
+/// response to that piecewise polynomial (lti/forced_response.hpp). The response is therefore
 /// exact to rounding for signals that are polynomials of that degree between
 /// output times, and O(h^(degree+1)) accurate otherwise.
 
