@@ -6,3 +6,4 @@
 #include "flexinv/model/lumped.hpp"
 #include "flexinv/model/flexarm.hpp"
 #include "flexinv/model/beam.hpp"
+#include "flexinv/model/linearize.hpp"

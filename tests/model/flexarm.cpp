@@ -123,9 +123,9 @@ TEST_CASE("FLEXARM: Christoffel c(q, qdot) matches Euler-Lagrange by finite diff
 }
 
 TEST_CASE("FLEXARM: hand-derived centrifugal terms of the rigid part") {
-  // With δ = δ̇ = 0 the rigid two-link terms are textbook: c1 = −h3 sin θ2
-  // (2 θ̇1 θ̇2 + θ̇2²), c2 = h3 sin θ2 θ̇1², c_δi = h_i sin θ2 θ̇1 θ̇2 … derived
-  // on paper from b11, b12, b1δ: c_δi = ½ ∂/∂δ... (δ terms of b11, b12).
+  // With δ = δ̇ = 0 the rigid two-link terms are the textbook ones,
+  // c1 = −h3 sin θ2 (2 θ̇1 θ̇2 + θ̇2²), c2 = h3 sin θ2 θ̇1²; the δ rows derived
+  // by hand from b1δ = h cos θ2 and the δ terms of b11, b12.
   const LumpedArm arm = flexarm(InertiaForm::full);
   const double t2 = 0.7, w1 = 1.3, w2 = -0.4;
   VectorXd q = VectorXd::Zero(4), qd = VectorXd::Zero(4);

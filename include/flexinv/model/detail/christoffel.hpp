@@ -29,6 +29,11 @@ enum class InertiaForm { full, undeformed };
 
 namespace detail {
 
+// flexinv::model::detail hides flexinv::detail inside flexinv::model; make the
+// error helpers (detail::require, ...) visible through it again, for every
+// model header.
+using namespace flexinv::detail;
+
 /// Forward-mode dual number v + d ε (ε² = 0); T may itself be a Dual.
 template <class T>
 struct Dual {

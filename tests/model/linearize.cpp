@@ -1,0 +1,219 @@
+// Linearization about any configuration: first-order agreement of the
+// nonlinear and linearized accelerations (error O(ε²)), dual-number and
+// finite-difference paths agree, natural frequencies with the joints held /
+// free / held at the motors against eigenvalues of the linearized A and the
+// interlacing that constraints imply.
+
+#include "flexinv/model/flexarm.hpp"
+#include "flexinv/model/linearize.hpp"
+#include "support/random.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <catch2/catch.hpp>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <numbers>
+
+using flexinv::MatrixXd;
+using flexinv::VectorXd;
+using namespace flexinv::model;
+namespace ft = flexinv::testing;
+
+namespace {
+
+constexpr double two_pi = 2 * std::numbers::pi;
+
+// The same model seen only through the virtual interface (no inertia_t), so
+// linearize() takes its finite-difference path.
+class Opaque : public FlexibleModel {
+ public:
+  explicit Opaque(const FlexibleModel& m) : m_(m) {}
+  int joints() const override { return m_.joints(); }
+  int deformations() const override { return m_.deformations(); }
+  MatrixXd inertia(const VectorXd& q) const override { return m_.inertia(q); }
+  VectorXd bias(const VectorXd& q, const VectorXd& v) const override { return m_.bias(q, v); }
+  MatrixXd stiffness() const override { return m_.stiffness(); }
+  MatrixXd damping() const override { return m_.damping(); }
+  MatrixXd input_map() const override { return m_.input_map(); }
+  MatrixXd output_map() const override { return m_.output_map(); }
+
+ private:
+  const FlexibleModel& m_;
+};
+
+VectorXd random_vec(ft::Rng& rng, int n, double lo, double hi) {
+  VectorXd v(n);
+  for (int i = 0; i < n; ++i) v(i) = ft::uniform(rng, lo, hi);
+  return v;
+}
+
+// Sorted moduli of the eigenvalues of A whose modulus exceeds `floor`.
+VectorXd eigen_moduli(const MatrixXd& a, double floor) {
+  const Eigen::VectorXcd ev = Eigen::EigenSolver<MatrixXd>(a).eigenvalues();
+  std::vector<double> m;
+  for (Eigen::Index i = 0; i < ev.size(); ++i)
+    if (std::abs(ev(i)) > floor) m.push_back(std::abs(ev(i)));
+  std::sort(m.begin(), m.end());
+  return Eigen::Map<VectorXd>(m.data(), static_cast<Eigen::Index>(m.size()));
+}
+
+}  // namespace
+
+TEST_CASE("Linearized and nonlinear accelerations agree to first order") {
+  const auto seed = ft::seed(3);
+  CAPTURE(seed);
+  ft::Rng rng(seed);
+  for (InertiaForm form : {InertiaForm::full, InertiaForm::undeformed}) {
+    const LumpedArm arm = flexarm(form);
+    const int n = arm.dofs();
+    for (int trial = 0; trial < ft::count(20); ++trial) {
+      VectorXd q0 = random_vec(rng, n, -3.0, 3.0);
+      q0.tail(2) = random_vec(rng, 2, -0.02, 0.02);
+      const VectorXd v0 = random_vec(rng, n, -2.0, 2.0);
+      const VectorXd u0 = random_vec(rng, 2, -5.0, 5.0);
+      const VectorXd dq = random_vec(rng, n, -1.0, 1.0), dv = random_vec(rng, n, -1.0, 1.0);
+      const VectorXd du = random_vec(rng, 2, -1.0, 1.0);
+      CAPTURE(trial, q0.transpose(), v0.transpose(), u0.transpose());
+      const Linearization lin = linearize(arm, q0, v0, u0);
+      REQUIRE(lin.derivatives_exact);
+      VectorXd dx(2 * n);
+      dx << dq, dv;
+      auto err = [&](double eps) {
+        const VectorXd nl = arm.acceleration(q0 + eps * dq, v0 + eps * dv, u0 + eps * du);
+        const VectorXd li = lin.qddot0 + eps * (lin.system.A.bottomRows(n) * dx +
+                                                lin.system.B.bottomRows(n) * du);
+        return (nl - li).norm();
+      };
+      const double e1 = err(1e-3), e2 = err(5e-4), e3 = err(2.5e-4);
+      CAPTURE(e1, e2, e3);
+      // Second-order remainder: halving ε divides the error by 4.
+      CHECK(e1 / e2 == Approx(4.0).margin(0.3));
+      CHECK(e2 / e3 == Approx(4.0).margin(0.3));
+      // and it is small against the first-order change itself.
+      const double first = 1e-3 * (lin.system.A.bottomRows(n) * dx).norm();
+      CHECK(e1 < 1e-2 * first);
+      // The top rows are exact: d(q - q0)/dt = q̇.
+      CHECK((lin.system.A.topRightCorner(n, n) - MatrixXd::Identity(n, n)).norm() == 0.0);
+      CHECK((lin.drift.head(n) - v0).norm() == 0.0);
+    }
+  }
+}
+
+TEST_CASE("Dual-number and finite-difference linearizations agree") {
+  const LumpedArm arm = flexarm();
+  const Opaque opaque(arm);
+  VectorXd q0(4), v0(4), u0(2);
+  q0 << 0.4, -1.1, 0.01, -0.005;
+  v0 << 0.8, -1.5, 0.3, 0.9;
+  u0 << 1.0, -2.0;
+  const Linearization a = linearize(arm, q0, v0, u0);
+  const Linearization b = linearize(opaque, q0, v0, u0);
+  REQUIRE(a.derivatives_exact);
+  REQUIRE_FALSE(b.derivatives_exact);
+  const double scale = a.system.A.cwiseAbs().maxCoeff();
+  CHECK((a.system.A - b.system.A).cwiseAbs().maxCoeff() < 1e-6 * scale);
+  CHECK((a.system.B - b.system.B).cwiseAbs().maxCoeff() < 1e-12);
+  CHECK((a.system.C - arm.output_map() * MatrixXd::Identity(4, 8)).norm() == 0.0);
+}
+
+TEST_CASE("FLEXARM modes with the joints held: 4.716 and 14.395 Hz, zeta 0.07 and 0.03") {
+  // Eigenvalues of the damped deformation subsystem with θ clamped,
+  // [0 I; −B_δδ⁻¹K_δδ −B_δδ⁻¹D_δδ]: |λ| = ω_i and −Re λ / |λ| = ζ_i.
+  const LumpedArm arm = flexarm();
+  for (double t2 : {0.0, 0.9, 2.2}) {
+    VectorXd q0 = VectorXd::Zero(4);
+    q0(1) = t2;
+    const MatrixXd bdd = arm.inertia(q0).bottomRightCorner(2, 2);
+    MatrixXd a = MatrixXd::Zero(4, 4);
+    a.topRightCorner(2, 2).setIdentity();
+    a.bottomLeftCorner(2, 2) = -bdd.ldlt().solve(arm.stiffness().bottomRightCorner(2, 2));
+    a.bottomRightCorner(2, 2) = -bdd.ldlt().solve(arm.damping().bottomRightCorner(2, 2));
+    const Eigen::VectorXcd ev = Eigen::EigenSolver<MatrixXd>(a).eigenvalues();
+    std::vector<std::complex<double>> up;
+    for (Eigen::Index i = 0; i < 4; ++i)
+      if (ev(i).imag() > 0) up.push_back(ev(i));
+    REQUIRE(up.size() == 2);
+    std::sort(up.begin(), up.end(), [](auto x, auto y) { return std::abs(x) < std::abs(y); });
+    CHECK(std::abs(up[0]) / two_pi == Approx(4.716).epsilon(1e-12));
+    CHECK(std::abs(up[1]) / two_pi == Approx(14.395).epsilon(1e-12));
+    CHECK(-up[0].real() / std::abs(up[0]) == Approx(0.07).epsilon(1e-10));
+    CHECK(-up[1].real() / std::abs(up[1]) == Approx(0.03).epsilon(1e-10));
+    const VectorXd held = natural_frequencies(arm, q0, JointCondition::held) / two_pi;
+    CHECK(held(0) == Approx(4.716).epsilon(1e-12));
+    CHECK(held(1) == Approx(14.395).epsilon(1e-12));
+  }
+}
+
+TEST_CASE("Free-joint frequencies: eigenvalues of the undamped linearization, interlacing") {
+  auto p = flexarm_parameters();
+  p.damping_ratio.setZero();
+  const LumpedArm arm(p);
+  for (double t2 : {0.0, 0.9, 2.2}) {
+    VectorXd q0 = VectorXd::Zero(4);
+    q0(1) = t2;
+    CAPTURE(t2);
+    const VectorXd free = natural_frequencies(arm, q0, JointCondition::free);
+    const VectorXd held = natural_frequencies(arm, q0, JointCondition::held);
+    const VectorXd motors = natural_frequencies(arm, q0, JointCondition::motors_held);
+    REQUIRE(free.size() == 2);
+    REQUIRE(motors.size() == 2);
+    // Independent path: the undamped, unforced linearization's eigenvalues ±iω.
+    const VectorXd w = eigen_moduli(linearize(arm, q0).system.A, 1e-3);
+    REQUIRE(w.size() == 4);  // two pairs; the rigid-body zeros are dropped
+    CHECK(w(0) == Approx(free(0)).epsilon(1e-9));
+    CHECK(w(2) == Approx(free(1)).epsilon(1e-9));
+    // Interlacing (Rayleigh): the free system has two rigid-body zeros more
+    // than either constrained one, so each constrained flexible frequency is
+    // at most the free one of the same rank.
+    CHECK(held(0) <= free(0));
+    CHECK(held(1) <= free(1));
+    CHECK(motors(0) <= free(0));
+    CHECK(motors(1) <= free(1));
+  }
+  // With G = [I; 0] the motor angles are the joint coordinates.
+  p.slope_at_base.setZero();
+  const LumpedArm plain(p);
+  const VectorXd q0 = VectorXd::Zero(4);
+  const VectorXd a = natural_frequencies(plain, q0, JointCondition::held);
+  const VectorXd b = natural_frequencies(plain, q0, JointCondition::motors_held);
+  CHECK((a - b).cwiseAbs().maxCoeff() < 1e-9 * a.maxCoeff());
+}
+
+TEST_CASE("Linearize rejects bad points") {
+  const LumpedArm arm = flexarm();
+  CHECK_THROWS_AS(linearize(arm, VectorXd::Zero(3)), flexinv::DimensionError);
+  VectorXd q = VectorXd::Zero(4);
+  q(0) = std::nan("");
+  CHECK_THROWS_WITH(linearize(arm, q), Catch::Contains("q0"));
+  CHECK_THROWS_AS(linearize(arm, VectorXd::Zero(4), VectorXd::Zero(4), VectorXd::Zero(3)),
+                  flexinv::DimensionError);
+}
+
+TEST_CASE("FLEXARM frequency report", "[.][report]") {
+  // Run with "[report]" to print the table quoted in docs/models_manipulator.md.
+  const LumpedArm arm = flexarm();
+  for (double t2 : {0.0, std::numbers::pi / 2, std::numbers::pi}) {
+    VectorXd q0 = VectorXd::Zero(4);
+    q0(1) = t2;
+    const VectorXd h = natural_frequencies(arm, q0, JointCondition::held) / two_pi;
+    const VectorXd f = natural_frequencies(arm, q0, JointCondition::free) / two_pi;
+    const VectorXd m = natural_frequencies(arm, q0, JointCondition::motors_held) / two_pi;
+    // Joint PD of De Luca, Panzieri & Ulivi sect. 4 (F_P = 100, 130; F_D = 6, 8)
+    // on the motor angles Gᵀq: u = −F_P Gᵀ q − F_D Gᵀ q̇.
+    const Linearization lin = linearize(arm, q0);
+    const MatrixXd gt = arm.input_map().transpose();
+    MatrixXd fb = MatrixXd::Zero(2, 8);
+    fb.leftCols(4) = Eigen::Vector2d(100, 130).asDiagonal() * gt;
+    fb.rightCols(4) = Eigen::Vector2d(6, 8).asDiagonal() * gt;
+    const Eigen::VectorXcd ev = Eigen::EigenSolver<MatrixXd>(lin.system.A - lin.system.B * fb).eigenvalues();
+    std::printf("theta2 = %.4f: held %.4f %.4f Hz | free %.4f %.4f Hz | motors held %.4f %.4f Hz\n",
+                t2, h(0), h(1), f(0), f(1), m(0), m(1));
+    std::printf("  PD closed loop eigenvalues (|lambda|/2pi Hz, zeta):");
+    for (Eigen::Index i = 0; i < ev.size(); ++i)
+      if (ev(i).imag() > 0)
+        std::printf(" (%.4f, %.4f)", std::abs(ev(i)) / two_pi, -ev(i).real() / std::abs(ev(i)));
+    std::printf("\n");
+  }
+}
