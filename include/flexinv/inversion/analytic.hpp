@@ -279,6 +279,13 @@ class ExactInversion {
     CVector<Scalar> up(N);
     for (const auto& mode : e.modes) {
       const Complex lam = mode.zero * tau_;
+      // the particular solution's coefficients grow like k!/|λ|^k and cancel
+      // against the exponential when |zτ| is small: track the amplification
+      Scalar amp = 1;
+      for (Eigen::Index k = 1; k < N; ++k) {
+        amp *= Scalar(k) / std::abs(lam);
+        cancellation_ = std::max(cancellation_, amp);
+      }
       const Complex rho = mode.residue * tau_;
       // particular solution u_p of u' = λu + p: u_k = ((k+1) u_{k+1} − p_k)/λ
       Complex next(0);
@@ -343,12 +350,16 @@ class ExactInversion {
   int order() const { return l_; }
   /// Relative degree r of G.
   int relative_degree() const { return r_; }
+  /// Rounding amplification of the closed form, max over zeros and k ≤ 2l+1 of
+  /// k!/|zτ|^k: θ carries about log10(cancellation) fewer digits. Large when a
+  /// zero is slow compared with 1/τ (|zτ| ≲ (2l+1)/e); above ~1e6 prefer a larger τ.
+  Scalar cancellation() const { return cancellation_; }
   /// Highest derivative of θ that is continuous over R: l − r.
   int max_continuous_derivative() const { return l_ - r_; }
 
  private:
   int l_, r_;
-  Scalar y1_, tau_, theta_f_ = 0;
+  Scalar y1_, tau_, theta_f_ = 0, cancellation_ = 1;
   ExpPolyRegion<Scalar> left_, middle_, right_;
 };
 

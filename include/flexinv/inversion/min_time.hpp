@@ -7,6 +7,7 @@
 #include "flexinv/inversion/analytic.hpp"
 #include "flexinv/inversion/extrema.hpp"
 #include "flexinv/lti/exp_poly.hpp"
+#include "flexinv/lti/piecewise.hpp"
 
 #include <array>
 #include <chrono>
@@ -223,8 +224,12 @@ struct Truncation {
   Scalar t_s = 0;  ///< preaction start, t_s = min(0, t_0) ≤ 0 (s)
   Scalar t_f = 0;  ///< settling time: |θ − θ_f| ≤ ε1 for all t ≥ t_f (s)
   Scalar eps0 = 0, eps1 = 0;  ///< the ε0, ε1 used
-  /// θ_a as a piecewise polynomial × exponential signal (lti::ExpPolySignal).
-  lti::ExpPolySignal<Scalar> command;
+  /// θ_a = polynomial_part + exponential_part: the polynomial terms as an
+  /// lti::PiecewisePolynomial (the exact response takes it through a derivative
+  /// chain, well conditioned for high degrees) ...
+  lti::PiecewisePolynomial<Scalar> polynomial_part;
+  /// ... and the exponential terms (nonzero rates) as an lti::ExpPolySignal.
+  lti::ExpPolySignal<Scalar> exponential_part;
   /// max |θ_a − θ| over R, certified ≤ max(ε0, ε1).
   Scalar jump_bound = 0;
 };
@@ -287,41 +292,43 @@ Truncation<Scalar> truncate(const ExactInversion<Scalar>& inv, Scalar eps0, Scal
   if (std::isnan(s1) && SL > 0) s1 = detail::first_exceedance(inv.left(), -SL, Scalar(0), thf, eps1, res, -1);
   tr.t_f = std::isnan(s1) ? tr.t_s : s1 * tau;
   tr.jump_bound = std::max(eps0, eps1);
-  // θ_a as an ExpPolySignal: pieces [t_s, 0), [0, τ), [τ, t_f), [t_f, ∞) clipped to [t_s, t_f]
+  // θ_a as pieces [t_s, 0), [0, τ), [τ, t_f) clipped to [t_s, t_f], then θ_f
   using Term = lti::ExpPolyTerm<Scalar>;
-  using Complex = std::complex<Scalar>;
   std::vector<Scalar> breaks;
-  std::vector<std::vector<Term>> pieces;
+  std::vector<Vector<Scalar>> polys;
+  std::vector<std::vector<Term>> exps;
   auto add_piece = [&](const ExpPolyRegion<Scalar>& R, Scalar t0, Scalar t1) {
     if (!(t1 > t0)) return;
-    std::vector<Term> terms;
-    // polynomial in s = t/τ → in local time u = t − t0: p(s) = Σ c_k ((t0 + u)/τ)^k
-    const Eigen::Index n = R.poly.size();
-    Vector<Scalar> c(n);
-    for (Eigen::Index k = 0; k < n; ++k) c[k] = R.poly[k];
-    // Taylor shift to s0 = t0/τ, then scale by τ^-k
+    // polynomial in s = t/τ → local time u = t − t0: Taylor shift to t0/τ, scale by τ^−k
+    const Eigen::Index n = std::max<Eigen::Index>(1, R.poly.size());
+    Vector<Scalar> c = Vector<Scalar>::Zero(n);
+    c.head(R.poly.size()) = R.poly;
     const Scalar s0v = t0 / tau;
     for (Eigen::Index i = 0; i + 1 < n; ++i)
       for (Eigen::Index j = n - 2; j >= i; --j) c[j] += s0v * c[j + 1];
     Scalar sc = 1;
     for (Eigen::Index k = 0; k < n; ++k) {
-      if (c[k] != Scalar(0)) terms.push_back(Term{Complex(c[k] * sc), Complex(0), int(k)});
+      c[k] *= sc;
       sc /= tau;
     }
-    for (const auto& t : R.terms) {
-      const Complex z = t.rate / tau;
-      terms.push_back(Term{t.weight * t.coefficient * std::exp(t.rate * (s0v - t.anchor)), z, 0});
-    }
+    std::vector<Term> terms;
+    for (const auto& t : R.terms)
+      terms.push_back(Term{t.weight * t.coefficient * std::exp(t.rate * (s0v - t.anchor)),
+                           t.rate / tau, 0});
     breaks.push_back(t0);
-    pieces.push_back(std::move(terms));
+    polys.push_back(std::move(c));
+    exps.push_back(std::move(terms));
   };
   add_piece(inv.left(), tr.t_s, std::min(Scalar(0), tr.t_f));
   add_piece(inv.middle(), std::max(Scalar(0), tr.t_s), std::min(tau, tr.t_f));
   add_piece(inv.right(), std::max(tau, tr.t_s), tr.t_f);
-  breaks.push_back(std::max(tr.t_f, tr.t_s + (breaks.empty() ? Scalar(0) : Scalar(0))));
-  if (breaks.size() > 1 && breaks.back() <= breaks[breaks.size() - 2]) breaks.back() = breaks[breaks.size() - 2] + resolution;
-  pieces.push_back({Term{Complex(thf), Complex(0), 0}});
-  tr.command = lti::ExpPolySignal<Scalar>(std::move(breaks), std::move(pieces));
+  Scalar last = tr.t_f;
+  if (!breaks.empty() && last <= breaks.back()) last = breaks.back() + resolution;
+  breaks.push_back(last);
+  polys.push_back(Vector<Scalar>::Constant(1, thf));
+  exps.push_back({});
+  tr.polynomial_part = lti::PiecewisePolynomial<Scalar>::from_pieces(breaks, polys);
+  tr.exponential_part = lti::ExpPolySignal<Scalar>(std::move(breaks), std::move(exps));
   return tr;
 }
 

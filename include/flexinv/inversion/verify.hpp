@@ -9,6 +9,7 @@
 #include "flexinv/inversion/analytic.hpp"
 #include "flexinv/inversion/min_time.hpp"
 #include "flexinv/lti/forced_response.hpp"
+#include "flexinv/lti/piecewise.hpp"
 #include "flexinv/lti/state_space.hpp"
 
 #include <cmath>
@@ -81,30 +82,85 @@ struct TipCheck {
   Vector<Scalar> y_desired;  ///< y(t; τ) (m)
   Scalar tip_error = 0;      ///< max |y − y_desired| over the grid (m)
   Scalar residual = 0;       ///< max |y − y1| over grid points t ≥ τ (m)
+  Scalar input_bound = 0;    ///< bound of |input − θ| (Hermite interpolation and truncation) (rad)
 };
 
-/// Feeds θ_a (tr.command) through `plant` from rest at t_s by the exact forced
-/// response, at the sorted `times` (all ≥ tr.t_s), and measures the errors.
-/// The plant may differ from the one inverted (model mismatch).
+/// θ_a as cubic Hermite pieces of width ≤ h through the closed-form θ, θ̇ at
+/// the nodes, with t_s, 0, τ, t_f among the nodes, narrowed where needed so
+/// that h⁴/384 · sup|θ⁽⁴⁾| ≤ target (at most max_cells pieces per region);
+/// sets *bound (if given) to the rigorous interpolation error bound reached
+/// (at least the truncation jump max(ε0, ε1)).
+/// (Low-degree pieces keep the lti core's exact response well conditioned; a
+/// degree-2l+1 piece with large coefficients loses digits in its exosystem.)
+template <class Scalar>
+lti::PiecewisePolynomial<Scalar> hermite_command(const ExactInversion<Scalar>& inv,
+                                                 const Truncation<Scalar>& tr, Scalar h,
+                                                 Scalar* bound = nullptr, Scalar target = Scalar(1e-13),
+                                                 long max_cells = 200000) {
+  flexinv::detail::require_positive("hermite_command: h", h);
+  const Scalar tau = inv.tau();
+  std::vector<Scalar> nodes{tr.t_s};
+  for (Scalar b : {Scalar(0), tau, tr.t_f})
+    if (b > nodes.back() && b <= tr.t_f) nodes.push_back(b);
+  std::vector<Scalar> breaks;
+  std::vector<Vector<Scalar>> coeffs;
+  Scalar worst = 0;
+  for (std::size_t k = 0; k + 1 < nodes.size(); ++k) {
+    const Scalar a = nodes[k], b = nodes[k + 1];
+    const ExpPolyRegion<Scalar>& R = inv.region_at((a + b) / 2 / tau);
+    // width from the interpolation target: h⁴/384 · sup|θ⁽⁴⁾| ≤ target
+    const Scalar m4_all = R.abs_bound(a / tau, b / tau, 4) / std::pow(tau, Scalar(4));
+    Scalar hw = h;
+    if (target > 0 && m4_all > 0) hw = std::min(hw, std::pow(Scalar(384) * target / m4_all, Scalar(0.25)));
+    hw = std::max(hw, (b - a) / Scalar(max_cells));
+    const long cells = std::max(1L, long(std::ceil((b - a) / hw)));
+    const Scalar w = (b - a) / Scalar(cells);
+    auto f = [&](Scalar t, int d) { return R.derivative(t / tau, d) / std::pow(tau, Scalar(d)); };
+    for (long i = 0; i < cells; ++i) {
+      const Scalar t0 = a + w * Scalar(i), t1 = (i + 1 == cells) ? b : a + w * Scalar(i + 1);
+      const Scalar hh = t1 - t0;
+      const Scalar f0 = f(t0, 0), f1 = f(t1, 0), d0 = f(t0, 1), d1 = f(t1, 1);
+      Vector<Scalar> c(4);
+      c << f0, d0, (Scalar(3) * (f1 - f0) / hh - Scalar(2) * d0 - d1) / hh,
+          (Scalar(2) * (f0 - f1) / hh + d0 + d1) / (hh * hh);
+      breaks.push_back(t0);
+      coeffs.push_back(std::move(c));
+      const Scalar m4 = R.abs_bound(t0 / tau, t1 / tau, 4) / std::pow(tau, Scalar(4));
+      worst = std::max(worst, m4 * hh * hh * hh * hh / Scalar(384));
+    }
+  }
+  breaks.push_back(std::max(tr.t_f, breaks.empty() ? tr.t_f : breaks.back() + h));
+  coeffs.push_back(Vector<Scalar>::Constant(1, inv.theta_f()));
+  if (bound) *bound = std::max(worst, tr.jump_bound);
+  return lti::PiecewisePolynomial<Scalar>::from_pieces(breaks, coeffs);
+}
+
+/// Feeds θ_a through `plant` from rest at t_s by the exact forced response of
+/// the lti core (input: hermite_command with pieces of width `h`), at the
+/// sorted `times` (all ≥ tr.t_s), and measures the errors. The plant may
+/// differ from the one inverted (model mismatch).
 template <class Scalar>
 TipCheck<Scalar> simulate_tip(const ZpkPlant<Scalar>& plant, const ExactInversion<Scalar>& inv,
-                              const Truncation<Scalar>& tr, const Vector<Scalar>& times) {
+                              const Truncation<Scalar>& tr, const Vector<Scalar>& times,
+                              Scalar h = Scalar(0)) {
   flexinv::detail::require(times.size() > 0, "simulate_tip: times is empty; give a time grid");
   flexinv::detail::require(times[0] >= tr.t_s, "simulate_tip: times must start at or after t_s = ", tr.t_s,
                   " (got ", times[0], ")");
+  if (!(h > 0)) h = std::min(inv.tau() * Scalar(1e-3), (tr.t_f - tr.t_s) / Scalar(20000));
+  if (!(h > 0)) h = inv.tau() * Scalar(1e-3);
   const lti::StateSpace<Scalar> ss = modal_realization(plant);
   lti::ForcedResponder<Scalar> responder(ss);
-  const auto resp = responder(tr.command, Vector<Scalar>(), tr.t_s, times);
-  const traj::TransitionPolynomial<Scalar> yd(inv.order(), inv.amplitude(), inv.tau());
   TipCheck<Scalar> c;
+  const auto u = hermite_command(inv, tr, h, &c.input_bound);
+  const auto resp = responder(u, Vector<Scalar>(), tr.t_s, times);
+  const traj::TransitionPolynomial<Scalar> yd(inv.order(), inv.amplitude(), inv.tau());
   c.times = times;
   c.theta.resize(times.size());
   c.y.resize(times.size());
   c.y_desired.resize(times.size());
   for (Eigen::Index i = 0; i < times.size(); ++i) {
     c.theta[i] = truncated_value(inv, tr, times[i]);
-    // y = C x + D u with u from the closed form (the states come from the exact response)
-    c.y[i] = (ss.C * resp.x.col(i))(0, 0) + ss.D(0, 0) * c.theta[i];
+    c.y[i] = resp.y(0, i);
     c.y_desired[i] = yd(times[i]);
     c.tip_error = std::max(c.tip_error, std::abs(c.y[i] - c.y_desired[i]));
     if (times[i] >= inv.tau())
