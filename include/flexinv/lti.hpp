@@ -7,3 +7,7 @@
 #include "flexinv/lti/piecewise.hpp"
 #include "flexinv/lti/exp_poly.hpp"
 #include "flexinv/lti/forced_response.hpp"
+#include "flexinv/lti/polynomial.hpp"
+#include "flexinv/lti/transfer_function.hpp"
+#include "flexinv/lti/partial_fractions.hpp"
+#include "flexinv/lti/realization.hpp"
