@@ -95,7 +95,7 @@ BENCHMARK(BM_FlexarmPdLoop)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
 // degree-7 input pieces between the 10 ms output times), for comparison.
 void BM_FlexarmPdLoopLinear(benchmark::State& state) {
   const Setup setup;
-  const LinearModel lin = linearize(setup.arm, VectorXd::Zero(4));
+  const LinearModel lin = linear_model(setup.arm, VectorXd::Zero(4));
   Trajectory tr;
   for (auto _ : state) {
     tr = simulate_linear(lin, setup.loop, setup.x0, setup.times, {7});

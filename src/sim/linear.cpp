@@ -117,13 +117,13 @@ lti::StateSpace<double> LinearModel::state_space() const {
   return lti::StateSpace<double>(A, Bu, C, MatrixXd::Zero(Phi.rows(), inputs()));
 }
 
-LinearModel linearize(const model::FlexibleModel& model, const VectorXd& q0, const VectorXd& u0) {
+LinearModel linear_model(const model::FlexibleModel& model, const VectorXd& q0, const VectorXd& u0) {
   const int n = model.dofs(), m = model.inputs();
-  require<DimensionError>(q0.size() == n, "sim::linearize: q0 has size ", q0.size(),
+  require<DimensionError>(q0.size() == n, "sim::linear_model: q0 has size ", q0.size(),
                           ", expected dofs() = ", n);
-  flexinv::detail::require_all_finite("sim::linearize: q0", q0);
+  flexinv::detail::require_all_finite("sim::linear_model: q0", q0);
   const VectorXd u = u0.size() == 0 ? VectorXd::Zero(m) : u0;
-  require<DimensionError>(u.size() == m, "sim::linearize: u0 has size ", u.size(),
+  require<DimensionError>(u.size() == m, "sim::linear_model: u0 has size ", u.size(),
                           ", expected inputs() = ", m);
   LinearModel lin;
   lin.M = model.inertia(q0);
@@ -137,7 +137,7 @@ LinearModel linearize(const model::FlexibleModel& model, const VectorXd& q0, con
   const MatrixXd K = model.stiffness();
   const VectorXd r0 = lin.G * u - c0 - K * q0;
   const double scale = 1.0 + (K * q0).lpNorm<Eigen::Infinity>() + (lin.G * u).lpNorm<Eigen::Infinity>();
-  require(r0.lpNorm<Eigen::Infinity>() <= 1e-9 * scale, "sim::linearize: (q0, qdot = 0, u0) is not an "
+  require(r0.lpNorm<Eigen::Infinity>() <= 1e-9 * scale, "sim::linear_model: (q0, qdot = 0, u0) is not an "
           "equilibrium (|G u0 - c - K q0| = ", r0.lpNorm<Eigen::Infinity>(),
           "); choose q0 with zero deformation or give the holding torque u0");
   MatrixXd dcdq(n, n), dcdqd(n, n);

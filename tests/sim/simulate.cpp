@@ -12,6 +12,7 @@
 #include "flexinv/lti/forced_response.hpp"
 #include "flexinv/lti/piecewise.hpp"
 #include "flexinv/model/flexarm.hpp"
+#include "flexinv/model/linearize.hpp"
 #include "flexinv/sim/linear.hpp"
 #include "flexinv/sim/simulate.hpp"
 #include "sim/models.hpp"
@@ -118,7 +119,7 @@ TEST_CASE("open loop: CVODE agrees with the exact LTI response on a linear model
     CHECK(max_abs(tr.u.col(10) - pp.value(times(10))) == 0.0);
   }
   // The exact-response path of sim/linear.hpp, degree 7: exact to rounding.
-  const Trajectory lin = simulate_linear(linearize(m, VectorXd::Zero(4)), u, x0, times, {7});
+  const Trajectory lin = simulate_linear(linear_model(m, VectorXd::Zero(4)), u, x0, times, {7});
   CHECK(max_abs(lin.q - exact.x.topRows(4)) / scale < 1e-11);
 }
 
@@ -150,7 +151,7 @@ TEST_CASE("PD loop (De Luca, Panzieri & Ulivi eq. (20)): CVODE vs exact closed l
   for (JointMeasure measure : {JointMeasure::coordinates, JointMeasure::collocated}) {
     loop.measure = measure;
     const Trajectory nl = simulate(m, loop, rest(4), times, tight());
-    const Trajectory lin = simulate_linear(linearize(m, VectorXd::Zero(4)), loop, rest(4), times, {7});
+    const Trajectory lin = simulate_linear(linear_model(m, VectorXd::Zero(4)), loop, rest(4), times, {7});
     const double scale = max_abs(lin.q);
     CAPTURE(static_cast<int>(measure), scale, nl.stats.steps);
     CHECK(scale > 0.1);
@@ -219,7 +220,7 @@ TEST_CASE("prescribed hub motion reproduces the exact deformation response of a 
   CAPTURE(err_u, u_scale);
   CHECK(err_u < 1e-7 * u_scale);
   // The exact-response path of sim/linear.hpp (θ is degree 7 between grid points).
-  const Trajectory lin = simulate_linear(linearize(m, VectorXd::Zero(3)), motion, rest(3), times, {7});
+  const Trajectory lin = simulate_linear(linear_model(m, VectorXd::Zero(3)), motion, rest(3), times, {7});
   CHECK(max_abs(lin.q.bottomRows(2) - exact.x.topRows(2)) < 1e-11 * scale);
   CHECK(max_abs(lin.u - tr.u) < 1e-7 * u_scale);
 }
@@ -251,7 +252,7 @@ TEST_CASE("nonlinear and linearized PD closed loops agree to first order for sma
   for (const Case& cs : {Case{&arm, qa, "Arm3"}, Case{&flexarm, qf, "FLEXARM"}}) {
     const auto& model = *cs.model;
     const int n = model.dofs();
-    const LinearModel lin = linearize(model, cs.q0);
+    const LinearModel lin = linear_model(model, cs.q0);
     const simtest::Poly7 p{1.0};
     const VectorXd times = VectorXd::LinSpaced(61, 0.0, 3.0);
     auto run = [&](double eps) {
@@ -289,7 +290,7 @@ TEST_CASE("prescribed joint motion on FLEXARM: forced angles and first-order agr
   const simtest::Poly7 p{2.0};
   const VectorXd dir = (VectorXd(2) << std::numbers::pi / 4, std::numbers::pi / 2).finished();
   const VectorXd times = VectorXd::LinSpaced(61, 0.0, 3.0);
-  const LinearModel lin = linearize(m, VectorXd::Zero(4));
+  const LinearModel lin = linear_model(m, VectorXd::Zero(4));
   for (JointMeasure measure : {JointMeasure::coordinates, JointMeasure::collocated}) {
     const MatrixXd H = joint_measure_matrix(m, measure);
     auto run = [&](double eps) {
@@ -358,12 +359,24 @@ TEST_CASE("bad arguments give clear errors", "[sim][simulate]") {
   // Linearization away from an equilibrium, bad degree, prescribed mode without one torque per joint.
   VectorXd qd = VectorXd::Zero(3);
   qd(2) = 0.1;
-  CHECK(message_of([&] { linearize(m, qd); }).find("not an equilibrium") != std::string::npos);
-  CHECK_THROWS_AS(simulate_linear(linearize(m, VectorXd::Zero(3)), u, rest(3), times, {11}),
+  CHECK(message_of([&] { linear_model(m, qd); }).find("not an equilibrium") != std::string::npos);
+  CHECK_THROWS_AS(simulate_linear(linear_model(m, VectorXd::Zero(3)), u, rest(3), times, {11}),
                   flexinv::InvalidArgument);
   simtest::LinearTestModel two_inputs = simtest::single_link();
   two_inputs.G = MatrixXd::Identity(3, 2);
   JointMotion motion{[](double) { return VectorXd::Zero(1); }, [](double) { return VectorXd::Zero(1); },
                      [](double) { return VectorXd::Zero(1); }};
   CHECK_THROWS_AS(simulate(two_inputs, motion, rest(3), times), flexinv::NotApplicable);
+}
+
+TEST_CASE("second-order linear model matches model::linearize on FLEXARM", "[sim][linear][flexarm]") {
+  const flexinv::model::LumpedArm m = flexinv::model::flexarm();
+  VectorXd q0 = VectorXd::Zero(4);
+  q0(1) = 0.7;
+  const auto ref = flexinv::model::linearize(m, q0);  // dual-number derivatives
+  const auto ss = linear_model(m, q0).state_space();
+  CAPTURE(max_abs(ss.A - ref.system.A), max_abs(ss.B - ref.system.B));
+  CHECK(max_abs(ss.A - ref.system.A) < 1e-7 * max_abs(ref.system.A));
+  CHECK(max_abs(ss.B - ref.system.B) < 1e-12 * max_abs(ref.system.B));
+  CHECK(max_abs(ss.C - ref.system.C) == 0.0);
 }

@@ -46,11 +46,13 @@ struct LinearModel {
   void validate() const;
 };
 
-/// Linearizes `model` about (q0, q̇ = 0, u0) (u0 empty means zero). ∂c/∂q and
+/// Linearizes `model` about (q0, q̇ = 0, u0) (u0 empty means zero) in second-order
+/// form (M, D_l, K_l, G, Φ), which the prescribed-motion loop needs; ∂c/∂q and
 /// ∂c/∂q̇ by central differences (exact for the quadratic velocity terms).
+/// model::linearize (model/linearize.hpp) gives the first-order state space.
 /// Throws InvalidArgument unless (q0, 0, u0) is an equilibrium:
 /// G u0 = c(q0, 0) + K q0.
-LinearModel linearize(const model::FlexibleModel& model, const VectorXd& q0,
+LinearModel linear_model(const model::FlexibleModel& model, const VectorXd& q0,
                       const VectorXd& u0 = VectorXd());
 
 /// Settings of the exact-response simulations.
