@@ -1,0 +1,143 @@
+#pragma once
+/// \file inversion/deformation.hpp
+/// The deformation dynamics along a desired tip path (De Luca, Panzieri &
+/// Ulivi, eq. (5)), written against model::FlexibleModel:
+///
+///     B(q) q̈ + c(q, q̇) + D q̇ + K q = G u,   y = Φ q = Φ_θ θ + Φ_δ δ.
+///
+/// θ is eliminated through the output map (the generalization of eq. (7)):
+/// θ = Φ_θ⁻¹ (y − Φ_δ δ). The unactuated part of the equations of motion is
+/// A (B q̈ + c + D q̇ + K q) = 0 with A the annihilator of the input map,
+/// A G = 0. With G = [G_θ; G_δ] and G_θ invertible, A = [−G_δ G_θ⁻¹, I]:
+/// for the seed models (G = [I; 0]) this is A = [0, I] and A(...) is exactly
+/// the left-hand side of eq. (5); for lumped models whose input also reaches
+/// the deformation rows it is the combination that no torque can produce.
+/// The residual e = A(...) is the "deformation torque error" of eq. (14)
+/// (with ÿ_d and δ̈ as in eq. (5): eq. (5) is what must hold).
+
+#include "flexinv/common.hpp"
+#include "flexinv/error.hpp"
+#include "flexinv/model/interface.hpp"
+
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace flexinv::inversion {
+
+/// Desired tip motion y_d and its first two derivatives at one instant.
+struct TipSample {
+  VectorXd y;       ///< y_d (rad), outputs().
+  VectorXd y_dot;   ///< ẏ_d (rad/s).
+  VectorXd y_ddot;  ///< ÿ_d (rad/s²).
+};
+
+/// A desired tip path t ↦ (y_d, ẏ_d, ÿ_d); at rest outside its motion interval.
+using TipPath = std::function<TipSample(double)>;
+
+/// Link deformation δ and its first two time derivatives at one instant.
+struct DeformationSample {
+  VectorXd delta;       ///< δ, deformations().
+  VectorXd delta_dot;   ///< δ̇.
+  VectorXd delta_ddot;  ///< δ̈.
+};
+
+/// A deformation history t ↦ (δ, δ̇, δ̈), as computed by one of the methods.
+using DeformationPath = std::function<DeformationSample(double)>;
+
+/// Generalized coordinates on the reference: q = (θ, δ), q̇, q̈.
+struct ConfigurationSample {
+  VectorXd q;      ///< (θ, δ).
+  VectorXd qdot;   ///< (θ̇, δ̇).
+  VectorXd qddot;  ///< (θ̈, δ̈).
+};
+
+/// Constant-coefficient linearization of the deformation dynamics about a
+/// joint configuration θ̄ (eqs. (9)–(10)): e ≈ mass δ̈ + damping δ̇ +
+/// stiffness δ + f, with mass = B̄ = A B(θ̄) S_δ (= B_δδ − B_θδᵀ(θ̄) Φ_e for
+/// the seed models), damping = A D S_δ, stiffness = A K S_δ, where
+/// S_δ = ∂q/∂δ at fixed y = [−Φ_θ⁻¹ Φ_δ; I].
+struct LinearDeformation {
+  MatrixXd mass;       ///< B̄.
+  MatrixXd damping;    ///< D̄.
+  MatrixXd stiffness;  ///< K̄.
+  /// Magnitudes |z| of the real zero pairs ±z of the linearization (roots
+  /// of det(K̄ + B̄ z²) = 0 with z² > 0), ascending: the unstable zero
+  /// dynamics that forces the preaction. Empty if B̄ has no negative part.
+  std::vector<double> zero_magnitudes;
+};
+
+/// Why an iterative method stopped.
+enum class StopReason {
+  converged,       ///< The stopping test of the method held.
+  diverged,        ///< Residual grew beyond the divergence factor, became
+                   ///< non-finite, or the deformation left the model's validity.
+  max_iterations,  ///< The iteration cap was reached first.
+};
+
+/// "converged", "diverged" or "max_iterations".
+std::string to_string(StopReason reason);
+
+/// The deformation dynamics of one model. Invariant: the model outlives this
+/// object; outputs() == joints() == inputs(); Φ_θ and G_θ are invertible.
+class DeformationDynamics {
+ public:
+  /// Throws DimensionError if outputs() or inputs() differ from joints(),
+  /// NotApplicable if Φ_θ (θ cannot be eliminated, eq. (7)) or G_θ is singular.
+  explicit DeformationDynamics(const model::FlexibleModel& model);
+
+  /// The model the dynamics were built from.
+  const model::FlexibleModel& model() const { return *model_; }
+  /// Number of joints N (= outputs = inputs).
+  int joints() const { return model_->joints(); }
+  /// Number of deformation coordinates N_e.
+  int deformations() const { return model_->deformations(); }
+
+  /// The annihilator A of the input map, N_e × dofs, A G = 0.
+  const MatrixXd& annihilator() const { return annihilator_; }
+  /// S_δ = ∂q/∂δ at fixed y, dofs × N_e.
+  const MatrixXd& deformation_direction() const { return s_delta_; }
+
+  /// q, q̇, q̈ with θ = Φ_θ⁻¹ (y − Φ_δ δ) (eq. (7)) and its derivatives.
+  ConfigurationSample configuration(const TipSample& y, const DeformationSample& d) const;
+  /// Joint angles θ = Φ_θ⁻¹ (y − Φ_δ δ) (eq. (7)).
+  VectorXd joint_angles(const VectorXd& y, const VectorXd& delta) const;
+  /// B(q) q̈ + c(q, q̇) + D q̇ + K q: the generalized force the motion needs.
+  VectorXd generalized_force(const ConfigurationSample& c) const;
+  /// Deformation torque error e = A (B q̈ + c + D q̇ + K q) along (y, δ)
+  /// (eqs. (5), (14)); zero on an admissible deformation history.
+  VectorXd residual(const TipSample& y, const DeformationSample& d) const;
+  /// Nominal input u = G_θ⁻¹ (B q̈ + c + D q̇ + K q)_θ: the actuated rows
+  /// (eq. (6)); with e = 0 it satisfies G u = B q̈ + c + D q̇ + K q exactly.
+  VectorXd torque(const TipSample& y, const DeformationSample& d) const;
+  /// Static deformation at rest at tip position y: A K q = 0 with q̇ = q̈ = 0.
+  VectorXd rest_deformation(const VectorXd& y) const;
+  /// Tip deflection Φ_δ δ (rad): the quantity Assumption 1 keeps small.
+  VectorXd tip_deflection(const VectorXd& delta) const;
+
+  /// Linearization about the joint configuration theta_bar (eqs. (9)–(10)).
+  LinearDeformation linearize(const VectorXd& theta_bar) const;
+
+ private:
+  const model::FlexibleModel* model_;
+  MatrixXd phi_theta_inv_;  // Φ_θ⁻¹
+  MatrixXd phi_delta_;      // Φ_δ
+  MatrixXd s_delta_;        // [−Φ_θ⁻¹ Φ_δ; I]
+  MatrixXd annihilator_;    // A
+  MatrixXd input_map_;      // G
+  MatrixXd stiffness_;      // K
+  MatrixXd damping_;        // D
+  MatrixXd input_theta_inv_;  // G_θ⁻¹
+};
+
+/// Common report of an iterative deformation solver.
+struct IterationReport {
+  StopReason stop_reason = StopReason::max_iterations;  ///< Why it stopped.
+  int iterations = 0;                   ///< Completed updates of δ.
+  std::vector<double> residual_history; ///< The method's stopping quantity per iteration.
+  double final_residual = 0.0;          ///< max_t ‖e(t)‖∞ of the returned δ (N·m).
+  double wall_time_s = 0.0;             ///< Wall time of the solve (s).
+  std::string message;                  ///< One line on why it stopped.
+};
+
+}  // namespace flexinv::inversion

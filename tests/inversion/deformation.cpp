@@ -1,0 +1,130 @@
+// Deformation dynamics along a tip path (De Luca, Panzieri & Ulivi, eq. (5)),
+// checked through the model's forward dynamics: a motion produced by any
+// torque satisfies the unactuated rows, and the nominal torque (eq. (6))
+// recovers the torque that produced it.
+
+#include "flexinv/inversion/deformation.hpp"
+#include "inversion/manipulator_models.hpp"
+#include "support/random.hpp"
+
+#include <Eigen/LU>
+#include <catch2/catch.hpp>
+
+using namespace flexinv;
+using namespace flexinv::inversion;
+
+namespace {
+
+// Split a forward-dynamics point (q, q̇, q̈) into tip and deformation samples.
+std::pair<TipSample, DeformationSample> split(const model::FlexibleModel& m, const VectorXd& q,
+                                              const VectorXd& qd, const VectorXd& qdd) {
+  const MatrixXd phi = m.output_map();
+  const int n = m.joints();
+  const int ne = m.deformations();
+  return {TipSample{phi * q, phi * qd, phi * qdd},
+          DeformationSample{q.tail(ne), qd.tail(ne), qdd.tail(ne)}};
+  (void)n;
+}
+
+}  // namespace
+
+TEST_CASE("forward-dynamics motions satisfy eq. (5) and eq. (6) recovers their torque") {
+  const auto seed = testing::seed();
+  CAPTURE(seed);
+  testing::Rng rng(seed);
+  for (double coupling : {0.0, 0.15}) {
+    CAPTURE(coupling);
+    test::TwoLinkFlexibleForearm m(1.0, coupling);
+    DeformationDynamics dyn(m);
+    // A G = 0 (annihilator of the input map).
+    CHECK((dyn.annihilator() * m.input_map()).cwiseAbs().maxCoeff() < 1e-15);
+    for (int rep = 0; rep < testing::count(20); ++rep) {
+      VectorXd q(4), qd(4), u(2);
+      for (int i = 0; i < 4; ++i) {
+        q[i] = testing::uniform(rng, i < 2 ? -3.0 : -0.02, i < 2 ? 3.0 : 0.02);
+        qd[i] = testing::uniform(rng, -2.0, 2.0);
+      }
+      u << testing::uniform(rng, -5, 5), testing::uniform(rng, -5, 5);
+      const VectorXd qdd = m.acceleration(q, qd, u);
+      const auto [tip, def] = split(m, q, qd, qdd);
+      const VectorXd e = dyn.residual(tip, def);
+      CAPTURE(rep, q.transpose(), qd.transpose(), u.transpose());
+      CHECK(e.lpNorm<Eigen::Infinity>() < 1e-11);
+      CHECK((dyn.torque(tip, def) - u).lpNorm<Eigen::Infinity>() < 1e-11);
+      // θ recovered through the output map, eq. (7).
+      CHECK((dyn.joint_angles(tip.y, def.delta) - q.head(2)).lpNorm<Eigen::Infinity>() < 1e-14);
+    }
+  }
+}
+
+TEST_CASE("a motion that violates the unactuated rows has a non-zero residual") {
+  test::TwoLinkFlexibleForearm m;
+  DeformationDynamics dyn(m);
+  VectorXd q = VectorXd::Zero(4), qd = VectorXd::Zero(4), u = VectorXd::Zero(2);
+  q[2] = 0.01;
+  VectorXd qdd = m.acceleration(q, qd, u);
+  qdd[3] += 1.0;  // one unit of δ̈2 that no torque produced
+  const auto [tip, def] = split(m, q, qd, qdd);
+  CHECK(dyn.residual(tip, def).norm() > 0.1);
+}
+
+TEST_CASE("linearization matches finite differences of the residual at rest") {
+  test::TwoLinkFlexibleForearm m(1.0, 0.15);
+  DeformationDynamics dyn(m);
+  const VectorXd theta_bar = (VectorXd(2) << 0.3, 1.1).finished();
+  const LinearDeformation lin = dyn.linearize(theta_bar);
+  // At y fixed (ẏ = ÿ = 0) at θ̄ with δ = 0, e is linear in (δ, δ̇, δ̈) to first order.
+  const VectorXd y = m.output_map().leftCols(2) * theta_bar;
+  const TipSample tip{y, VectorXd::Zero(2), VectorXd::Zero(2)};
+  const double h = 1e-6;
+  for (int j = 0; j < 2; ++j) {
+    DeformationSample d{VectorXd::Zero(2), VectorXd::Zero(2), VectorXd::Zero(2)};
+    d.delta_ddot[j] = h;
+    const VectorXd col_m = dyn.residual(tip, d) / h;
+    d.delta_ddot[j] = 0;
+    d.delta_dot[j] = h;
+    const VectorXd col_d = dyn.residual(tip, d) / h;
+    d.delta_dot[j] = 0;
+    // a δ shift moves θ through eq. (7): the linear part is K̄ only to first order.
+    d.delta[j] = h;
+    d.delta[1 - j] = 0;
+    const VectorXd col_k = dyn.residual(tip, d) / h;
+    CHECK((col_m - lin.mass.col(j)).norm() < 1e-6 * lin.mass.norm());
+    CHECK((col_d - lin.damping.col(j)).norm() < 1e-6 * (1 + lin.damping.norm()));
+    CHECK((col_k - lin.stiffness.col(j)).norm() < 1e-6 * lin.stiffness.norm());
+  }
+  // Non-minimum phase tip output: the zeros of det(K̄ + B̄ s²) off the imaginary axis.
+  CHECK(lin.stiffness.determinant() > 0);
+}
+
+TEST_CASE("rest deformation is zero for joint-free stiffness and the residual vanishes there") {
+  test::TwoLinkFlexibleForearm m;
+  DeformationDynamics dyn(m);
+  const VectorXd y = (VectorXd(2) << 0.4, -0.7).finished();
+  const VectorXd d = dyn.rest_deformation(y);
+  CHECK(d.norm() < 1e-15);
+  const TipSample tip{y, VectorXd::Zero(2), VectorXd::Zero(2)};
+  CHECK(dyn.residual(tip, {d, VectorXd::Zero(2), VectorXd::Zero(2)}).norm() < 1e-15);
+}
+
+namespace {
+struct BadOutput : test::TwoLinkFlexibleForearm {
+  MatrixXd output_map() const override {
+    MatrixXd phi = MatrixXd::Zero(2, 4);
+    phi(0, 0) = 1;
+    phi(1, 0) = 2;  // θ2 does not enter: Φ_θ singular
+    phi(1, 2) = 1;
+    return phi;
+  }
+};
+}  // namespace
+
+TEST_CASE("a singular joint block of the output map is reported as not applicable") {
+  BadOutput m;
+  CHECK_THROWS_AS(DeformationDynamics(m), NotApplicable);
+  CHECK_THROWS_WITH(DeformationDynamics(m), Catch::Contains("eq. (7)"));
+  test::TwoLinkFlexibleForearm ok;
+  DeformationDynamics dyn(ok);
+  CHECK_THROWS_AS(dyn.linearize(VectorXd::Zero(3)), DimensionError);
+  CHECK(to_string(StopReason::max_iterations) == "max_iterations");
+}
