@@ -1,0 +1,286 @@
+// flexinv-optimal-inversion SCENARIO [--out DIR]
+//
+// Minimum-time exact stable inversion of Piazzi & Visioli: reads a plant
+// (zeros / poles / gain, or transfer-function coefficients), the transition
+// order l, y1, the hub limits (15)–(17), ε0, ε1 and optionally a "true" plant
+// (model mismatch); computes τ* (certified checks), t_s, t_f, θ_a; feeds θ_a
+// through the design and true plants by exact forced response; writes
+// DIR/summary.json and DIR/trajectory.csv (see docs/optimal_inversion.md).
+
+#include "flexinv/inversion/analytic.hpp"
+#include "flexinv/inversion/extrema.hpp"
+#include "flexinv/inversion/min_time.hpp"
+#include "flexinv/inversion/verify.hpp"
+#include "flexinv/io/csv.hpp"
+#include "flexinv/io/json.hpp"
+#include "flexinv/lti/transfer_function.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <string>
+#include <vector>
+
+using namespace flexinv;
+using inversion::ZpkPlant;
+using io::Json;
+
+namespace {
+
+const char* kApp = "flexinv-optimal-inversion";
+
+/// A plant from {"zeros", "poles", one of "gain" | "dc_gain" | "theta_f"} or
+/// {"num", "den" (descending coefficients)}.
+ZpkPlant<double> parse_plant(const Json& j, const std::string& where, double y1) {
+  if (!j.is_object()) throw ScenarioError(where + " must be an object");
+  ZpkPlant<double> g;
+  if (j.contains("num") || j.contains("den")) {
+    const auto tf = lti::TransferFunction<double>::from_coefficients(io::get_vector(j, "num", where),
+                                                                     io::get_vector(j, "den", where));
+    g.zeros = tf.zeros();
+    g.poles = tf.poles();
+    g.gain = tf.num().leading() / tf.den().leading();
+  } else {
+    g.zeros = io::get_complex_vector(j, "zeros", where);
+    g.poles = io::get_complex_vector(j, "poles", where);
+    g.gain = 1;
+  }
+  const int given = int(j.contains("gain")) + int(j.contains("dc_gain")) + int(j.contains("theta_f"));
+  if (given > 1)
+    throw ScenarioError(where + ": give at most one of 'gain', 'dc_gain', 'theta_f'");
+  if (j.contains("gain")) g.gain = io::get<double>(j, "gain", where);
+  if (j.contains("dc_gain"))
+    g = ZpkPlant<double>::with_dc_gain(g.zeros, g.poles, io::get<double>(j, "dc_gain", where));
+  if (j.contains("theta_f")) {
+    const double thf = io::get<double>(j, "theta_f", where);
+    if (!(std::isfinite(thf) && thf != 0))
+      throw ScenarioError(detail::message(where, ": theta_f must be finite and nonzero (got ", thf, ")"));
+    g = ZpkPlant<double>::with_dc_gain(g.zeros, g.poles, y1 / thf);
+  }
+  g.validate();
+  return g;
+}
+
+bool stable(const ZpkPlant<double>& g) {
+  for (Eigen::Index i = 0; i < g.poles.size(); ++i)
+    if (std::real(g.poles[i]) >= 0) return false;
+  return true;
+}
+
+Json extrema_json(const inversion::Extrema<double>& e) {
+  auto num = [](double v) { return std::isfinite(v) ? Json(v) : Json(v > 0 ? "+inf" : "-inf"); };
+  return Json{{"max", e.max_lower}, {"max_upper_bound", e.max_upper}, {"t_max", num(e.t_max)},
+              {"min", e.min_upper}, {"min_lower_bound", e.min_lower}, {"t_min", num(e.t_min)},
+              {"certified_bound", e.bound}, {"evaluations", e.evaluations}};
+}
+
+Json row(const std::string& q, const Json& computed, const Json& paper, const std::string& unit) {
+  return Json{{"quantity", q}, {"computed", computed}, {"paper", paper}, {"unit", unit}};
+}
+
+/// ε (log-bisection) for which `f(ε)` crosses `target`, f monotone decreasing in ε.
+template <class F>
+double solve_eps(F f, double target) {
+  double lo = std::log(1e-9), hi = std::log(1e-1);
+  if ((f(std::exp(lo)) - target) * (f(std::exp(hi)) - target) > 0) return NAN;
+  for (int i = 0; i < 60; ++i) {
+    const double mid = (lo + hi) / 2;
+    if ((f(std::exp(mid)) - target) * (f(std::exp(lo)) - target) > 0) lo = mid;
+    else hi = mid;
+  }
+  return std::exp((lo + hi) / 2);
+}
+
+int run(const std::string& scenario_path, std::string out_dir) {
+  const Json sc = io::read_json(scenario_path);
+  const std::string where = scenario_path;
+  const std::string stem = std::filesystem::path(scenario_path).stem().string();
+  if (out_dir.empty()) out_dir = "out/" + stem;
+
+  const double y1 = io::get<double>(sc, "y1", where);
+  const int order = io::get<int>(sc, "order", where);
+  const auto plant = parse_plant(io::get<Json>(sc, "plant", where), where + ": plant", y1);
+  const Json lj = io::get<Json>(sc, "limits", where);
+  inversion::HubLimits<double> lim;
+  lim.theta_min = io::get<double>(lj, "theta_min", where + ": limits");
+  lim.theta_max = io::get<double>(lj, "theta_max", where + ": limits");
+  lim.theta_dot_max = io::get<double>(lj, "theta_dot_max", where + ": limits");
+  lim.theta_ddot_max = io::get<double>(lj, "theta_ddot_max", where + ": limits");
+  lim.theta_dddot_max = io::get_or<double>(lj, "theta_dddot_max", INFINITY, where + ": limits");
+  const double eps0 = io::get<double>(sc, "eps0", where);
+  const double eps1 = io::get<double>(sc, "eps1", where);
+  inversion::MinTimeSettings<double> ms;
+  const Json sj = io::get_or<Json>(sc, "search", Json::object(), where);
+  ms.tau_initial = io::get_or<double>(sj, "tau_initial", ms.tau_initial, where + ": search");
+  ms.growth = io::get_or<double>(sj, "growth", ms.growth, where + ": search");
+  ms.tau_tolerance = io::get_or<double>(sj, "tau_tolerance", ms.tau_tolerance, where + ": search");
+  ms.tau_cap = io::get_or<double>(sj, "tau_cap", ms.tau_cap, where + ": search");
+  ms.scan_points = io::get_or<int>(sj, "scan_points", ms.scan_points, where + ": search");
+  const Json simj = io::get_or<Json>(sc, "simulation", Json::object(), where);
+  const double t_end_extra = io::get_or<double>(simj, "after_t_f", 3.0, where + ": simulation");
+  const int samples = io::get_or<int>(simj, "samples", 4001, where + ": simulation");
+  const double true_horizon = io::get_or<double>(simj, "true_horizon", 20.0, where + ": simulation");
+  const Json paper = io::get_or<Json>(sc, "paper", Json::object(), where);
+  auto paper_value = [&](const char* key) { return paper.contains(key) ? paper.at(key) : Json(nullptr); };
+
+  // --- design: expansion, τ* search, certified peaks, truncation
+  const auto e = inversion::InverseExpansion<double>::from_plant(plant);
+  const auto r = inversion::minimum_time(e, order, y1, lim, ms);
+  // repeat the search to time it without first-call effects
+  double best = r.wall_time_s;
+  for (int i = 0; i < 20; ++i) best = std::min(best, inversion::minimum_time(e, order, y1, lim, ms).wall_time_s);
+  const inversion::ExactInversion<double> inv(e, traj::TransitionPolynomial<double>(order, y1, r.tau_star));
+  std::vector<inversion::Extrema<double>> ex;
+  for (int d = 0; d < (lim.has_jerk() ? 4 : 3); ++d) ex.push_back(inversion::certified_extrema(inv, d));
+  const auto tr = inversion::truncate(inv, eps0, eps1);
+
+  // --- verification on the design plant (exact forced response, not the inversion's formulas)
+  const double t_end = std::max(tr.t_f, r.tau_star) + t_end_extra;
+  const VectorXd grid = inversion::uniform_grid(tr.t_s, t_end, samples);
+  const auto design = inversion::simulate_tip(plant, inv, tr, grid);
+  // the exact (untruncated) inversion, truncated far out: the inversion error alone
+  const auto tr_exact = inversion::truncate(inv, 1e-14, 1e-14);
+  const auto exact = inversion::simulate_tip(
+      plant, inv, tr_exact, inversion::uniform_grid(tr_exact.t_s, std::max(tr_exact.t_f, t_end), samples));
+
+  Json summary;
+  summary["app"] = kApp;
+  summary["scenario"] = stem;
+  summary["tau_star"] = r.tau_star;
+  summary["tau_infeasible"] = r.tau_infeasible;
+  summary["active_constraint"] = r.active_constraint;
+  summary["violated_below_tau_star"] = r.violated_below;
+  summary["search_status"] = r.status == inversion::MinTimeResult<double>::Status::Solved ? "solved" : "undecided";
+  summary["minimality"] = r.minimality == inversion::Minimality::GridChecked
+                              ? "grid-checked: tau*-eps infeasible and every scan point below tau* infeasible; feasible islands narrower than scan_spacing are not excluded"
+                              : "bisection only";
+  summary["scan_spacing"] = r.scan_spacing;
+  summary["scan_found_earlier_island"] = r.scan_moved;
+  summary["t_s"] = tr.t_s;
+  summary["t_f"] = tr.t_f;
+  summary["hub_motion_time"] = tr.t_f - tr.t_s;
+  summary["theta_f"] = inv.theta_f();
+  summary["peak_theta"] = ex[0].max_lower;
+  summary["min_theta"] = ex[0].min_upper;
+  summary["peak_theta_dot"] = std::max(ex[1].max_lower, -ex[1].min_upper);
+  summary["peak_theta_ddot"] = std::max(ex[2].max_lower, -ex[2].min_upper);
+  summary["extrema"] = Json{{"theta", extrema_json(ex[0])}, {"theta_dot", extrema_json(ex[1])},
+                            {"theta_ddot", extrema_json(ex[2])}};
+  if (lim.has_jerk()) {
+    summary["peak_theta_dddot"] = std::max(ex[3].max_lower, -ex[3].min_upper);
+    summary["extrema"]["theta_dddot"] = extrema_json(ex[3]);
+  }
+  summary["tip_error_design"] = design.tip_error;
+  summary["tip_error_design_untruncated"] = exact.tip_error;
+  summary["residual_design"] = design.residual;
+  summary["cancellation"] = inv.cancellation();
+  summary["search_wall_time_s"] = best;
+  summary["search"] = Json{{"constraint_checks", r.constraint_checks}, {"evaluations", r.evaluations},
+                           {"bisection_iterations", r.iterations}, {"bracket_steps", r.bracket_steps},
+                           {"tau_tolerance", ms.tau_tolerance}, {"scan_points", ms.scan_points},
+                           {"wall_time_first_call_s", r.wall_time_s}};
+  summary["limits"] = Json{{"theta_min", lim.theta_min}, {"theta_max", lim.theta_max},
+                           {"theta_dot_max", lim.theta_dot_max}, {"theta_ddot_max", lim.theta_ddot_max}};
+  summary["eps0"] = eps0;
+  summary["eps1"] = eps1;
+
+  // --- the truncation readings that reproduce the printed t_s, t_f (docs)
+  if (paper.contains("t_f")) {
+    const double target = paper.at("t_f").get<double>();
+    summary["eps1_reproducing_paper_t_f"] =
+        solve_eps([&](double eps) { return inversion::truncate(inv, eps0, eps).t_f; }, target);
+  }
+  if (paper.contains("t_s")) {
+    const double target = paper.at("t_s").get<double>();
+    summary["eps0_reproducing_paper_t_s"] =
+        solve_eps([&](double eps) { return -inversion::truncate(inv, eps, eps1).t_s; }, -target);
+  }
+
+  // --- true plant(s): model mismatch
+  std::vector<VectorXd> columns{design.times, design.theta, VectorXd(grid.size()), VectorXd(grid.size()),
+                                design.y_desired, design.y};
+  for (Eigen::Index i = 0; i < grid.size(); ++i) {
+    columns[2][i] = inversion::truncated_value(inv, tr, grid[i], 1);
+    columns[3][i] = inversion::truncated_value(inv, tr, grid[i], 2);
+  }
+  std::vector<std::string> header{"t", "theta", "theta_dot", "theta_ddot", "y_desired", "y_simulated"};
+  Json headline = Json::array();
+  headline.push_back(row("tau* (minimum transition time)", r.tau_star, paper_value("tau_star"), "s"));
+  headline.push_back(row("t_s (preaction start)", tr.t_s, paper_value("t_s"), "s"));
+  headline.push_back(row("t_f (hub settles)", tr.t_f, paper_value("t_f"), "s"));
+  headline.push_back(row("t_f - t_s (hub motion time)", tr.t_f - tr.t_s, paper_value("hub_motion_time"), "s"));
+  headline.push_back(row("theta_f = y1/G(0)", inv.theta_f(), paper_value("theta_f"), "rad"));
+  headline.push_back(row("peak |theta_ddot| (limit " + detail::message(lim.theta_ddot_max) + ")",
+                         summary["peak_theta_ddot"], nullptr, "rad/s^2"));
+  headline.push_back(row("peak |theta_dot| (limit " + detail::message(lim.theta_dot_max) + ")",
+                         summary["peak_theta_dot"], nullptr, "rad/s"));
+  headline.push_back(row("tip error on design plant (eps0, eps1 truncation)", design.tip_error, nullptr, "m"));
+  headline.push_back(row("tip error on design plant (untruncated)", exact.tip_error, nullptr, "m"));
+  if (sc.contains("true_plant")) {
+    const auto gt = parse_plant(sc.at("true_plant"), where + ": true_plant", y1);
+    const VectorXd tgrid = inversion::uniform_grid(tr.t_s, std::max(t_end, true_horizon), samples * 4);
+    const auto tc = inversion::simulate_tip(gt, inv, tr, tgrid);
+    summary["residual_true"] = tc.residual;
+    summary["tip_error_true"] = tc.tip_error;
+    summary["true_plant_stable"] = stable(gt);
+    headline.push_back(row("residual |y - y1| after tau*, true plant", tc.residual, nullptr, "m"));
+    // on the CSV grid
+    const auto tcg = inversion::simulate_tip(gt, inv, tr, grid);
+    columns.push_back(tcg.y);
+    header.push_back("y_true");
+  }
+  if (sc.contains("true_plant_variants")) {
+    Json variants = Json::array();
+    for (const auto& v : sc.at("true_plant_variants")) {
+      const std::string name = io::get<std::string>(v, "name", where + ": true_plant_variants");
+      const auto gv = parse_plant(v, where + ": true_plant_variants[" + name + "]", y1);
+      const VectorXd tgrid = inversion::uniform_grid(tr.t_s, std::max(t_end, true_horizon), samples * 4);
+      const auto vc = inversion::simulate_tip(gv, inv, tr, tgrid);
+      const bool st = stable(gv);
+      variants.push_back(Json{{"name", name}, {"stable", st},
+                              {"residual_over_horizon", vc.residual}, {"horizon", tgrid[tgrid.size() - 1]},
+                              {"note", st ? "bounded residual" : "unstable pole: no bounded residual; the value grows with the horizon"}});
+    }
+    summary["true_plant_variants"] = variants;
+  }
+  summary["headline"] = headline;
+  io::make_dirs(out_dir);
+  io::write_json(out_dir + "/summary.json", summary);
+  io::write_csv(out_dir + "/trajectory.csv", header, columns);
+
+  std::printf("%s: %s\n", kApp, stem.c_str());
+  std::printf("  tau* = %.6f s (paper %s), active constraint: %s, search %.1f us (%ld checks)\n", r.tau_star,
+              paper_value("tau_star").dump().c_str(), r.active_constraint.c_str(), best * 1e6,
+              r.constraint_checks);
+  std::printf("  t_s = %.4f s (paper %s), t_f = %.4f s (paper %s), theta_f = %.5f rad\n", tr.t_s,
+              paper_value("t_s").dump().c_str(), tr.t_f, paper_value("t_f").dump().c_str(), inv.theta_f());
+  std::printf("  peaks: theta %.5f rad, |theta_dot| %.4f rad/s, |theta_ddot| %.4f rad/s^2\n",
+              ex[0].max_lower, summary["peak_theta_dot"].get<double>(), summary["peak_theta_ddot"].get<double>());
+  std::printf("  tip error on design plant %.3g m (untruncated %.3g m)", design.tip_error, exact.tip_error);
+  if (summary.contains("residual_true")) std::printf(", residual on true plant %.4g m", summary["residual_true"].get<double>());
+  std::printf("\n  wrote %s/summary.json, trajectory.csv\n", out_dir.c_str());
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Minimum-time exact stable inversion with transition polynomials (Piazzi & Visioli)"};
+  std::string scenario, out;
+  app.add_option("scenario", scenario, "scenario JSON file (e.g. scenarios/piazzi-visioli.json)")->required();
+  app.add_option("--out", out, "output folder (default out/<scenario stem>)");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    return run(scenario, out);
+  } catch (const std::exception& ex) {
+    std::string msg = ex.what();
+    for (auto& c : msg)
+      if (c == '\n') c = ' ';
+    std::cerr << kApp << ": error: " << msg << "\n";
+    return 1;
+  }
+}
