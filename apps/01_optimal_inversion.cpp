@@ -241,6 +241,10 @@ int run(const std::string& scenario_path, std::string out_dir) {
       const VectorXd tgrid = inversion::uniform_grid(tr.t_s, std::max(t_end, true_horizon), samples * 4);
       const auto vc = inversion::simulate_tip(gv, inv, tr, tgrid);
       const bool st = stable(gv);
+      if (st) {  // stable readings go to the CSV too
+        columns.push_back(inversion::simulate_tip(gv, inv, tr, grid).y);
+        header.push_back("y_variant_" + std::to_string(variants.size()));
+      }
       variants.push_back(Json{{"name", name}, {"stable", st},
                               {"residual_over_horizon", vc.residual}, {"horizon", tgrid[tgrid.size() - 1]},
                               {"note", st ? "bounded residual" : "unstable pole: no bounded residual; the value grows with the horizon"}});
