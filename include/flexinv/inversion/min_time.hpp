@@ -236,8 +236,8 @@ struct Truncation {
 
 namespace detail {
 
-/// First (direction +1: smallest; −1: largest) s in span where |f(s) − ref| > level,
-/// resolution `res`; returns NaN when |f − ref| ≤ level on the whole span (certified).
+/// The point, within `res`, where |f − ref| first exceeds level going forward (direction +1;
+/// −1: backward), on the clear side of the crossing; returns NaN when |f − ref| ≤ level on the whole span (certified).
 template <class Scalar>
 Scalar first_exceedance(const ExpPolyRegion<Scalar>& R, Scalar a, Scalar b, Scalar ref,
                         Scalar level, Scalar res, int direction) {
@@ -252,10 +252,11 @@ Scalar first_exceedance(const ExpPolyRegion<Scalar>& R, Scalar a, Scalar b, Scal
     const Scalar h = c.b - c.a;
     const Scalar pad = R.abs_bound(c.a, c.b, 2) * h * h / 8;
     if (std::max(std::abs(fa), std::abs(fb)) + pad <= level) continue;
-    const Scalar far = direction > 0 ? fb : fa;
     if (h < res) {
-      if (std::abs(far) > level) return direction > 0 ? c.b : c.a;
-      return direction > 0 ? c.a : c.b;  // conservative: treat the cell as exceeding
+      // the crossing (or an undecided stretch) lies in this cell, after its
+      // near end, which is clear: return the near end, so the returned point
+      // keeps |f − ref| ≤ level on its side, and is within res of the crossing
+      return direction > 0 ? c.a : c.b;
     }
     const Scalar m = (c.a + c.b) / 2;
     if (direction > 0) { stack.push_back({m, c.b}); stack.push_back({c.a, m}); }
