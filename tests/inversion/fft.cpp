@@ -1,0 +1,181 @@
+// Method 2 of De Luca, Panzieri & Ulivi (section 3.2): iterative periodic
+// inversion by FFT. Checked by planted periodic solutions, and end to end by
+// feeding δ_d, θ_d, τ_d to the CVODE simulation of the nonlinear model from
+// the computed initial state, without feedback.
+
+#include "flexinv/inversion/fft.hpp"
+#include "flexinv/inversion/nominal.hpp"
+#include "flexinv/sim/simulate.hpp"
+#include "inversion/manipulator_models.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <numbers>
+
+using namespace flexinv;
+using namespace flexinv::inversion;
+
+namespace {
+
+constexpr double deg = std::numbers::pi / 180.0;
+
+TipPath seed_path(double T, double y1 = 45 * deg, double y2 = 90 * deg) {
+  const test::Poly7 p1{0.0, y1, T}, p2{0.0, y2, T};
+  return [=](double t) {
+    TipSample s;
+    s.y = (VectorXd(2) << p1(t, 0), p2(t, 0)).finished();
+    s.y_dot = (VectorXd(2) << p1(t, 1), p2(t, 1)).finished();
+    s.y_ddot = (VectorXd(2) << p1(t, 2), p2(t, 2)).finished();
+    return s;
+  };
+}
+
+// Open-loop CVODE run of τ_d from the reference state at t0; max tip error.
+double open_loop_tip_error(const model::FlexibleModel& m, const NominalTrajectory& nom, double t0,
+                           double t1, int outputs_n = 201) {
+  const VectorXd x0 = nom.state(t0);
+  const int nq = m.dofs();
+  sim::InitialState init{t0, x0.head(nq), x0.tail(nq)};
+  const VectorXd times = VectorXd::LinSpaced(outputs_n, t0, t1);
+  sim::CvodeSettings cs;
+  cs.rtol = 1e-11;
+  cs.atol = 1e-13;
+  const sim::Trajectory tr =
+      sim::simulate(m, sim::Signal([&](double t) { return nom.torque(t); }), init, times, cs);
+  double err = 0;
+  for (Eigen::Index k = 0; k < times.size(); ++k)
+    err = std::max(err, (tr.y.col(k) - nom.tip(times[k]).y).lpNorm<Eigen::Infinity>());
+  return err;
+}
+
+}  // namespace
+
+TEST_CASE("periodic signal differentiates a trigonometric polynomial exactly, on and off the grid") {
+  const Window w{-0.5, 2.5, 64};
+  const double w0 = 2 * std::numbers::pi / w.period();
+  MatrixXd s(1, w.samples);
+  for (int j = 0; j < w.samples; ++j) s(0, j) = 0.3 + std::sin(3 * w0 * w.time(j)) - 0.2 * std::cos(7 * w0 * w.time(j));
+  const PeriodicSignal sig(w, s);
+  for (double t : {-0.41, 0.0, 1.234, 2.49}) {
+    const DeformationSample d = sig.sample(t);
+    const double a = 3 * w0, b = 7 * w0;
+    CHECK(d.delta[0] == Approx(0.3 + std::sin(a * t) - 0.2 * std::cos(b * t)).margin(1e-13));
+    CHECK(d.delta_dot[0] == Approx(a * std::cos(a * t) + 0.2 * b * std::sin(b * t)).margin(1e-11));
+    CHECK(d.delta_ddot[0] == Approx(-a * a * std::sin(a * t) + 0.2 * b * b * std::cos(b * t)).margin(1e-9));
+    CHECK(sig.value(t, 1)[0] == Approx(d.delta_dot[0]).margin(1e-11));
+  }
+  CHECK(sig.grid_derivative(1)(0, 5) == Approx(3 * w0 * std::cos(3 * w0 * w.time(5)) +
+                                               0.2 * 7 * w0 * std::sin(7 * w0 * w.time(5))).margin(1e-10));
+}
+
+TEST_CASE("the periodic solve recovers a planted periodic solution") {
+  LinearDeformation lin;
+  lin.mass = (MatrixXd(2, 2) << -0.3, 0.4, 0.1, -0.8).finished();
+  lin.damping = (MatrixXd(2, 2) << 0.2, 0, 0, 0.5).finished();
+  lin.stiffness = (MatrixXd(2, 2) << 900, 10, 10, 8000).finished();
+  const Window w{-0.5, 2.5, 256};
+  const double w0 = 2 * std::numbers::pi / w.period();
+  MatrixXd x(2, w.samples), f(2, w.samples);
+  for (int j = 0; j < w.samples; ++j) {
+    const double t = w.time(j);
+    VectorXd v(2), vd(2), vdd(2);
+    v[0] = std::sin(2 * w0 * t);
+    v[1] = std::cos(5 * w0 * t);
+    vd[0] = 2 * w0 * std::cos(2 * w0 * t);
+    vd[1] = -5 * w0 * std::sin(5 * w0 * t);
+    vdd[0] = -4 * w0 * w0 * std::sin(2 * w0 * t);
+    vdd[1] = -25 * w0 * w0 * std::cos(5 * w0 * t);
+    const VectorXd fj = lin.mass * vdd + lin.damping * vd + lin.stiffness * v;
+    for (int i = 0; i < 2; ++i) {
+      x(i, j) = v[i];
+      f(i, j) = fj[i];
+    }
+  }
+  const PeriodicSignal sol = solve_periodic(lin, w, f);
+  CHECK((sol.samples() - x).cwiseAbs().maxCoeff() < 1e-12);
+}
+
+TEST_CASE("FFT inversion: open-loop CVODE from the computed state reproduces the tip path to 1e-6 rad") {
+  for (double coupling : {0.0, 0.15}) {
+    CAPTURE(coupling);
+    test::TwoLinkFlexibleForearm m(1.0, coupling);
+    DeformationDynamics dyn(m);
+    const double T = 2.0, delta = 0.5;
+    const TipPath path = seed_path(T);
+    const FftResult r = invert_fft(dyn, path, -delta, T + delta);
+    CAPTURE(r.message, r.iterations, r.final_residual, r.wrap_error);
+    REQUIRE(r.stop_reason == StopReason::converged);
+    CHECK(r.iterations < 30);
+    CHECK(r.final_residual < 1e-8);
+    CHECK(r.window_ok);
+    // The history of steps is what the stopping test used.
+    CHECK(r.residual_history.size() == static_cast<std::size_t>(r.iterations));
+    CHECK(r.residual_history.back() <= 1e-12);
+
+    const PeriodicSignal d = r.delta;
+    NominalTrajectory nom(dyn, path, [d](double t) { return d.sample(t); });
+    // Preaction before 0 and discharge after T, bounded, and ≈ rest at the ends.
+    double pre = 0, post = 0, peak = 0;
+    for (double t = -delta; t < T + delta; t += 0.01) {
+      const double v = d.sample(t).delta.lpNorm<Eigen::Infinity>();
+      peak = std::max(peak, v);
+      if (t < 0) pre = std::max(pre, v);
+      if (t > T) post = std::max(post, v);
+    }
+    CAPTURE(pre, post, peak);
+    CHECK(pre > 1e-5 * peak);
+    CHECK(post > 1e-5 * peak);
+    CHECK(peak < 0.05);
+    CHECK(d.sample(-delta).delta.lpNorm<Eigen::Infinity>() < 1e-6 * peak);
+    // The continuous-time residual between grid points is small too.
+    double e_off = 0;
+    for (double t = -delta + 1e-4; t < T + delta; t += 0.0137)
+      e_off = std::max(e_off, nom.residual(t).lpNorm<Eigen::Infinity>());
+    CHECK(e_off < 1e-6);
+    // Independent path: CVODE on the nonlinear model, torque only.
+    const double err = open_loop_tip_error(m, nom, -delta, T + delta);
+    CAPTURE(err);
+    CHECK(err < 1e-6);
+    // Without the preload (rest at t = 0, τ_d from 0 on) the tip path is lost.
+    const NominalTrajectory rest(dyn, path, [d](double t) {
+      return t <= 0 ? DeformationSample{VectorXd::Zero(2), VectorXd::Zero(2), VectorXd::Zero(2)} : d.sample(t);
+    });
+    const double err_rest = open_loop_tip_error(m, rest, 0.0, T + delta);
+    CAPTURE(err_rest);
+    CHECK(err_rest > 100 * err);
+    WARN("fft: iterations " << r.iterations << " residual " << r.final_residual << " wrap " << r.wrap_relative
+                            << " open-loop tip error " << err << " without preload " << err_rest);
+  }
+}
+
+TEST_CASE("FFT inversion reports divergence on a path that leaves the model's validity") {
+  test::TwoLinkFlexibleForearm m;
+  DeformationDynamics dyn(m);
+  FftSettings s;
+  s.samples = 1024;
+  // 90°/180° in 0.15 s: deformations far beyond the small-deformation model.
+  const FftResult r = invert_fft(dyn, seed_path(0.15, 90 * deg, 180 * deg), -0.5, 0.65, s);
+  CAPTURE(r.message, r.iterations);
+  CHECK(r.stop_reason == StopReason::diverged);
+  CHECK_THAT(r.message, Catch::Contains("max_tip_deflection") || Catch::Contains("grew beyond"));
+  // An iteration cap that is too small is reported as such.
+  FftSettings capped;
+  capped.max_iterations = 2;
+  const FftResult c = invert_fft(dyn, seed_path(2.0), -0.5, 2.5, capped);
+  CHECK(c.stop_reason == StopReason::max_iterations);
+  CHECK(c.iterations == 2);
+}
+
+TEST_CASE("FFT inversion flags a window too short to preload") {
+  test::TwoLinkFlexibleForearm m;
+  DeformationDynamics dyn(m);
+  const FftResult r = invert_fft(dyn, seed_path(2.0), -0.02, 2.02);
+  CAPTURE(r.wrap_relative);
+  CHECK_FALSE(r.window_ok);
+  CHECK(r.wrap_relative > FftSettings{}.wrap_tolerance);
+  FftSettings bad;
+  bad.samples = 15;
+  CHECK_THROWS_AS(invert_fft(dyn, seed_path(2.0), -0.5, 2.5, bad), InvalidArgument);
+  CHECK_THROWS_AS(invert_fft(dyn, seed_path(2.0), 2.5, -0.5), InvalidArgument);
+}
