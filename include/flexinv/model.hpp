@@ -7,3 +7,4 @@
 #include "flexinv/model/flexarm.hpp"
 #include "flexinv/model/beam.hpp"
 #include "flexinv/model/linearize.hpp"
+#include "flexinv/model/manipulator.hpp"
