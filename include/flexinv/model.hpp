@@ -8,3 +8,4 @@
 #include "flexinv/model/beam.hpp"
 #include "flexinv/model/linearize.hpp"
 #include "flexinv/model/manipulator.hpp"
+#include "flexinv/model/single_link.hpp"
