@@ -11,3 +11,4 @@
 #include "flexinv/lti/transfer_function.hpp"
 #include "flexinv/lti/partial_fractions.hpp"
 #include "flexinv/lti/realization.hpp"
+#include "flexinv/lti/pole_placement.hpp"
