@@ -52,7 +52,7 @@ class ExpPolySignal {
 
   /// The same signal as a single-channel PiecewisePolynomial (rate-0 terms).
   static ExpPolySignal from_polynomial(const PiecewisePolynomial<Scalar>& u) {
-    detail::require_size("ExpPolySignal::from_polynomial: channels", u.channels(), 1,
+    flexinv::detail::require_size("ExpPolySignal::from_polynomial: channels", u.channels(), 1,
                          "only scalar signals");
     std::vector<std::vector<Term>> p;
     for (Eigen::Index k = 0; k < u.pieces(); ++k) {
@@ -85,7 +85,7 @@ class ExpPolySignal {
 
   /// The k-th time derivative of u at t (right derivative at breakpoints).
   Scalar derivative_value(Scalar t, int k) const {
-    detail::require<InvalidArgument>(k >= 0, "ExpPolySignal::derivative_value: order must be "
+    flexinv::detail::require<InvalidArgument>(k >= 0, "ExpPolySignal::derivative_value: order must be "
                                              ">= 0 (got ",
                                      k, ")");
     const Eigen::Index p = piece_at(t);
@@ -113,25 +113,25 @@ class ExpPolySignal {
 
  private:
   void validate() const {
-    detail::require<DimensionError>(breaks_.size() == pieces_.size(),
+    flexinv::detail::require<DimensionError>(breaks_.size() == pieces_.size(),
                                     "ExpPolySignal: needs one term list per breakpoint (got ",
                                     breaks_.size(), " breakpoints and ", pieces_.size(),
                                     " term lists)");
     for (std::size_t k = 0; k < breaks_.size(); ++k) {
-      detail::require_finite("ExpPolySignal: breakpoint", breaks_[k]);
+      flexinv::detail::require_finite("ExpPolySignal: breakpoint", breaks_[k]);
       if (k > 0)
-        detail::require<InvalidArgument>(breaks_[k] > breaks_[k - 1],
+        flexinv::detail::require<InvalidArgument>(breaks_[k] > breaks_[k - 1],
                                          "ExpPolySignal: breakpoints must be strictly "
                                          "increasing (breakpoint ",
                                          k, " is ", breaks_[k], " after ", breaks_[k - 1], ")");
       for (const Term& t : pieces_[k]) {
         using std::isfinite;
-        detail::require<InvalidArgument>(
+        flexinv::detail::require<InvalidArgument>(
             isfinite(t.coefficient.real()) && isfinite(t.coefficient.imag()) &&
                 isfinite(t.rate.real()) && isfinite(t.rate.imag()),
             "ExpPolySignal: term coefficient and rate must be finite (got c = ", t.coefficient,
             ", lambda = ", t.rate, " in piece ", k, ")");
-        detail::require<InvalidArgument>(t.power >= 0, "ExpPolySignal: term power must be >= 0 "
+        flexinv::detail::require<InvalidArgument>(t.power >= 0, "ExpPolySignal: term power must be >= 0 "
                                                        "(got ",
                                          t.power, " in piece ", k, ")");
       }

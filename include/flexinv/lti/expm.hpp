@@ -18,10 +18,10 @@ template <class Derived>
 Eigen::Matrix<typename Derived::Scalar, Eigen::Dynamic, Eigen::Dynamic> expm(
     const Eigen::MatrixBase<Derived>& m) {
   using S = typename Derived::Scalar;
-  detail::require<DimensionError>(m.rows() == m.cols(), "expm: matrix must be square (got ",
+  flexinv::detail::require<DimensionError>(m.rows() == m.cols(), "expm: matrix must be square (got ",
                                   m.rows(), "x", m.cols(), ")");
   Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic> a = m;
-  detail::require_all_finite("expm: matrix", a);
+  flexinv::detail::require_all_finite("expm: matrix", a);
   if (a.rows() == 0) return a;
   return a.exp();
 }

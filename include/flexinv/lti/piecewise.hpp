@@ -68,7 +68,7 @@ class PiecewisePolynomial {
   /// samples is m x N for N = times.size().
   static PiecewisePolynomial zero_order_hold(const Vector<Scalar>& times,
                                              const Matrix<Scalar>& samples) {
-    detail::require_size("zero_order_hold: samples columns", samples.cols(), times.size(),
+    flexinv::detail::require_size("zero_order_hold: samples columns", samples.cols(), times.size(),
                          "one column per time");
     std::vector<Scalar> b(times.data(), times.data() + times.size());
     std::vector<Coefficients> c;
@@ -80,9 +80,9 @@ class PiecewisePolynomial {
   /// times (N >= 2); the last sample is held constant after times(N-1).
   static PiecewisePolynomial first_order_hold(const Vector<Scalar>& times,
                                               const Matrix<Scalar>& samples) {
-    detail::require_size("first_order_hold: samples columns", samples.cols(), times.size(),
+    flexinv::detail::require_size("first_order_hold: samples columns", samples.cols(), times.size(),
                          "one column per time");
-    detail::require<InvalidArgument>(times.size() >= 2,
+    flexinv::detail::require<InvalidArgument>(times.size() >= 2,
                                      "first_order_hold: needs at least 2 samples (got ",
                                      times.size(), ")");
     std::vector<Scalar> b(times.data(), times.data() + times.size());
@@ -126,7 +126,7 @@ class PiecewisePolynomial {
 
   /// Channel `channel` of u(t).
   Scalar value(Scalar t, Eigen::Index channel) const {
-    detail::require<DimensionError>(channel >= 0 && channel < channels(),
+    flexinv::detail::require<DimensionError>(channel >= 0 && channel < channels(),
                                     "PiecewisePolynomial::value: channel ", channel,
                                     " out of range (signal has ", channels(), ")");
     return derivative_value(t, 0)(channel);
@@ -134,7 +134,7 @@ class PiecewisePolynomial {
 
   /// The k-th time derivative of u at t (right derivative at breakpoints).
   Vector<Scalar> derivative_value(Scalar t, int k) const {
-    detail::require<InvalidArgument>(k >= 0, "derivative_value: order must be >= 0 (got ", k,
+    flexinv::detail::require<InvalidArgument>(k >= 0, "derivative_value: order must be >= 0 (got ", k,
                                      ")");
     const Eigen::Index piece = piece_at(t);
     if (piece < 0) return Vector<Scalar>::Zero(channels());
@@ -156,7 +156,7 @@ class PiecewisePolynomial {
   /// The signal d^k u / dt^k as a piecewise polynomial (same breakpoints; the
   /// jumps of u at breakpoints are NOT turned into impulses).
   PiecewisePolynomial derivative(int k = 1) const {
-    detail::require<InvalidArgument>(k >= 0, "derivative: order must be >= 0 (got ", k, ")");
+    flexinv::detail::require<InvalidArgument>(k >= 0, "derivative: order must be >= 0 (got ", k, ")");
     std::vector<Coefficients> c;
     for (const auto& p : coeffs_) {
       if (p.rows() <= k) {
@@ -176,7 +176,7 @@ class PiecewisePolynomial {
 
   /// The signal delayed by dt: returns v with v(t) = u(t - dt).
   PiecewisePolynomial shifted(Scalar dt) const {
-    detail::require_finite("shifted: dt", dt);
+    flexinv::detail::require_finite("shifted: dt", dt);
     std::vector<Scalar> b = breaks_;
     for (auto& t : b) t += dt;
     return PiecewisePolynomial(std::move(b), coeffs_);
@@ -184,27 +184,27 @@ class PiecewisePolynomial {
 
  private:
   void validate() const {
-    detail::require<DimensionError>(breaks_.size() == coeffs_.size(),
+    flexinv::detail::require<DimensionError>(breaks_.size() == coeffs_.size(),
                                     "PiecewisePolynomial: needs one coefficient matrix per "
                                     "breakpoint (got ",
                                     breaks_.size(), " breakpoints and ", coeffs_.size(),
                                     " coefficient matrices)");
     for (std::size_t k = 0; k < breaks_.size(); ++k) {
-      detail::require_finite("PiecewisePolynomial: breakpoint", breaks_[k]);
+      flexinv::detail::require_finite("PiecewisePolynomial: breakpoint", breaks_[k]);
       if (k > 0)
-        detail::require<InvalidArgument>(breaks_[k] > breaks_[k - 1],
+        flexinv::detail::require<InvalidArgument>(breaks_[k] > breaks_[k - 1],
                                          "PiecewisePolynomial: breakpoints must be strictly "
                                          "increasing (breakpoint ",
                                          k, " is ", breaks_[k], " after ", breaks_[k - 1], ")");
-      detail::require<InvalidArgument>(coeffs_[k].rows() >= 1 && coeffs_[k].cols() >= 1,
+      flexinv::detail::require<InvalidArgument>(coeffs_[k].rows() >= 1 && coeffs_[k].cols() >= 1,
                                        "PiecewisePolynomial: piece ", k,
                                        " has an empty coefficient matrix (", coeffs_[k].rows(),
                                        "x", coeffs_[k].cols(), ")");
-      detail::require<DimensionError>(coeffs_[k].cols() == coeffs_[0].cols(),
+      flexinv::detail::require<DimensionError>(coeffs_[k].cols() == coeffs_[0].cols(),
                                       "PiecewisePolynomial: piece ", k, " has ",
                                       coeffs_[k].cols(), " channels, piece 0 has ",
                                       coeffs_[0].cols());
-      detail::require_all_finite("PiecewisePolynomial: coefficients", coeffs_[k]);
+      flexinv::detail::require_all_finite("PiecewisePolynomial: coefficients", coeffs_[k]);
     }
   }
 
