@@ -2,3 +2,4 @@
 /// \file inversion.hpp
 /// Umbrella of flexinv::inversion (include/flexinv/inversion/). One line per header.
 
+#include "flexinv/inversion/pseudo.hpp"

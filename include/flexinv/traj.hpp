@@ -4,3 +4,4 @@
 
 #include "flexinv/traj/transition.hpp"
 #include "flexinv/traj/bspline.hpp"
+#include "flexinv/traj/scurve.hpp"

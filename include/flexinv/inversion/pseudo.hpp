@@ -1,0 +1,507 @@
+#pragma once
+/// \file inversion/pseudo.hpp
+/// B-spline pseudo-inversion of a stable closed loop under saturation
+/// constraints (Jetto, Orsini & Romagnoli, sections III–IV): the reference
+/// r_t(t) = B_d(t) c_r (eq. (29)) and the image û_t(t) = B_d(t) c_u of the
+/// control effort (eq. (30)) minimize the sampled cost (23) with residual
+/// e = b − D f of eqs. (31)–(34); the constrained approach (CA) keeps the
+/// control points of û inside the box (eq. (35)), the unconstrained one (UA)
+/// drops û and its bounds.
+///
+/// Design matrix: the closed-loop responses to every basis function are exact
+/// (an augmented exponential with the polynomial pieces as exosystem, on a
+/// fine grid that contains both the knots and the samples t_k = k t_s'); with
+/// uniform interior knots the interior basis functions are shifts of one
+/// shape, so only 2d + 1 responses are computed and the rest are shifts, and
+/// the free tails after each support come from one table C Φ^k.
+
+#include "flexinv/common.hpp"
+#include "flexinv/error.hpp"
+#include "flexinv/lti/expm.hpp"
+#include "flexinv/lti/forced_response.hpp"
+#include "flexinv/lti/piecewise.hpp"
+#include "flexinv/lti/state_space.hpp"
+#include "flexinv/opt/box_lsq.hpp"
+#include "flexinv/traj/bspline.hpp"
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+#include <Eigen/QR>
+
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <numeric>
+#include <vector>
+
+namespace flexinv::inversion {
+
+namespace detail {
+
+/// Diagonal balancing (Parlett & Reinsch, radix 2): returns d such that
+/// diag(d)⁻¹ A diag(d) has rows and columns of comparable 1-norms. Companion
+/// realizations of lightly damped arms have entries from 1 to 1e8; exponentials
+/// of the balanced matrix are far more accurate.
+template <class Scalar>
+Vector<Scalar> balance_scaling(const Matrix<Scalar>& A) {
+  const Eigen::Index n = A.rows();
+  Matrix<Scalar> a = A;
+  Vector<Scalar> d = Vector<Scalar>::Ones(n);
+  for (int sweep = 0; sweep < 100; ++sweep) {
+    bool changed = false;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const Scalar c = a.col(i).cwiseAbs().sum() - std::abs(a(i, i));
+      const Scalar r = a.row(i).cwiseAbs().sum() - std::abs(a(i, i));
+      if (c == 0 || r == 0) continue;
+      const Scalar f = std::exp2(std::round(std::log2(std::sqrt(r / c))));
+      if (f != 1 && c * f + r / f < Scalar(0.95) * (c + r)) {
+        a.col(i) *= f;
+        a.row(i) /= f;
+        d(i) *= f;
+        changed = true;
+      }
+    }
+    if (!changed) break;
+  }
+  return d;
+}
+
+}  // namespace detail
+
+/// Settings of the pseudo-inversion; defaults are the paper's section V choices
+/// where it gives them (ℓ = 120, t_t = 15, t_s' = 0.01, Q1 = Q2 = 1).
+template <class Scalar = double>
+struct PseudoSettings {
+  int control_points = 120;       ///< ℓ, control points of r_t and of û_t each
+  int degree = 3;                 ///< d (the paper does not state it; cubic by default)
+  Scalar transient_time = 15;     ///< t_t: the transient interval T_t = [0, t_t] (eq. (18))
+  Scalar sample_step = Scalar(0.01);  ///< t_s' of eqs. (8)–(13); t_t / t_s' must be an integer
+  Scalar q1 = 1;                  ///< weight Q1 of the tracking error e1 (eq. (23))
+  Scalar q2 = 1;                  ///< weight Q2 of the effort error e2 = û − u (eq. (23))
+  Scalar u_min = -std::numeric_limits<Scalar>::infinity();  ///< lower bound of (16)/(35), CA only
+  Scalar u_max = std::numeric_limits<Scalar>::infinity();   ///< upper bound of (16)/(35), CA only
+  /// Fix the last control points to the steady state r̃ and ũ of eq. (21), so
+  /// r_t and û_t end exactly there (the clamped spline ends at its last point).
+  bool pin_final = true;
+  /// |W_ry(0)| below this times ‖C‖‖A⁻¹B‖ counts as a zero at s = 0 (A2).
+  Scalar dc_gain_tolerance = Scalar(1e-10);
+  opt::BoxLsqSettings<Scalar> box;  ///< settings of the box-constrained solver
+};
+
+/// Which of the paper's two approaches.
+enum class Approach { unconstrained, constrained };
+
+/// One solved transition.
+template <class Scalar = double>
+struct PseudoSolution {
+  Approach approach = Approach::constrained;
+  Vector<Scalar> c_r;              ///< control points of r_t (ℓ)
+  Vector<Scalar> c_u;              ///< control points of û_t (ℓ; empty for UA)
+  traj::BSpline<Scalar> r_t;       ///< reference on [0, t_t] (eq. (29))
+  traj::BSpline<Scalar> u_hat;     ///< û_t on [0, t_t] (eq. (30)); default-constructed for UA
+  Scalar r_ss = 0;                 ///< r̃ = W_ry(0)⁻¹ ỹ_d, applied after t_t
+  Scalar u_ss = 0;                 ///< ũ = W_ru(0) r̃ (eq. (21))
+  Scalar cost = 0;                 ///< sampled cost ‖Q^{1/2} e‖² t_s' of the approach (≈ (23))
+  Scalar tracking_cost = 0;        ///< its Q1 part, Σ Q1 e1(t_k)² t_s'
+  opt::BoxLsqResult<Scalar> box;   ///< status, iterations, KKT residual, wall time of the solve
+  double rhs_wall_time_s = 0;      ///< time to build b and Dᵀb
+  double solve_wall_time_s = 0;    ///< time of the least-squares solve
+
+  /// r(t) for t ≥ 0 as a piecewise polynomial: the spline on [0, t_t], r̃ after.
+  lti::PiecewisePolynomial<Scalar> reference() const {
+    const auto& basis = r_t.basis();
+    const int d = basis.degree(), ell = basis.size();
+    std::vector<Scalar> br;
+    std::vector<Matrix<Scalar>> co;
+    for (int mu = d; mu < ell; ++mu) {
+      if (!(basis.knots()(mu + 1) > basis.knots()(mu))) continue;
+      Vector<Scalar> c = Vector<Scalar>::Zero(d + 1);
+      for (int i = mu - d; i <= mu; ++i) c += c_r(i) * basis.piece(i, mu);
+      br.push_back(basis.knots()(mu));
+      co.emplace_back(Matrix<Scalar>(c));
+    }
+    br.push_back(basis.t_end());
+    co.emplace_back(Matrix<Scalar>::Constant(1, 1, r_ss));
+    return lti::PiecewisePolynomial<Scalar>(std::move(br), std::move(co));
+  }
+};
+
+/// The pseudo-inversion of one closed loop Σ_fc with its effort map: builds the
+/// design matrices of UA and CA once (they do not depend on y_d or x(0)), then
+/// solves transitions. Invariant: the closed loop is asymptotically stable (A1)
+/// and W_ry(0) ≠ 0 (A2).
+template <class Scalar = double>
+class PseudoInverter {
+ public:
+  /// closed_loop: ẋ = A x + B r with two outputs, row 0 the controlled output
+  /// y = C x (eq. (15)), row 1 the control effort u = F x; no feedthrough.
+  /// Throws DimensionError (shapes), NotApplicable (A1, A2, feedthrough),
+  /// InvalidArgument (settings).
+  PseudoInverter(lti::StateSpace<Scalar> closed_loop, PseudoSettings<Scalar> settings)
+      : sys_(std::move(closed_loop)), s_(std::move(settings)) {
+    const auto t0 = std::chrono::steady_clock::now();
+    validate();
+    build();
+    design_wall_time_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+
+  /// The settings in use.
+  const PseudoSettings<Scalar>& settings() const { return s_; }
+  /// The closed loop.
+  const lti::StateSpace<Scalar>& closed_loop() const { return sys_; }
+  /// The B-spline basis shared by r_t and û_t.
+  const traj::BSplineBasis<Scalar>& basis() const { return basis_; }
+  /// Sample times t_k = k t_s', k = 0..N.
+  const Vector<Scalar>& sample_times() const { return times_; }
+  /// W_ry(0) (1 with an internal model of constants).
+  Scalar dc_gain_y() const { return wry0_; }
+  /// W_ru(0).
+  Scalar dc_gain_u() const { return wru0_; }
+  /// Fine-grid refinement q: the responses were computed on steps t_s'/q.
+  int fine_factor() const { return q_; }
+  /// Wall time of building D and its Gram matrix (the constructor).
+  double design_wall_time_s() const { return design_wall_time_s_; }
+
+  /// The weighted design matrix D of eq. (33) (CA: 2(N+1) × 2ℓ; UA: (N+1) × ℓ).
+  const Matrix<Scalar>& design_matrix(Approach a) const { return a == Approach::constrained ? D_ca_ : D_ua_; }
+  /// DᵀD of design_matrix(a).
+  const Matrix<Scalar>& gram(Approach a) const { return a == Approach::constrained ? G_ca_ : G_ua_; }
+
+  /// The weighted observation vector b of eq. (34) for y_d and x(0) = x0 (empty: 0).
+  Vector<Scalar> rhs(Approach a, const std::function<Scalar(Scalar)>& y_d, const Vector<Scalar>& x0 = {}) const {
+    const Index m = times_.size();
+    Vector<Scalar> x = x0.size() == 0 ? Vector<Scalar>::Zero(sys_.states()) : x0;
+    ::flexinv::detail::require_size("x0", x.size(), sys_.states(), "one entry per closed-loop state, or empty");
+    ::flexinv::detail::require_all_finite("x0", x);
+    const Scalar w1 = std::sqrt(s_.q1 * s_.sample_step), w2 = std::sqrt(s_.q2 * s_.sample_step);
+    Vector<Scalar> b(a == Approach::constrained ? 2 * m : m);
+    const Vector<Scalar> fy = Oy_ * x;
+    for (Index k = 0; k < m; ++k) {
+      const Scalar yd = y_d(times_(k));
+      ::flexinv::detail::require(std::isfinite(yd), "y_d(", times_(k), ") is not finite (got ", yd, ")");
+      b(k) = w1 * (yd - fy(k));
+    }
+    if (a == Approach::constrained) b.tail(m) = -w2 * (Ou_ * x);
+    return b;
+  }
+
+  /// Solves one transition: y_d on [0, t_s] reaching y_d_final, then constant;
+  /// x(0) = x0 (empty: 0). Throws InvalidArgument when t_t ≤ t_s, Infeasible when
+  /// the steady state ũ = W_ru(0) ỹ_d of eq. (21) violates the CA bounds.
+  PseudoSolution<Scalar> solve(Approach a, const std::function<Scalar(Scalar)>& y_d, Scalar y_d_final,
+                               Scalar t_s, const Vector<Scalar>& x0 = {},
+                               const opt::BoxLsqWarmStart<Scalar>& warm = {}) const {
+    ::flexinv::detail::require_finite("y_d_final", y_d_final);
+    ::flexinv::detail::require(std::isfinite(t_s) && t_s >= 0, "t_s must be finite and >= 0 (got ", t_s, ")");
+    ::flexinv::detail::require(s_.transient_time > t_s, "transient_time t_t = ", s_.transient_time,
+                               " must be > t_s = ", t_s,
+                               " (eq. (18)); take t_t several closed-loop time constants beyond t_s");
+    PseudoSolution<Scalar> sol;
+    sol.approach = a;
+    sol.r_ss = y_d_final / wry0_;
+    sol.u_ss = wru0_ * sol.r_ss;
+    const int ell = s_.control_points;
+    if (a == Approach::constrained && !(sol.u_ss >= s_.u_min && sol.u_ss <= s_.u_max)) {
+      const Scalar um = std::min(std::abs(s_.u_min), std::abs(s_.u_max));
+      throw Infeasible(::flexinv::detail::message(
+          "the steady state u~ = W_ru(0) y~_d = ", sol.u_ss, " violates the bounds [", s_.u_min, ", ", s_.u_max,
+          "] (eq. (21)); choose |y~_d| <= u_m / |W_ru(0)| = ", um / std::abs(wru0_), " or widen the bounds"));
+    }
+    const auto t0 = std::chrono::steady_clock::now();
+    const Vector<Scalar> b = rhs(a, y_d, x0);
+    const Matrix<Scalar>& D = design_matrix(a);
+    const Matrix<Scalar>& G = gram(a);
+    const Vector<Scalar> g = D.transpose() * b;
+    const auto t1 = std::chrono::steady_clock::now();
+    sol.rhs_wall_time_s = std::chrono::duration<double>(t1 - t0).count();
+
+    const Index nv = D.cols();
+    const Scalar inf = std::numeric_limits<Scalar>::infinity();
+    Vector<Scalar> lo = Vector<Scalar>::Constant(nv, -inf), hi = Vector<Scalar>::Constant(nv, inf);
+    if (a == Approach::constrained) {
+      lo.tail(ell).setConstant(s_.u_min);
+      hi.tail(ell).setConstant(s_.u_max);
+    }
+    if (s_.pin_final) {
+      lo(ell - 1) = hi(ell - 1) = sol.r_ss;
+      if (a == Approach::constrained) lo(nv - 1) = hi(nv - 1) = sol.u_ss;
+    }
+    if (a == Approach::constrained) {
+      sol.box = opt::solve_box_lsq_normal<Scalar>(G, g, b.squaredNorm(), lo, hi, s_.box, warm, &D, &b);
+    } else {
+      // UA is eq. (6): D is too ill-conditioned for the normal equations
+      // (cond(D) ~ 1e7 on the paper's loop), so use a pivoted QR of D itself.
+      const Index nf = s_.pin_final ? nv - 1 : nv;
+      Vector<Scalar> rhs_ua = b;
+      if (s_.pin_final) rhs_ua -= D.col(nv - 1) * sol.r_ss;
+      Eigen::ColPivHouseholderQR<Matrix<Scalar>> qr(D.leftCols(nf));
+      ::flexinv::detail::require(qr.rank() == nf, "the UA design matrix is rank deficient (rank ", qr.rank(),
+                                 " of ", nf, "); use fewer control points or a longer t_t");
+      sol.box.x.resize(nv);
+      sol.box.x.head(nf) = qr.solve(rhs_ua);
+      if (s_.pin_final) sol.box.x(nv - 1) = sol.r_ss;
+      sol.box.state.assign(static_cast<size_t>(nv), opt::BoundState::free);
+      if (s_.pin_final) sol.box.state.back() = opt::BoundState::lower;
+      const Vector<Scalar> w = D.leftCols(nf).transpose() * (b - D * sol.box.x);
+      sol.box.kkt_residual = w.cwiseAbs().maxCoeff();
+      sol.box.objective = (D * sol.box.x - b).squaredNorm();
+      sol.box.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+    }
+    sol.solve_wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+    sol.c_r = sol.box.x.head(ell);
+    sol.r_t = traj::BSpline<Scalar>::scalar(basis_, sol.c_r);
+    if (a == Approach::constrained) {
+      sol.c_u = sol.box.x.tail(ell);
+      sol.u_hat = traj::BSpline<Scalar>::scalar(basis_, sol.c_u);
+    }
+    const Vector<Scalar> e = b - D * sol.box.x;
+    sol.cost = e.squaredNorm();
+    sol.tracking_cost = e.head(times_.size()).squaredNorm();
+    return sol;
+  }
+
+ private:
+  using Index = Eigen::Index;
+
+  void validate() {
+    sys_.validate();
+    ::flexinv::detail::require_size("closed_loop inputs", sys_.inputs(), 1, "one reference input r");
+    ::flexinv::detail::require_size("closed_loop outputs", sys_.outputs(), 2,
+                                    "row 0 the output y = C x, row 1 the effort u = F x");
+    ::flexinv::detail::require<NotApplicable>(sys_.D.isZero(0), "closed_loop has a direct feedthrough D = ",
+                                              sys_.D.transpose(), "; eqs. (14)-(15) have none");
+    ::flexinv::detail::require(s_.degree >= 0, "degree must be >= 0 (got ", s_.degree, ")");
+    ::flexinv::detail::require(s_.control_points >= s_.degree + 1 + (s_.pin_final ? 1 : 0),
+                               "control_points must be >= degree + ", 1 + (s_.pin_final ? 1 : 0), " = ",
+                               s_.degree + 1 + (s_.pin_final ? 1 : 0), " (got ", s_.control_points,
+                               "); use more control points or a lower degree");
+    ::flexinv::detail::require_positive("transient_time", s_.transient_time);
+    ::flexinv::detail::require_positive("sample_step", s_.sample_step);
+    ::flexinv::detail::require_positive("q1", s_.q1);
+    ::flexinv::detail::require_positive("q2", s_.q2);
+    ::flexinv::detail::require(!(s_.u_min > s_.u_max), "u_min must be <= u_max (got u_min = ", s_.u_min,
+                               ", u_max = ", s_.u_max, ")");
+    const Scalar ratio = s_.transient_time / s_.sample_step;
+    N_ = static_cast<Index>(std::llround(ratio));
+    ::flexinv::detail::require(N_ >= 1 && std::abs(ratio - Scalar(N_)) <= Scalar(1e-9) * ratio,
+                               "transient_time / sample_step must be an integer (got ", ratio,
+                               "); adjust t_t or t_s'");
+    // A1: asymptotic stability.
+    Eigen::EigenSolver<Matrix<Scalar>> es(sys_.A, false);
+    for (Index i = 0; i < es.eigenvalues().size(); ++i) {
+      const auto lam = es.eigenvalues()(i);
+      if (!(lam.real() < 0))
+        throw NotApplicable(::flexinv::detail::message(
+            "closed loop is not asymptotically stable: eigenvalue ", lam.real(), (lam.imag() >= 0 ? "+" : ""),
+            lam.imag(), "i has real part >= 0 (assumption A1 of Jetto, Orsini & Romagnoli); "
+            "redesign the stabilizing controller"));
+    }
+    // A2: no zero of W_ry at s = 0; dc gains W(0) = -C A^-1 B.
+    const Matrix<Scalar> AinvB = sys_.A.partialPivLu().solve(sys_.B);
+    wry0_ = -(sys_.C.row(0) * AinvB)(0, 0);
+    wru0_ = -(sys_.C.row(1) * AinvB)(0, 0);
+    const Scalar scale = sys_.C.row(0).norm() * AinvB.norm();
+    if (!(std::abs(wry0_) > s_.dc_gain_tolerance * scale))
+      throw NotApplicable(::flexinv::detail::message(
+          "W_ry(0) = ", wry0_, ": the closed loop has a transmission zero at s = 0 (assumption A2 of "
+          "Jetto, Orsini & Romagnoli), so no constant reference reaches y~_d; add an internal model or "
+          "change the controller"));
+  }
+
+  void build() {
+    const int ell = s_.control_points, d = s_.degree;
+    const Index n = sys_.states(), m = N_ + 1;
+    // Work in balanced coordinates x' = diag(sc)⁻¹ x (outputs unchanged).
+    const Vector<Scalar> sc = detail::balance_scaling<Scalar>(sys_.A);
+    const Matrix<Scalar> Ab = sc.cwiseInverse().asDiagonal() * sys_.A * sc.asDiagonal();
+    const Matrix<Scalar> Bb = sc.cwiseInverse().asDiagonal() * sys_.B;
+    const Matrix<Scalar> Cb = sys_.C * sc.asDiagonal();
+    basis_ = traj::BSplineBasis<Scalar>::clamped_uniform(ell, d, Scalar(0), s_.transient_time);
+    times_.resize(m);
+    for (Index k = 0; k < m; ++k) times_(k) = s_.sample_step * Scalar(k);
+    // Fine grid: knot spacing h = N/(ell-d) samples = p/q samples -> step t_s'/q.
+    const long spans = ell - d;
+    const long gg = std::gcd(static_cast<long>(N_), spans);
+    const long p = N_ / gg, q = spans / gg;  // h = p fine steps, t_s' = q fine steps
+    q_ = static_cast<int>(q);
+    const Scalar fine = s_.sample_step / Scalar(q);
+    // Augmented exponential: z = (x, w), x' = A x + B w_0, w_j' = w_{j+1}.
+    const Index na = n + d + 1;
+    Matrix<Scalar> M = Matrix<Scalar>::Zero(na, na);
+    M.topLeftCorner(n, n) = Ab;
+    M.block(0, n, n, 1) = Bb;
+    for (int j = 0; j < d; ++j) M(n + j, n + j + 1) = 1;
+    const Matrix<Scalar> E = lti::expm(Matrix<Scalar>(M * fine));
+    const Matrix<Scalar> Exx = E.topLeftCorner(n, n);
+    const Matrix<Scalar> Phi = lti::expm(Matrix<Scalar>(Ab * s_.sample_step));
+    const Eigen::Matrix<Scalar, 1, Eigen::Dynamic> Cy = Cb.row(0), Cu = Cb.row(1);
+    // Free-response tables: row k of Oy is C Phi^k.
+    Oy_.resize(m, n);
+    Ou_.resize(m, n);
+    Eigen::Matrix<Scalar, 2, Eigen::Dynamic> o(2, n);
+    o.row(0) = Cy;
+    o.row(1) = Cu;
+    for (Index k = 0; k < m; ++k) {
+      Oy_.row(k) = o.row(0);
+      Ou_.row(k) = o.row(1);
+      o = (o * Phi).eval();
+    }
+    // Responses of each distinct shape on the fine grid over its support.
+    Matrix<Scalar> Ga = Matrix<Scalar>::Zero(m, ell), Gb = Matrix<Scalar>::Zero(m, ell);
+    Matrix<Scalar> Xtail(n, ell);
+    std::vector<Index> tail_start(static_cast<size_t>(ell), m);
+    Matrix<Scalar> Xs, Ys;  // shape cache (interior shape computed once)
+    int cached_shape = -2;
+    Vector<Scalar> fact(d + 1);
+    fact(0) = 1;
+    for (int j = 1; j <= d; ++j) fact(j) = fact(j - 1) * Scalar(j);
+    for (int i = 0; i < ell; ++i) {
+      const int mu0 = std::max(i, d), mu1 = std::min(i + d, ell - 1);
+      const bool interior = (i >= d && i <= ell - d - 1);
+      const int shape = interior ? -1 : i;
+      const int nsp = mu1 - mu0 + 1;
+      const Index L = static_cast<Index>(nsp) * p;  // fine steps across the support
+      if (shape != cached_shape) {
+        Xs.resize(n, L + 1);
+        Vector<Scalar> z = Vector<Scalar>::Zero(na);
+        Xs.col(0).setZero();
+        for (int sp = 0; sp < nsp; ++sp) {
+          const Vector<Scalar> c = basis_.piece(i, mu0 + sp);
+          z.tail(d + 1) = c.cwiseProduct(fact);  // w_j = r^{(j)} at the span start
+          for (long st = 0; st < p; ++st) {
+            z = (E * z).eval();
+            Xs.col(sp * p + st + 1) = z.head(n);
+          }
+        }
+        Ys.resize(2, L + 1);
+        Ys.row(0) = Cy * Xs;
+        Ys.row(1) = Cu * Xs;
+        cached_shape = shape;
+      }
+      const Index off = static_cast<Index>(mu0 - d) * p;  // support start in fine steps
+      Index k = (off + q - 1) / q;                         // first sample at or after the start
+      for (; k < m; ++k) {
+        const Index tau = k * q - off;
+        if (tau > L) break;
+        Ga(k, i) = Ys(0, tau);
+        Gb(k, i) = Ys(1, tau);
+      }
+      if (k < m) {  // free tail from the state at the first sample past the support
+        Vector<Scalar> x = Xs.col(L);
+        for (Index s = 0; s < k * q - off - L; ++s) x = (Exx * x).eval();
+        Xtail.col(i) = x;
+        tail_start[static_cast<size_t>(i)] = k;
+      } else {
+        Xtail.col(i).setZero();
+      }
+    }
+    const Matrix<Scalar> Ty = Oy_ * Xtail, Tu = Ou_ * Xtail;
+    for (int i = 0; i < ell; ++i) {
+      const Index k0 = tail_start[static_cast<size_t>(i)];
+      if (k0 >= m) continue;
+      Ga.col(i).segment(k0, m - k0) = Ty.col(i).head(m - k0);
+      Gb.col(i).segment(k0, m - k0) = Tu.col(i).head(m - k0);
+    }
+    // Free-response tables act on original-coordinate states: x' = diag(sc)⁻¹ x.
+    Oy_ = Oy_ * sc.cwiseInverse().asDiagonal();
+    Ou_ = Ou_ * sc.cwiseInverse().asDiagonal();
+    // B-spline values at the samples (for û), with each column's row range.
+    Matrix<Scalar> Bu = Matrix<Scalar>::Zero(m, ell);
+    std::vector<Index> r0(static_cast<size_t>(ell), m), r1(static_cast<size_t>(ell), -1);
+    Matrix<Scalar> ders;
+    for (Index k = 0; k < m; ++k) {
+      const int mu = basis_.span(times_(k));
+      basis_.derivatives_on_span(mu, times_(k), 0, ders);
+      for (int j = 0; j <= d; ++j) {
+        const int i = mu - d + j;
+        Bu(k, i) = ders(0, j);
+        if (ders(0, j) != 0) {
+          r0[static_cast<size_t>(i)] = std::min(r0[static_cast<size_t>(i)], k);
+          r1[static_cast<size_t>(i)] = std::max(r1[static_cast<size_t>(i)], k);
+        }
+      }
+    }
+    const Scalar w1 = std::sqrt(s_.q1 * s_.sample_step), w2 = std::sqrt(s_.q2 * s_.sample_step);
+    D_ua_ = w1 * Ga;
+    D_ca_.resize(2 * m, 2 * ell);
+    D_ca_.topLeftCorner(m, ell) = D_ua_;
+    D_ca_.topRightCorner(m, ell).setZero();
+    D_ca_.bottomLeftCorner(m, ell) = w2 * Gb;
+    D_ca_.bottomRightCorner(m, ell) = -w2 * Bu;
+    // Gram matrices by blocks, using the banded structure of Bu.
+    Matrix<Scalar> GaGa = Matrix<Scalar>::Zero(ell, ell), GbGb = Matrix<Scalar>::Zero(ell, ell);
+    GaGa.template selfadjointView<Eigen::Lower>().rankUpdate(Ga.transpose());
+    GaGa.template triangularView<Eigen::StrictlyUpper>() = GaGa.transpose();
+    GbGb.template selfadjointView<Eigen::Lower>().rankUpdate(Gb.transpose());
+    GbGb.template triangularView<Eigen::StrictlyUpper>() = GbGb.transpose();
+    G_ua_ = (w1 * w1) * GaGa;
+    G_ca_.resize(2 * ell, 2 * ell);
+    G_ca_.topLeftCorner(ell, ell) = G_ua_ + (w2 * w2) * GbGb;
+    Matrix<Scalar> GbBu(ell, ell), BuBu(ell, ell);
+    for (int j = 0; j < ell; ++j) {
+      const Index a0 = r0[static_cast<size_t>(j)], len = r1[static_cast<size_t>(j)] - a0 + 1;
+      if (len <= 0) {
+        GbBu.col(j).setZero();
+        BuBu.col(j).setZero();
+        continue;
+      }
+      GbBu.col(j).noalias() = Gb.middleRows(a0, len).transpose() * Bu.col(j).segment(a0, len);
+      BuBu.col(j).noalias() = Bu.middleRows(a0, len).transpose() * Bu.col(j).segment(a0, len);
+    }
+    G_ca_.topRightCorner(ell, ell) = -(w2 * w2) * GbBu;
+    G_ca_.bottomLeftCorner(ell, ell) = -(w2 * w2) * GbBu.transpose();
+    G_ca_.bottomRightCorner(ell, ell) = (w2 * w2) * BuBu;
+  }
+
+  lti::StateSpace<Scalar> sys_;
+  PseudoSettings<Scalar> s_;
+  traj::BSplineBasis<Scalar> basis_;
+  Vector<Scalar> times_;
+  Index N_ = 0;
+  int q_ = 1;
+  Scalar wry0_ = 1, wru0_ = 0;
+  Matrix<Scalar> Oy_, Ou_, D_ua_, D_ca_, G_ua_, G_ca_;
+  double design_wall_time_s_ = 0;
+};
+
+/// The closed loop driven by a solution's r(t), evaluated exactly on a grid.
+template <class Scalar = double>
+struct PseudoTrace {
+  Vector<Scalar> times;  ///< the grid
+  Vector<Scalar> r;      ///< reference r(t)
+  Vector<Scalar> y;      ///< actual output y(t)
+  Vector<Scalar> u;      ///< actual effort u(t)
+  Vector<Scalar> u_hat;  ///< û(t) (zeros for UA)
+};
+
+/// Simulates closed_loop (outputs y, u) under sol.reference() from x(0) = x0
+/// at `times` with the exact piecewise-polynomial response of the lti core, in
+/// balanced coordinates. A path independent of the design matrix.
+template <class Scalar = double>
+PseudoTrace<Scalar> simulate(const lti::StateSpace<Scalar>& closed_loop, const PseudoSolution<Scalar>& sol,
+                             const Vector<Scalar>& times, const Vector<Scalar>& x0 = {}) {
+  const Vector<Scalar> sc = detail::balance_scaling<Scalar>(closed_loop.A);
+  const lti::StateSpace<Scalar> bal(sc.cwiseInverse().asDiagonal() * closed_loop.A * sc.asDiagonal(),
+                                    sc.cwiseInverse().asDiagonal() * closed_loop.B, closed_loop.C * sc.asDiagonal(),
+                                    closed_loop.D);
+  Vector<Scalar> xb;
+  if (x0.size() > 0) xb = sc.cwiseInverse().asDiagonal() * x0;
+  lti::ForcedResponder<Scalar> fr(bal);
+  const auto ref = sol.reference();
+  const auto resp = fr(ref, xb, Scalar(0), times);
+  PseudoTrace<Scalar> tr;
+  tr.times = times;
+  tr.y = resp.y.row(0).transpose();
+  tr.u = resp.y.row(1).transpose();
+  tr.r.resize(times.size());
+  tr.u_hat = Vector<Scalar>::Zero(times.size());
+  const bool has_uhat = sol.c_u.size() > 0;
+  for (Eigen::Index k = 0; k < times.size(); ++k) {
+    tr.r(k) = ref.value(times(k), 0);
+    if (has_uhat) tr.u_hat(k) = times(k) <= sol.u_hat.basis().t_end() ? sol.u_hat(times(k))(0) : sol.u_ss;
+  }
+  return tr;
+}
+
+}  // namespace flexinv::inversion
