@@ -12,3 +12,4 @@
 #include "flexinv/lti/partial_fractions.hpp"
 #include "flexinv/lti/realization.hpp"
 #include "flexinv/lti/pole_placement.hpp"
+#include "flexinv/lti/discretize.hpp"
