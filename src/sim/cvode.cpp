@@ -50,6 +50,14 @@ void CvodeSettings::validate() const {
   flexinv::detail::require(max_order >= 0 && max_order <= order_cap, "CvodeSettings.max_order must be in [0, ",
                   order_cap, "] for ", to_string(method), " (got ", max_order,
                   "); use 0 for CVODE's default");
+  for (std::size_t i = 0; i < breakpoints.size(); ++i) {
+    flexinv::detail::require(std::isfinite(breakpoints[i]), "CvodeSettings.breakpoints[", i,
+                             "] must be finite (got ", breakpoints[i], ")");
+    flexinv::detail::require(i == 0 || breakpoints[i] >= breakpoints[i - 1],
+                             "CvodeSettings.breakpoints must be sorted (breakpoints[", i - 1,
+                             "] = ", breakpoints[i - 1], ", breakpoints[", i, "] = ", breakpoints[i],
+                             "); sort them");
+  }
 }
 
 namespace detail {
@@ -170,6 +178,30 @@ void check_null(const void* p, const char* function) {
                                                " returned NULL (out of memory?)"));
 }
 
+// Adds the counters CVODE holds now, minus those it held at the last restart.
+struct Counters {
+  long steps = 0, nfe = 0, nfe_ls = 0, nje = 0, netf = 0, nni = 0, ncfn = 0;
+};
+Counters read_counters(void* mem, double t, const CallbackData& data) {
+  Counters c;
+  check(CVodeGetNumSteps(mem, &c.steps), "CVodeGetNumSteps", t, data);
+  check(CVodeGetNumRhsEvals(mem, &c.nfe), "CVodeGetNumRhsEvals", t, data);
+  check(CVodeGetNumLinRhsEvals(mem, &c.nfe_ls), "CVodeGetNumLinRhsEvals", t, data);
+  check(CVodeGetNumJacEvals(mem, &c.nje), "CVodeGetNumJacEvals", t, data);
+  check(CVodeGetNumErrTestFails(mem, &c.netf), "CVodeGetNumErrTestFails", t, data);
+  check(CVodeGetNumNonlinSolvIters(mem, &c.nni), "CVodeGetNumNonlinSolvIters", t, data);
+  check(CVodeGetNumNonlinSolvConvFails(mem, &c.ncfn), "CVodeGetNumNonlinSolvConvFails", t, data);
+  return c;
+}
+void accumulate(CvodeStatistics& s, const Counters& now, const Counters& base) {
+  s.steps += now.steps - base.steps;
+  s.rhs_evaluations += (now.nfe - base.nfe) + (now.nfe_ls - base.nfe_ls);
+  s.jacobian_evaluations += now.nje - base.nje;
+  s.error_test_failures += now.netf - base.netf;
+  s.nonlinear_iterations += now.nni - base.nni;
+  s.nonlinear_failures += now.ncfn - base.ncfn;
+}
+
 }  // namespace
 
 CvodeResult integrate(const OdeRhs& f, double t0, const VectorXd& x0, const VectorXd& times,
@@ -220,38 +252,48 @@ CvodeResult integrate(const OdeRhs& f, double t0, const VectorXd& x0, const Vect
   CvodeResult result;
   result.t = times;
   result.x.resize(x0.size(), times.size());
+  auto& stats = result.stats;
   realtype t_reached = t0;
-  for (Eigen::Index k = 0; k < times.size(); ++k) {
-    if (times(k) == t0) {
-      result.x.col(k) = x0;
-      continue;
-    }
-    const int flag = CVode(cv.mem, times(k), y.v, &t_reached, CV_NORMAL);
+  double t_now = t0;        // where the state y.v is
+  bool started = false;     // CVode has been called since the last (re)initialization
+  Counters base;            // counters at the last restart
+  std::size_t ib = 0;       // next breakpoint
+  const auto& bps = settings.breakpoints;
+  const double t_last = times(times.size() - 1);
+  const double t_beyond = t_last + 1.0 + std::abs(t_last - t0);
+  auto advance = [&](double tout) {
+    const int flag = CVode(cv.mem, tout, y.v, &t_reached, CV_NORMAL);
     if (data.error) std::rethrow_exception(data.error);
     check(flag, "CVode", static_cast<double>(t_reached), data);
+    started = true;
+    t_now = tout;
+  };
+  for (Eigen::Index k = 0; k < times.size(); ++k) {
+    const double tout = times(k);
+    // Stop exactly at every breakpoint in (t_now, tout], then restart there.
+    while (ib < bps.size() && bps[ib] <= tout) {
+      const double b = bps[ib++];
+      if (b <= t_now) continue;
+      check(CVodeSetStopTime(cv.mem, b), "CVodeSetStopTime", t_now, data);
+      advance(b);
+      accumulate(stats, read_counters(cv.mem, b, data), base);
+      check(CVodeReInit(cv.mem, b, y.v), "CVodeReInit", b, data);
+      // CVODE 6.4 keeps the old stop time through CVodeReInit (and has no
+      // CVodeClearStopTime): move it beyond the last output time.
+      check(CVodeSetStopTime(cv.mem, t_beyond), "CVodeSetStopTime", b, data);
+      base = read_counters(cv.mem, b, data);
+      started = false;
+    }
+    if (tout > t_now) advance(tout);
     result.x.col(k) = Eigen::Map<const VectorXd>(N_VGetArrayPointer_Serial(y.v), x0.size());
   }
-
-  auto& s = result.stats;
-  long nfe = 0, nfe_ls = 0;
-  if (times(times.size() - 1) > t0) {
-    check(CVodeGetNumSteps(cv.mem, &s.steps), "CVodeGetNumSteps", t_reached, data);
-    check(CVodeGetNumRhsEvals(cv.mem, &nfe), "CVodeGetNumRhsEvals", t_reached, data);
-    check(CVodeGetNumLinRhsEvals(cv.mem, &nfe_ls), "CVodeGetNumLinRhsEvals", t_reached, data);
-    check(CVodeGetNumJacEvals(cv.mem, &s.jacobian_evaluations), "CVodeGetNumJacEvals", t_reached,
-          data);
-    check(CVodeGetNumErrTestFails(cv.mem, &s.error_test_failures), "CVodeGetNumErrTestFails",
-          t_reached, data);
-    check(CVodeGetNumNonlinSolvIters(cv.mem, &s.nonlinear_iterations),
-          "CVodeGetNumNonlinSolvIters", t_reached, data);
-    check(CVodeGetNumNonlinSolvConvFails(cv.mem, &s.nonlinear_failures),
-          "CVodeGetNumNonlinSolvConvFails", t_reached, data);
+  if (started) {
+    accumulate(stats, read_counters(cv.mem, t_now, data), base);
     realtype h = 0;
-    check(CVodeGetLastStep(cv.mem, &h), "CVodeGetLastStep", t_reached, data);
-    s.last_step = static_cast<double>(h);
+    check(CVodeGetLastStep(cv.mem, &h), "CVodeGetLastStep", t_now, data);
+    stats.last_step = static_cast<double>(h);
   }
-  s.rhs_evaluations = nfe + nfe_ls;
-  s.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  stats.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
 

@@ -194,3 +194,40 @@ TEST_CASE("bad settings and time grids throw before CVODE runs", "[sim][cvode]")
   CHECK_THROWS_AS(integrate(osc.rhs(), 0.0, bad_x0, grid), flexinv::InvalidArgument);
   CHECK_THROWS_AS(integrate(OdeRhs(), 0.0, x0, grid), flexinv::InvalidArgument);
 }
+
+TEST_CASE("breakpoints: CVODE stops and restarts at input discontinuities", "[sim][cvode]") {
+  // ẋ = −2x + H(t − tb), x(0) = 1: x = e^{−2t} + (1 − e^{−2(t − tb)})/2 after tb.
+  for (double tb : {0.3137, 0.5}) {  // between output times, and on one
+    const OdeRhs f = [tb](double t, const VectorXd& x, VectorXd& xd) {
+      xd(0) = -2.0 * x(0) + (t >= tb ? 1.0 : 0.0);
+    };
+    auto exact = [tb](double t) {
+      return std::exp(-2 * t) + (t > tb ? 0.5 * (1 - std::exp(-2 * (t - tb))) : 0.0);
+    };
+    const VectorXd times = VectorXd::LinSpaced(11, 0.0, 2.0);
+    CvodeSettings s;
+    s.rtol = 1e-10;
+    s.atol = 1e-12;
+    s.breakpoints = {-1.0, tb, 5.0};  // outside (t0, last time) are ignored
+    const CvodeResult with = integrate(f, 0.0, VectorXd::Ones(1), times, s);
+    s.breakpoints.clear();
+    const CvodeResult without = integrate(f, 0.0, VectorXd::Ones(1), times, s);
+    double err_with = 0, err_without = 0;
+    for (Eigen::Index k = 0; k < times.size(); ++k) {
+      err_with = std::max(err_with, std::abs(with.x(0, k) - exact(times(k))));
+      err_without = std::max(err_without, std::abs(without.x(0, k) - exact(times(k))));
+    }
+    CAPTURE(tb, err_with, err_without, with.stats.steps, without.stats.steps,
+            with.stats.rhs_evaluations, without.stats.rhs_evaluations);
+    CHECK(err_with < 5e-9);
+    CHECK(with.stats.steps > 20);  // counters summed over the restart
+    CHECK(with.stats.rhs_evaluations > with.stats.steps);
+  }
+  CvodeSettings s;
+  s.breakpoints = {0.5, 0.2};
+  CHECK_THROWS_AS(integrate(Oscillator{}.rhs(), 0.0, VectorXd::Unit(2, 0), VectorXd::Ones(1), s),
+                  flexinv::InvalidArgument);
+  s.breakpoints = {std::nan("")};
+  CHECK_THROWS_AS(integrate(Oscillator{}.rhs(), 0.0, VectorXd::Unit(2, 0), VectorXd::Ones(1), s),
+                  flexinv::InvalidArgument);
+}

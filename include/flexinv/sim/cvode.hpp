@@ -16,6 +16,7 @@
 
 #include <functional>
 #include <string>
+#include <vector>
 
 namespace flexinv::sim {
 
@@ -45,6 +46,12 @@ struct CvodeSettings {
   double max_step = 0.0;
   /// Maximum method order; 0 (default) keeps CVODE's (5 for BDF, 12 for Adams).
   int max_order = 0;
+  /// Times at which the right-hand side may jump (a torque switched on, the
+  /// end of a piecewise input, ...), finite and non-decreasing; empty by
+  /// default. CVODE stops exactly at each one inside (t0, last output time)
+  /// (CVodeSetStopTime) and restarts there (CVodeReInit), so no step straddles
+  /// a discontinuity. Statistics are summed over the restarts.
+  std::vector<double> breakpoints;
 
   /// Throws InvalidArgument naming the field unless every setting is valid.
   void validate() const;
