@@ -135,9 +135,13 @@ LinearDeformation DeformationDynamics::linearize(const VectorXd& theta_bar) cons
     const MatrixXd m = lu.solve(-lin.mass);
     Eigen::EigenSolver<MatrixXd> es(m);
     for (Eigen::Index i = 0; i < es.eigenvalues().size(); ++i) {
+      // μ = 1/z²: z = ±1/√μ.
       const std::complex<double> mu = es.eigenvalues()[i];
-      if (std::abs(mu.imag()) <= 1e-9 * std::abs(mu) && mu.real() > 0)
-        lin.zero_magnitudes.push_back(1.0 / std::sqrt(mu.real()));
+      if (std::abs(mu) == 0.0) continue;
+      const std::complex<double> z = 1.0 / std::sqrt(mu);
+      lin.zero_magnitudes.push_back(std::abs(z));
+      const double decay = std::abs(z.real());
+      lin.min_decay = lin.zero_magnitudes.size() == 1 ? decay : std::min(lin.min_decay, decay);
     }
     std::sort(lin.zero_magnitudes.begin(), lin.zero_magnitudes.end());
   }

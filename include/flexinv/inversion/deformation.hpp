@@ -61,10 +61,13 @@ struct LinearDeformation {
   MatrixXd mass;       ///< B̄.
   MatrixXd damping;    ///< D̄.
   MatrixXd stiffness;  ///< K̄.
-  /// Magnitudes |z| of the real zero pairs ±z of the linearization (roots
-  /// of det(K̄ + B̄ z²) = 0 with z² > 0), ascending: the unstable zero
-  /// dynamics that forces the preaction. Empty if B̄ has no negative part.
+  /// Magnitudes |z| of the zeros ±z of the undamped linearization (roots of
+  /// det(K̄ + B̄ z²) = 0), ascending: the zero dynamics whose unstable half
+  /// forces the preaction; the slowest sets how long the window must be.
   std::vector<double> zero_magnitudes;
+  /// Smallest |Re z| over those zeros (1/s): the preaction decays as
+  /// e^{min_decay · t} before 0; 0 if a zero lies on the imaginary axis.
+  double min_decay = 0.0;
 };
 
 /// Why an iterative method stopped.

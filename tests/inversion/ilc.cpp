@@ -1,0 +1,143 @@
+// Method 3 of De Luca, Panzieri & Ulivi (section 3.3): iterative learning.
+// Checked against method 2 (an independent solver of the same eq. (5)), by
+// open-loop CVODE simulation of the nonlinear FLEXARM model, and on cases
+// built to diverge or to hit the iteration cap.
+
+#include "flexinv/inversion/fft.hpp"
+#include "flexinv/inversion/ilc.hpp"
+#include "flexinv/inversion/nominal.hpp"
+#include "flexinv/model/flexarm.hpp"
+#include "flexinv/sim/simulate.hpp"
+#include "inversion/manipulator_models.hpp"
+
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <numbers>
+
+using namespace flexinv;
+using namespace flexinv::inversion;
+
+namespace {
+
+constexpr double deg = std::numbers::pi / 180.0;
+
+TipPath seed_path(double T, double y1 = 45 * deg, double y2 = 90 * deg) {
+  const test::Poly7 p1{0.0, y1, T}, p2{0.0, y2, T};
+  return [=](double t) {
+    TipSample s;
+    s.y = (VectorXd(2) << p1(t, 0), p2(t, 0)).finished();
+    s.y_dot = (VectorXd(2) << p1(t, 1), p2(t, 1)).finished();
+    s.y_ddot = (VectorXd(2) << p1(t, 2), p2(t, 2)).finished();
+    return s;
+  };
+}
+
+double max_difference(const PeriodicSignal& a, const PeriodicSignal& b) {
+  return (a.samples() - b.samples()).lpNorm<Eigen::Infinity>();
+}
+
+}  // namespace
+
+TEST_CASE("ILC converges to eps_e on the seed path and agrees with the FFT method") {
+  for (double coupling : {0.0, 0.15}) {
+    CAPTURE(coupling);
+    test::TwoLinkFlexibleForearm m(1.0, coupling);
+    DeformationDynamics dyn(m);
+    const TipPath path = seed_path(2.0);
+    const IlcResult r = invert_ilc(dyn, path, -0.5, 2.5);
+    CAPTURE(r.message, r.iterations, r.final_residual, r.fir_half_length);
+    REQUIRE(r.stop_reason == StopReason::converged);
+    CHECK(r.final_residual <= 1e-6);
+    CHECK(r.iterations <= 30);
+    CHECK(r.residual_history.size() == static_cast<std::size_t>(r.iterations + 1));
+    CHECK(r.window_ok);
+    const FftResult f = invert_fft(dyn, path, -0.5, 2.5);
+    REQUIRE(f.stop_reason == StopReason::converged);
+    // e = 1e-6 N·m moves δ by about e / K̄ (K̄ >= 870 N·m): agreement to 1e-8.
+    const double diff = max_difference(r.delta, f.delta);
+    CAPTURE(diff, f.delta.samples().lpNorm<Eigen::Infinity>());
+    CHECK(diff < 1e-8);
+    WARN("ilc: updates " << r.iterations << " residual " << r.final_residual << " N m, |delta_ilc - delta_fft| "
+                         << diff << ", fir taps ±" << r.fir_half_length);
+  }
+}
+
+TEST_CASE("ILC on FLEXARM: open-loop CVODE from the computed state follows the tip path") {
+  const model::LumpedArm arm = model::flexarm();
+  DeformationDynamics dyn(arm);
+  const TipPath path = seed_path(2.0);
+  IlcSettings s;
+  s.tolerance = 1e-9;
+  // FLEXARM's slowest zero decays at about 25 1/s: a 1.0 s window side makes
+  // the periodic wrap negligible (the paper's Δ = 0.5 s leaves ~1e-6 relative).
+  const double delta = 1.0;
+  const IlcResult r = invert_ilc(dyn, path, -delta, 2.0 + delta, s);
+  CAPTURE(r.message, r.iterations, r.final_residual, r.wrap_relative);
+  REQUIRE(r.stop_reason == StopReason::converged);
+  CHECK(r.window_ok);
+  const PeriodicSignal d = r.delta;
+  NominalTrajectory nom(dyn, path, [d](double t) { return d.sample(t); });
+  const VectorXd x0 = nom.state(-delta);
+  sim::InitialState init{-delta, x0.head(4), x0.tail(4)};
+  const VectorXd times = VectorXd::LinSpaced(161, -delta, 2.0 + delta);
+  sim::CvodeSettings cs;
+  cs.rtol = 1e-11;
+  cs.atol = 1e-13;
+  const sim::Trajectory tr =
+      sim::simulate(arm, sim::Signal([&](double t) { return nom.torque(t); }), init, times, cs);
+  double err = 0;
+  for (Eigen::Index k = 0; k < times.size(); ++k)
+    err = std::max(err, (tr.y.col(k) - nom.tip(times[k]).y).lpNorm<Eigen::Infinity>());
+  CAPTURE(err);
+  CHECK(err < 1e-6);
+  WARN("ilc flexarm: updates " << r.iterations << " open-loop tip error " << err << " rad, slowest zero decay "
+                               << r.linearization.min_decay << " 1/s");
+}
+
+TEST_CASE("ILC reports divergence, the iteration cap, and bad settings") {
+  test::TwoLinkFlexibleForearm m;
+  DeformationDynamics dyn(m);
+  const TipPath path = seed_path(2.0);
+  SECTION("gain_p beyond 2 over-corrects every frequency: diverged") {
+    IlcSettings s;
+    s.gain_p = 3.0;
+    const IlcResult r = invert_ilc(dyn, path, -0.5, 2.5, s);
+    CAPTURE(r.message);
+    CHECK(r.stop_reason == StopReason::diverged);
+    CHECK(r.residual_history.back() > r.residual_history.front());
+  }
+  SECTION("a low-pass filter with too high a gain: diverged") {
+    IlcSettings s;
+    s.filter = LearningFilter::low_pass;
+    s.cutoff = 400;
+    s.gain_p = 1.0;
+    const IlcResult r = invert_ilc(dyn, path, -0.5, 2.5, s);
+    CAPTURE(r.message);
+    CHECK(r.stop_reason == StopReason::diverged);
+  }
+  SECTION("iteration cap") {
+    IlcSettings s;
+    s.max_iterations = 3;
+    const IlcResult r = invert_ilc(dyn, path, -0.5, 2.5, s);
+    CHECK(r.stop_reason == StopReason::max_iterations);
+    CHECK(r.iterations == 3);
+    CHECK(r.residual_history.size() == 4);
+    CHECK(r.final_residual > 1e-6);
+  }
+  SECTION("a path far outside the small-deformation model: diverged, with the reason") {
+    IlcSettings s;
+    s.samples = 1024;
+    const IlcResult r = invert_ilc(dyn, seed_path(0.15, 90 * deg, 180 * deg), -0.5, 0.65, s);
+    CAPTURE(r.message);
+    CHECK(r.stop_reason == StopReason::diverged);
+  }
+  SECTION("bad settings throw, naming the field") {
+    IlcSettings s;
+    s.gain_p = -1;
+    CHECK_THROWS_WITH(invert_ilc(dyn, path, -0.5, 2.5, s), Catch::Contains("gain_p"));
+    IlcSettings t;
+    t.tolerance = 0;
+    CHECK_THROWS_WITH(invert_ilc(dyn, path, -0.5, 2.5, t), Catch::Contains("tolerance"));
+  }
+}
