@@ -230,3 +230,33 @@ TEST_CASE("clear errors: rank deficiency, empty box, sizes") {
     CHECK(std::string(e.what()).find("unknown 1") != std::string::npos);
   }
 }
+
+TEST_CASE("Schur-eliminated solver agrees with the plain one and with planted solutions") {
+  const auto seed = flexinv::testing::seed() + 11;
+  Rng rng(seed);
+  const int count = flexinv::testing::count(40);
+  for (int rep = 0; rep < count; ++rep) {
+    const int n = 4 + rep % 25, m = n + 6 + rep % 9;
+    Planted p = planted(rng, m, n);
+    // declare the unknowns with no finite bound as always free
+    std::vector<char> fr(static_cast<size_t>(n), 0);
+    for (int j = 0; j < n; ++j) fr[static_cast<size_t>(j)] = (std::isinf(p.lo(j)) && std::isinf(p.hi(j))) ? 1 : 0;
+    const MatrixXd G = p.D.transpose() * p.D;
+    const VectorXd g = p.D.transpose() * p.b;
+    const flexinv::opt::BoxLsqSchur<double> schur(G, fr);
+    const auto res = schur.solve(g, p.b.squaredNorm(), p.lo, p.hi, {}, {}, &p.D, &p.b);
+    CAPTURE(seed, rep, m, n);
+    REQUIRE(inside(res.x, p.lo, p.hi));
+    CHECK(res.status == BoxLsqStatus::optimal);
+    CHECK((res.x - p.f).cwiseAbs().maxCoeff() <= 1e-9 * (1 + p.f.cwiseAbs().maxCoeff()));
+    const auto plain = solve_box_lsq<double>(p.D, p.b, p.lo, p.hi);
+    CHECK((res.x - plain.x).cwiseAbs().maxCoeff() <= 1e-9 * (1 + p.f.cwiseAbs().maxCoeff()));
+    CHECK(res.objective == Approx(plain.objective).epsilon(1e-9).margin(1e-14));
+  }
+  // bounds on an always-free unknown are refused
+  const Planted p = planted(rng, 12, 5);
+  std::vector<char> fr(5, 1);
+  const flexinv::opt::BoxLsqSchur<double> schur(MatrixXd(p.D.transpose() * p.D), fr);
+  CHECK_THROWS_AS(schur.solve(VectorXd(p.D.transpose() * p.b), 0.0, VectorXd::Constant(5, -1.0),
+                              VectorXd::Constant(5, 1.0)), flexinv::InvalidArgument);
+}

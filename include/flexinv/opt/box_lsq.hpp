@@ -173,13 +173,15 @@ void check_bounds(const Vector<Scalar>& lo, const Vector<Scalar>& hi, Eigen::Ind
 /// block is refined on D (corrected semi-normal equations) and the objective is
 /// evaluated from the residual. Throws InvalidArgument when D is rank deficient,
 /// Infeasible when lo > hi somewhere, DimensionError on sizes.
-template <class Scalar = double>
-BoxLsqResult<Scalar> solve_box_lsq_normal(const Matrix<Scalar>& G, const Vector<Scalar>& g, Scalar btb,
-                                          const Vector<Scalar>& lo, const Vector<Scalar>& hi,
-                                          const BoxLsqSettings<Scalar>& settings = {},
-                                          const BoxLsqWarmStart<Scalar>& warm = {},
-                                          const Matrix<Scalar>* D = nullptr,
-                                          const Vector<Scalar>* b = nullptr) {
+namespace detail {
+
+/// The active-set method on normal equations (G, g) with the caller's factor
+/// object over G (left holding the final free block's factor).
+template <class Scalar>
+BoxLsqResult<Scalar> bvls_solve(const Matrix<Scalar>& G, const Vector<Scalar>& g, Scalar btb,
+                                const Vector<Scalar>& lo, const Vector<Scalar>& hi,
+                                const BoxLsqSettings<Scalar>& settings, const BoxLsqWarmStart<Scalar>& warm,
+                                const Matrix<Scalar>* D, const Vector<Scalar>* b, FreeCholesky<Scalar>& chol) {
   using State = BoundState;
   const auto t_start = std::chrono::steady_clock::now();
   const Eigen::Index n = G.rows();
@@ -187,7 +189,7 @@ BoxLsqResult<Scalar> solve_box_lsq_normal(const Matrix<Scalar>& G, const Vector<
   ::flexinv::detail::require_size("g", g.size(), n, "g = D^T b has one entry per unknown");
   ::flexinv::detail::require_all_finite("G (D^T D)", G);
   ::flexinv::detail::require_all_finite("g (D^T b)", g);
-  detail::check_bounds(lo, hi, n);
+  check_bounds(lo, hi, n);
   ::flexinv::detail::require(settings.kkt_tolerance > 0, "kkt_tolerance must be > 0 (got ", settings.kkt_tolerance, ")");
   for (Eigen::Index j = 0; j < n; ++j)
     ::flexinv::detail::require(G(j, j) > 0, "D is rank deficient: column ", j,
@@ -195,8 +197,6 @@ BoxLsqResult<Scalar> solve_box_lsq_normal(const Matrix<Scalar>& G, const Vector<
 
   BoxLsqResult<Scalar> res;
   const int max_it = settings.max_iterations > 0 ? settings.max_iterations : 10 * (static_cast<int>(n) + 1);
-  detail::FreeCholesky<Scalar> chol(G, settings.rank_tolerance);
-
   // Full-rank check once: Cholesky of the whole G.
   {
     std::vector<int> all(static_cast<size_t>(n));
@@ -375,6 +375,171 @@ BoxLsqResult<Scalar> solve_box_lsq_normal(const Matrix<Scalar>& G, const Vector<
   res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
   return res;
 }
+
+}  // namespace detail
+
+/// Solves min ‖D f − b‖² s.t. lo ≤ f ≤ hi from the normal equations G = DᵀD,
+/// g = Dᵀb, btb = bᵀb. If D and b are passed too (may be null), the final free
+/// block is refined on D (corrected semi-normal equations) and the objective is
+/// evaluated from the residual. Throws InvalidArgument when D is rank deficient,
+/// Infeasible when lo > hi somewhere, DimensionError on sizes.
+template <class Scalar = double>
+BoxLsqResult<Scalar> solve_box_lsq_normal(const Matrix<Scalar>& G, const Vector<Scalar>& g, Scalar btb,
+                                          const Vector<Scalar>& lo, const Vector<Scalar>& hi,
+                                          const BoxLsqSettings<Scalar>& settings = {},
+                                          const BoxLsqWarmStart<Scalar>& warm = {},
+                                          const Matrix<Scalar>* D = nullptr,
+                                          const Vector<Scalar>* b = nullptr) {
+  detail::FreeCholesky<Scalar> chol(G, settings.rank_tolerance);
+  return detail::bvls_solve<Scalar>(G, g, btb, lo, hi, settings, warm, D, b, chol);
+}
+
+/// Box-constrained least squares in which some unknowns are never bounded
+/// (here: the control points of the reference r_t): they are eliminated once
+/// by a Schur complement of G = DᵀD, so each solve runs the active-set method
+/// on the bounded unknowns only, then recovers the others and refines the
+/// whole free block on D. Built once per D; solve() for any g = Dᵀb and any
+/// bounds on the bounded unknowns (set-point switching re-solves this way).
+/// Invariant: G symmetric positive definite.
+template <class Scalar = double>
+class BoxLsqSchur {
+ public:
+  /// G = DᵀD and the unknowns that are always unbounded (always_free[j] != 0).
+  /// Throws InvalidArgument when G is singular (D rank deficient).
+  BoxLsqSchur(Matrix<Scalar> G, const std::vector<char>& always_free, Scalar rank_tolerance = Scalar(1e-14))
+      : G_(std::move(G)), tol_(rank_tolerance) {
+    const Eigen::Index n = G_.rows();
+    ::flexinv::detail::require<DimensionError>(G_.cols() == n, "G must be square (got ", G_.rows(), "x", G_.cols(), ")");
+    ::flexinv::detail::require_size("always_free", static_cast<long>(always_free.size()), n, "one flag per unknown");
+    for (int j = 0; j < n; ++j) (always_free[static_cast<size_t>(j)] ? U_ : B_).push_back(j);
+    const Eigen::Index nu = static_cast<Eigen::Index>(U_.size()), nb = static_cast<Eigen::Index>(B_.size());
+    Matrix<Scalar> Guu(nu, nu), Gub(nu, nb), Gbb(nb, nb);
+    for (Eigen::Index c = 0; c < nu; ++c)
+      for (Eigen::Index r = 0; r < nu; ++r) Guu(r, c) = G_(U_[r], U_[c]);
+    for (Eigen::Index c = 0; c < nb; ++c)
+      for (Eigen::Index r = 0; r < nu; ++r) Gub(r, c) = G_(U_[r], B_[c]);
+    for (Eigen::Index c = 0; c < nb; ++c)
+      for (Eigen::Index r = 0; r < nb; ++r) Gbb(r, c) = G_(B_[r], B_[c]);
+    Luu_ = Matrix<Scalar>::Zero(nu, nu);
+    if (nu > 0) {
+      Eigen::LLT<Matrix<Scalar>> llt(Guu);
+      bool ok = llt.info() == Eigen::Success;
+      if (ok) {
+        Luu_ = llt.matrixL();
+        for (Eigen::Index j = 0; j < nu && ok; ++j) ok = Luu_(j, j) * Luu_(j, j) > tol_ * Guu(j, j);
+      }
+      if (!ok)
+        throw InvalidArgument("D is rank deficient on its unbounded columns (Cholesky pivot below rank_tolerance); "
+                              "remove dependent columns");
+      W_ = Luu_.template triangularView<Eigen::Lower>().solve(Gub);  // L⁻¹ G_UB
+      S_ = Gbb - W_.transpose() * W_;
+    } else {
+      W_ = Matrix<Scalar>::Zero(0, nb);
+      S_ = Gbb;
+    }
+  }
+
+  /// Number of unknowns.
+  Eigen::Index size() const { return G_.rows(); }
+
+  /// Solves with g = Dᵀb, btb = bᵀb; lo/hi must be ±inf on the always-free
+  /// unknowns. D and b (may be null) enable the refinement and the objective
+  /// from the residual. Same errors as solve_box_lsq_normal.
+  BoxLsqResult<Scalar> solve(const Vector<Scalar>& g, Scalar btb, const Vector<Scalar>& lo, const Vector<Scalar>& hi,
+                             const BoxLsqSettings<Scalar>& settings = {}, const BoxLsqWarmStart<Scalar>& warm = {},
+                             const Matrix<Scalar>* D = nullptr, const Vector<Scalar>* b = nullptr) const {
+    const auto t0 = std::chrono::steady_clock::now();
+    const Eigen::Index n = G_.rows(), nu = static_cast<Eigen::Index>(U_.size()),
+                       nb = static_cast<Eigen::Index>(B_.size());
+    ::flexinv::detail::require_size("g", g.size(), n, "g = D^T b has one entry per unknown");
+    ::flexinv::detail::require_all_finite("g (D^T b)", g);
+    detail::check_bounds(lo, hi, n);
+    for (int j : U_)
+      ::flexinv::detail::require(std::isinf(lo(j)) && std::isinf(hi(j)), "unknown ", j,
+                                 " was declared always free but has bounds [", lo(j), ", ", hi(j), "]");
+    Vector<Scalar> gu(nu), gb(nb), lob(nb), hib(nb);
+    for (Eigen::Index i = 0; i < nu; ++i) gu(i) = g(U_[i]);
+    for (Eigen::Index i = 0; i < nb; ++i) {
+      gb(i) = g(B_[i]);
+      lob(i) = lo(B_[i]);
+      hib(i) = hi(B_[i]);
+    }
+    const Vector<Scalar> v = nu > 0 ? Vector<Scalar>(Luu_.template triangularView<Eigen::Lower>().solve(gu))
+                                    : Vector<Scalar>(0);
+    const Vector<Scalar> gt = gb - W_.transpose() * v;
+    BoxLsqWarmStart<Scalar> wb;
+    if (warm.x.size() == n) {
+      wb.x.resize(nb);
+      for (Eigen::Index i = 0; i < nb; ++i) wb.x(i) = warm.x(B_[i]);
+    }
+    if (warm.state.size() == static_cast<size_t>(n))
+      for (Eigen::Index i = 0; i < nb; ++i) wb.state.push_back(warm.state[static_cast<size_t>(B_[i])]);
+    BoxLsqSettings<Scalar> core_settings = settings;
+    detail::FreeCholesky<Scalar> chol(S_, tol_);
+    auto core = detail::bvls_solve<Scalar>(S_, gt, Scalar(0), lob, hib, core_settings, wb, nullptr, nullptr, chol);
+    Vector<Scalar> x(n);
+    for (Eigen::Index i = 0; i < nb; ++i) x(B_[i]) = core.x(i);
+    auto recover_u = [&](const Vector<Scalar>& vv, const Vector<Scalar>& xb_part) {
+      // x_U = L⁻ᵀ (v − W x_B)
+      Vector<Scalar> t = vv - W_ * xb_part;
+      Luu_.transpose().template triangularView<Eigen::Upper>().solveInPlace(t);
+      return t;
+    };
+    if (nu > 0) {
+      const Vector<Scalar> xu = recover_u(v, core.x);
+      for (Eigen::Index i = 0; i < nu; ++i) x(U_[i]) = xu(i);
+    }
+    if (D != nullptr && b != nullptr) {
+      for (int step = 0; step < settings.refinement_steps; ++step) {
+        const Vector<Scalar> h = D->transpose() * (*b - *D * x);
+        Vector<Scalar> hu(nu), hb(nb);
+        for (Eigen::Index i = 0; i < nu; ++i) hu(i) = h(U_[i]);
+        for (Eigen::Index i = 0; i < nb; ++i) hb(i) = h(B_[i]);
+        const Vector<Scalar> vu = nu > 0 ? Vector<Scalar>(Luu_.template triangularView<Eigen::Lower>().solve(hu))
+                                         : Vector<Scalar>(0);
+        const Vector<Scalar> ht = hb - W_.transpose() * vu;
+        const int k = chol.size();
+        Vector<Scalar> dF(k);
+        for (int i = 0; i < k; ++i) dF(i) = ht(chol.free()[static_cast<size_t>(i)]);
+        chol.solve(dF);
+        Vector<Scalar> db = Vector<Scalar>::Zero(nb);
+        for (int i = 0; i < k; ++i) db(chol.free()[static_cast<size_t>(i)]) = dF(i);
+        for (Eigen::Index i = 0; i < nb; ++i) x(B_[i]) = std::min(std::max(x(B_[i]) + db(i), lob(i)), hib(i));
+        if (nu > 0) {
+          const Vector<Scalar> du = recover_u(vu, db);
+          for (Eigen::Index i = 0; i < nu; ++i) x(U_[i]) += du(i);
+        }
+      }
+    }
+    BoxLsqResult<Scalar> res;
+    res.state.assign(static_cast<size_t>(n), BoundState::free);
+    for (Eigen::Index i = 0; i < nb; ++i) res.state[static_cast<size_t>(B_[i])] = core.state[static_cast<size_t>(i)];
+    const Vector<Scalar> w = g - G_ * x;
+    Scalar r = 0;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      const auto stj = res.state[static_cast<size_t>(j)];
+      Scalar vj = stj == BoundState::free ? std::abs(w(j)) : stj == BoundState::lower ? std::max(w(j), Scalar(0))
+                                                                                          : std::max(-w(j), Scalar(0));
+      if (lo(j) == hi(j)) vj = 0;
+      r = std::max(r, vj);
+    }
+    res.kkt_residual = r;
+    res.kkt_scale = std::max({g.cwiseAbs().maxCoeff(), G_.diagonal().maxCoeff() * x.cwiseAbs().maxCoeff(),
+                              std::numeric_limits<Scalar>::min()});
+    res.status = (r <= settings.kkt_tolerance * res.kkt_scale) ? BoxLsqStatus::optimal : BoxLsqStatus::max_iterations;
+    res.iterations = core.iterations;
+    res.objective = (D != nullptr && b != nullptr) ? (*D * x - *b).squaredNorm()
+                                                   : std::max(Scalar(0), x.dot(G_ * x) - 2 * g.dot(x) + btb);
+    res.x = std::move(x);
+    res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return res;
+  }
+
+ private:
+  Matrix<Scalar> G_, Luu_, W_, S_;
+  std::vector<int> U_, B_;
+  Scalar tol_;
+};
 
 /// Solves min ‖D f − b‖² s.t. lo ≤ f ≤ hi (entries may be ±inf). Forms the
 /// normal equations, runs the active-set method and refines on D. Exact (to
