@@ -287,3 +287,32 @@ TEST_CASE("bad input throws with a message naming the argument", "[lti]") {
   CHECK_THROWS_WITH(PiecewisePolynomial<double>::from_pieces({0.0, 1.0}, {VectorXd::Ones(1)}),
                     Catch::Contains("one coefficient matrix per breakpoint"));
 }
+
+TEST_CASE("shift invariance and the exponential cache (B-spline use)", "[lti]") {
+  // Quadratic B-spline bump on knots 0,1,2,3 through an underdamped system.
+  const SecondOrder ode(0.8, 16.0, 2.0, 0.0, 0.0, VectorXd::Ones(1));
+  const auto sys = ode.system(0.1);
+  const auto u = PiecewisePolynomial<double>::from_pieces(
+      {0.0, 1.0, 2.0, 3.0},
+      {(VectorXd(3) << 0, 0, 0.5).finished(), (VectorXd(3) << 0.5, 1, -1).finished(),
+       (VectorXd(3) << 0.5, -1, 0.5).finished(), VectorXd::Zero(1)});
+  // the bump is C^1: values and slopes agree at the knots
+  for (double k : {1.0, 2.0, 3.0}) {
+    CHECK(std::abs(u.value(k, 0) - u.value(k - 1e-12, 0)) <= 1e-11);
+    CHECK(std::abs(u.derivative_value(k, 1)(0) - u.derivative_value(k - 1e-12, 1)(0)) <= 1e-11);
+  }
+  lti::ForcedResponder<double> fr(sys);
+  const VectorXd t = VectorXd::LinSpaced(161, 0.0, 8.0);  // step 0.05
+  const auto r0 = fr(u, VectorXd(), 0.0, t);
+  const std::size_t cached = fr.cache_size();
+  const auto r1 = fr(u.shifted(1.0), VectorXd(), 0.0, t);  // shift = 20 grid steps
+  CHECK(fr.cache_size() <= cached + 8);                    // the same step lengths reappear
+  for (int i = 20; i < t.size(); ++i) CHECK(std::abs(r1.y(0, i) - r0.y(0, i - 20)) <= 1e-12);
+  for (int i = 0; i < 20; ++i) CHECK(r1.y(0, i) == 0.0);
+  // zero-state response to a signal that starts later = 0 until it starts
+  CHECK(r1.x.leftCols(20).norm() == 0.0);
+  // superposition with the closed form for a polynomial on [0, 1) at t = 0.5
+  CHECK(std::abs(r0.x(0, 10) - SecondOrder(0.8, 16.0, 2.0, 0.0, 0.0,
+                                           (VectorXd(3) << 0, 0, 0.5).finished())
+                                    .x(0.5)) <= 1e-12);
+}
