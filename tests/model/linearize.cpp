@@ -215,5 +215,17 @@ TEST_CASE("FLEXARM frequency report", "[.][report]") {
       if (ev(i).imag() > 0)
         std::printf(" (%.4f, %.4f)", std::abs(ev(i)) / two_pi, -ev(i).real() / std::abs(ev(i)));
     std::printf("\n");
+    // The same gains on the model coordinates θ (u = −F_P θ − F_D θ̇).
+    MatrixXd ft = MatrixXd::Zero(2, 8);
+    ft(0, 0) = 100;
+    ft(1, 1) = 130;
+    ft(0, 4) = 6;
+    ft(1, 5) = 8;
+    const Eigen::VectorXcd et = Eigen::EigenSolver<MatrixXd>(lin.system.A - lin.system.B * ft).eigenvalues();
+    std::printf("  PD on theta, eigenvalues (Hz, zeta):");
+    for (Eigen::Index i = 0; i < et.size(); ++i)
+      if (et(i).imag() > 0)
+        std::printf(" (%.4f, %.4f)", std::abs(et(i)) / two_pi, -et(i).real() / std::abs(et(i)));
+    std::printf("\n");
   }
 }

@@ -115,8 +115,8 @@ struct Kinematics {
       av = 0;
       const double wk[3] = {45.0, -9.0, 1.0};
       for (int k = 1; k <= 3; ++k) {
-        Eigen::Vector2d pp, pm;
-        double ap, am;
+        Eigen::Vector2d pp = Eigen::Vector2d::Zero(), pm = Eigen::Vector2d::Zero();
+        double ap = 0, am = 0;
         at(q + k * h * v, i, x, pp, ap);
         at(q - k * h * v, i, x, pm, am);
         pv += wk[k - 1] * (pp - pm) / (60 * h);
@@ -130,7 +130,7 @@ struct Kinematics {
     for (int i = 0; i < nl; ++i) {
       const LinkParameters& l = p.links[static_cast<std::size_t>(i)];
       Eigen::Vector2d pv;
-      double av;
+      double av = 0;
       vel(i, 0.0, pv, av);
       t += 0.5 * l.hub_mass * pv.squaredNorm();
       // the hub turns with the link frame at its base: angle of the tangent at x = 0
@@ -144,7 +144,7 @@ struct Kinematics {
         }
     }
     Eigen::Vector2d pv;
-    double av;
+    double av = 0;
     vel(nl - 1, p.links.back().length, pv, av);
     t += 0.5 * p.payload_mass * pv.squaredNorm() + 0.5 * p.payload_inertia * av * av;
     return t;
@@ -199,7 +199,7 @@ TEST_CASE("Manipulator: B symmetric positive definite and equal to the kinetic e
       CHECK(t_model == Approx(t_quad).epsilon(1e-9));
       // The tip as the model computes it, against the independent kinematics.
       Eigen::Vector2d tip;
-      double ang;
+      double ang = 0;
       kin.at(q, 2, p.links[2].length, tip, ang);
       CHECK((arm.tip_position(q) - tip).norm() < 1e-14);
     }
