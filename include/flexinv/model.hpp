@@ -9,3 +9,4 @@
 #include "flexinv/model/linearize.hpp"
 #include "flexinv/model/manipulator.hpp"
 #include "flexinv/model/single_link.hpp"
+#include "flexinv/model/fit.hpp"

@@ -137,6 +137,30 @@ TEST_CASE("structure of eq. (5): sum of 1/zeros equals sum of 1/poles", "[single
   }
 }
 
+TEST_CASE("one mode: |z1 z2| / |p1 p2| >= b^2/(4 - b^2), equality without payload",
+          "[single_link]") {
+  // n = 1: the s² coefficients of b and a are γ(h − φ(h)∫xφ) and γ + M_p φ(h)²,
+  // with φ(h)∫xφ = 4h/b² (b = k_1 h), so z1 z2 / (p1 p2) = −(1 + 4μ)(4/b² − 1)⁻¹.
+  auto rng = flexinv::testing::Rng(flexinv::testing::seed() + 4);
+  const double b = flexinv::model::clamped_free_root(0);
+  const double bound = b * b / (4 - b * b);
+  for (int trial = 0; trial < 10; ++trial) {
+    SingleLinkParameters p = random_params(rng, 1, trial % 2 == 0);
+    if (trial < 3) p.payload_mass = 0;
+    const SingleLink link(p);
+    const auto z = link.zeros();
+    const auto pl = link.poles();
+    const double ratio = std::abs(z(0) * z(1)) / std::abs(pl(0) * pl(1));
+    const double mu = p.payload_mass / (p.linear_density * p.length);
+    CAPTURE(trial, ratio, bound, mu);
+    CHECK(ratio >= bound * (1 - 1e-12));
+    CHECK(ratio == Approx(bound * (1 + 4 * mu)).epsilon(1e-10));
+    // real zeros of opposite signs: non-minimum phase
+    CHECK(std::abs(z(0).imag()) + std::abs(z(1).imag()) == 0.0);
+    CHECK(z(0).real() * z(1).real() < 0);
+  }
+}
+
 TEST_CASE("state change of eq. (5) maps harmonic solutions of eq. (4) onto (5)", "[single_link]") {
   auto rng = flexinv::testing::Rng(flexinv::testing::seed() + 3);
   const SingleLink link(random_params(rng, 3, true));
