@@ -192,6 +192,13 @@ struct ExpTerm {
   std::complex<Scalar> coefficient;  ///< c
   Scalar anchor;                     ///< s at which the exponential is 1 (0 or 1)
   Scalar weight;                     ///< 1 (real zero) or 2 (conjugate pair)
+  Scalar abs_c = 0;                  ///< weight · |c| (kept by finalize() for the bounds)
+  Scalar abs_rate = 0;               ///< |λ|
+  /// Refreshes abs_c and abs_rate after coefficient or rate changes.
+  void finalize() {
+    abs_c = weight * std::abs(coefficient);
+    abs_rate = std::abs(rate);
+  }
 };
 
 /// f(s) = poly(s) + Σ weight · Re(c e^{λ(s − anchor)}) on one region of normalized time.
@@ -209,6 +216,24 @@ struct ExpPolyRegion {
       v += t.weight * std::real(c * std::exp(t.rate * (s - t.anchor)));
     }
     return v;
+  }
+
+  /// d-th derivative at the n+1 uniform points a + k(b − a)/n, k = 0..n, into
+  /// out[0..n]; the exponentials by recurrence (one complex product per point).
+  void sample(Scalar a, Scalar b, int n, int d, Scalar* out) const {
+    const Scalar h = (b - a) / Scalar(n);
+    for (int k = 0; k <= n; ++k)
+      out[k] = traj::TransitionPolynomial<Scalar>::normalized_derivative(poly, a + h * Scalar(k), d);
+    for (const auto& t : terms) {
+      std::complex<Scalar> c = t.coefficient * t.weight;
+      for (int k = 0; k < d; ++k) c *= t.rate;
+      std::complex<Scalar> e = c * std::exp(t.rate * (a - t.anchor));
+      const std::complex<Scalar> step = std::exp(t.rate * h);
+      for (int k = 0; k <= n; ++k) {
+        out[k] += std::real(e);
+        e *= step;
+      }
+    }
   }
 
   /// An upper bound of |d^d f/ds^d| over [a, b] (Taylor coefficients of the
@@ -237,8 +262,9 @@ struct ExpPolyRegion {
     for (const auto& t : terms) {
       const Scalar mu = std::real(t.rate);
       const Scalar worst = (mu > 0 ? b : a) - t.anchor;
-      bound += t.weight * std::abs(t.coefficient) * std::pow(std::abs(t.rate), Scalar(d)) *
-               std::exp(mu * worst);
+      Scalar rd = t.abs_c;
+      for (int k = 0; k < d; ++k) rd *= t.abs_rate;
+      bound += rd * std::exp(mu * worst);
     }
     return bound;
   }
@@ -312,7 +338,10 @@ class ExactInversion {
     // fold in the amplitude
     for (ExpPolyRegion<Scalar>* r : {&left_, &middle_, &right_}) {
       r->poly *= y1_;
-      for (auto& t : r->terms) t.coefficient *= y1_;
+      for (auto& t : r->terms) {
+        t.coefficient *= y1_;
+        t.finalize();
+      }
     }
   }
 

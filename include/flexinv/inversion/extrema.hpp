@@ -69,7 +69,8 @@ Scalar tail_extent(const ExpPolyRegion<Scalar>& r, int d, Scalar tail, int direc
   const Scalar n = Scalar(std::max<std::size_t>(1, r.terms.size()));
   for (const auto& t : r.terms) {
     const Scalar mu = std::abs(std::real(t.rate));
-    const Scalar amp = t.weight * std::abs(t.coefficient) * std::pow(std::abs(t.rate), Scalar(d));
+    Scalar amp = t.abs_c;
+    for (int k = 0; k < d; ++k) amp *= t.abs_rate;
     if (amp <= tail / n) continue;
     S = std::max(S, std::log(amp * n / tail) / mu);
   }
@@ -124,21 +125,19 @@ Extrema<Scalar> certified_extrema(const ExactInversion<Scalar>& inv, int d,
   for (const auto& sp : detail::spans_of(inv, d, tail)) {
     const auto& R = *sp.region;
     const int n0 = settings.initial_cells;
-    Scalar prev = R.derivative(sp.a, d);
-    ++e.evaluations;
     auto sample = [&](Scalar s, Scalar v) {
       if (v > e.max_lower) { e.max_lower = v; e.t_max = s * inv.tau(); }
       if (v < e.min_upper) { e.min_upper = v; e.t_min = s * inv.tau(); }
     };
-    sample(sp.a, prev);
+    std::vector<Scalar> f(std::size_t(n0) + 1);
+    R.sample(sp.a, sp.b, n0, d, f.data());
+    e.evaluations += n0 + 1;
+    sample(sp.a, f[0]);
     for (int k = 1; k <= n0; ++k) {
       const Scalar b = sp.a + (sp.b - sp.a) * Scalar(k) / Scalar(n0);
       const Scalar a = sp.a + (sp.b - sp.a) * Scalar(k - 1) / Scalar(n0);
-      const Scalar fb = R.derivative(b, d);
-      ++e.evaluations;
-      sample(b, fb);
-      stack.push_back({a, b, prev, fb});
-      prev = fb;
+      sample(b, f[std::size_t(k)]);
+      stack.push_back({a, b, f[std::size_t(k - 1)], f[std::size_t(k)]});
     }
     while (!stack.empty()) {
       const Cell c = stack.back();
@@ -193,6 +192,7 @@ BoundCheck check_bounds(const ExactInversion<Scalar>& inv, int d, Scalar lo, Sca
   BoundCheck result = BoundCheck::Holds;
   struct Cell { Scalar a, b, fa, fb; };
   std::vector<Cell> stack;
+  std::vector<Scalar> f;
   // middle first: that is where violations usually are
   auto spans = detail::spans_of(inv, d, tail);
   std::stable_partition(spans.begin(), spans.end(),
@@ -200,11 +200,10 @@ BoundCheck check_bounds(const ExactInversion<Scalar>& inv, int d, Scalar lo, Sca
   for (const auto& sp : spans) {
     const auto& R = *sp.region;
     const int n0 = settings.initial_cells;
-    std::vector<Scalar> f(std::size_t(n0) + 1);
+    f.resize(std::size_t(n0) + 1);
+    R.sample(sp.a, sp.b, n0, d, f.data());
+    evals += n0 + 1;
     for (int k = 0; k <= n0; ++k) {
-      const Scalar s = sp.a + (sp.b - sp.a) * Scalar(k) / Scalar(n0);
-      f[std::size_t(k)] = R.derivative(s, d);
-      ++evals;
       if (f[std::size_t(k)] > his || f[std::size_t(k)] < los) {
         if (evaluations) *evaluations += evals;
         return BoundCheck::Violated;

@@ -1,0 +1,72 @@
+// τ* search of Piazzi & Visioli (certified checks, bisection to 1e-6 s, scan
+// for earlier feasible islands) on the seed-000 plant (Table II) and on an
+// 8th-order plant; counters: constraint checks and closed-form evaluations
+// per search. Target: the whole certified search under 1 ms.
+#include <benchmark/benchmark.h>
+
+#include "flexinv/inversion/min_time.hpp"
+#include "inversion/random_plants.hpp"
+
+using namespace flexinv;
+using namespace flexinv::inversion;
+
+namespace {
+
+void run_search(benchmark::State& state, const ZpkPlant<double>& g, int l, double y1,
+                const HubLimits<double>& lim, int scan_points) {
+  MinTimeSettings<double> s;
+  s.scan_points = scan_points;
+  MinTimeResult<double> r;
+  for (auto _ : state) {
+    // the plant expansion is part of a re-plan: include it
+    const auto e = InverseExpansion<double>::from_plant(g);
+    r = minimum_time(e, l, y1, lim, s);
+    benchmark::ClobberMemory();  // (DoNotOptimize on a double lvalue corrupts it with this GCC)
+  }
+  state.counters["tau_star_ms"] = benchmark::Counter(r.tau_star * 1e3);
+  state.counters["search_cpu_us"] = benchmark::Counter(r.wall_time_s * 1e6);
+  state.counters["checks"] = double(r.constraint_checks);
+  state.counters["evaluations"] = double(r.evaluations);
+  state.counters["bisections"] = r.iterations;
+  state.SetLabel(r.active_constraint);
+}
+
+void BM_search_seed000(benchmark::State& state) {
+  run_search(state, testing::piazzi_visioli_design_plant(), 2, 0.1, HubLimits<double>{},
+             int(state.range(0)));
+}
+BENCHMARK(BM_search_seed000)->Arg(64)->Arg(0)->Unit(benchmark::kMicrosecond);
+
+ZpkPlant<double> eighth_order() {
+  using C = std::complex<double>;
+  // 8 poles (4 lightly damped modes), 6 zeros: two unstable pairs and a real pair
+  CVector<double> z(6), p(8);
+  z << C(9.0, 4.0), C(9.0, -4.0), C(-3.0, 25.0), C(-3.0, -25.0), -6.5, 12.0;
+  p << C(-1.2, 3.0), C(-1.2, -3.0), C(-1.7, 18.9), C(-1.7, -18.9), C(-0.9, 52.0),
+      C(-0.9, -52.0), C(-2.1, 102.0), C(-2.1, -102.0);
+  return ZpkPlant<double>::with_dc_gain(z, p, 1.2);
+}
+
+void BM_search_8th_order(benchmark::State& state) {
+  HubLimits<double> lim{-2e-3, 0.1, 1.0, 2.0};
+  run_search(state, eighth_order(), 2 + 2, 0.1, lim, int(state.range(0)));
+}
+BENCHMARK(BM_search_8th_order)->Arg(64)->Arg(0)->Unit(benchmark::kMicrosecond);
+
+void BM_certified_extrema_seed000(benchmark::State& state) {
+  const auto e = InverseExpansion<double>::from_plant(testing::piazzi_visioli_design_plant());
+  const ExactInversion<double> inv(e, traj::TransitionPolynomial<double>(2, 0.1, 0.82));
+  long evals = 0;
+  for (auto _ : state) {
+    for (int d = 0; d < 3; ++d) {
+      const auto x = certified_extrema(inv, d);
+      evals = x.evaluations;
+      const double v = x.max_upper;
+      benchmark::DoNotOptimize(v);
+    }
+  }
+  state.counters["evaluations_last"] = double(evals);
+}
+BENCHMARK(BM_certified_extrema_seed000)->Unit(benchmark::kMicrosecond);
+
+}  // namespace
