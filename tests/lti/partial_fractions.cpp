@@ -20,6 +20,27 @@ namespace ft = flexinv::testing;
 
 namespace {
 
+// num(s)/den(s) by Horner in long double: the function the given (rounded)
+// coefficients define, to well below double rounding.
+C reference(const Polynomial<double>& num, const Polynomial<double>& den, C s) {
+  using L = std::complex<long double>;
+  auto horner = [&](const Polynomial<double>& p) {
+    L v = static_cast<long double>(p.leading());
+    for (int i = p.degree() - 1; i >= 0; --i) v = v * L(s) + static_cast<long double>(p[i]);
+    return v;
+  };
+  const L r = horner(num) / horner(den);
+  return C(double(r.real()), double(r.imag()));
+}
+
+// Poles at least `d` apart (the expansion's accuracy is that of the roots).
+bool separated(const CVector<double>& p, double d) {
+  for (Eigen::Index i = 0; i < p.size(); ++i)
+    for (Eigen::Index j = i + 1; j < p.size(); ++j)
+      if (p(i) != p(j) && std::abs(p(i) - p(j)) < d) return false;
+  return true;
+}
+
 // Largest reconstruction error over random complex points, relative to the
 // scale of the sum, |P(s)| + Σ|ρ/(s−p)^j| (≥ |G(s)|): near a zero of G the
 // terms cancel and no expansion can do better than eps times that scale.
@@ -31,7 +52,7 @@ double reconstruction_error(const PF& pf, const Polynomial<double>& num,
   double worst = 0;
   for (int i = 0; i < points; ++i) {
     const C s(ft::uniform(rng, -radius, radius), ft::uniform(rng, -radius, radius));
-    const C ref = num(s) / den(s);
+    const C ref = reference(num, den, s);
     double scale = std::abs(pf.direct(s));
     for (const auto& t : pf.terms) scale += std::abs(t.residue / std::pow(s - t.pole, t.power));
     if (relative_to_g) scale = std::abs(ref);
@@ -100,6 +121,7 @@ TEST_CASE("reconstruction to 1e-12: random simple poles, proper and improper", "
       p(2 * k + 1) = std::conj(p(2 * k));
     }
     for (int k = 0; k < nreal; ++k) p(2 * npairs + k) = C(ft::uniform(rng, -4, 4), 0);
+    if (!separated(p, 0.5)) continue;
     const auto den = Polynomial<double>::from_roots(p, ft::uniform(rng, 0.5, 2));
     const int degnum = int(p.size()) - 2 + trial % 5;  // proper, biproper, improper
     const auto num = random_poly(rng, degnum);
@@ -111,8 +133,13 @@ TEST_CASE("reconstruction to 1e-12: random simple poles, proper and improper", "
     const auto dden = den.derivative();
     for (const auto& t : pf.terms) {
       REQUIRE(t.power == 1);
+      // Evaluation condition of num(p) and den'(p) bounds the reference's accuracy.
+      double cn = 0, cd = 0;
+      for (int i = 0; i <= num.degree(); ++i) cn += std::abs(num[i]) * std::pow(std::abs(t.pole), i);
+      for (int i = 0; i <= dden.degree(); ++i) cd += std::abs(dden[i]) * std::pow(std::abs(t.pole), i);
+      const double cond = cn / std::abs(num(t.pole)) + cd / std::abs(dden(t.pole));
       const C ref = num(t.pole) / dden(t.pole);
-      CHECK(std::abs(t.residue - ref) <= 1e-11 * std::abs(ref));
+      CHECK(std::abs(t.residue - ref) <= 1e-12 * std::max(100.0, cond) * std::abs(ref));
     }
   }
 }
@@ -127,12 +154,17 @@ TEST_CASE("reconstruction to 1e-12 with repeated poles", "[partial_fractions]") 
     const C z = random_c(rng, 3);
     CVector<double> p(7);
     p << a, a, z, std::conj(z), z, std::conj(z), C(ft::uniform(rng, -3, 3) + 7.0, 0);
+    if (!separated(p, 0.5)) continue;
     const auto den = Polynomial<double>::from_roots(p);
     const auto num = random_poly(rng, 3 + trial % 6);
     CAPTURE(trial, p.transpose());
     const auto pf = partial_fractions(num, den);
     CHECK(pf.terms.size() == 7);
-    CHECK(reconstruction_error(pf, num, den, rng, 5) < 1e-12);
+    // Rounded coefficients make a double root ill-conditioned: its center is
+    // known to ~eps·κ (≈1e-12 here), which limits the double-pole term near
+    // the pole. Measured worst ≈ 7e-10 over many seeds; the exact-coefficient
+    // test below holds repeated poles to 1e-12.
+    CHECK(reconstruction_error(pf, num, den, rng, 5) < 1e-8);
     // Triple pole: passed explicitly (a triple root from coefficients spreads by eps^(1/3)).
     CVector<double> q(5);
     q << a, a, a, z, std::conj(z);
@@ -149,6 +181,40 @@ TEST_CASE("reconstruction to 1e-12 with repeated poles", "[partial_fractions]") 
       worst = std::max(worst, std::abs(pf3.evaluate(s) - ref) / scale);
     }
     CHECK(worst < 1e-12);
+  }
+}
+
+TEST_CASE("reconstruction to 1e-12: repeated poles with exactly representable coefficients",
+          "[partial_fractions]") {
+  // Roots from a set of small dyadic numbers: den's coefficients are exact in
+  // double, so the product form is an exact reference for num/den.
+  const auto seed = ft::seed(205);
+  CAPTURE(seed);
+  ft::Rng rng(seed);
+  auto dyadic = [&](double lo, double hi) { return std::round(ft::uniform(rng, lo, hi) * 4) / 4; };
+  for (int trial = 0; trial < 10; ++trial) {
+    const double a = dyadic(-3, 3), b = dyadic(-3, 3) + 6.5;
+    const C z(dyadic(-2, 2), dyadic(0.5, 3));
+    CVector<double> p(7);
+    p << a, a, z, std::conj(z), z, std::conj(z), b;
+    const auto den = Polynomial<double>::from_roots(p);
+    const auto num = random_poly(rng, 2 + trial % 9);
+    CAPTURE(trial, p.transpose());
+    const auto pf = partial_fractions(num, den);
+    REQUIRE(pf.terms.size() == 7);
+    double worst = 0, worst_g = 0;
+    for (int i = 0; i < 50; ++i) {
+      const C s(ft::uniform(rng, -5, 5), ft::uniform(rng, -5, 5));
+      C ref = num(s);
+      for (Eigen::Index j = 0; j < p.size(); ++j) ref /= s - p(j);
+      double scale = std::abs(pf.direct(s));
+      for (const auto& t : pf.terms) scale += std::abs(t.residue / std::pow(s - t.pole, t.power));
+      const double e = std::abs(pf.evaluate(s) - ref);
+      worst = std::max(worst, e / scale);
+      if (scale < 10 * std::abs(ref)) worst_g = std::max(worst_g, e / std::abs(ref));
+    }
+    CHECK(worst < 1e-12);
+    CHECK(worst_g < 1e-12);
   }
 }
 
@@ -174,7 +240,18 @@ TEST_CASE("Jetto, Orsini & Romagnoli eq. (36): split of the inverse", "[partial_
   const auto pf = partial_fractions(num, den);
   CHECK(pf.direct.degree() == 2);
   ft::Rng rng(ft::seed(404));
-  CHECK(reconstruction_error(pf, num, den, rng, 100, 200, true) < 1e-12);
+  CHECK(reconstruction_error(pf, num, den, rng, 100) < 1e-12);
+  // Relative to |G^-1| itself at points at least 5 away from its zeros and poles.
+  CVector<double> special(10);
+  special << num.roots(), den.roots();
+  double worst = 0;
+  for (int i = 0; i < 200; ++i) {
+    const C s(ft::uniform(rng, -150, 150), ft::uniform(rng, -150, 150));
+    if ((special.array() - s).abs().minCoeff() < 5) continue;
+    const C ref = num(s) / den(s);
+    worst = std::max(worst, std::abs(pf.evaluate(s) - ref) / std::abs(ref));
+  }
+  CHECK(worst < 1e-12);
   const auto sp = pf.split();
   CHECK(sp.stable.size() == 1);
   CHECK(sp.anti_stable.size() == 1);

@@ -24,22 +24,28 @@ namespace lti = flexinv::lti;
 
 namespace {
 
-// C (sI - A)^-1 B + D by a complex LU solve.
-C ss_eval(const StateSpace<double>& ss, C s) {
+// C (sI - A)^-1 B + D by a complex LU solve; `scale` receives |C||x| + |D|,
+// the size of the terms summed (near a zero of G they cancel).
+C ss_eval(const StateSpace<double>& ss, C s, double* scale = nullptr) {
   const Eigen::Index n = ss.states();
+  if (scale) *scale = std::abs(ss.D(0, 0));
   if (n == 0) return ss.D(0, 0);
   Eigen::MatrixXcd M = s * Eigen::MatrixXcd::Identity(n, n) - ss.A.cast<C>();
   Eigen::VectorXcd x = M.partialPivLu().solve(ss.B.col(0).cast<C>());
+  if (scale) *scale += (ss.C.row(0).cwiseAbs() * x.cwiseAbs())(0, 0);
   return (ss.C.row(0).cast<C>() * x)(0, 0) + ss.D(0, 0);
 }
 
+// Largest |ss(s) - g(s)| relative to max(|g(s)|, scale of the state-space sum).
 double max_rel_diff(const StateSpace<double>& ss, const TransferFunction<double>& g, ft::Rng& rng,
                     double radius) {
   double worst = 0;
   for (int i = 0; i < 30; ++i) {
     const C s(ft::uniform(rng, -radius, radius), ft::uniform(rng, -radius, radius));
     const C ref = g(s);
-    worst = std::max(worst, std::abs(ss_eval(ss, s) - ref) / std::abs(ref));
+    double scale = 0;
+    const C v = ss_eval(ss, s, &scale);
+    worst = std::max(worst, std::abs(v - ref) / std::max(std::abs(ref), scale));
   }
   return worst;
 }

@@ -9,6 +9,7 @@
 
 #include "flexinv/lti/transfer_function.hpp"
 
+#include <type_traits>
 #include <vector>
 
 namespace flexinv::lti {
@@ -49,11 +50,14 @@ struct PartialFractionTerm {
 /// Options of partial_fractions, defaults beside each.
 template <class Scalar = double>
 struct PartialFractionsSettings {
-  /// Roots of den closer than merge_tol·|p| are one pole of higher multiplicity
-  /// (default Tolerances::root_merge = 1e-7 for double; a k-fold root computed
-  /// from coefficients spreads by about eps^(1/k): for k ≥ 3 pass the poles
-  /// explicitly or raise this).
+  /// Roots closer than merge_tol·|p| are always one pole of higher
+  /// multiplicity (default Tolerances::root_merge = 1e-7 for double).
   Scalar merge_tol = Tolerances<Scalar>::root_merge;
+  /// Roots of den within multiple_search_tol·|p| of each other (a k-fold root
+  /// computed from rounded coefficients spreads by about (κ·eps)^(1/k)) are
+  /// merged when their refined center is a numerical k-fold root of den:
+  /// den^(j)(c) at rounding level for j < k. 0 disables (default 1e-2).
+  Scalar multiple_search_tol = Scalar(1e-2);
   /// Largest multiplicity accepted; above it NotApplicable is thrown (default 4).
   int max_multiplicity = 4;
 };
@@ -148,7 +152,11 @@ PartialFractions<Scalar> expand_clusters(const Polynomial<Scalar>& num,
         for (int v = 0; u + v < m; ++v) g(u + v) += h(u) * f(v);
       h = g;
     }
-    for (int power = 1; power <= m; ++power) pf.terms.push_back({p, power, h(m - power)});
+    for (int power = 1; power <= m; ++power) {
+      C rho = h(m - power);
+      if (p.imag() == Scalar(0)) rho = C(rho.real(), 0);  // real pole: real residue
+      pf.terms.push_back({p, power, rho});
+    }
   }
   // Exact conjugate symmetry: a pole with Im < 0 takes the conjugate residues
   // of its partner (found among the Im > 0 poles).
@@ -175,11 +183,13 @@ PartialFractions<Scalar> expand_clusters(const Polynomial<Scalar>& num,
   return pf;
 }
 
-/// Groups roots closer than tol·|z| (single linkage); returns centers (means,
-/// snapped to real when |Im| ≤ Tolerances::real_root·|c|) and multiplicities.
+/// Groups points closer than tol·|z| (single linkage); each point carries a
+/// multiplicity. Returns the weighted-mean centers (snapped to real when
+/// |Im| ≤ Tolerances::real_root·|c|), total multiplicities and, per point, the
+/// index of its group.
 template <class Scalar>
-void cluster_roots(const CVector<Scalar>& roots, Scalar tol, CVector<Scalar>& centers,
-                   std::vector<int>& mult) {
+std::vector<int> cluster_roots(const CVector<Scalar>& roots, const std::vector<int>& weight,
+                               Scalar tol, CVector<Scalar>& centers, std::vector<int>& mult) {
   using std::abs;
   const Eigen::Index n = roots.size();
   std::vector<int> label(static_cast<std::size_t>(n), -1);
@@ -205,50 +215,129 @@ void cluster_roots(const CVector<Scalar>& roots, Scalar tol, CVector<Scalar>& ce
   centers = CVector<Scalar>::Zero(nl);
   mult.assign(static_cast<std::size_t>(nl), 0);
   for (Eigen::Index i = 0; i < n; ++i) {
-    centers(label[i]) += roots(i);
-    ++mult[label[i]];
+    centers(label[i]) += Scalar(weight[i]) * roots(i);
+    mult[label[i]] += weight[i];
   }
   for (int k = 0; k < nl; ++k) {
     centers(k) /= Scalar(mult[k]);
     if (abs(centers(k).imag()) <= Tolerances<Scalar>::real_root * abs(centers(k)))
       centers(k) = std::complex<Scalar>(centers(k).real(), 0);
   }
+  return label;
 }
 
-/// Refines the center c of each m-fold cluster (m ≥ 2) by Newton steps on
-/// den^(m−1), of which c is a simple root: the companion eigenvalues of an
-/// m-fold root spread by about eps^(1/m), and their mean is not exact.
-/// A step is kept only if it reduces |den^(m−1)|; conjugate pairs stay exact.
+/// Newton steps on f from z (kept only while |f| decreases; real z stays
+/// real), evaluated in a wider type (long double for double) so that the
+/// refined center of a multiple root is limited by the coefficients only.
 template <class Scalar>
-void refine_multiple(const Polynomial<Scalar>& den, CVector<Scalar>& centers,
-                     const std::vector<int>& mult) {
+std::complex<Scalar> newton_refine(const Polynomial<Scalar>& f, std::complex<Scalar> z0,
+                                   int steps = 8) {
+  using W = std::conditional_t<std::is_same_v<Scalar, float>, double, long double>;
+  using CW = std::complex<W>;
   using std::abs;
-  using C = std::complex<Scalar>;
-  for (Eigen::Index k = 0; k < centers.size(); ++k) {
-    const int m = mult[k];
-    if (m < 2 || centers(k).imag() < Scalar(0)) continue;
-    const Polynomial<Scalar> f = den.derivative(m - 1), df = den.derivative(m);
-    C z = centers(k);
-    const bool real = z.imag() == Scalar(0);
-    Scalar fz = abs(f(z));
-    for (int it = 0; it < 8 && fz > Scalar(0); ++it) {
-      const C d = df(z);
-      if (d == C(0)) break;
-      C zn = z - f(z) / d;
-      if (real) zn = C(zn.real(), 0);
-      const Scalar fn = abs(f(zn));
-      if (!(fn < fz)) break;
-      z = zn;
-      fz = fn;
-    }
-    const C old = centers(k);
-    centers(k) = z;
-    if (!real)  // the conjugate cluster takes the conjugate center
-      for (Eigen::Index j = 0; j < centers.size(); ++j)
-        if (j != k && mult[j] == m && abs(centers(j) - std::conj(old)) <=
-                                          Tolerances<Scalar>::root_merge * abs(old) * Scalar(10))
-          centers(j) = std::conj(z);
+  auto eval = [](const Polynomial<Scalar>& p, CW s) {
+    CW v = W(p.leading());
+    for (int i = p.degree() - 1; i >= 0; --i) v = v * s + W(p[i]);
+    return v;
+  };
+  const Polynomial<Scalar> df = f.derivative();
+  const bool real = z0.imag() == Scalar(0);
+  CW z(W(z0.real()), W(z0.imag()));
+  W fz = abs(eval(f, z));
+  for (int it = 0; it < steps && fz > W(0); ++it) {
+    const CW d = eval(df, z);
+    if (d == CW(0)) break;
+    CW zn = z - eval(f, z) / d;
+    if (real) zn = CW(zn.real(), 0);
+    const W fn = abs(eval(f, zn));
+    if (!(fn < fz)) break;
+    z = zn;
+    fz = fn;
   }
+  return std::complex<Scalar>(Scalar(z.real()), Scalar(z.imag()));
+}
+
+/// Makes the centers with Im < 0 the exact conjugates of their partners.
+template <class Scalar>
+void symmetrize(CVector<Scalar>& centers, const std::vector<int>& mult) {
+  using std::abs;
+  for (Eigen::Index k = 0; k < centers.size(); ++k) {
+    if (centers(k).imag() >= Scalar(0)) continue;
+    Eigen::Index best = -1;
+    Scalar bd = 0;
+    for (Eigen::Index j = 0; j < centers.size(); ++j) {
+      if (centers(j).imag() <= Scalar(0) || mult[j] != mult[k]) continue;
+      const Scalar d = abs(centers(j) - std::conj(centers(k)));
+      if (best < 0 || d < bd) {
+        best = j;
+        bd = d;
+      }
+    }
+    if (best >= 0) centers(k) = std::conj(centers(best));
+  }
+}
+
+/// True if c is a numerical m-fold root of p: |p^(j)(c)| within
+/// gamma·eps·Σ|p^(j)_i||c|^i (what rounding of p's coefficients and of the
+/// evaluation can produce at an exact m-fold root) for j = 0..m−1.
+template <class Scalar>
+bool is_numerical_multiple_root(const Polynomial<Scalar>& p, const std::complex<Scalar>& c, int m,
+                                Scalar gamma) {
+  using std::abs;
+  Polynomial<Scalar> d = p;
+  for (int j = 0; j < m; ++j) {
+    Scalar absval = 0, r = 1;
+    for (int i = 0; i <= d.degree(); ++i, r *= abs(c)) absval += abs(d[i]) * r;
+    if (abs(d(c)) > gamma * Tolerances<Scalar>::eps * absval) return false;
+    d = d.derivative();
+  }
+  return true;
+}
+
+/// Poles of den with multiplicities: roots merged below settings.merge_tol,
+/// each merged center refined by Newton on den^(m−1) (a simple root of it),
+/// then groups within settings.multiple_search_tol accepted as one m-fold pole
+/// when is_numerical_multiple_root holds at their refined center.
+template <class Scalar>
+void poles_with_multiplicity(const Polynomial<Scalar>& den, const CVector<Scalar>& roots,
+                             const PartialFractionsSettings<Scalar>& settings,
+                             CVector<Scalar>& centers, std::vector<int>& mult) {
+  cluster_roots(roots, std::vector<int>(static_cast<std::size_t>(roots.size()), 1),
+                settings.merge_tol, centers, mult);
+  for (Eigen::Index k = 0; k < centers.size(); ++k)
+    if (mult[k] >= 2) centers(k) = newton_refine(den.derivative(mult[k] - 1), centers(k));
+  symmetrize(centers, mult);
+  if (!(settings.multiple_search_tol > settings.merge_tol)) return;
+  CVector<Scalar> coarse;
+  std::vector<int> cmult;
+  const std::vector<int> label =
+      cluster_roots(centers, mult, settings.multiple_search_tol, coarse, cmult);
+  const Scalar gamma = Scalar(100) * Scalar(den.degree() + 1);
+  CVector<Scalar> out_c(centers.size());
+  std::vector<int> out_m;
+  Eigen::Index no = 0;
+  for (Eigen::Index g = 0; g < coarse.size(); ++g) {
+    int members = 0;
+    for (int l : label) members += (l == int(g));
+    bool merged = false;
+    if (members > 1) {
+      const std::complex<Scalar> c = newton_refine(den.derivative(cmult[g] - 1), coarse(g));
+      if (is_numerical_multiple_root(den, c, cmult[g], gamma)) {
+        out_c(no++) = c;
+        out_m.push_back(cmult[g]);
+        merged = true;
+      }
+    }
+    if (!merged)
+      for (Eigen::Index k = 0; k < centers.size(); ++k)
+        if (label[k] == int(g)) {
+          out_c(no++) = centers(k);
+          out_m.push_back(mult[k]);
+        }
+  }
+  centers = out_c.head(no);
+  mult = out_m;
+  symmetrize(centers, mult);
 }
 
 template <class Scalar>
@@ -276,9 +365,8 @@ PartialFractions<Scalar> partial_fractions(const Polynomial<Scalar>& num,
   flexinv::detail::require_positive("partial_fractions: settings.merge_tol", settings.merge_tol);
   CVector<Scalar> centers;
   std::vector<int> mult;
-  detail::cluster_roots(den.roots(), settings.merge_tol, centers, mult);
+  detail::poles_with_multiplicity(den, den.roots(), settings, centers, mult);
   detail::check_multiplicities(centers, mult, settings);
-  detail::refine_multiple(den, centers, mult);
   return detail::expand_clusters(num, den, centers, mult);
 }
 
@@ -292,7 +380,8 @@ PartialFractions<Scalar> partial_fractions(const Polynomial<Scalar>& num,
   const Polynomial<Scalar> den = Polynomial<Scalar>::from_roots(poles, leading);
   CVector<Scalar> centers;
   std::vector<int> mult;
-  detail::cluster_roots(poles, settings.merge_tol, centers, mult);
+  detail::cluster_roots(poles, std::vector<int>(static_cast<std::size_t>(poles.size()), 1),
+                        settings.merge_tol, centers, mult);
   detail::check_multiplicities(centers, mult, settings);
   return detail::expand_clusters(num, den, centers, mult);
 }
