@@ -148,7 +148,8 @@ class PiecewisePolynomial {
     for (Eigen::Index j = c.rows() - 1; j >= k; --j) {
       Scalar f = 1;
       for (Eigen::Index i = 0; i < k; ++i) f *= Scalar(j - i);
-      acc = acc * tau + f * c.row(j).transpose();
+      acc *= tau;  // in place: no temporary (and no GCC 12 -Wuse-after-free false positive)
+      acc.noalias() += f * c.row(j).transpose();
     }
     return acc;
   }
