@@ -1,0 +1,353 @@
+// flexinv-manipulator-inversion SCENARIO [--out DIR]
+//
+// Stable inversion for an N-link flexible manipulator (De Luca, Panzieri &
+// Ulivi, section 3) on the FLEXARM experiment of their section 4: the tip
+// path (7th-order rest-to-rest polynomials), δ_d by regulation (method 1),
+// iterative FFT (method 2) and iterative learning (method 3), the nominal
+// torque of eq. (6), and CVODE runs of the nonlinear model under eq. (20)
+// from the preloaded state, from rest at t = 0, and on a perturbed model.
+// Writes DIR/summary.json and DIR/<method>.csv (docs/manipulator_inversion.md).
+
+#include "flexinv/inversion/fft.hpp"
+#include "flexinv/inversion/ilc.hpp"
+#include "flexinv/inversion/nominal.hpp"
+#include "flexinv/inversion/regulation.hpp"
+#include "flexinv/io/csv.hpp"
+#include "flexinv/io/json.hpp"
+#include "flexinv/model/flexarm.hpp"
+#include "flexinv/sim/simulate.hpp"
+#include "flexinv/traj/transition.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <numbers>
+#include <string>
+#include <vector>
+
+using namespace flexinv;
+using namespace flexinv::inversion;
+using io::Json;
+
+namespace {
+
+const char* kApp = "flexinv-manipulator-inversion";
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+Json headline(const std::string& q, const Json& computed, const Json& paper, const std::string& unit) {
+  return Json{{"quantity", q}, {"computed", computed}, {"paper", paper}, {"unit", unit}};
+}
+
+Json vec(const VectorXd& v) { return io::to_json(v); }
+
+// Caches the reference at the last time asked (CVODE asks τ_d, θ_d, θ̇_d at one t).
+struct Reference {
+  const NominalTrajectory* nom;
+  MatrixXd measure;  // θ = H q
+  mutable double t = std::numeric_limits<double>::quiet_NaN();
+  mutable VectorXd tau, theta, theta_dot;
+  void at(double s) const {
+    if (s == t) return;
+    const TipSample y = nom->tip(s);
+    const DeformationSample d = nom->deformation(s);
+    const ConfigurationSample c = nom->dynamics().configuration(y, d);
+    tau = nom->dynamics().torque(y, d);
+    theta = measure * c.q;
+    theta_dot = measure * c.qdot;
+    t = s;
+  }
+};
+
+struct Run {
+  sim::Trajectory tr;
+  VectorXd max_err_deg;
+};
+
+Run closed_loop(const model::FlexibleModel& m, const NominalTrajectory& nom, const MatrixXd& fp, const MatrixXd& fd,
+                sim::JointMeasure measure, const sim::InitialState& x0, const VectorXd& times,
+                const sim::CvodeSettings& cs, double t_from = -1e300) {
+  auto ref = std::make_shared<Reference>();
+  ref->nom = &nom;
+  ref->measure = sim::joint_measure_matrix(nom.dynamics().model(), measure);
+  sim::PdLoop loop;
+  loop.tau_d = [ref, t_from](double t) {
+    ref->at(t);
+    return t < t_from ? VectorXd::Zero(ref->tau.size()).eval() : ref->tau;
+  };
+  loop.theta_d = [ref](double t) { ref->at(t); return ref->theta; };
+  loop.theta_dot_d = [ref](double t) { ref->at(t); return ref->theta_dot; };
+  loop.F_P = fp;
+  loop.F_D = fd;
+  loop.measure = measure;
+  Run r;
+  r.tr = sim::simulate(m, loop, x0, times, cs);
+  r.max_err_deg = VectorXd::Zero(m.outputs());
+  for (Eigen::Index k = 0; k < times.size(); ++k)
+    r.max_err_deg = r.max_err_deg.cwiseMax((r.tr.y.col(k) - nom.tip(times[k]).y).cwiseAbs() * kDeg);
+  return r;
+}
+
+MatrixXd diag_from(const Json& j, const std::string& key, const std::string& where, int n) {
+  const VectorXd v = io::get_vector(j, key, where);
+  flexinv::detail::require_size((where + "." + key).c_str(), v.size(), n);
+  return v.asDiagonal();
+}
+
+int run(const std::string& scenario, std::string out) {
+  namespace fs = std::filesystem;
+  const Json sc = io::read_json(scenario);
+  const std::string stem = fs::path(scenario).stem().string();
+  if (out.empty()) out = "out/" + stem;
+  io::make_dirs(out);
+  const std::string where = scenario;
+
+  // Model: an inline lumped object, or a file next to the scenario.
+  const Json jm = io::get<Json>(sc, "model", where);
+  model::LumpedArmParameters par;
+  if (jm.is_string()) {
+    par = model::load_lumped_model((fs::path(scenario).parent_path() / jm.get<std::string>()).string()).parameters();
+  } else {
+    par = model::lumped_parameters_from_json(jm, where + ": model");
+  }
+  const model::LumpedArm arm(par);
+  const int n = arm.joints();
+  DeformationDynamics dyn(arm);
+
+  // Perturbed model: modal frequencies and h1, h2 scaled.
+  const Json jp = io::get_or<Json>(sc, "perturbation", Json::object(), where);
+  model::LumpedArmParameters ppar = par;
+  const double fscale = io::get_or<double>(jp, "frequency_scale", 1.1, where + ": perturbation");
+  const double hscale = io::get_or<double>(jp, "h_scale", 1.1, where + ": perturbation");
+  ppar.frequency_hz *= fscale;
+  ppar.h *= hscale;
+  const model::LumpedArm perturbed(ppar);
+
+  // Tip path: 7th-order rest-to-rest polynomial per output (transition order 3).
+  const Json jpath = io::get<Json>(sc, "path", where);
+  const VectorXd y0 = io::get_vector(jpath, "start_deg", where + ": path") / kDeg;
+  const VectorXd y1 = io::get_vector(jpath, "end_deg", where + ": path") / kDeg;
+  flexinv::detail::require_size("path.start_deg", y0.size(), n);
+  flexinv::detail::require_size("path.end_deg", y1.size(), n);
+  const double T = io::get<double>(jpath, "T", where + ": path");
+  flexinv::detail::require_positive("path.T (s)", T);
+  const int order = io::get_or<int>(jpath, "transition_order", 3, where + ": path");
+  std::vector<traj::TransitionPolynomial<double>> polys;
+  for (int i = 0; i < n; ++i) polys.emplace_back(order, y1[i] - y0[i], T);
+  const TipPath path = [polys, y0, n](double t) {
+    TipSample s{VectorXd(n), VectorXd(n), VectorXd(n)};
+    for (int i = 0; i < n; ++i) {
+      s.y[i] = y0[i] + polys[static_cast<std::size_t>(i)].derivative(t, 0);
+      s.y_dot[i] = polys[static_cast<std::size_t>(i)].derivative(t, 1);
+      s.y_ddot[i] = polys[static_cast<std::size_t>(i)].derivative(t, 2);
+    }
+    return s;
+  };
+  const double delta = io::get<double>(sc, "delta", where);
+  flexinv::detail::require_positive("delta (s, the window [-delta, T + delta])", delta);
+  const double t0 = -delta, t1 = T + delta;
+
+  const Json jf = io::get<Json>(sc, "feedback", where);
+  const MatrixXd fp = diag_from(jf, "F_P", where + ": feedback", n);
+  const MatrixXd fd = diag_from(jf, "F_D", where + ": feedback", n);
+  const std::string ms = io::get_or<std::string>(jf, "measure", "collocated", where + ": feedback");
+  flexinv::detail::require<ScenarioError>(ms == "collocated" || ms == "coordinates", where,
+                                 ": feedback.measure must be \"collocated\" or \"coordinates\" (got \"", ms, "\")");
+  const sim::JointMeasure measure = ms == "collocated" ? sim::JointMeasure::collocated : sim::JointMeasure::coordinates;
+
+  const Json jsim = io::get_or<Json>(sc, "simulation", Json::object(), where);
+  sim::CvodeSettings cs;
+  cs.rtol = io::get_or<double>(jsim, "rtol", 1e-9, where + ": simulation");
+  cs.atol = io::get_or<double>(jsim, "atol", 1e-11, where + ": simulation");
+  const double dt_out = io::get_or<double>(jsim, "output_step", 0.005, where + ": simulation");
+  flexinv::detail::require_positive("simulation.output_step (s)", dt_out);
+  const int n_out = static_cast<int>(std::round((t1 - t0) / dt_out)) + 1;
+  const VectorXd times = VectorXd::LinSpaced(n_out, t0, t1);
+  const int n_rest = static_cast<int>(std::round(t1 / dt_out)) + 1;
+  const VectorXd times_rest = VectorXd::LinSpaced(n_rest, 0.0, t1);
+
+  const Json methods = io::get<Json>(sc, "methods", where);
+  const Json paper = io::get_or<Json>(sc, "paper", Json::object(), where);
+  Json summary;
+  summary["app"] = kApp;
+  summary["scenario"] = stem;
+  summary["motion_time_s"] = T;
+  summary["delta_s"] = delta;
+  summary["perturbation"] = Json{{"frequency_scale", fscale}, {"h_scale", hscale}};
+  Json headlines = Json::array();
+  Json jm_out = Json::object();
+  double sim_wall = 0;
+  long sim_steps = 0;
+
+  for (const std::string name : {"regulation", "fft", "ilc"}) {
+    if (!methods.contains(name)) continue;
+    const Json js = methods.at(name);
+    const std::string w = where + ": methods." + name;
+    IterationReport rep;
+    DeformationPath dpath;
+    Json extra = Json::object();
+    if (name == "regulation") {
+      RegulationSettings s;
+      s.degree = io::get_or<int>(js, "degree", s.degree, w);
+      s.tolerance = io::get_or<double>(js, "tolerance", s.tolerance, w);
+      s.max_iterations = io::get_or<int>(js, "max_iterations", s.max_iterations, w);
+      const RegulationResult r = invert_regulation(dyn, path, T, s);
+      rep = r;
+      const RegulatedDeformation d = r.delta;
+      dpath = [d](double t) { return d.sample(t); };
+      extra = Json{{"preload_jump", r.preload_jump}, {"discharge_jump", r.discharge_jump},
+                   {"max_tip_deflection_rad", r.max_tip_deflection}};
+    } else if (name == "fft") {
+      FftSettings s;
+      s.samples = io::get_or<int>(js, "samples", s.samples, w);
+      s.tolerance = io::get_or<double>(js, "tolerance", s.tolerance, w);
+      s.max_iterations = io::get_or<int>(js, "max_iterations", s.max_iterations, w);
+      const FftResult r = invert_fft(dyn, path, t0, t1, s);
+      rep = r;
+      const PeriodicSignal d = r.delta;
+      dpath = [d](double t) { return d.sample(t); };
+      extra = Json{{"wrap_error", r.wrap_error}, {"wrap_relative", r.wrap_relative}, {"window_ok", r.window_ok},
+                   {"max_tip_deflection_rad", r.max_tip_deflection}};
+    } else {
+      IlcSettings s;
+      s.samples = io::get_or<int>(js, "samples", s.samples, w);
+      s.tolerance = io::get_or<double>(js, "tolerance", s.tolerance, w);
+      s.max_iterations = io::get_or<int>(js, "max_iterations", s.max_iterations, w);
+      s.gain_p = io::get_or<double>(js, "gain_p", s.gain_p, w);
+      s.gain_d = io::get_or<double>(js, "gain_d", s.gain_d, w);
+      const std::string filt = io::get_or<std::string>(js, "filter", "model_inverse", w);
+      flexinv::detail::require<ScenarioError>(filt == "model_inverse" || filt == "low_pass", w,
+                                     ": filter must be \"model_inverse\" or \"low_pass\" (got \"", filt, "\")");
+      s.filter = filt == "low_pass" ? LearningFilter::low_pass : LearningFilter::model_inverse;
+      s.cutoff = io::get_or<double>(js, "cutoff", s.cutoff, w);
+      const IlcResult r = invert_ilc(dyn, path, t0, t1, s);
+      rep = r;
+      const PeriodicSignal d = r.delta;
+      dpath = [d](double t) { return d.sample(t); };
+      extra = Json{{"wrap_error", r.wrap_error}, {"wrap_relative", r.wrap_relative}, {"window_ok", r.window_ok},
+                   {"max_tip_deflection_rad", r.max_tip_deflection}};
+    }
+    if (rep.stop_reason == StopReason::diverged)
+      throw Error(flexinv::detail::message(name, " diverged: ", rep.message));
+
+    const NominalTrajectory nom(dyn, path, dpath);
+    const VectorXd xref = nom.state(t0);
+    const int nq = arm.dofs();
+    const sim::InitialState pre{t0, xref.head(nq), xref.tail(nq)};
+    const Run nominal = closed_loop(arm, nom, fp, fd, measure, pre, times, cs);
+    sim_wall = nominal.tr.stats.wall_time;
+    sim_steps = nominal.tr.stats.steps;
+    VectorXd qrest = VectorXd::Zero(nq);
+    qrest.head(n) = path(0.0).y;  // rest at y_d(0): δ = 0, θ = y
+    const sim::InitialState rest{0.0, qrest, VectorXd::Zero(nq)};
+    const Run from_rest = closed_loop(arm, nom, fp, fd, measure, rest, times_rest, cs, 0.0);
+    const Run pert = closed_loop(perturbed, nom, fp, fd, measure, pre, times, cs);
+    VectorXd peak = VectorXd::Zero(n);
+    for (Eigen::Index k = 0; k < times.size(); ++k) peak = peak.cwiseMax(nominal.tr.u.col(k).cwiseAbs());
+
+    Json jr = {{"iterations", rep.iterations},
+               {"final_residual", rep.final_residual},
+               {"stop_reason", to_string(rep.stop_reason)},
+               {"message", rep.message},
+               {"wall_time_s", rep.wall_time_s},
+               {"residual_history", rep.residual_history},
+               {"max_tracking_error_deg", vec(nominal.max_err_deg)},
+               {"max_tracking_error_deg_from_rest", vec(from_rest.max_err_deg)},
+               {"max_tracking_error_deg_perturbed", vec(pert.max_err_deg)},
+               {"peak_torque", vec(peak)}};
+    jr.update(extra);
+    jm_out[name] = jr;
+
+    // CSV for the figures: desired / actual outputs, errors, torques,
+    // joint velocities, tip deformation angle Φ_δ δ and its rate.
+    const MatrixXd phi = arm.output_map();
+    const MatrixXd phid = phi.rightCols(arm.deformations());
+    std::vector<std::string> header{"t"};
+    std::vector<VectorXd> cols(1, times);
+    auto add = [&](const std::string& h, const VectorXd& c) { header.push_back(h); cols.push_back(c); };
+    const Eigen::Index K = times.size();
+    MatrixXd yd(n, K), thd(n, K), wtip(2, K), wtip_a(2, K), tau_d(n, K), yp(n, K);
+    for (Eigen::Index k = 0; k < K; ++k) {
+      const ConfigurationSample c = nom.reference(times[k]);
+      yd.col(k) = nom.tip(times[k]).y;
+      thd.col(k) = c.qdot.head(n);
+      tau_d.col(k) = nom.torque(times[k]);
+      wtip(0, k) = (phid * c.q.tail(arm.deformations()))(n - 1);
+      wtip(1, k) = (phid * c.qdot.tail(arm.deformations()))(n - 1);
+      wtip_a(0, k) = (phid * nominal.tr.q.col(k).tail(arm.deformations()))(n - 1);
+      wtip_a(1, k) = (phid * nominal.tr.qdot.col(k).tail(arm.deformations()))(n - 1);
+      yp.col(k) = pert.tr.y.col(k);
+    }
+    for (int i = 0; i < n; ++i) {
+      const std::string s = std::to_string(i + 1);
+      add("y" + s + "_d_deg", yd.row(i).transpose() * kDeg);
+      add("y" + s + "_deg", nominal.tr.y.row(i).transpose() * kDeg);
+      add("e" + s + "_deg", (nominal.tr.y.row(i) - yd.row(i)).transpose() * kDeg);
+      add("e" + s + "_perturbed_deg", (yp.row(i) - yd.row(i)).transpose() * kDeg);
+      add("tau" + s + "_d", tau_d.row(i).transpose());
+      add("tau" + s, nominal.tr.u.row(i).transpose());
+      add("theta" + s + "_dot_d", thd.row(i).transpose());
+      add("theta" + s + "_dot", nominal.tr.qdot.row(i).transpose());
+    }
+    add("tip_deflection_d_deg", wtip.row(0).transpose() * kDeg);
+    add("tip_deflection_deg", wtip_a.row(0).transpose() * kDeg);
+    add("tip_deflection_rate_d", wtip.row(1).transpose());
+    add("tip_deflection_rate", wtip_a.row(1).transpose());
+    io::write_csv(out + "/" + name + ".csv", header, cols);
+    // Same run from rest (no preaction), for the comparison figure.
+    std::vector<VectorXd> rc{times_rest};
+    std::vector<std::string> rh{"t"};
+    for (int i = 0; i < n; ++i) {
+      VectorXd e(times_rest.size());
+      for (Eigen::Index k = 0; k < times_rest.size(); ++k)
+        e[k] = (from_rest.tr.y(i, k) - nom.tip(times_rest[k]).y[i]) * kDeg;
+      rh.push_back("e" + std::to_string(i + 1) + "_deg");
+      rc.push_back(e);
+    }
+    io::write_csv(out + "/" + name + "_from_rest.csv", rh, rc);
+
+    const Json pe = paper.contains("max_tracking_error_deg") ? paper.at("max_tracking_error_deg") : Json(nullptr);
+    if (name == "ilc") {
+      headlines.push_back(headline("ilc iterations to eps_e", rep.iterations,
+                                   paper.contains("ilc_iterations") ? paper.at("ilc_iterations") : Json(nullptr), ""));
+      headlines.push_back(headline("ilc final eps_e", rep.final_residual, Json(nullptr), "N m"));
+    }
+    headlines.push_back(headline(name + " max tracking error (nominal model; paper: real arm)",
+                                 vec(nominal.max_err_deg), pe, "deg"));
+    headlines.push_back(headline(name + " max tracking error (perturbed model)", vec(pert.max_err_deg), pe, "deg"));
+    headlines.push_back(headline(name + " max tracking error from rest", vec(from_rest.max_err_deg), Json(nullptr), "deg"));
+
+    std::cout << name << ": " << to_string(rep.stop_reason) << " after " << rep.iterations << " iterations, residual "
+              << rep.final_residual << ", max error [deg] nominal " << nominal.max_err_deg.transpose() << ", from rest "
+              << from_rest.max_err_deg.transpose() << ", perturbed " << pert.max_err_deg.transpose() << ", peak torque "
+              << peak.transpose() << " N m, " << rep.wall_time_s << " s\n";
+  }
+  summary["methods"] = jm_out;
+  summary["simulation_wall_time_s"] = sim_wall;
+  summary["simulation_steps"] = sim_steps;
+  summary["headline"] = headlines;
+  io::write_json(out + "/summary.json", summary);
+  std::cout << "wrote " << out << "/summary.json\n";
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"Stable inversion for flexible manipulators (De Luca, Panzieri & Ulivi), FLEXARM experiment"};
+  std::string scenario, out;
+  app.add_option("scenario", scenario, "scenario JSON file (e.g. scenarios/deluca-panzieri-ulivi.json)")->required();
+  app.add_option("--out", out, "output folder (default out/<scenario stem>)");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    return run(scenario, out);
+  } catch (const std::exception& ex) {
+    std::string msg = ex.what();
+    for (auto& c : msg)
+      if (c == '\n') c = ' ';
+    std::cerr << kApp << ": error: " << msg << "\n";
+    return 1;
+  }
+}
