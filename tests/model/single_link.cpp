@@ -98,6 +98,22 @@ TEST_CASE("poles are the roots of det(M s^2 + C s + K1), zeros those of G", "[si
   }
 }
 
+TEST_CASE("transfer_function() b(s)/a(s) of eq. (6) matches the state space", "[single_link]") {
+  auto rng = flexinv::testing::Rng(flexinv::testing::seed() + 5);
+  for (int trial = 0; trial < 8; ++trial) {
+    const SingleLink link(random_params(rng, 1 + trial % 4, trial % 2 == 0));
+    const auto ss = link.state_space();
+    const auto tf = link.transfer_function();
+    CHECK(tf.relative_degree() == 0);  // biproper
+    CHECK(tf.dc_gain() == Approx(link.parameters().length).epsilon(1e-9));
+    for (cd s : {cd(0.1, 0.0), cd(0.0, 1.5), cd(-0.7, 9.0), cd(2.0, 30.0)}) {
+      const cd a = g_state_space(ss, s), b = tf(s);
+      CAPTURE(trial, s, a, b);
+      CHECK(std::abs(a - b) <= 1e-8 * std::max(1.0, std::abs(a)));
+    }
+  }
+}
+
 TEST_CASE("undamped clamped-free link: poles ±iω_i, zeros symmetric ±z", "[single_link]") {
   SingleLinkParameters p;
   p.length = 1.2;

@@ -20,6 +20,7 @@
 #include "flexinv/common.hpp"
 #include "flexinv/error.hpp"
 #include "flexinv/lti/state_space.hpp"
+#include "flexinv/lti/transfer_function.hpp"
 #include "flexinv/model/beam.hpp"
 
 #include <Eigen/Dense>
@@ -178,6 +179,12 @@ class SingleLink {
                               K1_.cast<std::complex<double>>();
     const CVector<double> x = P.partialPivLu().solve(m_.cast<std::complex<double>>());
     return p_.length - s * s * (phi_h_.cast<std::complex<double>>().dot(x));
+  }
+
+  /// G(s) = b(s)/a(s) of eq. (6), built from zeros(), poles() and the gain d = G(∞)
+  /// (b and a then have the leading coefficients d and 1).
+  lti::TransferFunction<double> transfer_function() const {
+    return lti::TransferFunction<double>::from_zpk(zeros(), poles(), feedthrough());
   }
 
   /// G(0) = h (static hub rotation moves the unloaded tip rigidly).
