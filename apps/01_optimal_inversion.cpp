@@ -212,6 +212,9 @@ int run(const std::string& scenario_path, std::string out_dir) {
   headline.push_back(row("tau* (minimum transition time)", r.tau_star, paper_value("tau_star"), "s"));
   headline.push_back(row("t_s (preaction start)", tr.t_s, paper_value("t_s"), "s"));
   headline.push_back(row("t_f (hub settles)", tr.t_f, paper_value("t_f"), "s"));
+  if (paper.contains("t_f"))
+    headline.push_back(row("t_f with eps1 = 1e-4 (the reading that prints as the paper's t_f)",
+                           inversion::truncate(inv, eps0, 1e-4).t_f, paper_value("t_f"), "s"));
   headline.push_back(row("t_f - t_s (hub motion time)", tr.t_f - tr.t_s, paper_value("hub_motion_time"), "s"));
   headline.push_back(row("theta_f = y1/G(0)", inv.theta_f(), paper_value("theta_f"), "rad"));
   headline.push_back(row("peak |theta_ddot| (limit " + detail::message(lim.theta_ddot_max) + ")",
@@ -245,6 +248,8 @@ int run(const std::string& scenario_path, std::string out_dir) {
         columns.push_back(inversion::simulate_tip(gv, inv, tr, grid).y);
         header.push_back("y_variant_" + std::to_string(variants.size()));
       }
+      headline.push_back(row("residual over " + detail::message(tgrid[tgrid.size() - 1]) + " s, " + name,
+                             vc.residual, nullptr, "m"));
       variants.push_back(Json{{"name", name}, {"stable", st},
                               {"residual_over_horizon", vc.residual}, {"horizon", tgrid[tgrid.size() - 1]},
                               {"note", st ? "bounded residual" : "unstable pole: no bounded residual; the value grows with the horizon"}});
@@ -266,6 +271,9 @@ int run(const std::string& scenario_path, std::string out_dir) {
               ex[0].max_lower, summary["peak_theta_dot"].get<double>(), summary["peak_theta_ddot"].get<double>());
   std::printf("  tip error on design plant %.3g m (untruncated %.3g m)", design.tip_error, exact.tip_error);
   if (summary.contains("residual_true")) std::printf(", residual on true plant %.4g m", summary["residual_true"].get<double>());
+  if (inv.cancellation() > 1e6)
+    std::printf("\n  warning: a zero is slow compared with 1/tau* (cancellation %.2g): the closed form "
+                "carries about %.0f fewer digits", inv.cancellation(), std::log10(inv.cancellation()));
   std::printf("\n  wrote %s/summary.json, trajectory.csv\n", out_dir.c_str());
   return 0;
 }
