@@ -59,21 +59,43 @@ PoleZeroData table1(double first_pole_real) {
   return d;
 }
 
-// Σ1/z − Σ1/p and a bound on how much rounding every printed number to its last
-// digit (half a unit: 0.005 or 0.05) can move it (first-order, |d(1/x)| = |dx|/|x|²).
-std::pair<double, double> identity_gap(const PoleZeroData& d, double half_unit_z,
-                                       const VectorXd& half_unit_p) {
-  cd gap = 0;
-  double bound = 0;
-  for (Eigen::Index i = 0; i < d.zeros.size(); ++i) {
-    gap += 1.0 / d.zeros(i);
-    bound += std::sqrt(2.0) * half_unit_z / std::norm(d.zeros(i));
+// Σ1/z − Σ1/p (its real part; the imaginary parts cancel by conjugacy) and a
+// first-order bound on how much rounding every printed number moves it: each
+// entry's real and imaginary parts carry half a unit of their last printed digit
+// (hre, him), and ∂Re(1/z)/∂x = (y² − x²)/|z|⁴, ∂Re(1/z)/∂y = −2xy/|z|⁴.
+struct Printed {
+  VectorXcd value;
+  VectorXd hre, him;
+};
+double re_inv_bound(const Printed& p) {
+  double b = 0;
+  for (Eigen::Index i = 0; i < p.value.size(); ++i) {
+    const double x = p.value(i).real(), y = p.value(i).imag(), r4 = std::pow(std::norm(p.value(i)), 2);
+    b += std::abs(y * y - x * x) / r4 * p.hre(i) + std::abs(2 * x * y) / r4 * p.him(i);
   }
-  for (Eigen::Index i = 0; i < d.poles.size(); ++i) {
-    gap -= 1.0 / d.poles(i);
-    bound += std::sqrt(2.0) * half_unit_p(i) / std::norm(d.poles(i));
-  }
-  return {gap.real(), bound};
+  return b;
+}
+std::pair<double, double> identity_gap(const Printed& z, const Printed& p) {
+  const double gap = (1.0 / z.value.array()).sum().real() - (1.0 / p.value.array()).sum().real();
+  return {gap, re_inv_bound(z) + re_inv_bound(p)};
+}
+Printed printed(const VectorXcd& v, std::initializer_list<double> hre, std::initializer_list<double> him) {
+  Printed p{v, VectorXd(v.size()), VectorXd(v.size())};
+  std::copy(hre.begin(), hre.end(), p.hre.data());
+  std::copy(him.begin(), him.end(), p.him.data());
+  return p;
+}
+// Printed digits of Tables II and I (half units of the last digit).
+std::pair<double, double> table2_gap(const PoleZeroData& d) {
+  return identity_gap(printed(d.zeros, {0.005, 0.005}, {0, 0}),
+                      printed(d.poles, {0.005, 0.005}, {0.005, 0.005}));
+}
+std::pair<double, double> table1_gap(const PoleZeroData& d) {
+  return identity_gap(
+      printed(d.zeros, {0.005, 0.005, 0.005, 0.005, 0.05, 0.05, 0.05, 0.05},
+              {0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0, 0}),
+      printed(d.poles, {0.005, 0.005, 0.005, 0.005, 0.005, 0.005, 0.005, 0.005},
+              {0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.05}));
 }
 
 SingleLinkFitProblem all_free(const SingleLinkParameters& start) {
@@ -181,7 +203,7 @@ TEST_CASE("fit recovers planted parameters from a frequency response", "[fit]") 
 TEST_CASE("Table II of Piazzi & Visioli is not a pole-zero set of eq. (5)", "[fit][table2]") {
   // Every model of eq. (5) has Σ1/z = Σ1/p (tests/model/single_link.cpp); Table II
   // violates it far beyond what rounding its printed digits can explain.
-  const auto [gap, bound] = identity_gap(table2(), 0.005, VectorXd::Constant(2, 0.005));
+  const auto [gap, bound] = table2_gap(table2());
   CAPTURE(gap, bound);
   CHECK(std::abs(gap) > 50 * bound);
   // ... so the best fit of a one-mode model leaves a large residual.
@@ -220,17 +242,15 @@ TEST_CASE("Table II of Piazzi & Visioli is not a pole-zero set of eq. (5)", "[fi
   // and the printed −0.16 is consistent with the printed zeros within rounding
   PoleZeroData fixed = table2();
   fixed.poles << cd(-0.16, 2.99), cd(-0.16, -2.99);
-  const auto [gap2, bound2] = identity_gap(fixed, 0.005, VectorXd::Constant(2, 0.005));
+  const auto [gap2, bound2] = table2_gap(fixed);
   CAPTURE(gap2, bound2);
   CHECK(std::abs(gap2) <= bound2);
 }
 
 TEST_CASE("Table I: the printed pole 0.17 ± 3.0i violates the structure, -0.17 fits it",
           "[fit][table1]") {
-  VectorXd half(8);
-  half << 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.005, 0.005;  // digits printed per pole
-  const auto [gap_printed, b1] = identity_gap(table1(0.17), 0.05, half);
-  const auto [gap_fixed, b2] = identity_gap(table1(-0.17), 0.05, half);
+  const auto [gap_printed, b1] = table1_gap(table1(0.17));
+  const auto [gap_fixed, b2] = table1_gap(table1(-0.17));
   CAPTURE(gap_printed, b1, gap_fixed, b2);
   CHECK(std::abs(gap_printed) > 5 * b1);
   CHECK(std::abs(gap_fixed) <= b2);
@@ -276,12 +296,14 @@ TEST_CASE("figures for docs/models_single_link.md", "[.][research]") {
     std::cout << "\n";
   };
   std::cout.precision(6);
-  const auto [g2, b2] = identity_gap(table2(), 0.005, VectorXd::Constant(2, 0.005));
+  const auto [g2, b2] = table2_gap(table2());
   std::cout << "Table II: sum 1/z - sum 1/p = " << g2 << " (rounding bound " << b2 << ")\n";
-  VectorXd half(8);
-  half << 0.05, 0.05, 0.05, 0.05, 0.05, 0.05, 0.005, 0.005;
+  PoleZeroData t2f = table2();
+  t2f.poles << cd(-0.16, 2.99), cd(-0.16, -2.99);
+  const auto [g3, b3] = table2_gap(t2f);
+  std::cout << "Table II with -0.16: gap " << g3 << " (bound " << b3 << ")\n";
   for (double re : {0.17, -0.17}) {
-    const auto [g, b] = identity_gap(table1(re), 0.05, half);
+    const auto [g, b] = table1_gap(table1(re));
     std::cout << "Table I with first pole " << re << " +- 3.0i: gap " << g << " (bound " << b << ")\n";
   }
   SingleLinkParameters start;
