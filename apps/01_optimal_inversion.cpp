@@ -14,6 +14,7 @@
 #include "flexinv/io/csv.hpp"
 #include "flexinv/io/json.hpp"
 #include "flexinv/lti/transfer_function.hpp"
+#include "flexinv/model/single_link.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -33,12 +34,27 @@ namespace {
 
 const char* kApp = "flexinv-optimal-inversion";
 
-/// A plant from {"zeros", "poles", one of "gain" | "dc_gain" | "theta_f"} or
-/// {"num", "den" (descending coefficients)}.
+/// A plant from {"zeros", "poles"}, {"num", "den" (descending coefficients)} or
+/// {"single_link": {physical parameters}}, then optionally one of "gain" |
+/// "dc_gain" | "theta_f".
 ZpkPlant<double> parse_plant(const Json& j, const std::string& where, double y1) {
   if (!j.is_object()) throw ScenarioError(where + " must be an object");
   ZpkPlant<double> g;
-  if (j.contains("num") || j.contains("den")) {
+  if (j.contains("single_link")) {
+    // the physical model of Piazzi & Visioli section II (eqs. (3)-(6)); G(0) = h
+    const Json& m = j.at("single_link");
+    const std::string w = where + ": single_link";
+    model::SingleLinkParameters p;
+    p.length = io::get<double>(m, "length", w);
+    p.linear_density = io::get<double>(m, "linear_density", w);
+    p.flexural_rigidity = io::get<double>(m, "flexural_rigidity", w);
+    p.payload_mass = io::get_or<double>(m, "payload_mass", 0.0, w);
+    p.modes = io::get_or<int>(m, "modes", 1, w);
+    if (m.contains("damping_ratios")) p.damping_ratios = io::get_vector(m, "damping_ratios", w);
+    if (m.contains("damping")) p.damping = io::get_vector(m, "damping", w);
+    const model::SingleLink link(p);
+    g = ZpkPlant<double>::with_dc_gain(link.zeros(), link.poles(), link.dc_gain());
+  } else if (j.contains("num") || j.contains("den")) {
     const auto tf = lti::TransferFunction<double>::from_coefficients(io::get_vector(j, "num", where),
                                                                      io::get_vector(j, "den", where));
     g.zeros = tf.zeros();
