@@ -225,3 +225,27 @@ TEST_CASE("jerk bound: tau* grows and the jerk constraint can be the active one"
   CHECK(std::max(x3.max_lower, -x3.min_upper) <= 8.0);
   CHECK(r.active_constraint == "jerk");
 }
+
+TEST_CASE("bracket from a feasible start, minimum-phase and zero-free plants") {
+  const auto e = InverseExpansion<double>::from_plant(testing::piazzi_visioli_design_plant());
+  const HubLimits<double> lim;
+  MinTimeSettings<double> from_above;
+  from_above.tau_initial = 10.0;  // feasible at once: the bracket shrinks instead of growing
+  const auto a = minimum_time(e, 2, 0.1, lim, from_above);
+  const auto b = minimum_time(e, 2, 0.1, lim);
+  CHECK(std::abs(a.tau_star - b.tau_star) <= 2e-6);
+  // minimum phase: no preaction, t_s = 0 and θ ≡ 0 before 0
+  CVector<double> z(1), p(2);
+  z << -3.0;
+  p << C(-1, 2), C(-1, -2);
+  const ExactInversion<double> mp(ZpkPlant<double>::with_dc_gain(z, p, 1.0), 3, 1.0, 1.0);
+  CHECK(truncate(mp, 1e-6, 1e-6).t_s == 0.0);
+  CHECK(mp(-0.5) == 0.0);
+  // no zeros at all: θ = P(D) y is a polynomial on [0, τ] and θ_f after
+  CVector<double> none(0);
+  const ExactInversion<double> nz(ZpkPlant<double>::with_dc_gain(none, p, 2.0), 4, 1.0, 1.0);
+  CHECK(nz(1.5) == Approx(0.5));
+  const auto tr = truncate(nz, 1e-9, 1e-9);
+  CHECK(tr.t_s == 0.0);
+  CHECK(tr.t_f <= 1.0 + 1e-9);
+}
