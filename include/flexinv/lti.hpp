@@ -13,3 +13,4 @@
 #include "flexinv/lti/realization.hpp"
 #include "flexinv/lti/pole_placement.hpp"
 #include "flexinv/lti/discretize.hpp"
+#include "flexinv/lti/zeros.hpp"
