@@ -3,3 +3,4 @@
 /// Umbrella of flexinv::inversion (include/flexinv/inversion/). One line per header.
 
 #include "flexinv/inversion/pseudo.hpp"
+#include "flexinv/inversion/setpoint.hpp"

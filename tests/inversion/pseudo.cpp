@@ -5,6 +5,7 @@
 #include <catch2/catch.hpp>
 
 #include "flexinv/inversion/pseudo.hpp"
+#include "flexinv/inversion/setpoint.hpp"
 #include "flexinv/lti/pole_placement.hpp"
 #include "flexinv/lti/realization.hpp"
 #include "flexinv/lti/transfer_function.hpp"
@@ -214,4 +215,30 @@ TEST_CASE("clear errors: A1, A2, t_t <= t_s, too few control points, infeasible 
   // wrong shapes
   CHECK_THROWS_AS(PseudoInverter<double>(StateSpace<double>(sys.A, sys.B, sys.C.topRows(1), MatrixXd::Zero(1, 1)), s),
                   flexinv::DimensionError);
+}
+
+TEST_CASE("set-point switching (Remark 1): each transition starts from the state the last one left") {
+  const auto sys = small_loop();
+  PseudoSettings<double> s;
+  s.control_points = 30;
+  s.transient_time = 6.0;
+  s.u_min = -3;
+  s.u_max = 3;
+  const PseudoInverter<double> inv(sys, s);
+  const std::vector<double> times = {0.0, 7.0, 14.5}, values = {1.0, -0.5, 0.25};
+  const auto segs = flexinv::inversion::switch_setpoints(inv, Approach::constrained, times, values, 0.0, 1.0);
+  REQUIRE(segs.size() == 3);
+  for (size_t h = 0; h < segs.size(); ++h) {
+    CAPTURE(h);
+    CHECK(segs[h].compute_time_s > 0);
+    CHECK(segs[h].solution.c_u.cwiseAbs().maxCoeff() <= 3.0);
+    // simulate the segment from its start state: it ends at its set-point
+    VectorXd grid(2);
+    grid << s.transient_time, (h + 1 < times.size() ? times[h + 1] - times[h] : s.transient_time);
+    const auto tr = flexinv::inversion::simulate(sys, segs[h].solution, grid, segs[h].x_start);
+    CHECK(std::abs(tr.y(1) - values[h]) <= 0.01 * std::abs(values[h] - segs[h].from));
+    if (h + 1 < times.size()) CHECK((tr.x_end - segs[h + 1].x_start).norm() <= 1e-12 * (1 + tr.x_end.norm()));
+  }
+  CHECK_THROWS_AS(flexinv::inversion::switch_setpoints(inv, Approach::constrained, {0.0, 5.0}, {1.0, 0.0}, 0.0, 1.0),
+                  flexinv::InvalidArgument);
 }

@@ -33,6 +33,7 @@
 #include <functional>
 #include <limits>
 #include <numeric>
+#include <optional>
 #include <vector>
 
 namespace flexinv::inversion {
@@ -211,7 +212,6 @@ class PseudoInverter {
     const auto t0 = std::chrono::steady_clock::now();
     const Vector<Scalar> b = rhs(a, y_d, x0);
     const Matrix<Scalar>& D = design_matrix(a);
-    const Matrix<Scalar>& G = gram(a);
     const Vector<Scalar> g = D.transpose() * b;
     const auto t1 = std::chrono::steady_clock::now();
     sol.rhs_wall_time_s = std::chrono::duration<double>(t1 - t0).count();
@@ -228,7 +228,8 @@ class PseudoInverter {
       if (a == Approach::constrained) lo(nv - 1) = hi(nv - 1) = sol.u_ss;
     }
     if (a == Approach::constrained) {
-      sol.box = opt::solve_box_lsq_normal<Scalar>(G, g, b.squaredNorm(), lo, hi, s_.box, warm, &D, &b);
+      // the reference's control points are unbounded: eliminated once (Schur complement)
+      sol.box = schur_->solve(g, b.squaredNorm(), lo, hi, s_.box, warm, &D, &b);
     } else {
       // UA is eq. (6): D is too ill-conditioned for the normal equations
       // (cond(D) ~ 1e7 on the paper's loop), so use a pivoted QR of D itself.
@@ -452,6 +453,9 @@ class PseudoInverter {
     G_ca_.topRightCorner(ell, ell) = -(w2 * w2) * GbBu;
     G_ca_.bottomLeftCorner(ell, ell) = -(w2 * w2) * GbBu.transpose();
     G_ca_.bottomRightCorner(ell, ell) = (w2 * w2) * BuBu;
+    std::vector<char> always_free(static_cast<size_t>(2 * ell), 0);
+    for (int i = 0; i < (s_.pin_final ? ell - 1 : ell); ++i) always_free[static_cast<size_t>(i)] = 1;
+    schur_.emplace(G_ca_, always_free, s_.box.rank_tolerance);
   }
 
   lti::StateSpace<Scalar> sys_;
@@ -462,6 +466,7 @@ class PseudoInverter {
   int q_ = 1;
   Scalar wry0_ = 1, wru0_ = 0;
   Matrix<Scalar> Oy_, Ou_, D_ua_, D_ca_, G_ua_, G_ca_;
+  std::optional<opt::BoxLsqSchur<Scalar>> schur_;  ///< CA normal equations with c_r eliminated
   double design_wall_time_s_ = 0;
 };
 
@@ -473,6 +478,7 @@ struct PseudoTrace {
   Vector<Scalar> y;      ///< actual output y(t)
   Vector<Scalar> u;      ///< actual effort u(t)
   Vector<Scalar> u_hat;  ///< û(t) (zeros for UA)
+  Vector<Scalar> x_end;  ///< closed-loop state at the last time
 };
 
 /// Simulates closed_loop (outputs y, u) under sol.reference() from x(0) = x0
@@ -494,6 +500,7 @@ PseudoTrace<Scalar> simulate(const lti::StateSpace<Scalar>& closed_loop, const P
   tr.times = times;
   tr.y = resp.y.row(0).transpose();
   tr.u = resp.y.row(1).transpose();
+  if (times.size() > 0) tr.x_end = sc.asDiagonal() * resp.x.col(times.size() - 1);
   tr.r.resize(times.size());
   tr.u_hat = Vector<Scalar>::Zero(times.size());
   const bool has_uhat = sol.c_u.size() > 0;
