@@ -135,3 +135,21 @@ TEST_CASE("plants the method does not apply to give errors that say what to do")
     CHECK_THROWS_AS(ZpkPlant<double>::with_dc_gain(z, p, 1.0).validate(), InvalidArgument);
   }
 }
+
+TEST_CASE("slow zeros (|z tau| small) keep their accuracy through the Taylor form") {
+  // without the Taylor form the particular solution's coefficients grow like
+  // k!/|zτ|^k and cancel against the exponential (1e6 at τ = 8, 1e20 at τ = 0.5)
+  CVector<double> z(4), p(5);
+  z << -0.3, 0.2, C(-0.25, 0.3), C(-0.25, -0.3);
+  p << -1.0, C(-2, 3), C(-2, -3), -4.0, -0.5;
+  const auto g = ZpkPlant<double>::with_dc_gain(z, p, 1.0);
+  for (double tau : {0.5, 8.0}) {
+    const int l = 6;
+    const ExactInversion<double> inv(g, l, 1.0, tau);
+    CAPTURE(tau, inv.cancellation());
+    CHECK(inv.cancellation() < 1e3);
+    const auto tr = truncate(inv, 1e-13, 1e-13);
+    const auto chk = simulate_tip(g, inv, tr, uniform_grid(tr.t_s, tr.t_f + 2.0, 1500));
+    CHECK(chk.tip_error < 1e-8);
+  }
+}

@@ -201,15 +201,43 @@ struct ExpTerm {
   }
 };
 
-/// f(s) = poly(s) + Σ weight · Re(c e^{λ(s − anchor)}) on one region of normalized time.
+/// Upper bound of |d^d q/ds^d| over [center − half, center + half] for the
+/// polynomial q (ascending in s): Taylor coefficients of q^(d) about center.
+template <class Scalar>
+Scalar poly_abs_bound(const Vector<Scalar>& q, Scalar center, Scalar half, int d) {
+  const Eigen::Index n = q.size();
+  if (n <= d) return Scalar(0);
+  constexpr Eigen::Index cap = 160;
+  Scalar g[cap];
+  const Eigen::Index deg = std::min<Eigen::Index>(n - 1 - d, cap - 1);
+  for (Eigen::Index j = 0; j <= deg; ++j) {
+    Scalar fall = 1;
+    for (int k = 0; k < d; ++k) fall *= Scalar(j + d - k);
+    g[j] = fall * q[j + d];
+  }
+  for (Eigen::Index i = 0; i < deg; ++i)
+    for (Eigen::Index j = deg - 1; j >= i; --j) g[j] += center * g[j + 1];
+  Scalar bound = 0, hk = 1;
+  for (Eigen::Index k = 0; k <= deg; ++k) {
+    bound += std::abs(g[k]) * hk;
+    hk *= half;
+  }
+  return bound;
+}
+
+/// f(s) = poly(s) + poly1(s − 1) + Σ weight · Re(c e^{λ(s − anchor)}) on one
+/// region of normalized time (poly1 holds the Taylor series of slow
+/// anti-causal modes about s = 1; empty otherwise).
 template <class Scalar = double>
 struct ExpPolyRegion {
   Vector<Scalar> poly;                      ///< ascending coefficients in s (may be empty)
+  Vector<Scalar> poly1;                     ///< ascending coefficients in s − 1 (may be empty)
   std::vector<ExpTerm<Scalar>> terms;       ///< exponential terms
 
   /// d-th derivative with respect to s at s.
   Scalar derivative(Scalar s, int d) const {
     Scalar v = traj::TransitionPolynomial<Scalar>::normalized_derivative(poly, s, d);
+    if (poly1.size() > 0) v += traj::TransitionPolynomial<Scalar>::normalized_derivative(poly1, s - 1, d);
     for (const auto& t : terms) {
       std::complex<Scalar> c = t.coefficient;
       for (int k = 0; k < d; ++k) c *= t.rate;
@@ -224,6 +252,9 @@ struct ExpPolyRegion {
     const Scalar h = (b - a) / Scalar(n);
     for (int k = 0; k <= n; ++k)
       out[k] = traj::TransitionPolynomial<Scalar>::normalized_derivative(poly, a + h * Scalar(k), d);
+    if (poly1.size() > 0)
+      for (int k = 0; k <= n; ++k)
+        out[k] += traj::TransitionPolynomial<Scalar>::normalized_derivative(poly1, a + h * Scalar(k) - 1, d);
     for (const auto& t : terms) {
       std::complex<Scalar> c = t.coefficient * t.weight;
       for (int k = 0; k < d; ++k) c *= t.rate;
@@ -239,26 +270,9 @@ struct ExpPolyRegion {
   /// An upper bound of |d^d f/ds^d| over [a, b] (Taylor coefficients of the
   /// polynomial about the midpoint, |e^{λ(s−anchor)}| at the worse end).
   Scalar abs_bound(Scalar a, Scalar b, int d) const {
-    Scalar bound = 0;
-    const Eigen::Index n = poly.size();
-    if (n > d) {
-      const Scalar mid = (a + b) / 2, half = (b - a) / 2;
-      // coefficients of f^(d), then a Taylor shift to the midpoint (Horner)
-      Scalar g[64];
-      const Eigen::Index deg = n - 1 - d;
-      for (Eigen::Index j = 0; j <= deg; ++j) {
-        Scalar fall = 1;
-        for (int q = 0; q < d; ++q) fall *= Scalar(j + d - q);
-        g[j] = fall * poly[j + d];
-      }
-      for (Eigen::Index i = 0; i < deg; ++i)
-        for (Eigen::Index j = deg - 1; j >= i; --j) g[j] += mid * g[j + 1];
-      Scalar hk = 1;
-      for (Eigen::Index k = 0; k <= deg; ++k) {
-        bound += std::abs(g[k]) * hk;
-        hk *= half;
-      }
-    }
+    const Scalar mid = (a + b) / 2, half = (b - a) / 2;
+    Scalar bound = poly_abs_bound(poly, mid, half, d);
+    if (poly1.size() > 0) bound += poly_abs_bound(poly1, mid - 1, half, d);
     for (const auto& t : terms) {
       const Scalar mu = std::real(t.rate);
       const Scalar worst = (mu > 0 ? b : a) - t.anchor;
@@ -307,12 +321,21 @@ class ExactInversion {
       const Complex lam = mode.zero * tau_;
       // the particular solution's coefficients grow like k!/|λ|^k and cancel
       // against the exponential when |zτ| is small: track the amplification
-      Scalar amp = 1;
+      Scalar amp = 1, amp_max = 1;
       for (Eigen::Index k = 1; k < N; ++k) {
         amp *= Scalar(k) / std::abs(lam);
-        cancellation_ = std::max(cancellation_, amp);
+        amp_max = std::max(amp_max, amp);
       }
+      amp = amp_max;
+      // the Taylor form (below) loses about e^{2|λ|} instead
+      cancellation_ = std::max(cancellation_, (amp > taylor_threshold && std::abs(lam) <= taylor_max_rate)
+                                                  ? std::min(amp, std::exp(Scalar(2) * std::abs(lam)))
+                                                  : amp);
       const Complex rho = mode.residue * tau_;
+      if (amp > taylor_threshold && std::abs(lam) <= taylor_max_rate) {
+        add_taylor_mode(mode, lam, rho, p);
+        continue;
+      }
       // particular solution u_p of u' = λu + p: u_k = ((k+1) u_{k+1} − p_k)/λ
       Complex next(0);
       for (Eigen::Index k = N - 1; k >= 0; --k) {
@@ -338,6 +361,7 @@ class ExactInversion {
     // fold in the amplitude
     for (ExpPolyRegion<Scalar>* r : {&left_, &middle_, &right_}) {
       r->poly *= y1_;
+      r->poly1 *= y1_;
       for (auto& t : r->terms) {
         t.coefficient *= y1_;
         t.finalize();
@@ -386,7 +410,67 @@ class ExactInversion {
   /// Highest derivative of θ that is continuous over R: l − r.
   int max_continuous_derivative() const { return l_ - r_; }
 
+  /// Modes whose closed form would lose more than this factor (k!/|λ|^k) ...
+  static constexpr Scalar taylor_threshold = Scalar(100);
+  /// ... and with |λ| = |z|τ at most this, use the Taylor form on [0, 1].
+  static constexpr Scalar taylor_max_rate = Scalar(4);
+
  private:
+  /// A slow mode (|zτ| small) on [0, 1] as its Taylor series — about s = 0 for
+  /// the causal solution (x(0) = 0), about s = 1 for the anti-causal one
+  /// (x(1) = −1/λ) — added to the middle polynomials; the tails keep their
+  /// exponential form with the series' end values. x' = λx + p gives
+  /// (n+1) x_{n+1} = λ x_n + p_n; terms are added until they are below 1e-18
+  /// of the largest one and the ratio |λ|/(n+1) is below 1/2.
+  template <class P>
+  void add_taylor_mode(const typename InverseExpansion<Scalar>::Mode& mode, const Complex& lam,
+                       const Complex& rho, const P& p) {
+    const Eigen::Index N = p.size();
+    std::vector<Complex> q(std::size_t(N), Complex(0));  // forcing in the series variable
+    Complex x0;
+    if (!mode.unstable) {
+      for (Eigen::Index k = 0; k < N; ++k) q[std::size_t(k)] = p[k];
+      x0 = Complex(0);
+    } else {
+      // p(1 + σ): Taylor shift of p to s = 1
+      Vector<Scalar> c = p;
+      for (Eigen::Index i = 0; i + 1 < N; ++i)
+        for (Eigen::Index j = N - 2; j >= i; --j) c[j] += c[j + 1];
+      for (Eigen::Index k = 0; k < N; ++k) q[std::size_t(k)] = c[k];
+      x0 = -Scalar(1) / lam;
+    }
+    std::vector<Complex> x{x0};
+    Scalar biggest = std::abs(x0);
+    for (Eigen::Index n = 0; n < 150; ++n) {
+      const Complex qn = n < N ? q[std::size_t(n)] : Complex(0);
+      const Complex next = (lam * x.back() + qn) / Scalar(n + 1);
+      x.push_back(next);
+      biggest = std::max(biggest, std::abs(next));
+      if (n + 1 >= N && std::abs(next) <= Scalar(1e-18) * biggest &&
+          std::abs(lam) / Scalar(n + 2) < Scalar(0.5))
+        break;
+    }
+    Vector<Scalar>& target = mode.unstable ? middle_.poly1 : middle_.poly;
+    if (target.size() < Eigen::Index(x.size())) {
+      Vector<Scalar> grown = Vector<Scalar>::Zero(Eigen::Index(x.size()));
+      grown.head(target.size()) = target;
+      target = grown;
+    }
+    for (std::size_t n = 0; n < x.size(); ++n)
+      target[Eigen::Index(n)] += mode.weight * std::real(rho * x[n]);
+    right_.poly[0] += mode.weight * std::real(-rho / lam);
+    if (!mode.unstable) {
+      Complex u1(0);
+      for (auto it = x.rbegin(); it != x.rend(); ++it) u1 += *it;  // x at s = 1
+      right_.terms.push_back({lam, rho * (u1 + Scalar(1) / lam), Scalar(1), mode.weight});
+    } else {
+      Complex u0(0);
+      for (auto it = x.rbegin(); it != x.rend(); ++it) u0 = -u0 + *it;  // x at σ = −1
+      // (Horner at σ = −1: u0 = x_0 − (x_1 − (x_2 − ...)))
+      left_.terms.push_back({lam, rho * u0, Scalar(0), mode.weight});
+    }
+  }
+
   int l_, r_;
   Scalar y1_, tau_, theta_f_ = 0, cancellation_ = 1;
   ExpPolyRegion<Scalar> left_, middle_, right_;

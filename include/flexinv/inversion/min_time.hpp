@@ -301,12 +301,17 @@ Truncation<Scalar> truncate(const ExactInversion<Scalar>& inv, Scalar eps0, Scal
   auto add_piece = [&](const ExpPolyRegion<Scalar>& R, Scalar t0, Scalar t1) {
     if (!(t1 > t0)) return;
     // polynomial in s = t/τ → local time u = t − t0: Taylor shift to t0/τ, scale by τ^−k
-    const Eigen::Index n = std::max<Eigen::Index>(1, R.poly.size());
-    Vector<Scalar> c = Vector<Scalar>::Zero(n);
-    c.head(R.poly.size()) = R.poly;
+    const Eigen::Index n = std::max<Eigen::Index>({Eigen::Index(1), R.poly.size(), R.poly1.size()});
     const Scalar s0v = t0 / tau;
-    for (Eigen::Index i = 0; i + 1 < n; ++i)
-      for (Eigen::Index j = n - 2; j >= i; --j) c[j] += s0v * c[j + 1];
+    auto shifted = [&](const Vector<Scalar>& q, Scalar at) {
+      Vector<Scalar> c = Vector<Scalar>::Zero(n);
+      c.head(q.size()) = q;
+      for (Eigen::Index i = 0; i + 1 < n; ++i)
+        for (Eigen::Index j = n - 2; j >= i; --j) c[j] += at * c[j + 1];
+      return c;
+    };
+    Vector<Scalar> c = shifted(R.poly, s0v);
+    if (R.poly1.size() > 0) c += shifted(R.poly1, s0v - 1);
     Scalar sc = 1;
     for (Eigen::Index k = 0; k < n; ++k) {
       c[k] *= sc;
