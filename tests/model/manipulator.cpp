@@ -231,8 +231,23 @@ TEST_CASE("Manipulator: Bdot - 2C skew-symmetric, c matches Euler-Lagrange") {
       const VectorXd q = random_q(rng, arm);
       const VectorXd v = random_v(rng, n);
       CAPTURE(trial, q.transpose(), v.transpose());
-      const MatrixXd nn = bdot_fd(arm, q, v) - 2.0 * arm.christoffel(q, v);
-      CHECK((nn + nn.transpose()).cwiseAbs().maxCoeff() < 1e-10);
+      const MatrixXd cm = arm.christoffel(q, v);
+      // Ḃ by differences of B: accurate to ~1e-11 relative, so checked against
+      // the size of Ḃ (entries up to ~100 here).
+      const MatrixXd bd = bdot_fd(arm, q, v);
+      const MatrixXd nn = bd - 2.0 * cm;
+      CHECK((nn + nn.transpose()).cwiseAbs().maxCoeff() < 1e-10 * (1.0 + bd.cwiseAbs().maxCoeff()));
+      // Ḃ by one dual-number pass along q̇ (a directional derivative, not the
+      // per-coordinate partials that build C): skew to 1e-10 absolute.
+      using D = flexinv::model::detail::Dual<double>;
+      flexinv::Vector<D> qd(n);
+      for (int i = 0; i < n; ++i) qd(i) = D(q(i), v(i));
+      const flexinv::Matrix<D> bq = arm.inertia_t(qd);
+      MatrixXd bd_ad(n, n);
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) bd_ad(i, j) = bq(i, j).d;
+      const MatrixXd na = bd_ad - 2.0 * cm;
+      CHECK((na + na.transpose()).cwiseAbs().maxCoeff() < 1e-10);
       // c = d/dt(B q̇) − ∂T/∂q at q̈ = 0, by differences of B and of T.
       const double h = 5e-4;
       auto d4 = [&](auto&& f) { return d6(f, h); };
