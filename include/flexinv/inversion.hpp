@@ -2,5 +2,14 @@
 /// \file inversion.hpp
 /// Umbrella of flexinv::inversion (include/flexinv/inversion/). One line per header.
 
+#include "flexinv/inversion/deformation.hpp"
+#include "flexinv/inversion/fft.hpp"
+#include "flexinv/inversion/nominal.hpp"
+#include "flexinv/inversion/analytic.hpp"
+#include "flexinv/inversion/extrema.hpp"
+#include "flexinv/inversion/min_time.hpp"
+#include "flexinv/inversion/verify.hpp"
 #include "flexinv/inversion/pseudo.hpp"
 #include "flexinv/inversion/setpoint.hpp"
+#include "flexinv/inversion/ilc.hpp"
+#include "flexinv/inversion/regulation.hpp"
