@@ -12,6 +12,8 @@
 ///
 /// Everything is stored in normalized time s = t/τ (so the polynomial part
 /// lives on [0, 1] with O(1) coefficients and the exponential rates are zτ).
+/// A mode that is slow compared with 1/τ is kept on [0, 1] as its Taylor
+/// series instead (the polynomial + exponential form would cancel).
 
 #include "flexinv/common.hpp"
 #include "flexinv/error.hpp"
