@@ -1,0 +1,367 @@
+// flexinv-bspline-pseudoinversion SCENARIO [--out DIR]
+//
+// B-spline pseudo-inversion under saturation constraints (Jetto, Orsini &
+// Romagnoli): reads the plant (transfer function or state space), the
+// closed-loop eigenvalues of the state feedback + error integrator, the desired
+// transient (S-curve of section V or a transition polynomial), l, d, t_t, t_s',
+// Q1, Q2 and the effort bounds; solves the unconstrained (UA) and constrained
+// (CA) approaches, checks both by exact simulation on a grid 10x finer than
+// t_s', runs the degree / Q2 studies and the set-point switching of Remark 1,
+// and writes DIR/summary.json, transient.csv, control_points.csv and
+// setpoints.csv (see docs/pseudo_inversion.md).
+
+#include "flexinv/inversion/pseudo.hpp"
+#include "flexinv/inversion/setpoint.hpp"
+#include "flexinv/io/csv.hpp"
+#include "flexinv/io/json.hpp"
+#include "flexinv/lti/pole_placement.hpp"
+#include "flexinv/lti/realization.hpp"
+#include "flexinv/lti/transfer_function.hpp"
+#include "flexinv/traj/scurve.hpp"
+#include "flexinv/traj/transition.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <iostream>
+#include <string>
+#include <vector>
+
+using namespace flexinv;
+using inversion::Approach;
+using io::Json;
+
+namespace {
+
+const char* kApp = "flexinv-bspline-pseudoinversion";
+
+MatrixXd parse_matrix(const Json& j, const std::string& key, const std::string& where) {
+  if (!j.contains(key)) throw ScenarioError(where + ": key '" + key + "' is missing");
+  const Json& a = j.at(key);
+  if (!a.is_array() || a.empty() || !a[0].is_array())
+    throw ScenarioError(where + ": '" + key + "' must be an array of rows (arrays of numbers)");
+  MatrixXd m(static_cast<long>(a.size()), static_cast<long>(a[0].size()));
+  for (size_t r = 0; r < a.size(); ++r) {
+    if (!a[r].is_array() || a[r].size() != a[0].size())
+      throw ScenarioError(where + ": '" + key + "' row " + std::to_string(r) + " has a different length");
+    for (size_t c = 0; c < a[r].size(); ++c) {
+      if (!a[r][c].is_number()) throw ScenarioError(where + ": '" + key + "' entries must be numbers");
+      m(static_cast<long>(r), static_cast<long>(c)) = a[r][c].get<double>();
+    }
+  }
+  return m;
+}
+
+lti::StateSpace<double> parse_plant(const Json& j, const std::string& where) {
+  if (!j.is_object()) throw ScenarioError(where + " must be an object");
+  if (j.contains("num") || j.contains("den")) {
+    const auto tf = lti::TransferFunction<double>::from_coefficients(io::get_vector(j, "num", where),
+                                                                     io::get_vector(j, "den", where));
+    return lti::to_state_space(tf);
+  }
+  const MatrixXd A = parse_matrix(j, "A", where), B = parse_matrix(j, "B", where), C = parse_matrix(j, "C", where);
+  MatrixXd D = j.contains("D") ? parse_matrix(j, "D", where) : MatrixXd::Zero(C.rows(), B.cols());
+  return lti::StateSpace<double>(A, B, C, D);
+}
+
+struct Desired {
+  std::function<double(double)> y;
+  double t_s = 0, y0 = 0, y_final = 1;
+  std::string kind;
+};
+
+Desired parse_desired(const Json& j, const std::string& where) {
+  Desired d;
+  d.kind = io::get_or<std::string>(j, "type", "s_curve", where);
+  if (d.kind == "s_curve") {
+    const traj::SCurve<double> s(io::get<double>(j, "a", where), io::get<double>(j, "b", where),
+                                 io::get_or<double>(j, "y0", 0.0, where), io::get<double>(j, "y_final", where));
+    d.y = [s](double t) { return s(t); };
+    d.t_s = s.b;
+    d.y0 = s.y0;
+    d.y_final = s.y_final;
+  } else if (d.kind == "transition_polynomial") {
+    const double y0 = io::get_or<double>(j, "y0", 0.0, where), y1 = io::get<double>(j, "y_final", where);
+    const traj::TransitionPolynomial<double> p(io::get<int>(j, "order", where), y1 - y0,
+                                               io::get<double>(j, "tau", where));
+    d.y = [p, y0](double t) { return y0 + p(t); };
+    d.t_s = p.tau();
+    d.y0 = y0;
+    d.y_final = y1;
+  } else {
+    throw ScenarioError(where + ": 'type' must be \"s_curve\" or \"transition_polynomial\" (got \"" + d.kind + "\")");
+  }
+  return d;
+}
+
+Json row(const std::string& q, const Json& computed, const Json& paper, const std::string& unit) {
+  return Json{{"quantity", q}, {"computed", computed}, {"paper", paper}, {"unit", unit}};
+}
+
+/// Figures of one approach from an exact simulation on a fine grid.
+struct Metrics {
+  double cost = 0, tracking_cost = 0, max_abs_u = 0, max_tracking_error = 0, rms_tracking_error = 0;
+  double settling_time = 0, max_abs_uhat = 0, max_abs_u_minus_uhat = 0;
+};
+
+Metrics evaluate(const inversion::PseudoSolution<double>& sol, const inversion::PseudoTrace<double>& tr,
+                 const Desired& d, double rms_end, double band) {
+  Metrics m;
+  m.cost = sol.cost;
+  m.tracking_cost = sol.tracking_cost;
+  m.max_abs_u = tr.u.cwiseAbs().maxCoeff();
+  double se = 0;
+  long ns = 0;
+  const double tol = band * std::max(std::abs(d.y_final - d.y0), 1e-300);
+  for (long k = 0; k < tr.times.size(); ++k) {
+    const double t = tr.times(k), e = tr.y(k) - d.y(t);
+    m.max_tracking_error = std::max(m.max_tracking_error, std::abs(e));
+    if (t <= rms_end + 1e-12) {
+      se += e * e;
+      ++ns;
+    }
+    if (std::abs(tr.y(k) - d.y_final) > tol) m.settling_time = t;
+    if (sol.c_u.size() > 0) {
+      m.max_abs_uhat = std::max(m.max_abs_uhat, std::abs(tr.u_hat(k)));
+      m.max_abs_u_minus_uhat = std::max(m.max_abs_u_minus_uhat, std::abs(tr.u(k) - tr.u_hat(k)));
+    }
+  }
+  m.rms_tracking_error = std::sqrt(se / std::max(ns, 1L));
+  return m;
+}
+
+Json to_json(const Metrics& m, bool ca) {
+  Json j{{"cost", m.cost},
+         {"tracking_cost", m.tracking_cost},
+         {"max_abs_u", m.max_abs_u},
+         {"max_tracking_error", m.max_tracking_error},
+         {"rms_tracking_error", m.rms_tracking_error},
+         {"settling_time", m.settling_time}};
+  if (ca) {
+    j["max_abs_uhat"] = m.max_abs_uhat;
+    j["max_abs_u_minus_uhat"] = m.max_abs_u_minus_uhat;
+  }
+  return j;
+}
+
+int run(const std::string& scenario, std::string out_dir) {
+  const Json sc = io::read_json(scenario);
+  const std::string stem = std::filesystem::path(scenario).stem().string();
+  if (out_dir.empty()) out_dir = "out/" + stem;
+  const std::string where = scenario;
+
+  const auto plant = parse_plant(sc.at("plant"), where + ": plant");
+  const Json& ctrl = sc.at("controller");
+  const VectorXcd poles = io::get_complex_vector(ctrl, "poles", where + ": controller");
+  const auto servo = lti::servo_design(plant, poles);
+  const auto& loop = servo.closed_loop;
+  const Desired des = parse_desired(sc.at("desired"), where + ": desired");
+
+  inversion::PseudoSettings<double> s;
+  const Json& sp = sc.at("spline");
+  s.control_points = io::get<int>(sp, "control_points", where + ": spline");
+  s.degree = io::get<int>(sp, "degree", where + ": spline");
+  s.transient_time = io::get<double>(sc, "transient_time", where);
+  s.sample_step = io::get<double>(sc, "sample_step", where);
+  s.q1 = io::get_or<double>(sc, "q1", 1.0, where);
+  s.q2 = io::get_or<double>(sc, "q2", 1.0, where);
+  const Json& bounds = sc.at("bounds");
+  s.u_min = io::get<double>(bounds, "u_min", where + ": bounds");
+  s.u_max = io::get<double>(bounds, "u_max", where + ": bounds");
+  const Json ev = sc.value("evaluation", Json::object());
+  const int fine = io::get_or<int>(ev, "fine_factor", 10, where + ": evaluation");
+  const double rms_end = io::get_or<double>(ev, "rms_until", 3.0, where + ": evaluation");
+  const double band = io::get_or<double>(ev, "settling_band", 0.02, where + ": evaluation");
+  const int repeats = std::max(1, io::get_or<int>(ev, "timing_repeats", 5, where + ": evaluation"));
+  const Json paper = sc.value("paper", Json::object());
+  auto paper_value = [&](const char* key) { return paper.contains(key) ? paper.at(key) : Json(nullptr); };
+
+  const long nfine = std::lround(s.transient_time / s.sample_step) * fine;
+  const VectorXd tf = VectorXd::LinSpaced(nfine + 1, 0.0, s.transient_time);
+
+  // Main run; timings are the minimum over `repeats` (build = D and DᵀD + b; solve = LSQ).
+  double build_s = 1e300, solve_s = 1e300, rhs_s = 1e300, ua_solve_s = 1e300;
+  std::unique_ptr<inversion::PseudoInverter<double>> inv;
+  inversion::PseudoSolution<double> ca, ua;
+  for (int r = 0; r < repeats; ++r) {
+    inv = std::make_unique<inversion::PseudoInverter<double>>(loop, s);
+    ca = inv->solve(Approach::constrained, des.y, des.y_final, des.t_s);
+    ua = inv->solve(Approach::unconstrained, des.y, des.y_final, des.t_s);
+    build_s = std::min(build_s, inv->design_wall_time_s());
+    rhs_s = std::min(rhs_s, ca.rhs_wall_time_s);
+    solve_s = std::min(solve_s, ca.solve_wall_time_s);
+    ua_solve_s = std::min(ua_solve_s, ua.solve_wall_time_s);
+  }
+  const auto tr_ca = inversion::simulate(loop, ca, tf), tr_ua = inversion::simulate(loop, ua, tf);
+  const Metrics mca = evaluate(ca, tr_ca, des, rms_end, band), mua = evaluate(ua, tr_ua, des, rms_end, band);
+
+  Json summary;
+  summary["app"] = kApp;
+  summary["scenario"] = stem;
+  summary["degree"] = s.degree;
+  summary["control_points"] = s.control_points;
+  summary["transient_time"] = s.transient_time;
+  summary["sample_step"] = s.sample_step;
+  summary["u_bounds"] = Json::array({s.u_min, s.u_max});
+  summary["fine_grid_step"] = s.sample_step / fine;
+  summary["fine_factor_design"] = inv->fine_factor();
+  summary["dc_gain_ry"] = inv->dc_gain_y();
+  summary["dc_gain_ru"] = inv->dc_gain_u();
+  summary["u_steady"] = ca.u_ss;
+  summary["r_steady"] = ca.r_ss;
+  Json poles_cl = Json::array();
+  {
+    Eigen::EigenSolver<MatrixXd> es(loop.A, false);
+    for (long i = 0; i < es.eigenvalues().size(); ++i)
+      poles_cl.push_back(Json::array({es.eigenvalues()(i).real(), es.eigenvalues()(i).imag()}));
+  }
+  summary["closed_loop_eigenvalues"] = poles_cl;
+  summary["ua"] = to_json(mua, false);
+  summary["ua"]["solve_wall_time_s"] = ua_solve_s;
+  summary["ca"] = to_json(mca, true);
+  summary["ca"]["kkt_residual"] = ca.box.kkt_residual;
+  summary["ca"]["kkt_scale"] = ca.box.kkt_scale;
+  summary["ca"]["iterations"] = ca.box.iterations;
+  summary["ca"]["status"] = ca.box.status == opt::BoxLsqStatus::optimal ? "optimal" : "max_iterations";
+  long at_bound = 0;
+  for (long i = 0; i < ca.c_u.size(); ++i) at_bound += (ca.c_u(i) <= s.u_min || ca.c_u(i) >= s.u_max) ? 1 : 0;
+  summary["ca"]["control_points_at_bounds"] = at_bound;
+  summary["build_wall_time_s"] = build_s + rhs_s;
+  summary["design_wall_time_s"] = build_s;
+  summary["rhs_wall_time_s"] = rhs_s;
+  summary["solve_wall_time_s"] = solve_s;
+  summary["timing_repeats"] = repeats;
+
+  // Studies: other degrees, heavier Q2 (does u approach the bound?), more control points.
+  auto study = [&](inversion::PseudoSettings<double> st) {
+    const inversion::PseudoInverter<double> iv(loop, st);
+    const auto c = iv.solve(Approach::constrained, des.y, des.y_final, des.t_s);
+    const auto u = iv.solve(Approach::unconstrained, des.y, des.y_final, des.t_s);
+    const Metrics a = evaluate(c, inversion::simulate(loop, c, tf), des, rms_end, band);
+    const Metrics b = evaluate(u, inversion::simulate(loop, u, tf), des, rms_end, band);
+    return Json{{"degree", st.degree}, {"control_points", st.control_points}, {"q2", st.q2},
+                {"ca", to_json(a, true)}, {"ua", to_json(b, false)},
+                {"ca_iterations", c.box.iterations}, {"ca_solve_wall_time_s", c.solve_wall_time_s}};
+  };
+  Json studies = Json::array();
+  for (const auto& v : sc.value("degree_study", Json::array())) {
+    auto st = s;
+    st.degree = v.get<int>();
+    studies.push_back(study(st));
+  }
+  for (const auto& v : sc.value("q2_study", Json::array())) {
+    auto st = s;
+    st.q2 = v.get<double>();
+    studies.push_back(study(st));
+  }
+  for (const auto& v : sc.value("control_points_study", Json::array())) {
+    auto st = s;
+    st.control_points = v.get<int>();
+    studies.push_back(study(st));
+  }
+  summary["studies"] = studies;
+
+  // Set-point switching (Remark 1).
+  std::vector<double> sw_t, sw_y, sw_r, sw_u, sw_yd;
+  if (sc.contains("setpoints")) {
+    const Json& spj = sc.at("setpoints");
+    const VectorXd tv = io::get_vector(spj, "times", where + ": setpoints");
+    const VectorXd yv = io::get_vector(spj, "values", where + ": setpoints");
+    const std::vector<double> times(tv.data(), tv.data() + tv.size()), values(yv.data(), yv.data() + yv.size());
+    const auto segs = inversion::switch_setpoints(*inv, Approach::constrained, times, values, des.y0, des.t_s);
+    Json js = Json::array();
+    for (size_t h = 0; h < segs.size(); ++h) {
+      const double dur = h + 1 < segs.size() ? times[h + 1] - times[h] : s.transient_time;
+      const long n = std::lround(dur / s.sample_step);
+      const VectorXd tl = VectorXd::LinSpaced(n + 1, 0.0, dur);
+      const auto tr = inversion::simulate(loop, segs[h].solution, tl, segs[h].x_start);
+      const traj::SCurve<double> shape(0.0, des.t_s, segs[h].from, segs[h].to);
+      for (long k = 0; k < (h + 1 < segs.size() ? n : n + 1); ++k) {
+        sw_t.push_back(times[h] + tl(k));
+        sw_y.push_back(tr.y(k));
+        sw_r.push_back(tr.r(k));
+        sw_u.push_back(tr.u(k));
+        sw_yd.push_back(shape(tl(k)));
+      }
+      js.push_back(Json{{"t_start", segs[h].t_start}, {"from", segs[h].from}, {"to", segs[h].to},
+                        {"compute_time_s", segs[h].compute_time_s},
+                        {"iterations", segs[h].solution.box.iterations},
+                        {"max_abs_u", tr.u.cwiseAbs().maxCoeff()},
+                        {"final_error", std::abs(tr.y(tr.y.size() - 1) - segs[h].to)}});
+    }
+    summary["setpoints"] = js;
+  }
+
+  Json headline = Json::array();
+  headline.push_back(row("CA max |u| (bound " + detail::message(s.u_max) + ")", mca.max_abs_u, paper_value("ca_max_abs_u"), ""));
+  headline.push_back(row("UA max |u| (violates the bound)", mua.max_abs_u, paper_value("ua_max_abs_u"), ""));
+  headline.push_back(row("CA max |u_hat| (<= bound by convex hull)", mca.max_abs_uhat, nullptr, ""));
+  headline.push_back(row("CA max |u - u_hat|", mca.max_abs_u_minus_uhat, nullptr, ""));
+  headline.push_back(row("UA rms tracking error on [0, 3]", mua.rms_tracking_error, nullptr, "m"));
+  headline.push_back(row("CA rms tracking error on [0, 3]", mca.rms_tracking_error, nullptr, "m"));
+  headline.push_back(row("UA settling time (2 % band)", mua.settling_time, paper_value("settling_within"), "s"));
+  headline.push_back(row("CA settling time (2 % band)", mca.settling_time, paper_value("settling_within"), "s"));
+  headline.push_back(row("steady-state effort u~ = W_ru(0) y~_d", ca.u_ss, paper_value("u_steady"), ""));
+  headline.push_back(row("CA box solve wall time", solve_s, nullptr, "s"));
+  headline.push_back(row("CA build (D, D^T D, b) wall time", build_s + rhs_s, nullptr, "s"));
+  summary["headline"] = headline;
+
+  io::make_dirs(out_dir);
+  io::write_json(out_dir + "/summary.json", summary);
+  {
+    std::vector<VectorXd> cols;
+    VectorXd yd(tf.size());
+    for (long k = 0; k < tf.size(); ++k) yd(k) = des.y(tf(k));
+    cols = {tf, yd, tr_ua.y, tr_ca.y, tr_ua.u, tr_ca.u, tr_ca.u_hat, tr_ua.r, tr_ca.r};
+    io::write_csv(out_dir + "/transient.csv", {"t", "y_d", "y_ua", "y_ca", "u_ua", "u_ca", "uhat_ca", "r_ua", "r_ca"},
+                  cols);
+    // control points at their Greville abscissae t_i = mean of knots i+1..i+d
+    const auto& kn = inv->basis().knots();
+    const int ell = s.control_points, d = s.degree;
+    VectorXd tg(ell);
+    for (int i = 0; i < ell; ++i) tg(i) = d == 0 ? kn(i) : kn.segment(i + 1, d).mean();
+    io::write_csv(out_dir + "/control_points.csv", {"t", "c_r_ua", "c_r_ca", "c_u_ca"}, {tg, ua.c_r, ca.c_r, ca.c_u});
+    if (!sw_t.empty()) {
+      auto v = [](const std::vector<double>& x) { return VectorXd(Eigen::Map<const VectorXd>(x.data(), long(x.size()))); };
+      io::write_csv(out_dir + "/setpoints.csv", {"t", "y_d", "y", "r", "u"}, {v(sw_t), v(sw_yd), v(sw_y), v(sw_r), v(sw_u)});
+    }
+  }
+
+  std::printf("%s: %s (l = %d, d = %d, t_t = %g s, t_s' = %g s, Q1 = %g, Q2 = %g, %g <= u <= %g)\n", kApp, stem.c_str(),
+              s.control_points, s.degree, s.transient_time, s.sample_step, s.q1, s.q2, s.u_min, s.u_max);
+  std::printf("  UA: max|u| = %.4g, max|e| = %.4g m, rms e[0,%g] = %.4g m, settles at %.3g s\n", mua.max_abs_u,
+              mua.max_tracking_error, rms_end, mua.rms_tracking_error, mua.settling_time);
+  std::printf("  CA: max|u| = %.4g, max|u_hat| = %.4g, max|u-u_hat| = %.4g, max|e| = %.4g m, rms e = %.4g m, settles at %.3g s\n",
+              mca.max_abs_u, mca.max_abs_uhat, mca.max_abs_u_minus_uhat, mca.max_tracking_error,
+              mca.rms_tracking_error, mca.settling_time);
+  std::printf("  CA solve: %d iterations, KKT residual %.3g, %.3f ms; build D, D^T D, b: %.3f ms\n", ca.box.iterations,
+              ca.box.kkt_residual, solve_s * 1e3, (build_s + rhs_s) * 1e3);
+  std::printf("  wrote %s/summary.json, transient.csv, control_points.csv%s\n", out_dir.c_str(),
+              sw_t.empty() ? "" : ", setpoints.csv");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"B-spline pseudo-inversion under saturation constraints (Jetto, Orsini & Romagnoli)"};
+  std::string scenario, out;
+  app.add_option("scenario", scenario, "scenario JSON file (e.g. scenarios/jetto-orsini-romagnoli.json)")->required();
+  app.add_option("--out", out, "output folder (default out/<scenario stem>)");
+  CLI11_PARSE(app, argc, argv);
+  try {
+    return run(scenario, out);
+  } catch (const std::exception& ex) {
+    std::string msg = ex.what();
+    for (auto& c : msg)
+      if (c == '\n') c = ' ';
+    std::cerr << kApp << ": error: " << msg << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,146 @@
+// Benchmarks of the seed problem of Jetto, Orsini & Romagnoli, section V (CA):
+// building D and DᵀD, building b and Dᵀb, the box-constrained solve alone
+// (cold and warm started), and the whole pipeline. With FLEXINV_EXPORT_LSQ=FILE
+// the CA problem (D, b, lo, hi) and the C++ solution are written to FILE for
+// bench/compare_scipy.py (format in that script).
+#include <benchmark/benchmark.h>
+
+#include "flexinv/inversion/pseudo.hpp"
+#include "flexinv/lti/pole_placement.hpp"
+#include "flexinv/lti/realization.hpp"
+#include "flexinv/lti/transfer_function.hpp"
+#include "flexinv/traj/scurve.hpp"
+
+#include <complex>
+#include <cstdint>
+#include <cstdlib>
+#include <fstream>
+#include <limits>
+
+using namespace flexinv;
+using inversion::Approach;
+
+namespace {
+
+lti::StateSpace<double> paper_loop() {
+  VectorXd num(5), den(7);
+  num << -0.295, 0, 98.736, 0, 3331956.636;
+  den << 1, 0, 19015.243, 0, 25179356.808, 0, 0;
+  const auto plant = lti::to_state_space(lti::TransferFunction<double>::from_coefficients(num, den));
+  using C = std::complex<double>;
+  CVector<double> poles(7);
+  poles << C(-573.2), C(-3.435, 60), C(-3.435, -60), C(-3.445, 3.456), C(-3.445, -3.456), C(-0.5858), C(-1);
+  return lti::servo_design(plant, poles).closed_loop;
+}
+
+inversion::PseudoSettings<double> paper_settings(int ell, int degree) {
+  inversion::PseudoSettings<double> s;
+  s.control_points = ell;
+  s.degree = degree;
+  s.u_min = -4;
+  s.u_max = 4;
+  return s;
+}
+
+const traj::SCurve<double> kDesired(0.0, 0.3, 0.0, 1.0);
+double y_d(double t) { return kDesired(t); }
+
+struct Problem {
+  inversion::PseudoInverter<double> inv;
+  VectorXd b, g, lo, hi;
+  Problem(int ell, int degree) : inv(paper_loop(), paper_settings(ell, degree)) {
+    b = inv.rhs(Approach::constrained, y_d);
+    g = inv.design_matrix(Approach::constrained).transpose() * b;
+    const long n = inv.design_matrix(Approach::constrained).cols();
+    lo = VectorXd::Constant(n, -std::numeric_limits<double>::infinity());
+    hi = VectorXd::Constant(n, std::numeric_limits<double>::infinity());
+    lo.tail(ell).setConstant(-4);
+    hi.tail(ell).setConstant(4);
+    lo(ell - 1) = hi(ell - 1) = 1.0;  // pinned r~ = y~_d (W_ry(0) = 1)
+    lo(n - 1) = hi(n - 1) = 0.0;      // pinned u~ = 0 (W_ru(0) = 0)
+  }
+};
+
+void export_problem(const Problem& p, const opt::BoxLsqResult<double>& res) {
+  const char* path = std::getenv("FLEXINV_EXPORT_LSQ");
+  if (path == nullptr || *path == 0) return;
+  const MatrixXd& D = p.inv.design_matrix(Approach::constrained);
+  std::ofstream f(path, std::ios::binary);
+  const std::int64_t m = D.rows(), n = D.cols();
+  f.write("FXLSQ1\0\0", 8);
+  f.write(reinterpret_cast<const char*>(&m), 8);
+  f.write(reinterpret_cast<const char*>(&n), 8);
+  auto put = [&](const double* x, std::int64_t k) { f.write(reinterpret_cast<const char*>(x), 8 * k); };
+  put(D.data(), m * n);  // column-major
+  put(p.b.data(), m);
+  put(p.lo.data(), n);
+  put(p.hi.data(), n);
+  put(res.x.data(), n);
+  const double extra[3] = {res.wall_time_s, res.kkt_residual, double(res.iterations)};
+  put(extra, 3);
+}
+
+void BM_BuildDesign(benchmark::State& state) {
+  const auto loop = paper_loop();
+  const auto s = paper_settings(int(state.range(0)), int(state.range(1)));
+  for (auto _ : state) {
+    inversion::PseudoInverter<double> inv(loop, s);
+    benchmark::DoNotOptimize(inv.gram(Approach::constrained).data());
+  }
+}
+
+void BM_BuildRhs(benchmark::State& state) {
+  const Problem p(int(state.range(0)), int(state.range(1)));
+  for (auto _ : state) {
+    VectorXd b = p.inv.rhs(Approach::constrained, y_d);
+    VectorXd g = p.inv.design_matrix(Approach::constrained).transpose() * b;
+    benchmark::DoNotOptimize(g.data());
+  }
+}
+
+void BM_BoxSolve(benchmark::State& state) {
+  const Problem p(int(state.range(0)), int(state.range(1)));
+  const MatrixXd& D = p.inv.design_matrix(Approach::constrained);
+  const MatrixXd& G = p.inv.gram(Approach::constrained);
+  opt::BoxLsqResult<double> res;
+  for (auto _ : state) {
+    res = opt::solve_box_lsq_normal<double>(G, p.g, p.b.squaredNorm(), p.lo, p.hi, {}, {}, &D, &p.b);
+    benchmark::DoNotOptimize(res.x.data());
+  }
+  state.counters["iterations"] = res.iterations;
+  state.counters["kkt"] = res.kkt_residual;
+  if (state.range(0) == 120 && state.range(1) == 3) export_problem(p, res);
+}
+
+void BM_BoxSolveWarm(benchmark::State& state) {
+  const Problem p(int(state.range(0)), int(state.range(1)));
+  const MatrixXd& D = p.inv.design_matrix(Approach::constrained);
+  const MatrixXd& G = p.inv.gram(Approach::constrained);
+  const auto cold = opt::solve_box_lsq_normal<double>(G, p.g, p.b.squaredNorm(), p.lo, p.hi, {}, {}, &D, &p.b);
+  opt::BoxLsqWarmStart<double> warm;
+  warm.state = cold.state;  // the active set of a previous, similar solve
+  opt::BoxLsqResult<double> res;
+  for (auto _ : state) {
+    res = opt::solve_box_lsq_normal<double>(G, p.g, p.b.squaredNorm(), p.lo, p.hi, {}, warm, &D, &p.b);
+    benchmark::DoNotOptimize(res.x.data());
+  }
+  state.counters["iterations"] = res.iterations;
+}
+
+void BM_Pipeline(benchmark::State& state) {
+  const auto loop = paper_loop();
+  const auto s = paper_settings(int(state.range(0)), int(state.range(1)));
+  for (auto _ : state) {
+    inversion::PseudoInverter<double> inv(loop, s);
+    auto sol = inv.solve(Approach::constrained, y_d, 1.0, 0.3);
+    benchmark::DoNotOptimize(sol.c_u.data());
+  }
+}
+
+}  // namespace
+
+BENCHMARK(BM_BuildDesign)->Args({120, 3})->Args({120, 5})->Args({123, 3})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BuildRhs)->Args({120, 3})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BoxSolve)->Args({120, 3})->Args({120, 5})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BoxSolveWarm)->Args({120, 3})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Pipeline)->Args({120, 3})->Unit(benchmark::kMillisecond);
