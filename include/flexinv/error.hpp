@@ -64,7 +64,7 @@ namespace detail {
 template <class... Args>
 std::string message(const Args&... args) {
   std::ostringstream os;
-  os.precision(17);
+  os.precision(15);  // enough to tell values apart, short enough that 0.3 prints as 0.3
   (os << ... << args);
   return os.str();
 }
