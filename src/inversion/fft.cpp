@@ -3,6 +3,7 @@
 #include <Eigen/LU>
 #include <unsupported/Eigen/FFT>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -205,11 +206,16 @@ std::vector<TipSample> sample_path(const TipPath& path, const Window& window, in
   return tips;
 }
 
-double wrap_error(const DeformationDynamics& dyn, const TipPath& path, const PeriodicSignal& delta) {
-  const VectorXd d0 = delta.grid_sample(0).delta;
-  const double e0 = (d0 - dyn.rest_deformation(path(delta.window().t_begin).y)).lpNorm<Eigen::Infinity>();
-  const double e1 = (d0 - dyn.rest_deformation(path(delta.window().t_end).y)).lpNorm<Eigen::Infinity>();
-  return std::max(e0, e1);
+double wrap_error(const DeformationDynamics& dyn, const TipPath& path, const PeriodicSignal& delta,
+                  const LinearDeformation& lin) {
+  const DeformationSample d0 = delta.grid_sample(0);
+  const double e0 = (d0.delta - dyn.rest_deformation(path(delta.window().t_begin).y)).lpNorm<Eigen::Infinity>();
+  const double e1 = (d0.delta - dyn.rest_deformation(path(delta.window().t_end).y)).lpNorm<Eigen::Infinity>();
+  // δ̇ in deformation units over the slowest zero's time constant (the two
+  // ends of a symmetric motion can cancel in δ at the join, never in both).
+  const double scale = lin.zero_magnitudes.empty() ? delta.window().period() / (2 * std::numbers::pi)
+                                                   : 1.0 / lin.zero_magnitudes.front();
+  return std::max({e0, e1, scale * d0.delta_dot.lpNorm<Eigen::Infinity>()});
 }
 
 double max_residual(const DeformationDynamics& dyn, const std::vector<TipSample>& tips,
@@ -287,7 +293,7 @@ FftResult invert_fft(const DeformationDynamics& dyn, const TipPath& path, double
   res.delta = delta;
   if (res.stop_reason != StopReason::diverged || std::isfinite(delta.samples().sum())) {
     res.final_residual = detail::max_residual(dyn, tips, delta);
-    res.wrap_error = detail::wrap_error(dyn, path, delta);
+    res.wrap_error = detail::wrap_error(dyn, path, delta, lin);
     const double peak = delta.samples().lpNorm<Eigen::Infinity>();
     res.wrap_relative = peak > 0 ? res.wrap_error / peak : 0.0;
     for (int j = 0; j < n; ++j)

@@ -166,7 +166,7 @@ IlcResult invert_ilc(const DeformationDynamics& dyn, const TipPath& path, double
   res.delta = delta;
   res.final_residual = res.residual_history.back();
   if (std::isfinite(res.final_residual)) {
-    res.wrap_error = detail::wrap_error(dyn, path, delta);
+    res.wrap_error = detail::wrap_error(dyn, path, delta, lin);
     const double peak = delta.samples().lpNorm<Eigen::Infinity>();
     res.wrap_relative = peak > 0 ? res.wrap_error / peak : 0.0;
     for (int j = 0; j < n; ++j)

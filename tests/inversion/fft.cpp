@@ -3,6 +3,18 @@
 // feeding δ_d, θ_d, τ_d to the CVODE simulation of the nonlinear model from
 // the computed initial state, without feedback.
 
+// GCC 12 reports a false -Wmaybe-uninitialized inside Eigen's triangular
+// kernels (EigenSolver in single_link.hpp): silence it for the headers only.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <Eigen/Core>
+#include <Eigen/Cholesky>
+
+#include "flexinv/inversion/analytic.hpp"
+#include "flexinv/model/single_link.hpp"
+#include "flexinv/traj/transition.hpp"
+#pragma GCC diagnostic pop
+
 #include "flexinv/inversion/fft.hpp"
 #include "flexinv/inversion/nominal.hpp"
 #include "flexinv/sim/simulate.hpp"
@@ -178,4 +190,104 @@ TEST_CASE("FFT inversion flags a window too short to preload") {
   bad.samples = 15;
   CHECK_THROWS_AS(invert_fft(dyn, seed_path(2.0), -0.5, 2.5, bad), InvalidArgument);
   CHECK_THROWS_AS(invert_fft(dyn, seed_path(2.0), 2.5, -0.5), InvalidArgument);
+}
+
+// ---------------------------------------------------------------------------
+// Linear cross-check: the single flexible link of Piazzi & Visioli (hub
+// position θ in, tip y = h θ + Φ(h) q out) written as a FlexibleModel; the FFT
+// method's θ_d = (y_d − Φ(h) δ_d)/h (eq. (7)) against the closed-form exact
+// stable inversion of inversion/analytic.hpp on the same plant and path.
+
+namespace {
+
+class LinearLink : public model::FlexibleModel {
+ public:
+  explicit LinearLink(const model::SingleLink& l) : n_(static_cast<int>(l.mass_matrix().rows())) {
+    const MatrixXd& mm = l.mass_matrix();
+    const VectorXd& m = l.coupling();
+    b_ = MatrixXd::Zero(n_ + 1, n_ + 1);
+    b_(0, 0) = m.dot(mm.ldlt().solve(m)) + 1.0;  // any hub inertia keeping B > 0
+    b_.block(1, 0, n_, 1) = m;
+    b_.block(0, 1, 1, n_) = m.transpose();
+    b_.block(1, 1, n_, n_) = mm;
+    k_ = MatrixXd::Zero(n_ + 1, n_ + 1);
+    k_.block(1, 1, n_, n_) = l.stiffness_matrix();
+    d_ = MatrixXd::Zero(n_ + 1, n_ + 1);
+    d_.block(1, 1, n_, n_) = l.damping_coefficients().asDiagonal();
+    phi_ = MatrixXd::Zero(1, n_ + 1);
+    phi_(0, 0) = l.parameters().length;
+    phi_.block(0, 1, 1, n_) = l.tip_shape().transpose();
+  }
+  int joints() const override { return 1; }
+  int deformations() const override { return n_; }
+  MatrixXd inertia(const VectorXd&) const override { return b_; }
+  VectorXd bias(const VectorXd&, const VectorXd&) const override { return VectorXd::Zero(n_ + 1); }
+  MatrixXd stiffness() const override { return k_; }
+  MatrixXd damping() const override { return d_; }
+  MatrixXd input_map() const override {
+    MatrixXd g = MatrixXd::Zero(n_ + 1, 1);
+    g(0, 0) = 1;
+    return g;
+  }
+  MatrixXd output_map() const override { return phi_; }
+
+ private:
+  int n_;
+  MatrixXd b_, k_, d_, phi_;
+};
+
+}  // namespace
+
+TEST_CASE("FFT inversion of a linear single link agrees with the analytic inversion, better with window and samples") {
+  model::SingleLinkParameters p;
+  p.length = 1.0;
+  p.linear_density = 1.0;
+  p.flexural_rigidity = 10.0;
+  p.payload_mass = 0.2;
+  p.modes = 2;
+  const model::SingleLink link(p);
+  const LinearLink lin_model(link);
+  DeformationDynamics dyn(lin_model);
+  const double tau = 1.0, y1 = 1.0;
+  const traj::TransitionPolynomial<double> yp(3, y1, tau);
+  const TipPath path = [yp](double t) {
+    return TipSample{VectorXd::Constant(1, yp.derivative(t, 0)), VectorXd::Constant(1, yp.derivative(t, 1)),
+                     VectorXd::Constant(1, yp.derivative(t, 2))};
+  };
+  const inversion::ZpkPlant<double> plant{link.zeros(), link.poles(), link.feedthrough()};
+  const inversion::ExactInversion<double> exact(plant, 3, y1, tau);
+  const double decay = dyn.linearize(VectorXd::Zero(1)).min_decay;
+  CAPTURE(decay);
+  auto error = [&](double delta, int samples, double* wrap) {
+    FftSettings s;
+    s.samples = samples;
+    const FftResult r = invert_fft(dyn, path, -delta, tau + delta, s);
+    REQUIRE(r.stop_reason == StopReason::converged);
+    double err = 0;
+    for (int j = 0; j < samples; ++j) {
+      const double t = r.delta.window().time(j);
+      const double theta = dyn.joint_angles(path(t).y, r.delta.grid_sample(j).delta)[0];
+      err = std::max(err, std::abs(theta - exact(t)));
+    }
+    if (wrap) *wrap = r.wrap_error;
+    WARN("linear link: delta " << delta << " samples " << samples << " max |theta_fft - theta_exact| " << err
+                               << " wrap " << r.wrap_error);
+    return err;
+  };
+  // More samples on a long window: aliasing error falls like N^-3.
+  const double e256 = error(1.0, 256, nullptr), e1024 = error(1.0, 1024, nullptr), e4096 = error(1.0, 4096, nullptr);
+  CHECK(e1024 < e256 / 16);
+  CHECK(e4096 < e1024 / 16);
+  CHECK(e4096 < 1e-9);
+  // Longer windows at many samples: the wrap-around error falls like e^{-decay Δ}.
+  double w1 = 0, w2 = 0;
+  const double s1 = error(0.1, 4096, &w1), s2 = error(0.3, 4096, &w2);
+  CHECK(s1 > s2);
+  CHECK(s2 > e4096);
+  CHECK(w1 > w2);
+  // The reported wrap error is a fair estimate of what the window costs.
+  CHECK(w1 > s1 / 3);
+  CHECK(w1 < 3 * s1);
+  CHECK(w2 > s2 / 3);
+  CHECK(w2 < 3 * s2);
 }

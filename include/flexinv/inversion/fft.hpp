@@ -108,8 +108,8 @@ struct FftResult : IterationReport {
   PeriodicSignal delta;            ///< δ_d on the window (δ, δ̇, δ̈ at any t).
   LinearDeformation linearization; ///< B̄, D̄, K̄ at θ̄ (eq. (10)).
   VectorXd theta_bar;              ///< The θ̄ used.
-  /// What the periodic wrap leaves at the window ends: max over both ends of
-  /// ‖δ(end) − δ_rest(end)‖∞ (deformation units); the true bounded solution has 0.
+  /// What the periodic wrap leaves at the window ends (deformation units):
+  /// max of ‖δ(end) − δ_rest(end)‖∞ and ‖δ̇(end)‖∞/|z_min| (detail::wrap_error).
   double wrap_error = 0.0;
   /// wrap_error / max_t ‖δ‖∞.
   double wrap_relative = 0.0;
@@ -126,9 +126,11 @@ FftResult invert_fft(const DeformationDynamics& dyn, const TipPath& path, double
                      double t_end, const FftSettings& settings = {});
 
 namespace detail {
-/// max over the two window ends of ‖δ(t_begin) − δ_rest(y(end))‖∞; the
-/// periodic grid joins t_end to t_begin, so one value of δ serves both.
-double wrap_error(const DeformationDynamics& dyn, const TipPath& path, const PeriodicSignal& delta);
+/// What the periodic wrap leaves where the grid joins t_end to t_begin: the
+/// largest of ‖δ − δ_rest(y(end))‖∞ at both ends and ‖δ̇‖∞ / |z_min| (the
+/// slowest zero of `lin`); the bounded non-periodic solution has 0 at ±∞.
+double wrap_error(const DeformationDynamics& dyn, const TipPath& path, const PeriodicSignal& delta,
+                  const LinearDeformation& lin);
 /// max_t ‖e(t)‖∞ over the grid.
 double max_residual(const DeformationDynamics& dyn, const std::vector<TipSample>& tips,
                     const PeriodicSignal& delta);
