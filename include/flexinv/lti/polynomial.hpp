@@ -7,6 +7,9 @@
 
 #include "flexinv/common.hpp"
 #include "flexinv/error.hpp"
+// Parsed before flexinv::lti::detail opens below: state_space.hpp names
+// flexinv::detail helpers as plain `detail::` from inside flexinv::lti.
+#include "flexinv/lti/state_space.hpp"
 
 #include <Eigen/Eigenvalues>
 
