@@ -231,6 +231,10 @@ int run(const std::string& scenario, std::string out) {
     }
     if (rep.stop_reason == StopReason::diverged)
       throw Error(flexinv::detail::message(name, " diverged: ", rep.message));
+    if (extra.contains("window_ok") && !extra["window_ok"].get<bool>())
+      std::cerr << kApp << ": warning: " << name << ": the window [-delta, T + delta] is too short to preload and "
+                << "discharge (wrap error " << extra["wrap_relative"].get<double>()
+                << " of the peak deformation); increase delta\n";
 
     const NominalTrajectory nom(dyn, path, dpath);
     const VectorXd xref = nom.state(t0);
