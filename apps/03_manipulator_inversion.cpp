@@ -23,6 +23,8 @@
 #include <cmath>
 #include <filesystem>
 #include <iostream>
+#include <iterator>
+#include <map>
 #include <memory>
 #include <numbers>
 #include <string>
@@ -179,6 +181,7 @@ int run(const std::string& scenario, std::string out) {
   Json headlines = Json::array();
   Json jm_out = Json::object();
   double sim_wall = 0;
+  std::map<std::string, DeformationPath> paths;
   long sim_steps = 0;
 
   for (const std::string name : {"regulation", "fft", "ilc"}) {
@@ -236,6 +239,7 @@ int run(const std::string& scenario, std::string out) {
                 << "discharge (wrap error " << extra["wrap_relative"].get<double>()
                 << " of the peak deformation); increase delta\n";
 
+    paths[name] = dpath;
     const NominalTrajectory nom(dyn, path, dpath);
     const VectorXd xref = nom.state(t0);
     const int nq = arm.dofs();
@@ -329,6 +333,20 @@ int run(const std::string& scenario, std::string out) {
               << peak.transpose() << " N m, " << rep.wall_time_s << " s\n";
   }
   summary["methods"] = jm_out;
+  // Method comparison: max over the window of the tip-deflection difference (deg).
+  Json cmp = Json::object();
+  const MatrixXd phid = arm.output_map().rightCols(arm.deformations());
+  for (auto a = paths.begin(); a != paths.end(); ++a)
+    for (auto b = std::next(a); b != paths.end(); ++b) {
+      double dmax = 0;
+      for (Eigen::Index k = 0; k < times.size(); ++k)
+        dmax = std::max(dmax, (phid * (a->second(times[k]).delta - b->second(times[k]).delta)).lpNorm<Eigen::Infinity>());
+      cmp[a->first + "_vs_" + b->first] = dmax * kDeg;
+      std::cout << "max tip-deflection difference " << a->first << " vs " << b->first << ": " << dmax * kDeg << " deg\n";
+    }
+  summary["max_tip_deflection_difference_deg"] = cmp;
+  if (cmp.contains("fft_vs_ilc"))
+    headlines.push_back(headline("fft vs ilc max tip-deflection difference", cmp["fft_vs_ilc"], Json(nullptr), "deg"));
   summary["simulation_wall_time_s"] = sim_wall;
   summary["simulation_steps"] = sim_steps;
   summary["headline"] = headlines;
