@@ -128,3 +128,40 @@ TEST_CASE("a singular joint block of the output map is reported as not applicabl
   CHECK_THROWS_AS(dyn.linearize(VectorXd::Zero(3)), DimensionError);
   CHECK(to_string(StopReason::max_iterations) == "max_iterations");
 }
+
+#include "flexinv/inversion/nominal.hpp"
+
+TEST_CASE("eq. (19)/(20) commands equal tau_d on the reference and are linear in the state error") {
+  test::TwoLinkFlexibleForearm m(1.0, 0.15);
+  DeformationDynamics dyn(m);
+  const TipPath tip = [](double t) {
+    return TipSample{(VectorXd(2) << 0.3 * t, 0.1 * t * t).finished(), (VectorXd(2) << 0.3, 0.2 * t).finished(),
+                     (VectorXd(2) << 0.0, 0.2).finished()};
+  };
+  const DeformationPath def = [](double t) {
+    return DeformationSample{(VectorXd(2) << 1e-3 * std::sin(t), -2e-4 * t).finished(),
+                             (VectorXd(2) << 1e-3 * std::cos(t), -2e-4).finished(),
+                             (VectorXd(2) << -1e-3 * std::sin(t), 0.0).finished()};
+  };
+  const NominalTrajectory nom(dyn, tip, def);
+  const double t = 0.7;
+  const VectorXd x = nom.state(t);
+  const MatrixXd fp = Eigen::Vector2d(100, 130).asDiagonal(), fd = Eigen::Vector2d(6, 8).asDiagonal();
+  CHECK((nom.partial_feedback(t, x, fp, fd) - nom.torque(t)).norm() < 1e-14);
+  VectorXd dx = VectorXd::Zero(8);
+  dx[1] = 0.01;   // θ2 error
+  dx[5] = -0.02;  // θ̇2 error
+  dx[2] = 0.005;  // δ1 error: not fed back by eq. (20)
+  const VectorXd u = nom.partial_feedback(t, x + dx, fp, fd);
+  CHECK(u[0] == Approx(nom.torque(t)[0]).margin(1e-14));
+  CHECK(u[1] == Approx(nom.torque(t)[1] - 130 * 0.01 + 8 * 0.02).margin(1e-12));
+  // eq. (19): F acts on (θ, θ̇, δ, δ̇) errors in that order.
+  MatrixXd f = MatrixXd::Zero(2, 8);
+  f(1, 4) = 50;  // δ1 error → torque 2
+  const VectorXd u19 = nom.state_feedback(t, x + dx, f);
+  CHECK(u19[1] == Approx(nom.torque(t)[1] - 50 * 0.005).margin(1e-12));
+  CHECK_THROWS_AS(nom.partial_feedback(t, VectorXd::Zero(3), fp, fd), DimensionError);
+  // θ_d from eq. (7) and the residual of a non-admissible δ are reported, not hidden.
+  CHECK((nom.reference(t).q.head(2) - dyn.joint_angles(tip(t).y, def(t).delta)).norm() < 1e-15);
+  CHECK(nom.residual(t).norm() > 1e-3);
+}
