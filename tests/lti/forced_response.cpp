@@ -316,3 +316,22 @@ TEST_CASE("shift invariance and the exponential cache (B-spline use)", "[lti]") 
                                            (VectorXd(3) << 0, 0, 0.5).finished())
                                     .x(0.5)) <= 1e-12);
 }
+
+TEST_CASE("polynomial terms (rate 0) of an ExpPolySignal give the PiecewisePolynomial response") {
+  // Regression: std::pow(complex(0), 0.0) is NaN in libstdc++, which made y NaN
+  // for biproper systems fed zero-rate terms. Checked against the independent
+  // piecewise-polynomial path on the same input 1 + 2t.
+  const lti::StateSpace<double> sys((MatrixXd(2, 2) << 0, 1, -4, -0.4).finished(),
+                                    (MatrixXd(2, 1) << 0, 1).finished(),
+                                    (MatrixXd(1, 2) << 1, 0.5).finished(),
+                                    (MatrixXd(1, 1) << 0.3).finished());
+  using Term = lti::ExpPolySignal<double>::Term;
+  const lti::ExpPolySignal<double> u_exp(std::vector<double>{0.0},
+                                         {{Term{{2.0, 0.0}, {0.0, 0.0}, 1}, Term{{1.0, 0.0}, {0.0, 0.0}, 0}}});
+  const auto u_poly = lti::PiecewisePolynomial<double>::polynomial((VectorXd(2) << 1, 2).finished());
+  const VectorXd times = VectorXd::LinSpaced(21, 0.0, 4.0);
+  const auto a = lti::forced_response(sys, u_exp, VectorXd(), 0.0, times);
+  const auto b = lti::forced_response(sys, u_poly, VectorXd(), 0.0, times);
+  REQUIRE(a.y.allFinite());
+  REQUIRE((a.y - b.y).cwiseAbs().maxCoeff() <= 1e-10 * b.y.cwiseAbs().maxCoeff());
+}

@@ -96,6 +96,14 @@ class ExpPolySignal {
     return std::real(acc);
   }
 
+  /// x^n for n >= 0 by repeated multiplication: std::pow(complex(0), 0.0) is
+  /// NaN in libstdc++, and zero rates (polynomial terms) are common.
+  static Complex ipow(Complex x, int n) {
+    Complex r(1);
+    for (; n > 0; --n) r *= x;
+    return r;
+  }
+
   /// d^k/dtau^k of c tau^m e^{lambda tau} (Leibniz rule).
   static Complex term_derivative(const Term& term, Scalar tau, int k) {
     // sum_i binom(k,i) (d^i tau^m) (lambda^{k-i} e^{lambda tau})
@@ -104,8 +112,7 @@ class ExpPolySignal {
     for (int i = 0; i <= std::min(k, term.power); ++i) {
       Scalar falling = 1;
       for (int q = 0; q < i; ++q) falling *= Scalar(term.power - q);
-      sum += binom * falling * std::pow(tau, Scalar(term.power - i)) *
-             std::pow(term.rate, Scalar(k - i));
+      sum += binom * falling * ipow(Complex(tau), term.power - i) * ipow(term.rate, k - i);
       binom = binom * Scalar(k - i) / Scalar(i + 1);
     }
     return term.coefficient * sum * std::exp(term.rate * tau);

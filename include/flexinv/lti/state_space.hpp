@@ -33,19 +33,19 @@ struct StateSpace {
 
   /// Throws unless the invariant holds.
   void validate() const {
-    detail::require<DimensionError>(A.rows() == A.cols(), "StateSpace: A must be square (got ",
+    flexinv::detail::require<DimensionError>(A.rows() == A.cols(), "StateSpace: A must be square (got ",
                                     A.rows(), "x", A.cols(), ")");
-    detail::require<DimensionError>(B.rows() == A.rows(), "StateSpace: B must have ", A.rows(),
+    flexinv::detail::require<DimensionError>(B.rows() == A.rows(), "StateSpace: B must have ", A.rows(),
                                     " rows like A (got ", B.rows(), ")");
-    detail::require<DimensionError>(C.cols() == A.rows(), "StateSpace: C must have ", A.rows(),
+    flexinv::detail::require<DimensionError>(C.cols() == A.rows(), "StateSpace: C must have ", A.rows(),
                                     " columns like A (got ", C.cols(), ")");
-    detail::require<DimensionError>(D.rows() == C.rows() && D.cols() == B.cols(),
+    flexinv::detail::require<DimensionError>(D.rows() == C.rows() && D.cols() == B.cols(),
                                     "StateSpace: D must be ", C.rows(), "x", B.cols(), " (got ",
                                     D.rows(), "x", D.cols(), ")");
-    detail::require_all_finite("StateSpace: A", A);
-    detail::require_all_finite("StateSpace: B", B);
-    detail::require_all_finite("StateSpace: C", C);
-    detail::require_all_finite("StateSpace: D", D);
+    flexinv::detail::require_all_finite("StateSpace: A", A);
+    flexinv::detail::require_all_finite("StateSpace: B", B);
+    flexinv::detail::require_all_finite("StateSpace: C", C);
+    flexinv::detail::require_all_finite("StateSpace: D", D);
   }
 };
 
