@@ -98,7 +98,22 @@ void BM_BuildRhs(benchmark::State& state) {
   }
 }
 
+// The CA solve as the pipeline runs it: Schur-eliminated reference points.
 void BM_BoxSolve(benchmark::State& state) {
+  const Problem p(int(state.range(0)), int(state.range(1)));
+  const MatrixXd& D = p.inv.design_matrix(Approach::constrained);
+  opt::BoxLsqResult<double> res;
+  for (auto _ : state) {
+    res = p.inv.ca_solver().solve(p.g, p.b.squaredNorm(), p.lo, p.hi, {}, {}, &D, &p.b);
+    benchmark::DoNotOptimize(res.x.data());
+  }
+  state.counters["iterations"] = res.iterations;
+  state.counters["kkt"] = res.kkt_residual;
+  if (state.range(0) == 120 && state.range(1) == 3) export_problem(p, res);
+}
+
+// The same problem through the plain solver on all 2l unknowns.
+void BM_BoxSolvePlain(benchmark::State& state) {
   const Problem p(int(state.range(0)), int(state.range(1)));
   const MatrixXd& D = p.inv.design_matrix(Approach::constrained);
   const MatrixXd& G = p.inv.gram(Approach::constrained);
@@ -108,20 +123,19 @@ void BM_BoxSolve(benchmark::State& state) {
     benchmark::DoNotOptimize(res.x.data());
   }
   state.counters["iterations"] = res.iterations;
-  state.counters["kkt"] = res.kkt_residual;
-  if (state.range(0) == 120 && state.range(1) == 3) export_problem(p, res);
 }
 
 void BM_BoxSolveWarm(benchmark::State& state) {
   const Problem p(int(state.range(0)), int(state.range(1)));
   const MatrixXd& D = p.inv.design_matrix(Approach::constrained);
   const MatrixXd& G = p.inv.gram(Approach::constrained);
-  const auto cold = opt::solve_box_lsq_normal<double>(G, p.g, p.b.squaredNorm(), p.lo, p.hi, {}, {}, &D, &p.b);
+  (void)G;
+  const auto cold = p.inv.ca_solver().solve(p.g, p.b.squaredNorm(), p.lo, p.hi, {}, {}, &D, &p.b);
   opt::BoxLsqWarmStart<double> warm;
   warm.state = cold.state;  // the active set of a previous, similar solve
   opt::BoxLsqResult<double> res;
   for (auto _ : state) {
-    res = opt::solve_box_lsq_normal<double>(G, p.g, p.b.squaredNorm(), p.lo, p.hi, {}, warm, &D, &p.b);
+    res = p.inv.ca_solver().solve(p.g, p.b.squaredNorm(), p.lo, p.hi, {}, warm, &D, &p.b);
     benchmark::DoNotOptimize(res.x.data());
   }
   state.counters["iterations"] = res.iterations;
@@ -142,5 +156,6 @@ void BM_Pipeline(benchmark::State& state) {
 BENCHMARK(BM_BuildDesign)->Args({120, 3})->Args({120, 5})->Args({123, 3})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BuildRhs)->Args({120, 3})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BoxSolve)->Args({120, 3})->Args({120, 5})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BoxSolvePlain)->Args({120, 3})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BoxSolveWarm)->Args({120, 3})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Pipeline)->Args({120, 3})->Unit(benchmark::kMillisecond);

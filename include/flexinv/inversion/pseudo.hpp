@@ -166,6 +166,8 @@ class PseudoInverter {
 
   /// The weighted design matrix D of eq. (33) (CA: 2(N+1) × 2ℓ; UA: (N+1) × ℓ).
   const Matrix<Scalar>& design_matrix(Approach a) const { return a == Approach::constrained ? D_ca_ : D_ua_; }
+  /// The CA box solver (reference control points eliminated by a Schur complement).
+  const opt::BoxLsqSchur<Scalar>& ca_solver() const { return *schur_; }
   /// DᵀD of design_matrix(a).
   const Matrix<Scalar>& gram(Approach a) const { return a == Approach::constrained ? G_ca_ : G_ua_; }
 
@@ -365,13 +367,14 @@ class PseudoInverter {
       const Index L = static_cast<Index>(nsp) * p;  // fine steps across the support
       if (shape != cached_shape) {
         Xs.resize(n, L + 1);
-        Vector<Scalar> z = Vector<Scalar>::Zero(na);
+        Vector<Scalar> z = Vector<Scalar>::Zero(na), z2(na);
         Xs.col(0).setZero();
         for (int sp = 0; sp < nsp; ++sp) {
           const Vector<Scalar> c = basis_.piece(i, mu0 + sp);
           z.tail(d + 1) = c.cwiseProduct(fact);  // w_j = r^{(j)} at the span start
           for (long st = 0; st < p; ++st) {
-            z = (E * z).eval();
+            z2.noalias() = E * z;
+            z.swap(z2);
             Xs.col(sp * p + st + 1) = z.head(n);
           }
         }
@@ -389,8 +392,11 @@ class PseudoInverter {
         Gb(k, i) = Ys(1, tau);
       }
       if (k < m) {  // free tail from the state at the first sample past the support
-        Vector<Scalar> x = Xs.col(L);
-        for (Index s = 0; s < k * q - off - L; ++s) x = (Exx * x).eval();
+        Vector<Scalar> x = Xs.col(L), x2(n);
+        for (Index s = 0; s < k * q - off - L; ++s) {
+          x2.noalias() = Exx * x;
+          x.swap(x2);
+        }
         Xtail.col(i) = x;
         tail_start[static_cast<size_t>(i)] = k;
       } else {
@@ -431,11 +437,30 @@ class PseudoInverter {
     D_ca_.bottomLeftCorner(m, ell) = w2 * Gb;
     D_ca_.bottomRightCorner(m, ell) = -w2 * Bu;
     // Gram matrices by blocks, using the banded structure of Bu.
-    Matrix<Scalar> GaGa = Matrix<Scalar>::Zero(ell, ell), GbGb = Matrix<Scalar>::Zero(ell, ell);
-    GaGa.template selfadjointView<Eigen::Lower>().rankUpdate(Ga.transpose());
-    GaGa.template triangularView<Eigen::StrictlyUpper>() = GaGa.transpose();
-    GbGb.template selfadjointView<Eigen::Lower>().rankUpdate(Gb.transpose());
-    GbGb.template triangularView<Eigen::StrictlyUpper>() = GbGb.transpose();
+    // Column i of Ga, Gb is zero before its first sample: blocked products
+    // over the rows where both blocks can be nonzero (about half the flops).
+    Matrix<Scalar> GaGa(ell, ell), GbGb(ell, ell);
+    {
+      std::vector<Index> first(static_cast<size_t>(ell));
+      for (int i = 0; i < ell; ++i) {
+        const Index off = static_cast<Index>(std::max(i, d) - d) * p;
+        first[static_cast<size_t>(i)] = std::min<Index>((off + q - 1) / q, m);
+      }
+      const int bs = 24;
+      for (int i0 = 0; i0 < ell; i0 += bs) {
+        const int ni = std::min(bs, ell - i0);
+        for (int j0 = i0; j0 < ell; j0 += bs) {
+          const int nj = std::min(bs, ell - j0);
+          const Index r0 = first[static_cast<size_t>(j0)], nr = m - r0;
+          GaGa.block(i0, j0, ni, nj).noalias() = Ga.block(r0, i0, nr, ni).transpose() * Ga.block(r0, j0, nr, nj);
+          GbGb.block(i0, j0, ni, nj).noalias() = Gb.block(r0, i0, nr, ni).transpose() * Gb.block(r0, j0, nr, nj);
+          if (j0 != i0) {
+            GaGa.block(j0, i0, nj, ni) = GaGa.block(i0, j0, ni, nj).transpose();
+            GbGb.block(j0, i0, nj, ni) = GbGb.block(i0, j0, ni, nj).transpose();
+          }
+        }
+      }
+    }
     G_ua_ = (w1 * w1) * GaGa;
     G_ca_.resize(2 * ell, 2 * ell);
     G_ca_.topLeftCorner(ell, ell) = G_ua_ + (w2 * w2) * GbGb;
