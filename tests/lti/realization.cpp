@@ -192,6 +192,35 @@ TEST_CASE("minimal realization removes planted uncontrollable and unobservable m
   }
 }
 
+TEST_CASE("minimal realization of a MIMO system keeps the transfer matrix", "[realization]") {
+  ft::Rng rng(ft::seed(26));
+  // Two inputs, two outputs; diagonal modes -1..-5; mode -4 reaches no output,
+  // mode -5 is driven by no input.
+  Matrix<double> A = Matrix<double>::Zero(5, 5), B(5, 2), Cm(2, 5);
+  for (int i = 0; i < 5; ++i) A(i, i) = -(i + 1.0);
+  B << 1, 0, 0, 1, 1, 1, 0.5, -1, 0, 0;
+  Cm << 1, 0, 1, 0, 2, 0, 1, -1, 0, 1;
+  const Matrix<double> T = random_orthogonal(rng, 5);
+  const StateSpace<double> ss(T.transpose() * A * T, T.transpose() * B, Cm * T,
+                              Matrix<double>::Zero(2, 2));
+  const auto mr = lti::minimal_realization(ss);
+  CHECK(mr.states() == 3);
+  CHECK(mr.inputs() == 2);
+  CHECK(mr.outputs() == 2);
+  // Same transfer matrix at random points (complex solves on both).
+  for (int k = 0; k < 10; ++k) {
+    const C s(ft::uniform(rng, -3, 3), ft::uniform(rng, -3, 3));
+    auto tm = [&](const StateSpace<double>& sys) {
+      const Eigen::Index n = sys.states();
+      Eigen::MatrixXcd M = s * Eigen::MatrixXcd::Identity(n, n) - sys.A.cast<C>();
+      return Eigen::MatrixXcd(sys.C.cast<C>() * M.partialPivLu().solve(sys.B.cast<C>()) +
+                              sys.D.cast<C>());
+    };
+    const Eigen::MatrixXcd g0 = tm(ss), g1 = tm(mr);
+    CHECK((g0 - g1).norm() <= 1e-12 * g0.norm());
+  }
+}
+
 TEST_CASE("realization bad input", "[realization][errors]") {
   const TransferFunction<double> improper(Polynomial<double>({1.0, 1.0, 1.0}),
                                           Polynomial<double>({1.0, 1.0}));
