@@ -85,7 +85,9 @@ TEST_CASE("controllable canonical form realizes G (checked by linear solves)", "
     CAPTURE(trial, n, m);
     CHECK(ss.states() == n);
     CHECK((m == n) == (ss.D(0, 0) != 0));
-    CHECK(max_rel_diff(ss, g, rng, 5) < 1e-12);
+    // The reference solve with the raw companion sI − A (entries up to ~1e3
+    // for n = 8) itself loses cond·eps: 1e-11 here, 1e-12 elsewhere.
+    CHECK(max_rel_diff(ss, g, rng, 5) < 1e-11);
     CHECK(lti::is_controllable(ss));
     CHECK(lti::is_observable(ss));
   }
