@@ -7,6 +7,8 @@ option(FLEXINV_BUILD_BENCH "Build the Google Benchmark programs" ${PROJECT_IS_TO
 option(FLEXINV_BUILD_APPS "Build the scenario command-line apps" ${PROJECT_IS_TOP_LEVEL})
 option(FLEXINV_WERROR "Treat warnings as errors on flexinv's own targets" OFF)
 
+include(GNUInstallDirs)  # before any use of CMAKE_INSTALL_INCLUDEDIR below
+
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6 REQUIRED COMPONENTS cvode nvecserial sunlinsoldense sunmatrixdense)
 find_package(NLopt 2.7 REQUIRED)
@@ -41,7 +43,6 @@ target_link_libraries(flexinv
   PRIVATE $<BUILD_INTERFACE:flexinv_warnings>)
 
 # Install and export: find_package(flexinv 0.1 REQUIRED) + flexinv::flexinv.
-include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 install(DIRECTORY include/flexinv DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS flexinv EXPORT flexinvTargets

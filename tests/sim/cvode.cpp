@@ -163,7 +163,7 @@ TEST_CASE("bad settings and time grids throw before CVODE runs", "[sim][cvode]")
   s.rtol = 0.0;
   CHECK(throws_with(s, grid, 0.0, "rtol must be > 0 (got 0)") == "ok");
   s.rtol = -1e-6;
-  CHECK(throws_with(s, grid, 0.0, "rtol must be > 0 (got -9.9999999999999995e-07)") == "ok");
+  CHECK(throws_with(s, grid, 0.0, "rtol must be > 0 (got -1e-06)") == "ok");
   s = {};
   s.atol = std::nan("");
   CHECK(throws_with(s, grid, 0.0, "atol must be > 0") == "ok");
