@@ -16,7 +16,7 @@
 #include "flexinv/lti/transfer_function.hpp"
 #include "flexinv/model/single_link.hpp"
 
-#include <CLI/CLI.hpp>
+#include "scenario_main.hpp"
 
 #include <chrono>
 #include <cmath>
@@ -297,18 +297,5 @@ int run(const std::string& scenario_path, std::string out_dir) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Minimum-time exact stable inversion with transition polynomials (Piazzi & Visioli)"};
-  std::string scenario, out;
-  app.add_option("scenario", scenario, "scenario JSON file (e.g. scenarios/piazzi-visioli.json)")->required();
-  app.add_option("--out", out, "output folder (default out/<scenario stem>)");
-  CLI11_PARSE(app, argc, argv);
-  try {
-    return run(scenario, out);
-  } catch (const std::exception& ex) {
-    std::string msg = ex.what();
-    for (auto& c : msg)
-      if (c == '\n') c = ' ';
-    std::cerr << kApp << ": error: " << msg << "\n";
-    return 1;
-  }
+  return flexinv::apps::scenario_main(argc, argv, kApp, "Minimum-time exact stable inversion with transition polynomials (Piazzi & Visioli)", "scenarios/piazzi-visioli.json", run);
 }

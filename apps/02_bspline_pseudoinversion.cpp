@@ -20,7 +20,7 @@
 #include "flexinv/traj/scurve.hpp"
 #include "flexinv/traj/transition.hpp"
 
-#include <CLI/CLI.hpp>
+#include "scenario_main.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -350,18 +350,5 @@ int run(const std::string& scenario, std::string out_dir) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"B-spline pseudo-inversion under saturation constraints (Jetto, Orsini & Romagnoli)"};
-  std::string scenario, out;
-  app.add_option("scenario", scenario, "scenario JSON file (e.g. scenarios/jetto-orsini-romagnoli.json)")->required();
-  app.add_option("--out", out, "output folder (default out/<scenario stem>)");
-  CLI11_PARSE(app, argc, argv);
-  try {
-    return run(scenario, out);
-  } catch (const std::exception& ex) {
-    std::string msg = ex.what();
-    for (auto& c : msg)
-      if (c == '\n') c = ' ';
-    std::cerr << kApp << ": error: " << msg << "\n";
-    return 1;
-  }
+  return flexinv::apps::scenario_main(argc, argv, kApp, "B-spline pseudo-inversion under saturation constraints (Jetto, Orsini & Romagnoli)", "scenarios/jetto-orsini-romagnoli.json", run);
 }

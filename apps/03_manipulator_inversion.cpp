@@ -18,7 +18,7 @@
 #include "flexinv/sim/simulate.hpp"
 #include "flexinv/traj/transition.hpp"
 
-#include <CLI/CLI.hpp>
+#include "scenario_main.hpp"
 
 #include <cmath>
 #include <filesystem>
@@ -358,18 +358,5 @@ int run(const std::string& scenario, std::string out) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"Stable inversion for flexible manipulators (De Luca, Panzieri & Ulivi), FLEXARM experiment"};
-  std::string scenario, out;
-  app.add_option("scenario", scenario, "scenario JSON file (e.g. scenarios/deluca-panzieri-ulivi.json)")->required();
-  app.add_option("--out", out, "output folder (default out/<scenario stem>)");
-  CLI11_PARSE(app, argc, argv);
-  try {
-    return run(scenario, out);
-  } catch (const std::exception& ex) {
-    std::string msg = ex.what();
-    for (auto& c : msg)
-      if (c == '\n') c = ' ';
-    std::cerr << kApp << ": error: " << msg << "\n";
-    return 1;
-  }
+  return flexinv::apps::scenario_main(argc, argv, kApp, "Stable inversion for flexible manipulators (De Luca, Panzieri & Ulivi), FLEXARM experiment", "scenarios/deluca-panzieri-ulivi.json", run);
 }
