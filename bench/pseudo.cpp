@@ -47,11 +47,13 @@ double y_d(double t) { return kDesired(t); }
 
 struct Problem {
   inversion::PseudoInverter<double> inv;
+  MatrixXd D;  // dense, only for the plain-solver comparison and the export
   VectorXd b, g, lo, hi;
   Problem(int ell, int degree) : inv(paper_loop(), paper_settings(ell, degree)) {
+    D = inv.design_matrix(Approach::constrained);
     b = inv.rhs(Approach::constrained, y_d);
-    g = inv.design_matrix(Approach::constrained).transpose() * b;
-    const long n = inv.design_matrix(Approach::constrained).cols();
+    g = inv.design_apply_transpose(Approach::constrained, b);
+    const long n = D.cols();
     lo = VectorXd::Constant(n, -std::numeric_limits<double>::infinity());
     hi = VectorXd::Constant(n, std::numeric_limits<double>::infinity());
     lo.tail(ell).setConstant(-4);
@@ -64,7 +66,7 @@ struct Problem {
 void export_problem(const Problem& p, const opt::BoxLsqResult<double>& res) {
   const char* path = std::getenv("FLEXINV_EXPORT_LSQ");
   if (path == nullptr || *path == 0) return;
-  const MatrixXd& D = p.inv.design_matrix(Approach::constrained);
+  const MatrixXd& D = p.D;
   std::ofstream f(path, std::ios::binary);
   const std::int64_t m = D.rows(), n = D.cols();
   f.write("FXLSQ1\0\0", 8);
@@ -93,18 +95,19 @@ void BM_BuildRhs(benchmark::State& state) {
   const Problem p(int(state.range(0)), int(state.range(1)));
   for (auto _ : state) {
     VectorXd b = p.inv.rhs(Approach::constrained, y_d);
-    VectorXd g = p.inv.design_matrix(Approach::constrained).transpose() * b;
+    VectorXd g = p.inv.design_apply_transpose(Approach::constrained, b);
     benchmark::DoNotOptimize(g.data());
   }
 }
 
-// The CA solve as the pipeline runs it: Schur-eliminated reference points.
+// The CA solve as the pipeline runs it: Schur-eliminated reference points,
+// refinement and objective on D through its structure.
 void BM_BoxSolve(benchmark::State& state) {
   const Problem p(int(state.range(0)), int(state.range(1)));
-  const MatrixXd& D = p.inv.design_matrix(Approach::constrained);
+  const auto residual = p.inv.residual(Approach::constrained, p.b);
   opt::BoxLsqResult<double> res;
   for (auto _ : state) {
-    res = p.inv.ca_solver().solve(p.g, p.b.squaredNorm(), p.lo, p.hi, {}, {}, &D, &p.b);
+    res = p.inv.ca_solver().solve(p.g, p.b.squaredNorm(), p.lo, p.hi, {}, {}, residual);
     benchmark::DoNotOptimize(res.x.data());
   }
   state.counters["iterations"] = res.iterations;
@@ -115,11 +118,10 @@ void BM_BoxSolve(benchmark::State& state) {
 // The same problem through the plain solver on all 2l unknowns.
 void BM_BoxSolvePlain(benchmark::State& state) {
   const Problem p(int(state.range(0)), int(state.range(1)));
-  const MatrixXd& D = p.inv.design_matrix(Approach::constrained);
-  const MatrixXd& G = p.inv.gram(Approach::constrained);
+  const MatrixXd G = p.inv.gram(Approach::constrained);
   opt::BoxLsqResult<double> res;
   for (auto _ : state) {
-    res = opt::solve_box_lsq_normal<double>(G, p.g, p.b.squaredNorm(), p.lo, p.hi, {}, {}, &D, &p.b);
+    res = opt::solve_box_lsq_normal<double>(G, p.g, p.b.squaredNorm(), p.lo, p.hi, {}, {}, &p.D, &p.b);
     benchmark::DoNotOptimize(res.x.data());
   }
   state.counters["iterations"] = res.iterations;
@@ -127,15 +129,13 @@ void BM_BoxSolvePlain(benchmark::State& state) {
 
 void BM_BoxSolveWarm(benchmark::State& state) {
   const Problem p(int(state.range(0)), int(state.range(1)));
-  const MatrixXd& D = p.inv.design_matrix(Approach::constrained);
-  const MatrixXd& G = p.inv.gram(Approach::constrained);
-  (void)G;
-  const auto cold = p.inv.ca_solver().solve(p.g, p.b.squaredNorm(), p.lo, p.hi, {}, {}, &D, &p.b);
+  const auto residual = p.inv.residual(Approach::constrained, p.b);
+  const auto cold = p.inv.ca_solver().solve(p.g, p.b.squaredNorm(), p.lo, p.hi, {}, {}, residual);
   opt::BoxLsqWarmStart<double> warm;
   warm.state = cold.state;  // the active set of a previous, similar solve
   opt::BoxLsqResult<double> res;
   for (auto _ : state) {
-    res = p.inv.ca_solver().solve(p.g, p.b.squaredNorm(), p.lo, p.hi, {}, warm, &D, &p.b);
+    res = p.inv.ca_solver().solve(p.g, p.b.squaredNorm(), p.lo, p.hi, {}, warm, residual);
     benchmark::DoNotOptimize(res.x.data());
   }
   state.counters["iterations"] = res.iterations;

@@ -9,14 +9,17 @@
 /// drops û and its bounds.
 ///
 /// Design matrix: the closed-loop responses to every basis function are exact
-/// (an augmented exponential with the polynomial pieces as exosystem, on a
-/// fine grid that contains both the knots and the samples t_k = k t_s'); with
-/// uniform interior knots the interior basis functions are shifts of one
-/// shape, so only 2d + 1 responses are computed and the rest are shifts, and
-/// the free tails after each support come from one table C Φ^k.
+/// (an augmented exponential with the polynomial pieces as exosystem, stepped
+/// through the knots on a grid t_s'/q that holds both the knots and the samples
+/// t_k = k t_s'); interior basis functions are shifts of one shape, computed once
+/// per sample phase. D is kept in its structure (explicit values over each
+/// support, then a free response from one state), so D f, Dᵀ v and the Gram
+/// matrix DᵀD cost O(m n²) and O(ℓ² n²) instead of O(m ℓ) and O(m ℓ²)
+/// (detail/pseudo_design.hpp).
 
 #include "flexinv/common.hpp"
 #include "flexinv/error.hpp"
+#include "flexinv/inversion/detail/pseudo_design.hpp"
 #include "flexinv/lti/expm.hpp"
 #include "flexinv/lti/forced_response.hpp"
 #include "flexinv/lti/piecewise.hpp"
@@ -164,12 +167,62 @@ class PseudoInverter {
   /// Wall time of building D and its Gram matrix (the constructor).
   double design_wall_time_s() const { return design_wall_time_s_; }
 
-  /// The weighted design matrix D of eq. (33) (CA: 2(N+1) × 2ℓ; UA: (N+1) × ℓ).
-  const Matrix<Scalar>& design_matrix(Approach a) const { return a == Approach::constrained ? D_ca_ : D_ua_; }
+  /// The weighted design matrix D of eq. (33) (CA: 2(N+1) × 2ℓ; UA: (N+1) × ℓ),
+  /// formed densely on request (for inspection and comparison; the solves use
+  /// its structure through design_apply / design_apply_transpose instead).
+  Matrix<Scalar> design_matrix(Approach a) const {
+    const Index m = times_.size();
+    const int ell = s_.control_points;
+    const Matrix<Scalar> Ry = resp_.dense(0);
+    if (a == Approach::unconstrained) return w1_ * Ry;
+    Matrix<Scalar> D(2 * m, 2 * ell);
+    D.topLeftCorner(m, ell) = w1_ * Ry;
+    D.topRightCorner(m, ell).setZero();
+    D.bottomLeftCorner(m, ell) = w2_ * resp_.dense(1);
+    D.bottomRightCorner(m, ell) = -w2_ * bu_.dense();
+    return D;
+  }
+  /// D f for the design matrix of approach a (f: ℓ or 2ℓ control points), in
+  /// O(m n² + ℓ d m/ℓ) by a forward recursion.
+  Vector<Scalar> design_apply(Approach a, const Vector<Scalar>& f) const {
+    const Index m = times_.size();
+    const int ell = s_.control_points;
+    ::flexinv::detail::require_size("f", f.size(), a == Approach::constrained ? 2 * ell : ell,
+                                    "control points of r_t (and of u^ for CA)");
+    Vector<Scalar> y, u;
+    resp_.apply(f.head(ell), y, u);
+    if (a == Approach::unconstrained) return w1_ * y;
+    Vector<Scalar> out(2 * m);
+    out.head(m) = w1_ * y;
+    out.tail(m) = w2_ * (u - bu_.apply(f.tail(ell)));
+    return out;
+  }
+  /// Dᵀ v for the design matrix of approach a, by the adjoint recursion.
+  Vector<Scalar> design_apply_transpose(Approach a, const Vector<Scalar>& v) const {
+    const Index m = times_.size();
+    const int ell = s_.control_points;
+    ::flexinv::detail::require_size("v", v.size(), a == Approach::constrained ? 2 * m : m, "one entry per row of D");
+    if (a == Approach::unconstrained) return resp_.apply_transpose(v, Vector<Scalar>::Zero(m), w1_, Scalar(0));
+    Vector<Scalar> out(2 * ell);
+    out.head(ell) = resp_.apply_transpose(v.head(m), v.tail(m), w1_, w2_);
+    out.tail(ell) = -w2_ * bu_.apply_transpose(v.tail(m));
+    return out;
+  }
+  /// The residual operator of min ‖D f − b‖² for approach a (see opt::LsqResidual);
+  /// keeps a reference to b.
+  opt::LsqResidual<Scalar> residual(Approach a, const Vector<Scalar>& b) const {
+    return [this, a, &b](const Vector<Scalar>& f, Vector<Scalar>& h) {
+      const Vector<Scalar> r = b - design_apply(a, f);
+      h = design_apply_transpose(a, r);
+      return r.squaredNorm();
+    };
+  }
   /// The CA box solver (reference control points eliminated by a Schur complement).
   const opt::BoxLsqSchur<Scalar>& ca_solver() const { return *schur_; }
-  /// DᵀD of design_matrix(a).
-  const Matrix<Scalar>& gram(Approach a) const { return a == Approach::constrained ? G_ca_ : G_ua_; }
+  /// DᵀD of design_matrix(a) (CA: the one the solver uses; UA: computed on request).
+  Matrix<Scalar> gram(Approach a) const {
+    return a == Approach::constrained ? schur_->gram() : resp_.gram(w1_ * w1_, Scalar(0));
+  }
 
   /// The weighted observation vector b of eq. (34) for y_d and x(0) = x0 (empty: 0).
   Vector<Scalar> rhs(Approach a, const std::function<Scalar(Scalar)>& y_d, const Vector<Scalar>& x0 = {}) const {
@@ -177,15 +230,15 @@ class PseudoInverter {
     Vector<Scalar> x = x0.size() == 0 ? Vector<Scalar>::Zero(sys_.states()) : x0;
     ::flexinv::detail::require_size("x0", x.size(), sys_.states(), "one entry per closed-loop state, or empty");
     ::flexinv::detail::require_all_finite("x0", x);
-    const Scalar w1 = std::sqrt(s_.q1 * s_.sample_step), w2 = std::sqrt(s_.q2 * s_.sample_step);
     Vector<Scalar> b(a == Approach::constrained ? 2 * m : m);
-    const Vector<Scalar> fy = Oy_ * x;
+    Vector<Scalar> fy = Vector<Scalar>::Zero(m), fu = Vector<Scalar>::Zero(m);
+    if (x0.size() > 0 && !x.isZero(0)) resp_.free_response(sc_.cwiseInverse().asDiagonal() * x, fy, fu);
     for (Index k = 0; k < m; ++k) {
       const Scalar yd = y_d(times_(k));
       ::flexinv::detail::require(std::isfinite(yd), "y_d(", times_(k), ") is not finite (got ", yd, ")");
-      b(k) = w1 * (yd - fy(k));
+      b(k) = w1_ * (yd - fy(k));
     }
-    if (a == Approach::constrained) b.tail(m) = -w2 * (Ou_ * x);
+    if (a == Approach::constrained) b.tail(m) = -w2_ * fu;
     return b;
   }
 
@@ -213,12 +266,11 @@ class PseudoInverter {
     }
     const auto t0 = std::chrono::steady_clock::now();
     const Vector<Scalar> b = rhs(a, y_d, x0);
-    const Matrix<Scalar>& D = design_matrix(a);
-    const Vector<Scalar> g = D.transpose() * b;
+    const Vector<Scalar> g = design_apply_transpose(a, b);
     const auto t1 = std::chrono::steady_clock::now();
     sol.rhs_wall_time_s = std::chrono::duration<double>(t1 - t0).count();
 
-    const Index nv = D.cols();
+    const Index nv = g.size();
     const Scalar inf = std::numeric_limits<Scalar>::infinity();
     Vector<Scalar> lo = Vector<Scalar>::Constant(nv, -inf), hi = Vector<Scalar>::Constant(nv, inf);
     if (a == Approach::constrained) {
@@ -229,12 +281,20 @@ class PseudoInverter {
       lo(ell - 1) = hi(ell - 1) = sol.r_ss;
       if (a == Approach::constrained) lo(nv - 1) = hi(nv - 1) = sol.u_ss;
     }
+    Vector<Scalar> e;  // residual b − D f at the solution
     if (a == Approach::constrained) {
-      // the reference's control points are unbounded: eliminated once (Schur complement)
-      sol.box = schur_->solve(g, b.squaredNorm(), lo, hi, s_.box, warm, &D, &b);
+      // the reference's control points are unbounded: eliminated once (Schur complement);
+      // refinement and objective on D itself through its structure
+      sol.box = schur_->solve(g, b.squaredNorm(), lo, hi, s_.box, warm,
+                              [&](const Vector<Scalar>& f, Vector<Scalar>& h) {
+                                e = b - design_apply(a, f);
+                                h = design_apply_transpose(a, e);
+                                return e.squaredNorm();
+                              });
     } else {
       // UA is eq. (6): D is too ill-conditioned for the normal equations
       // (cond(D) ~ 1e7 on the paper's loop), so use a pivoted QR of D itself.
+      const Matrix<Scalar> D = design_matrix(a);
       const Index nf = s_.pin_final ? nv - 1 : nv;
       Vector<Scalar> rhs_ua = b;
       if (s_.pin_final) rhs_ua -= D.col(nv - 1) * sol.r_ss;
@@ -246,9 +306,10 @@ class PseudoInverter {
       if (s_.pin_final) sol.box.x(nv - 1) = sol.r_ss;
       sol.box.state.assign(static_cast<size_t>(nv), opt::BoundState::free);
       if (s_.pin_final) sol.box.state.back() = opt::BoundState::lower;
-      const Vector<Scalar> w = D.leftCols(nf).transpose() * (b - D * sol.box.x);
+      e = b - D * sol.box.x;
+      const Vector<Scalar> w = D.leftCols(nf).transpose() * e;
       sol.box.kkt_residual = w.cwiseAbs().maxCoeff();
-      sol.box.objective = (D * sol.box.x - b).squaredNorm();
+      sol.box.objective = e.squaredNorm();
       sol.box.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
     }
     sol.solve_wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
@@ -258,7 +319,7 @@ class PseudoInverter {
       sol.c_u = sol.box.x.tail(ell);
       sol.u_hat = traj::BSpline<Scalar>::scalar(basis_, sol.c_u);
     }
-    const Vector<Scalar> e = b - D * sol.box.x;
+    if (e.size() != b.size()) e = b - design_apply(a, sol.box.x);
     sol.cost = e.squaredNorm();
     sol.tracking_cost = e.head(times_.size()).squaredNorm();
     return sol;
@@ -314,173 +375,30 @@ class PseudoInverter {
 
   void build() {
     const int ell = s_.control_points, d = s_.degree;
-    const Index n = sys_.states(), m = N_ + 1;
+    const Index m = N_ + 1;
     // Work in balanced coordinates x' = diag(sc)⁻¹ x (outputs unchanged).
-    const Vector<Scalar> sc = detail::balance_scaling<Scalar>(sys_.A);
-    const Matrix<Scalar> Ab = sc.cwiseInverse().asDiagonal() * sys_.A * sc.asDiagonal();
-    const Matrix<Scalar> Bb = sc.cwiseInverse().asDiagonal() * sys_.B;
-    const Matrix<Scalar> Cb = sys_.C * sc.asDiagonal();
+    sc_ = detail::balance_scaling<Scalar>(sys_.A);
+    const Matrix<Scalar> Ab = sc_.cwiseInverse().asDiagonal() * sys_.A * sc_.asDiagonal();
+    const Matrix<Scalar> Bb = sc_.cwiseInverse().asDiagonal() * sys_.B;
+    const Matrix<Scalar> Cb = sys_.C * sc_.asDiagonal();
     basis_ = traj::BSplineBasis<Scalar>::clamped_uniform(ell, d, Scalar(0), s_.transient_time);
     times_.resize(m);
     for (Index k = 0; k < m; ++k) times_(k) = s_.sample_step * Scalar(k);
-    // Fine grid: knot spacing h = N/(ell-d) samples = p/q samples -> step t_s'/q.
-    const long spans = ell - d;
-    const long gg = std::gcd(static_cast<long>(N_), spans);
-    const long p = N_ / gg, q = spans / gg;  // h = p fine steps, t_s' = q fine steps
-    q_ = static_cast<int>(q);
-    const Scalar fine = s_.sample_step / Scalar(q);
-    // Augmented exponential: z = (x, w), x' = A x + B w_0, w_j' = w_{j+1}.
-    const Index na = n + d + 1;
-    Matrix<Scalar> M = Matrix<Scalar>::Zero(na, na);
-    M.topLeftCorner(n, n) = Ab;
-    M.block(0, n, n, 1) = Bb;
-    for (int j = 0; j < d; ++j) M(n + j, n + j + 1) = 1;
-    const Matrix<Scalar> E = lti::expm(Matrix<Scalar>(M * fine));
-    const Matrix<Scalar> Exx = E.topLeftCorner(n, n);
-    const Matrix<Scalar> Phi = lti::expm(Matrix<Scalar>(Ab * s_.sample_step));
-    const Eigen::Matrix<Scalar, 1, Eigen::Dynamic> Cy = Cb.row(0), Cu = Cb.row(1);
-    // Free-response tables: row k of Oy is C Phi^k.
-    Oy_.resize(m, n);
-    Ou_.resize(m, n);
-    Eigen::Matrix<Scalar, 2, Eigen::Dynamic> o(2, n);
-    o.row(0) = Cy;
-    o.row(1) = Cu;
-    for (Index k = 0; k < m; ++k) {
-      Oy_.row(k) = o.row(0);
-      Ou_.row(k) = o.row(1);
-      o = (o * Phi).eval();
-    }
-    // Responses of each distinct shape on the fine grid over its support.
-    Matrix<Scalar> Ga = Matrix<Scalar>::Zero(m, ell), Gb = Matrix<Scalar>::Zero(m, ell);
-    Matrix<Scalar> Xtail(n, ell);
-    std::vector<Index> tail_start(static_cast<size_t>(ell), m);
-    Matrix<Scalar> Xs, Ys;  // shape cache (interior shape computed once)
-    int cached_shape = -2;
-    Vector<Scalar> fact(d + 1);
-    fact(0) = 1;
-    for (int j = 1; j <= d; ++j) fact(j) = fact(j - 1) * Scalar(j);
-    for (int i = 0; i < ell; ++i) {
-      const int mu0 = std::max(i, d), mu1 = std::min(i + d, ell - 1);
-      const bool interior = (i >= d && i <= ell - d - 1);
-      const int shape = interior ? -1 : i;
-      const int nsp = mu1 - mu0 + 1;
-      const Index L = static_cast<Index>(nsp) * p;  // fine steps across the support
-      if (shape != cached_shape) {
-        Xs.resize(n, L + 1);
-        Vector<Scalar> z = Vector<Scalar>::Zero(na), z2(na);
-        Xs.col(0).setZero();
-        for (int sp = 0; sp < nsp; ++sp) {
-          const Vector<Scalar> c = basis_.piece(i, mu0 + sp);
-          z.tail(d + 1) = c.cwiseProduct(fact);  // w_j = r^{(j)} at the span start
-          for (long st = 0; st < p; ++st) {
-            z2.noalias() = E * z;
-            z.swap(z2);
-            Xs.col(sp * p + st + 1) = z.head(n);
-          }
-        }
-        Ys.resize(2, L + 1);
-        Ys.row(0) = Cy * Xs;
-        Ys.row(1) = Cu * Xs;
-        cached_shape = shape;
-      }
-      const Index off = static_cast<Index>(mu0 - d) * p;  // support start in fine steps
-      Index k = (off + q - 1) / q;                         // first sample at or after the start
-      for (; k < m; ++k) {
-        const Index tau = k * q - off;
-        if (tau > L) break;
-        Ga(k, i) = Ys(0, tau);
-        Gb(k, i) = Ys(1, tau);
-      }
-      if (k < m) {  // free tail from the state at the first sample past the support
-        Vector<Scalar> x = Xs.col(L), x2(n);
-        for (Index s = 0; s < k * q - off - L; ++s) {
-          x2.noalias() = Exx * x;
-          x.swap(x2);
-        }
-        Xtail.col(i) = x;
-        tail_start[static_cast<size_t>(i)] = k;
-      } else {
-        Xtail.col(i).setZero();
-      }
-    }
-    const Matrix<Scalar> Ty = Oy_ * Xtail, Tu = Ou_ * Xtail;
-    for (int i = 0; i < ell; ++i) {
-      const Index k0 = tail_start[static_cast<size_t>(i)];
-      if (k0 >= m) continue;
-      Ga.col(i).segment(k0, m - k0) = Ty.col(i).head(m - k0);
-      Gb.col(i).segment(k0, m - k0) = Tu.col(i).head(m - k0);
-    }
-    // Free-response tables act on original-coordinate states: x' = diag(sc)⁻¹ x.
-    Oy_ = Oy_ * sc.cwiseInverse().asDiagonal();
-    Ou_ = Ou_ * sc.cwiseInverse().asDiagonal();
-    // B-spline values at the samples (for û), with each column's row range.
-    Matrix<Scalar> Bu = Matrix<Scalar>::Zero(m, ell);
-    std::vector<Index> r0(static_cast<size_t>(ell), m), r1(static_cast<size_t>(ell), -1);
-    Matrix<Scalar> ders;
-    for (Index k = 0; k < m; ++k) {
-      const int mu = basis_.span(times_(k));
-      basis_.derivatives_on_span(mu, times_(k), 0, ders);
-      for (int j = 0; j <= d; ++j) {
-        const int i = mu - d + j;
-        Bu(k, i) = ders(0, j);
-        if (ders(0, j) != 0) {
-          r0[static_cast<size_t>(i)] = std::min(r0[static_cast<size_t>(i)], k);
-          r1[static_cast<size_t>(i)] = std::max(r1[static_cast<size_t>(i)], k);
-        }
-      }
-    }
-    const Scalar w1 = std::sqrt(s_.q1 * s_.sample_step), w2 = std::sqrt(s_.q2 * s_.sample_step);
-    D_ua_ = w1 * Ga;
-    D_ca_.resize(2 * m, 2 * ell);
-    D_ca_.topLeftCorner(m, ell) = D_ua_;
-    D_ca_.topRightCorner(m, ell).setZero();
-    D_ca_.bottomLeftCorner(m, ell) = w2 * Gb;
-    D_ca_.bottomRightCorner(m, ell) = -w2 * Bu;
-    // Gram matrices by blocks, using the banded structure of Bu.
-    // Column i of Ga, Gb is zero before its first sample: blocked products
-    // over the rows where both blocks can be nonzero (about half the flops).
-    Matrix<Scalar> GaGa(ell, ell), GbGb(ell, ell);
-    {
-      std::vector<Index> first(static_cast<size_t>(ell));
-      for (int i = 0; i < ell; ++i) {
-        const Index off = static_cast<Index>(std::max(i, d) - d) * p;
-        first[static_cast<size_t>(i)] = std::min<Index>((off + q - 1) / q, m);
-      }
-      const int bs = 24;
-      for (int i0 = 0; i0 < ell; i0 += bs) {
-        const int ni = std::min(bs, ell - i0);
-        for (int j0 = i0; j0 < ell; j0 += bs) {
-          const int nj = std::min(bs, ell - j0);
-          const Index r0 = first[static_cast<size_t>(j0)], nr = m - r0;
-          GaGa.block(i0, j0, ni, nj).noalias() = Ga.block(r0, i0, nr, ni).transpose() * Ga.block(r0, j0, nr, nj);
-          GbGb.block(i0, j0, ni, nj).noalias() = Gb.block(r0, i0, nr, ni).transpose() * Gb.block(r0, j0, nr, nj);
-          if (j0 != i0) {
-            GaGa.block(j0, i0, nj, ni) = GaGa.block(i0, j0, ni, nj).transpose();
-            GbGb.block(j0, i0, nj, ni) = GbGb.block(i0, j0, ni, nj).transpose();
-          }
-        }
-      }
-    }
-    G_ua_ = (w1 * w1) * GaGa;
-    G_ca_.resize(2 * ell, 2 * ell);
-    G_ca_.topLeftCorner(ell, ell) = G_ua_ + (w2 * w2) * GbGb;
-    Matrix<Scalar> GbBu(ell, ell), BuBu(ell, ell);
-    for (int j = 0; j < ell; ++j) {
-      const Index a0 = r0[static_cast<size_t>(j)], len = r1[static_cast<size_t>(j)] - a0 + 1;
-      if (len <= 0) {
-        GbBu.col(j).setZero();
-        BuBu.col(j).setZero();
-        continue;
-      }
-      GbBu.col(j).noalias() = Gb.middleRows(a0, len).transpose() * Bu.col(j).segment(a0, len);
-      BuBu.col(j).noalias() = Bu.middleRows(a0, len).transpose() * Bu.col(j).segment(a0, len);
-    }
-    G_ca_.topRightCorner(ell, ell) = -(w2 * w2) * GbBu;
-    G_ca_.bottomLeftCorner(ell, ell) = -(w2 * w2) * GbBu.transpose();
-    G_ca_.bottomRightCorner(ell, ell) = (w2 * w2) * BuBu;
+    resp_ = detail::SplineResponses<Scalar>(Ab, Bb, Cb, basis_, N_, s_.sample_step);
+    q_ = static_cast<int>(resp_.fine_factor());
+    bu_ = detail::SampledBasis<Scalar>(basis_, times_);
+    w1_ = std::sqrt(s_.q1 * s_.sample_step);
+    w2_ = std::sqrt(s_.q2 * s_.sample_step);
+    // G_CA = [w1² RyᵀRy + w2² RuᵀRu, −w2² RuᵀBu; ·, w2² BuᵀBu] from the structure
+    Matrix<Scalar> G(2 * ell, 2 * ell);
+    G.topLeftCorner(ell, ell) = resp_.gram(w1_ * w1_, w2_ * w2_);
+    const Matrix<Scalar> X = resp_.cross_u(bu_);
+    G.topRightCorner(ell, ell) = -(w2_ * w2_) * X;
+    G.bottomLeftCorner(ell, ell) = -(w2_ * w2_) * X.transpose();
+    G.bottomRightCorner(ell, ell) = (w2_ * w2_) * bu_.gram();
     std::vector<char> always_free(static_cast<size_t>(2 * ell), 0);
     for (int i = 0; i < (s_.pin_final ? ell - 1 : ell); ++i) always_free[static_cast<size_t>(i)] = 1;
-    schur_.emplace(G_ca_, always_free, s_.box.rank_tolerance);
+    schur_.emplace(std::move(G), always_free, s_.box.rank_tolerance);
   }
 
   lti::StateSpace<Scalar> sys_;
@@ -490,7 +408,10 @@ class PseudoInverter {
   Index N_ = 0;
   int q_ = 1;
   Scalar wry0_ = 1, wru0_ = 0;
-  Matrix<Scalar> Oy_, Ou_, D_ua_, D_ca_, G_ua_, G_ca_;
+  Scalar w1_ = 1, w2_ = 1;                           ///< sqrt(Q1 t_s'), sqrt(Q2 t_s') of eq. (33)
+  Vector<Scalar> sc_;                                ///< balancing: x' = diag(sc)⁻¹ x
+  detail::SplineResponses<Scalar> resp_;             ///< closed-loop responses to the basis (y and u rows)
+  detail::SampledBasis<Scalar> bu_;                  ///< the basis at the samples (û block)
   std::optional<opt::BoxLsqSchur<Scalar>> schur_;  ///< CA normal equations with c_r eliminated
   double design_wall_time_s_ = 0;
 };

@@ -16,6 +16,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdint>
+#include <functional>
 #include <limits>
 #include <vector>
 
@@ -95,6 +96,14 @@ class FreeCholesky {
     return true;
   }
 
+  /// Takes the lower factor L (L Lᵀ = G) of the whole G, computed by the caller; F = all.
+  void assign_full(const Matrix<Scalar>& L) {
+    const int n = static_cast<int>(G_.rows());
+    F_.resize(static_cast<size_t>(n));
+    for (int j = 0; j < n; ++j) F_[static_cast<size_t>(j)] = j;
+    L_.template triangularView<Eigen::Lower>() = L;
+  }
+
   /// Appends variable j; false (and no change) when it would make the block singular.
   bool add(int j) {
     const int k = size();
@@ -123,7 +132,7 @@ class FreeCholesky {
     for (int i = 0; i < m; ++i) {
       const int a = p + i;
       const Scalar Lii = L_(a, a);
-      const Scalar r = std::hypot(Lii, x(i));
+      const Scalar r = std::sqrt(Lii * Lii + x(i) * x(i));  // no overflow: |x(i)| <= sqrt(G_jj)
       const Scalar c = r / Lii, s = x(i) / Lii;
       L_(a, a) = r;
       const int rest = m - i - 1;
@@ -176,39 +185,50 @@ void check_bounds(const Vector<Scalar>& lo, const Vector<Scalar>& hi, Eigen::Ind
 namespace detail {
 
 /// The active-set method on normal equations (G, g) with the caller's factor
-/// object over G (left holding the final free block's factor).
+/// object over G (left holding the final free block's factor). full_factor, if
+/// given, is the lower Cholesky factor of the whole G computed once by the caller
+/// (it skips the full factorization and its rank check).
+///
+/// Each active-set change costs O(|F|²): the right-hand side of the free block,
+/// r_F = g_F − G_FB x_B, is kept up to date in O(|F|) per change, the free
+/// minimizer is two triangular solves with the up/down-dated factor, and the
+/// gradient is only evaluated on the bound unknowns (O(n |B|)) to choose the
+/// next one to free. The full gradient is formed once at the end for the KKT
+/// residual, after r_F is recomputed from scratch (no drift).
 template <class Scalar>
 BoxLsqResult<Scalar> bvls_solve(const Matrix<Scalar>& G, const Vector<Scalar>& g, Scalar btb,
                                 const Vector<Scalar>& lo, const Vector<Scalar>& hi,
                                 const BoxLsqSettings<Scalar>& settings, const BoxLsqWarmStart<Scalar>& warm,
-                                const Matrix<Scalar>* D, const Vector<Scalar>* b, FreeCholesky<Scalar>& chol) {
+                                const Matrix<Scalar>* D, const Vector<Scalar>* b, FreeCholesky<Scalar>& chol,
+                                const Matrix<Scalar>* full_factor = nullptr) {
   using State = BoundState;
   const auto t_start = std::chrono::steady_clock::now();
   const Eigen::Index n = G.rows();
   ::flexinv::detail::require<DimensionError>(G.cols() == n, "G must be square (got ", G.rows(), "x", G.cols(), ")");
   ::flexinv::detail::require_size("g", g.size(), n, "g = D^T b has one entry per unknown");
-  ::flexinv::detail::require_all_finite("G (D^T D)", G);
   ::flexinv::detail::require_all_finite("g (D^T b)", g);
   check_bounds(lo, hi, n);
   ::flexinv::detail::require(settings.kkt_tolerance > 0, "kkt_tolerance must be > 0 (got ", settings.kkt_tolerance, ")");
-  for (Eigen::Index j = 0; j < n; ++j)
-    ::flexinv::detail::require(G(j, j) > 0, "D is rank deficient: column ", j,
-                               " is zero; remove that unknown or fix its bounds (lo = hi)");
+  if (full_factor == nullptr) {
+    ::flexinv::detail::require_all_finite("G (D^T D)", G);
+    for (Eigen::Index j = 0; j < n; ++j)
+      ::flexinv::detail::require(G(j, j) > 0, "D is rank deficient: column ", j,
+                                 " is zero; remove that unknown or fix its bounds (lo = hi)");
+  }
 
   BoxLsqResult<Scalar> res;
   const int max_it = settings.max_iterations > 0 ? settings.max_iterations : 10 * (static_cast<int>(n) + 1);
-  // Full-rank check once: Cholesky of the whole G.
-  {
-    std::vector<int> all(static_cast<size_t>(n));
-    for (int j = 0; j < n; ++j) all[static_cast<size_t>(j)] = j;
-    if (!chol.factor(all))
-      throw InvalidArgument(::flexinv::detail::message(
-          "D is rank deficient (a Cholesky pivot of D^T D is below rank_tolerance = ",
-          settings.rank_tolerance, " of its diagonal): the least-squares solution is not unique; "
-          "remove dependent columns or add regularization"));
+  std::vector<int> all(static_cast<size_t>(n));
+  for (int j = 0; j < n; ++j) all[static_cast<size_t>(j)] = j;
+  if (full_factor != nullptr) {
+    chol.assign_full(*full_factor);
+  } else if (!chol.factor(all)) {  // full-rank check once: Cholesky of the whole G
+    throw InvalidArgument(::flexinv::detail::message(
+        "D is rank deficient (a Cholesky pivot of D^T D is below rank_tolerance = ", settings.rank_tolerance,
+        " of its diagonal): the least-squares solution is not unique; remove dependent columns or add "
+        "regularization"));
   }
 
-  auto clip = [&](Vector<Scalar>& x) { x = x.cwiseMax(lo).cwiseMin(hi); };
   Vector<Scalar> x(n);
   std::vector<State> st(static_cast<size_t>(n), State::free);
   if (warm.x.size() == n) {
@@ -219,7 +239,7 @@ BoxLsqResult<Scalar> bvls_solve(const Matrix<Scalar>& G, const Vector<Scalar>& g
     x = g;
     chol.solve(x);  // unconstrained solution (eq. (6))
   }
-  clip(x);
+  x = x.cwiseMax(lo).cwiseMin(hi);
   if (warm.state.size() == static_cast<size_t>(n)) {
     st = warm.state;
     for (Eigen::Index j = 0; j < n; ++j) {
@@ -242,59 +262,58 @@ BoxLsqResult<Scalar> bvls_solve(const Matrix<Scalar>& G, const Vector<Scalar>& g
     ::flexinv::detail::require(ok, "D is rank deficient on the free unknowns");
   }
 
-  const Scalar gscale = g.cwiseAbs().maxCoeff();
-  const Scalar gdiag = G.diagonal().maxCoeff();
-  // KKT residual: free |w_j|, at lower max(w_j, 0), at upper max(-w_j, 0), w = -grad.
-  auto kkt_plain = [&](const Vector<Scalar>& w, Scalar& scale) {
-    Scalar r = 0;
-    for (Eigen::Index j = 0; j < n; ++j) {
-      Scalar v;
-      if (st[j] == State::free) v = std::abs(w(j));
-      else if (st[j] == State::lower) v = std::max(w(j), Scalar(0));
-      else v = std::max(-w(j), Scalar(0));
-      if (lo(j) == hi(j)) v = 0;
-      r = std::max(r, v);
-    }
-    scale = std::max({gscale, gdiag * x.cwiseAbs().maxCoeff(), std::numeric_limits<Scalar>::min()});
-    return r;
+  // r_F = g_F - G_FB x_B, in the order of chol.free()
+  std::vector<Scalar> rF;
+  auto recompute_rF = [&]() {
+    const auto& fr = chol.free();
+    rF.assign(fr.size(), Scalar(0));
+    Vector<Scalar> xb = x;
+    for (int j : fr) xb(j) = 0;
+    for (size_t i = 0; i < fr.size(); ++i) rF[i] = g(fr[i]) - G.col(fr[i]).dot(xb);
   };
+  recompute_rF();
 
-  Vector<Scalar> w(n), rhs;
   int it = 0;
-  std::vector<char> blocked(static_cast<size_t>(n), 0);
-  bool done = false;
+  Vector<Scalar> z;
   // Inner phase: move towards the minimizer over the current free set,
   // binding variables that reach the box on the way.
   auto inner = [&]() {
     while (true) {
-      w.noalias() = g - G * x;
       const int k = chol.size();
       if (k == 0) return;
-      rhs.resize(k);
-      for (int i = 0; i < k; ++i) rhs(i) = w(chol.free()[static_cast<size_t>(i)]);
-      chol.solve(rhs);  // step on F
+      const auto& fr = chol.free();
+      z = Eigen::Map<const Vector<Scalar>>(rF.data(), k);
+      chol.solve(z);  // free minimizer
       Scalar alpha = 1;
       int hit = -1;
       for (int i = 0; i < k; ++i) {
-        const int j = chol.free()[static_cast<size_t>(i)];
-        const Scalar z = x(j) + rhs(i);
-        if (z < lo(j) || z > hi(j)) {
-          const Scalar bound = z < lo(j) ? lo(j) : hi(j);
-          const Scalar a = (bound - x(j)) / rhs(i);
+        const int j = fr[static_cast<size_t>(i)];
+        if (z(i) < lo(j) || z(i) > hi(j)) {
+          const Scalar bound = z(i) < lo(j) ? lo(j) : hi(j);
+          const Scalar a = (bound - x(j)) / (z(i) - x(j));
           if (a < alpha) { alpha = std::max(a, Scalar(0)); hit = i; }
         }
       }
-      for (int i = 0; i < k; ++i) x(chol.free()[static_cast<size_t>(i)]) += alpha * rhs(i);
-      if (hit < 0) return;  // reached the free minimizer
+      if (hit < 0) {  // reached the free minimizer
+        for (int i = 0; i < k; ++i) x(fr[static_cast<size_t>(i)]) = z(i);
+        return;
+      }
+      for (int i = 0; i < k; ++i) {
+        const int j = fr[static_cast<size_t>(i)];
+        x(j) += alpha * (z(i) - x(j));
+      }
       // bind every free variable at (or, by rounding, beyond) its bounds
       for (int i = chol.size() - 1; i >= 0; --i) {
         const int j = chol.free()[static_cast<size_t>(i)];
-        const bool at_lo = (i == hit && x(j) + (1 - alpha) * rhs(i) < lo(j)) || x(j) <= lo(j);
-        const bool at_hi = (i == hit && x(j) + (1 - alpha) * rhs(i) > hi(j)) || x(j) >= hi(j);
+        const bool at_lo = (i == hit && z(i) < lo(j)) || x(j) <= lo(j);
+        const bool at_hi = (i == hit && z(i) > hi(j)) || x(j) >= hi(j);
         if (at_lo || at_hi) {
           x(j) = at_lo ? lo(j) : hi(j);
           st[static_cast<size_t>(j)] = at_lo ? State::lower : State::upper;
           chol.remove(i);
+          rF.erase(rF.begin() + i);
+          const auto& fr2 = chol.free();
+          for (size_t l = 0; l < fr2.size(); ++l) rF[l] -= G(fr2[l], j) * x(j);
           ++it;
         }
       }
@@ -302,41 +321,65 @@ BoxLsqResult<Scalar> bvls_solve(const Matrix<Scalar>& G, const Vector<Scalar>& g
     }
   };
 
+  const Scalar gscale = g.cwiseAbs().maxCoeff();
+  const Scalar gdiag = G.diagonal().maxCoeff();
+  auto scale_now = [&]() {
+    return std::max({gscale, gdiag * x.cwiseAbs().maxCoeff(), std::numeric_limits<Scalar>::min()});
+  };
+  // KKT residual over all unknowns: free |w_j|, at lower max(w_j, 0), at upper max(-w_j, 0), w = -grad.
+  auto kkt_full = [&]() {
+    const Vector<Scalar> w = g - G * x;
+    Scalar r = 0;
+    for (Eigen::Index j = 0; j < n; ++j) {
+      if (lo(j) == hi(j)) continue;
+      const Scalar v = st[j] == State::free ? std::abs(w(j)) : st[j] == State::lower ? std::max(w(j), Scalar(0))
+                                                                                    : std::max(-w(j), Scalar(0));
+      r = std::max(r, v);
+    }
+    return r;
+  };
+
+  std::vector<char> blocked(static_cast<size_t>(n), 0);
+  int cleanups = 0;
   inner();
-  while (!done) {
-    w.noalias() = g - G * x;
-    Scalar scale;
-    res.kkt_residual = kkt_plain(w, scale);
-    res.kkt_scale = scale;
-    if (res.kkt_residual <= settings.kkt_tolerance * scale) break;
+  while (true) {
     if (it >= max_it) break;
-    // free the bound variable with the largest KKT violation
+    // the bound unknown with the largest KKT violation (gradient on B only)
+    const Scalar tol = settings.kkt_tolerance * scale_now();
     int t = -1;
-    Scalar best = 0;
+    Scalar best = tol;
     for (int j = 0; j < n; ++j) {
       if (st[j] == State::free || lo(j) == hi(j) || blocked[static_cast<size_t>(j)]) continue;
-      const Scalar v = st[j] == State::lower ? w(j) : -w(j);
+      const Scalar wj = g(j) - G.col(j).dot(x);
+      const Scalar v = st[j] == State::lower ? wj : -wj;
       if (v > best) { best = v; t = j; }
     }
     if (t < 0) {
-      // only free variables violate (rounding): re-solve the free block
-      std::fill(blocked.begin(), blocked.end(), 0);
-      const Vector<Scalar> before = x;
+      // bound unknowns satisfy KKT: clean up the free block from scratch once
+      if (cleanups++ > 2) break;
+      recompute_rF();
       inner();
-      ++it;
-      if ((x - before).cwiseAbs().maxCoeff() == 0) break;
+      if (kkt_full() <= settings.kkt_tolerance * scale_now()) break;
+      std::fill(blocked.begin(), blocked.end(), 0);
       continue;
     }
     if (!chol.add(t)) {
       blocked[static_cast<size_t>(t)] = 1;
       continue;
     }
+    {
+      const auto& fr = chol.free();
+      for (size_t l = 0; l + 1 < fr.size(); ++l) rF[l] += G(fr[l], t) * x(t);  // t left B
+      Vector<Scalar> xb = x;
+      for (int j : fr) xb(j) = 0;
+      rF.push_back(g(t) - G.col(t).dot(xb));
+    }
     const State prev = st[static_cast<size_t>(t)];
     st[static_cast<size_t>(t)] = State::free;
     ++it;
-    const Vector<Scalar> before = x;
+    const Scalar xt = x(t);
     inner();
-    if (st[static_cast<size_t>(t)] == prev && (x - before).cwiseAbs().maxCoeff() == 0) {
+    if (st[static_cast<size_t>(t)] == prev && x(t) == xt) {
       blocked[static_cast<size_t>(t)] = 1;  // freeing t made no progress: try the next one
     } else {
       std::fill(blocked.begin(), blocked.end(), 0);
@@ -348,22 +391,20 @@ BoxLsqResult<Scalar> bvls_solve(const Matrix<Scalar>& G, const Vector<Scalar>& g
     for (int s = 0; s < settings.refinement_steps; ++s) {
       const Vector<Scalar> r = *b - *D * x;
       const int k = chol.size();
-      rhs.resize(k);
-      for (int i = 0; i < k; ++i) rhs(i) = D->col(chol.free()[static_cast<size_t>(i)]).dot(r);
-      chol.solve(rhs);
+      z.resize(k);
+      for (int i = 0; i < k; ++i) z(i) = D->col(chol.free()[static_cast<size_t>(i)]).dot(r);
+      chol.solve(z);
       for (int i = 0; i < k; ++i) {
         const int j = chol.free()[static_cast<size_t>(i)];
-        x(j) = std::min(std::max(x(j) + rhs(i), lo(j)), hi(j));
+        x(j) = std::min(std::max(x(j) + z(i), lo(j)), hi(j));
       }
     }
   }
 
-  w.noalias() = g - G * x;
-  Scalar scale;
-  res.kkt_residual = kkt_plain(w, scale);
-  res.kkt_scale = scale;
-  res.status = res.kkt_residual <= settings.kkt_tolerance * scale ? BoxLsqStatus::optimal
-                                                                   : BoxLsqStatus::max_iterations;
+  res.kkt_residual = kkt_full();
+  res.kkt_scale = scale_now();
+  res.status = res.kkt_residual <= settings.kkt_tolerance * res.kkt_scale ? BoxLsqStatus::optimal
+                                                                           : BoxLsqStatus::max_iterations;
   if (D != nullptr && b != nullptr) {
     res.objective = (*D * x - *b).squaredNorm();
   } else {
@@ -394,12 +435,19 @@ BoxLsqResult<Scalar> solve_box_lsq_normal(const Matrix<Scalar>& G, const Vector<
   return detail::bvls_solve<Scalar>(G, g, btb, lo, hi, settings, warm, D, b, chol);
 }
 
+/// The residual of a least-squares problem given as an operator: for x it sets
+/// h = Dᵀ(b − D x) and returns ‖b − D x‖². Lets structured problems (a design
+/// matrix never formed densely) refine and report on D itself.
+template <class Scalar = double>
+using LsqResidual = std::function<Scalar(const Vector<Scalar>& x, Vector<Scalar>& h)>;
+
 /// Box-constrained least squares in which some unknowns are never bounded
 /// (here: the control points of the reference r_t): they are eliminated once
 /// by a Schur complement of G = DᵀD, so each solve runs the active-set method
 /// on the bounded unknowns only, then recovers the others and refines the
-/// whole free block on D. Built once per D; solve() for any g = Dᵀb and any
-/// bounds on the bounded unknowns (set-point switching re-solves this way).
+/// whole free block on D. Built once per D (the Schur complement and its
+/// Cholesky factor); solve() for any g = Dᵀb and any bounds on the bounded
+/// unknowns (set-point switching re-solves this way).
 /// Invariant: G symmetric positive definite.
 template <class Scalar = double>
 class BoxLsqSchur {
@@ -411,43 +459,80 @@ class BoxLsqSchur {
     const Eigen::Index n = G_.rows();
     ::flexinv::detail::require<DimensionError>(G_.cols() == n, "G must be square (got ", G_.rows(), "x", G_.cols(), ")");
     ::flexinv::detail::require_size("always_free", static_cast<long>(always_free.size()), n, "one flag per unknown");
-    for (int j = 0; j < n; ++j) (always_free[static_cast<size_t>(j)] ? U_ : B_).push_back(j);
+    ::flexinv::detail::require_all_finite("G (D^T D)", G_);
+    for (int j = 0; j < n; ++j) {
+      ::flexinv::detail::require(G_(j, j) > 0, "D is rank deficient: column ", j,
+                                 " is zero; remove that unknown or fix its bounds (lo = hi)");
+      (always_free[static_cast<size_t>(j)] ? U_ : B_).push_back(j);
+    }
     const Eigen::Index nu = static_cast<Eigen::Index>(U_.size()), nb = static_cast<Eigen::Index>(B_.size());
-    Matrix<Scalar> Guu(nu, nu), Gub(nu, nb), Gbb(nb, nb);
+    Matrix<Scalar> Guu(nu, nu), Gub(nu, nb);
+    S_.resize(nb, nb);
     for (Eigen::Index c = 0; c < nu; ++c)
       for (Eigen::Index r = 0; r < nu; ++r) Guu(r, c) = G_(U_[r], U_[c]);
     for (Eigen::Index c = 0; c < nb; ++c)
       for (Eigen::Index r = 0; r < nu; ++r) Gub(r, c) = G_(U_[r], B_[c]);
     for (Eigen::Index c = 0; c < nb; ++c)
-      for (Eigen::Index r = 0; r < nb; ++r) Gbb(r, c) = G_(B_[r], B_[c]);
-    Luu_ = Matrix<Scalar>::Zero(nu, nu);
+      for (Eigen::Index r = 0; r < nb; ++r) S_(r, c) = G_(B_[r], B_[c]);
+    auto pivots_ok = [&](const Matrix<Scalar>& L, const Matrix<Scalar>& A) {
+      for (Eigen::Index j = 0; j < L.rows(); ++j)
+        if (!(L(j, j) * L(j, j) > tol_ * A(j, j))) return false;
+      return true;
+    };
     if (nu > 0) {
       Eigen::LLT<Matrix<Scalar>> llt(Guu);
-      bool ok = llt.info() == Eigen::Success;
-      if (ok) {
-        Luu_ = llt.matrixL();
-        for (Eigen::Index j = 0; j < nu && ok; ++j) ok = Luu_(j, j) * Luu_(j, j) > tol_ * Guu(j, j);
-      }
-      if (!ok)
+      if (llt.info() == Eigen::Success) Luu_ = llt.matrixL();
+      if (llt.info() != Eigen::Success || !pivots_ok(Luu_, Guu))
         throw InvalidArgument("D is rank deficient on its unbounded columns (Cholesky pivot below rank_tolerance); "
                               "remove dependent columns");
-      W_ = Luu_.template triangularView<Eigen::Lower>().solve(Gub);  // L⁻¹ G_UB
-      S_ = Gbb - W_.transpose() * W_;
+      Luu_.template triangularView<Eigen::Lower>().solveInPlace(Gub);  // W = L⁻¹ G_UB
+      W_ = std::move(Gub);
+      S_.template selfadjointView<Eigen::Lower>().rankUpdate(W_.transpose(), Scalar(-1));  // S = G_BB − WᵀW
+      S_.template triangularView<Eigen::StrictlyUpper>() = S_.transpose();
     } else {
+      Luu_.resize(0, 0);
       W_ = Matrix<Scalar>::Zero(0, nb);
-      S_ = Gbb;
+    }
+    if (nb > 0) {
+      Eigen::LLT<Matrix<Scalar>> llt(S_);
+      if (llt.info() == Eigen::Success) Ls_ = llt.matrixL();
+      if (llt.info() != Eigen::Success || !pivots_ok(Ls_, S_))
+        throw InvalidArgument(::flexinv::detail::message(
+            "D is rank deficient (a Cholesky pivot of D^T D is below rank_tolerance = ", tol_,
+            " of its diagonal): the least-squares solution is not unique; remove dependent columns or add "
+            "regularization"));
     }
   }
 
   /// Number of unknowns.
   Eigen::Index size() const { return G_.rows(); }
+  /// G = DᵀD as given.
+  const Matrix<Scalar>& gram() const { return G_; }
 
   /// Solves with g = Dᵀb, btb = bᵀb; lo/hi must be ±inf on the always-free
   /// unknowns. D and b (may be null) enable the refinement and the objective
   /// from the residual. Same errors as solve_box_lsq_normal.
   BoxLsqResult<Scalar> solve(const Vector<Scalar>& g, Scalar btb, const Vector<Scalar>& lo, const Vector<Scalar>& hi,
+                             const BoxLsqSettings<Scalar>& settings, const BoxLsqWarmStart<Scalar>& warm,
+                             const Matrix<Scalar>* D, const Vector<Scalar>* b) const {
+    LsqResidual<Scalar> residual;
+    if (D != nullptr && b != nullptr) {
+      ::flexinv::detail::require<DimensionError>(D->cols() == size() && b->size() == D->rows(),
+                                                 "D must have ", size(), " columns and b one entry per row of D");
+      residual = [D, b](const Vector<Scalar>& x, Vector<Scalar>& h) {
+        const Vector<Scalar> r = *b - *D * x;
+        h.noalias() = D->transpose() * r;
+        return r.squaredNorm();
+      };
+    }
+    return solve(g, btb, lo, hi, settings, warm, residual);
+  }
+
+  /// As above with the residual of the problem as an operator (may be empty:
+  /// no refinement, objective and KKT residual from the normal equations).
+  BoxLsqResult<Scalar> solve(const Vector<Scalar>& g, Scalar btb, const Vector<Scalar>& lo, const Vector<Scalar>& hi,
                              const BoxLsqSettings<Scalar>& settings = {}, const BoxLsqWarmStart<Scalar>& warm = {},
-                             const Matrix<Scalar>* D = nullptr, const Vector<Scalar>* b = nullptr) const {
+                             const LsqResidual<Scalar>& residual = {}) const {
     const auto t0 = std::chrono::steady_clock::now();
     const Eigen::Index n = G_.rows(), nu = static_cast<Eigen::Index>(U_.size()),
                        nb = static_cast<Eigen::Index>(B_.size());
@@ -474,9 +559,9 @@ class BoxLsqSchur {
     }
     if (warm.state.size() == static_cast<size_t>(n))
       for (Eigen::Index i = 0; i < nb; ++i) wb.state.push_back(warm.state[static_cast<size_t>(B_[i])]);
-    BoxLsqSettings<Scalar> core_settings = settings;
     detail::FreeCholesky<Scalar> chol(S_, tol_);
-    auto core = detail::bvls_solve<Scalar>(S_, gt, Scalar(0), lob, hib, core_settings, wb, nullptr, nullptr, chol);
+    BoxLsqResult<Scalar> core;
+    if (nb > 0) core = detail::bvls_solve<Scalar>(S_, gt, Scalar(0), lob, hib, settings, wb, nullptr, nullptr, chol, &Ls_);
     Vector<Scalar> x(n);
     for (Eigen::Index i = 0; i < nb; ++i) x(B_[i]) = core.x(i);
     auto recover_u = [&](const Vector<Scalar>& vv, const Vector<Scalar>& xb_part) {
@@ -486,12 +571,15 @@ class BoxLsqSchur {
       return t;
     };
     if (nu > 0) {
-      const Vector<Scalar> xu = recover_u(v, core.x);
+      const Vector<Scalar> xu = recover_u(v, nb > 0 ? core.x : Vector<Scalar>(0));
       for (Eigen::Index i = 0; i < nu; ++i) x(U_[i]) = xu(i);
     }
-    if (D != nullptr && b != nullptr) {
+    BoxLsqResult<Scalar> res;
+    Vector<Scalar> h;
+    if (residual) {
       for (int step = 0; step < settings.refinement_steps; ++step) {
-        const Vector<Scalar> h = D->transpose() * (*b - *D * x);
+        residual(x, h);  // h = Dᵀ(b − D x)
+        ::flexinv::detail::require_size("residual h", h.size(), n, "the residual operator must return D^T (b - D x)");
         Vector<Scalar> hu(nu), hb(nb);
         for (Eigen::Index i = 0; i < nu; ++i) hu(i) = h(U_[i]);
         for (Eigen::Index i = 0; i < nb; ++i) hb(i) = h(B_[i]);
@@ -510,33 +598,32 @@ class BoxLsqSchur {
           for (Eigen::Index i = 0; i < nu; ++i) x(U_[i]) += du(i);
         }
       }
+      res.objective = residual(x, h);  // and h = −gradient, evaluated on D itself
+    } else {
+      h = g - G_ * x;
+      res.objective = std::max(Scalar(0), x.dot(G_ * x) - 2 * g.dot(x) + btb);
     }
-    BoxLsqResult<Scalar> res;
     res.state.assign(static_cast<size_t>(n), BoundState::free);
     for (Eigen::Index i = 0; i < nb; ++i) res.state[static_cast<size_t>(B_[i])] = core.state[static_cast<size_t>(i)];
-    const Vector<Scalar> w = g - G_ * x;
     Scalar r = 0;
     for (Eigen::Index j = 0; j < n; ++j) {
+      if (lo(j) == hi(j)) continue;
       const auto stj = res.state[static_cast<size_t>(j)];
-      Scalar vj = stj == BoundState::free ? std::abs(w(j)) : stj == BoundState::lower ? std::max(w(j), Scalar(0))
-                                                                                          : std::max(-w(j), Scalar(0));
-      if (lo(j) == hi(j)) vj = 0;
-      r = std::max(r, vj);
+      r = std::max(r, stj == BoundState::free ? std::abs(h(j)) : stj == BoundState::lower ? std::max(h(j), Scalar(0))
+                                                                                          : std::max(-h(j), Scalar(0)));
     }
     res.kkt_residual = r;
     res.kkt_scale = std::max({g.cwiseAbs().maxCoeff(), G_.diagonal().maxCoeff() * x.cwiseAbs().maxCoeff(),
                               std::numeric_limits<Scalar>::min()});
     res.status = (r <= settings.kkt_tolerance * res.kkt_scale) ? BoxLsqStatus::optimal : BoxLsqStatus::max_iterations;
     res.iterations = core.iterations;
-    res.objective = (D != nullptr && b != nullptr) ? (*D * x - *b).squaredNorm()
-                                                   : std::max(Scalar(0), x.dot(G_ * x) - 2 * g.dot(x) + btb);
     res.x = std::move(x);
     res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return res;
   }
 
  private:
-  Matrix<Scalar> G_, Luu_, W_, S_;
+  Matrix<Scalar> G_, Luu_, W_, S_, Ls_;
   std::vector<int> U_, B_;
   Scalar tol_;
 };

@@ -1,0 +1,439 @@
+#pragma once
+/// \file inversion/detail/pseudo_design.hpp
+/// The structured design matrix of the B-spline pseudo-inversion (Jetto,
+/// Orsini & Romagnoli, eqs. (31)–(34)), never formed densely on the hot path.
+///
+/// Column i of the response blocks is the sampled closed-loop response to the
+/// basis function B_i: explicit values while B_i's support lasts, then a free
+/// response C Φ^s X_i from the state X_i at the first sample past the support
+/// (Φ = e^{A t_s'}). So
+///   - D f and Dᵀ v cost O(m n² + ℓ·support) by a forward / adjoint recursion
+///     instead of O(m ℓ);
+///   - the Gram blocks cost O(ℓ² n² + ℓ·support·n²): the part of a column pair
+///     that lies in the later column's tail is X_iᵀ ρ_j(k0_i), with ρ_j the
+///     adjoint state of column j, itself started from the finite-horizon
+///     observability Gramian W(k0_j) X_j;
+/// where m = t_t / t_s' + 1 samples, ℓ columns, n states.
+///
+/// Responses are exact: the polynomial pieces of B_i are an exosystem of the
+/// augmented exponential, stepped to the samples through the knots with the
+/// powers of e^{M t_s'/q} (the knots lie on the grid t_s'/q). Interior basis
+/// functions are shifts of one shape, so their responses are computed once per
+/// distinct sample phase.
+
+#include "flexinv/common.hpp"
+#include "flexinv/error.hpp"
+#include "flexinv/lti/expm.hpp"
+#include "flexinv/traj/bspline.hpp"
+
+#include <Eigen/Core>
+
+#include <map>
+#include <numeric>
+#include <vector>
+
+namespace flexinv::inversion::detail {
+
+/// Powers Φ^k, computed on demand by repeated products and cached.
+template <class Scalar>
+class MatrixPowers {
+ public:
+  explicit MatrixPowers(const Matrix<Scalar>& phi) {
+    p_.push_back(Matrix<Scalar>::Identity(phi.rows(), phi.rows()));
+    p_.push_back(phi);
+  }
+  const Matrix<Scalar>& operator()(Eigen::Index k) {
+    while (static_cast<Eigen::Index>(p_.size()) <= k) p_.push_back(p_.back() * p_[1]);
+    return p_[static_cast<size_t>(k)];
+  }
+
+ private:
+  std::vector<Matrix<Scalar>> p_;
+};
+
+/// The B-spline basis sampled at t_k = k t_s' (the û block of eq. (33)): each
+/// sample row holds at most d+1 nonzero values, those of B_{first(k)..first(k)+d}.
+template <class Scalar>
+class SampledBasis {
+ public:
+  SampledBasis() = default;
+  SampledBasis(const traj::BSplineBasis<Scalar>& basis, const Vector<Scalar>& times)
+      : ell_(basis.size()), d_(basis.degree()) {
+    const Eigen::Index m = times.size();
+    first_.resize(static_cast<size_t>(m));
+    vals_.resize(m, d_ + 1);
+    r0_.assign(static_cast<size_t>(ell_), m);
+    r1_.assign(static_cast<size_t>(ell_), -1);
+    Matrix<Scalar> ders;
+    for (Eigen::Index k = 0; k < m; ++k) {
+      const int mu = basis.span(times(k));
+      basis.derivatives_on_span(mu, times(k), 0, ders);
+      first_[static_cast<size_t>(k)] = mu - d_;
+      vals_.row(k) = ders.row(0);
+      for (int a = 0; a <= d_; ++a) {
+        if (ders(0, a) == 0) continue;
+        const size_t i = static_cast<size_t>(mu - d_ + a);
+        r0_[i] = std::min(r0_[i], k);
+        r1_[i] = std::max(r1_[i], k);
+      }
+    }
+  }
+  Eigen::Index samples() const { return vals_.rows(); }
+  /// First and last sample where B_j is nonzero (r0 > r1: none).
+  Eigen::Index first_row(int j) const { return r0_[static_cast<size_t>(j)]; }
+  Eigen::Index last_row(int j) const { return r1_[static_cast<size_t>(j)]; }
+  /// B_j(t_k).
+  Scalar value(Eigen::Index k, int j) const {
+    const int a = j - first_[static_cast<size_t>(k)];
+    return (a >= 0 && a <= d_) ? vals_(k, a) : Scalar(0);
+  }
+  /// y(k) = Σ_j B_j(t_k) c_j.
+  Vector<Scalar> apply(const Vector<Scalar>& c) const {
+    Vector<Scalar> y(samples());
+    for (Eigen::Index k = 0; k < samples(); ++k)
+      y(k) = vals_.row(k).dot(c.segment(first_[static_cast<size_t>(k)], d_ + 1));
+    return y;
+  }
+  /// out(j) = Σ_k B_j(t_k) v(k).
+  Vector<Scalar> apply_transpose(const Vector<Scalar>& v) const {
+    Vector<Scalar> out = Vector<Scalar>::Zero(ell_);
+    for (Eigen::Index k = 0; k < samples(); ++k)
+      out.segment(first_[static_cast<size_t>(k)], d_ + 1) += v(k) * vals_.row(k).transpose();
+    return out;
+  }
+  /// Σ_k B_i(t_k) B_j(t_k) (banded).
+  Matrix<Scalar> gram() const {
+    Matrix<Scalar> G = Matrix<Scalar>::Zero(ell_, ell_);
+    for (Eigen::Index k = 0; k < samples(); ++k)
+      G.block(first_[static_cast<size_t>(k)], first_[static_cast<size_t>(k)], d_ + 1, d_ + 1).noalias() +=
+          vals_.row(k).transpose() * vals_.row(k);
+    return G;
+  }
+  /// The dense m × ℓ matrix.
+  Matrix<Scalar> dense() const {
+    Matrix<Scalar> B = Matrix<Scalar>::Zero(samples(), ell_);
+    for (Eigen::Index k = 0; k < samples(); ++k)
+      B.row(k).segment(first_[static_cast<size_t>(k)], d_ + 1) = vals_.row(k);
+    return B;
+  }
+
+ private:
+  int ell_ = 0, d_ = 0;
+  std::vector<int> first_;
+  Matrix<Scalar> vals_;
+  std::vector<Eigen::Index> r0_, r1_;
+};
+
+/// Sampled responses y = C_y x, u = C_u x of ẋ = A x + B r to each basis
+/// function r = B_i, on t_k = k t_s', k = 0..N, stored as explicit segments
+/// and tail states. A, B, C in the (balanced) coordinates the caller chose.
+template <class Scalar>
+class SplineResponses {
+ public:
+  using Index = Eigen::Index;
+
+  SplineResponses() = default;
+
+  /// A (n×n), B (n×1), C (2×n: rows y and u); basis clamped uniform on [0, N t_s'].
+  SplineResponses(const Matrix<Scalar>& A, const Matrix<Scalar>& B, const Matrix<Scalar>& C,
+                  const traj::BSplineBasis<Scalar>& basis, Index N, Scalar ts)
+      : n_(A.rows()), m_(N + 1), ell_(basis.size()), d_(basis.degree()), cy_(C.row(0)), cu_(C.row(1)) {
+    const long spans = ell_ - d_;
+    const long gg = std::gcd(static_cast<long>(N), spans);
+    p_ = N / gg;       // knot spacing in fine steps t_s'/q
+    q_ = spans / gg;   // sample spacing in fine steps
+    const Index na = n_ + d_ + 1;
+    Matrix<Scalar> M = Matrix<Scalar>::Zero(na, na);
+    M.topLeftCorner(n_, n_) = A;
+    M.block(0, n_, n_, 1) = B;
+    for (int j = 0; j < d_; ++j) M(n_ + j, n_ + j + 1) = 1;
+    // powers e^{M j t_s'/q}, j = 0..q (the last one computed directly)
+    std::vector<Matrix<Scalar>> E(static_cast<size_t>(q_ + 1));
+    E[0] = Matrix<Scalar>::Identity(na, na);
+    const Matrix<Scalar> E1 = lti::expm(Matrix<Scalar>(M * (ts / Scalar(q_))));
+    for (Index j = 1; j < q_; ++j) E[static_cast<size_t>(j)] = E1 * E[static_cast<size_t>(j - 1)];
+    E[static_cast<size_t>(q_)] = q_ == 1 ? E1 : lti::expm(Matrix<Scalar>(M * ts));
+    phi_ = E[static_cast<size_t>(q_)].topLeftCorner(n_, n_);
+
+    Vector<Scalar> fact(d_ + 1);
+    fact(0) = 1;
+    for (int j = 1; j <= d_; ++j) fact(j) = fact(j - 1) * Scalar(j);
+    first_.resize(static_cast<size_t>(ell_));
+    k0_.resize(static_cast<size_t>(ell_));
+    segy_.resize(static_cast<size_t>(ell_));
+    segu_.resize(static_cast<size_t>(ell_));
+    X_ = Matrix<Scalar>::Zero(n_, ell_);
+    std::map<Index, int> interior_by_phase;
+    Vector<Scalar> z(na), z2(na);
+    for (int i = 0; i < ell_; ++i) {
+      const int mu0 = std::max(i, d_), mu1 = std::min(i + d_, ell_ - 1);
+      const Index S0 = static_cast<Index>(mu0 - d_) * p_, T1 = static_cast<Index>(mu1 - d_ + 1) * p_;
+      const Index first = (S0 + q_ - 1) / q_, last = T1 / q_;  // samples with S0 <= k q <= T1
+      first_[static_cast<size_t>(i)] = first;
+      k0_[static_cast<size_t>(i)] = last + 1;
+      const bool interior = i >= d_ && i <= ell_ - d_ - 1;
+      const Index phase = first * q_ - S0;
+      if (interior) {
+        const auto hit = interior_by_phase.find(phase);
+        if (hit != interior_by_phase.end()) {  // a shift of a column already computed
+          const size_t src = static_cast<size_t>(hit->second);
+          segy_[static_cast<size_t>(i)] = segy_[src];
+          segu_[static_cast<size_t>(i)] = segu_[src];
+          if (last + 1 < m_) X_.col(i) = X_.col(hit->second);
+          continue;
+        }
+        interior_by_phase.emplace(phase, i);
+      }
+      const Index len = last - first + 1;
+      Vector<Scalar>& sy = segy_[static_cast<size_t>(i)];
+      Vector<Scalar>& su = segu_[static_cast<size_t>(i)];
+      sy.resize(std::max<Index>(len, 0));
+      su.resize(std::max<Index>(len, 0));
+      z.setZero();
+      Index k = first;
+      for (int mu = mu0; mu <= mu1; ++mu) {
+        const Index Ss = static_cast<Index>(mu - d_) * p_, Se = Ss + p_;
+        Index pos = Ss;
+        z.tail(d_ + 1) = basis.piece(i, mu).cwiseProduct(fact);  // w_j = r^(j) at the span start
+        for (; k <= last && k * q_ <= Se; ++k) {
+          z2.noalias() = E[static_cast<size_t>(k * q_ - pos)] * z;
+          z.swap(z2);
+          pos = k * q_;
+          sy(k - first) = cy_.dot(z.head(n_));
+          su(k - first) = cu_.dot(z.head(n_));
+        }
+        z2.noalias() = E[static_cast<size_t>(Se - pos)] * z;
+        z.swap(z2);
+      }
+      if (last + 1 < m_) {  // free response to the first sample past the support
+        const Index delta = (last + 1) * q_ - T1;
+        X_.col(i).noalias() = E[static_cast<size_t>(delta)].topLeftCorner(n_, n_) * z.head(n_);
+      }
+    }
+    for (int i = 0; i < ell_; ++i)
+      if (k0_[static_cast<size_t>(i)] >= m_) X_.col(i).setZero();
+  }
+
+  Index samples() const { return m_; }
+  Index states() const { return n_; }
+  int columns() const { return ell_; }
+  /// Fine-grid factor q: the knots lie on the grid t_s'/q.
+  Index fine_factor() const { return q_; }
+  /// Φ = e^{A t_s'}.
+  const Matrix<Scalar>& phi() const { return phi_; }
+
+  /// y = R_y c and u = R_u c (forward recursion through the tails).
+  void apply(const Vector<Scalar>& c, Vector<Scalar>& y, Vector<Scalar>& u) const {
+    y.setZero(m_);
+    u.setZero(m_);
+    for (int i = 0; i < ell_; ++i) {
+      const Index f = first_[static_cast<size_t>(i)], len = segy_[static_cast<size_t>(i)].size();
+      y.segment(f, len) += c(i) * segy_[static_cast<size_t>(i)];
+      u.segment(f, len) += c(i) * segu_[static_cast<size_t>(i)];
+    }
+    Vector<Scalar> z = Vector<Scalar>::Zero(n_), z2(n_);
+    int next = 0;  // columns join the tail state in order of k0 (non-decreasing in i)
+    bool started = false;
+    for (Index k = 0; k < m_; ++k) {
+      if (started) {
+        z2.noalias() = phi_ * z;
+        z.swap(z2);
+      }
+      for (; next < ell_ && k0_[static_cast<size_t>(next)] == k; ++next) {
+        z += c(next) * X_.col(next);
+        started = true;
+      }
+      if (started) {
+        y(k) += cy_.dot(z);
+        u(k) += cu_.dot(z);
+      }
+    }
+  }
+
+  /// out(i) = Σ_k wy R_y(k,i) vy(k) + wu R_u(k,i) vu(k) (adjoint recursion).
+  Vector<Scalar> apply_transpose(const Vector<Scalar>& vy, const Vector<Scalar>& vu, Scalar wy, Scalar wu) const {
+    Vector<Scalar> out(ell_);
+    for (int i = 0; i < ell_; ++i) {
+      const Index f = first_[static_cast<size_t>(i)], len = segy_[static_cast<size_t>(i)].size();
+      out(i) = wy * segy_[static_cast<size_t>(i)].dot(vy.segment(f, len)) +
+               wu * segu_[static_cast<size_t>(i)].dot(vu.segment(f, len));
+    }
+    Vector<Scalar> lam = Vector<Scalar>::Zero(n_), l2(n_);
+    const Vector<Scalar> cyt = wy * cy_.transpose(), cut = wu * cu_.transpose();
+    int next = ell_ - 1;
+    while (next >= 0 && k0_[static_cast<size_t>(next)] >= m_) --next;
+    if (next < 0) return out;
+    const Index kmin = k0_[0];
+    for (Index k = m_ - 1; k >= kmin; --k) {
+      l2.noalias() = phi_.transpose() * lam;
+      lam = l2 + vy(k) * cyt + vu(k) * cut;
+      for (; next >= 0 && k0_[static_cast<size_t>(next)] == k; --next) out(next) += X_.col(next).dot(lam);
+    }
+    return out;
+  }
+
+  /// Σ_k wy R_y(k,i) R_y(k,j) + wu R_u(k,i) R_u(k,j), ℓ × ℓ.
+  Matrix<Scalar> gram(Scalar wy, Scalar wu) const {
+    Matrix<Scalar> G = Matrix<Scalar>::Zero(ell_, ell_);
+    const Matrix<Scalar> Q = wy * cy_.transpose() * cy_ + wu * cu_.transpose() * cu_;
+    MatrixPowers<Scalar> P(phi_);
+    // ρ_j on [first_j, k0_j]: adjoint state of column j (started from W(k0_j) X_j).
+    std::vector<Matrix<Scalar>> R(static_cast<size_t>(ell_));
+    {
+      Matrix<Scalar> W = Matrix<Scalar>::Zero(n_, n_);
+      Index Kw = m_;                 // W = W(Kw) = Σ_{s=0}^{m-1-Kw} Φ^{sT} Q Φ^s
+      std::vector<Matrix<Scalar>> Vc{Matrix<Scalar>::Zero(n_, n_)};  // Vc[Δ] = Σ_{s<Δ} Φ^{sT} Q Φ^s
+      for (int j = ell_ - 1; j >= 0; --j) {
+        const Index K = k0_[static_cast<size_t>(j)], len = segy_[static_cast<size_t>(j)].size();
+        Matrix<Scalar>& Rj = R[static_cast<size_t>(j)];
+        Rj.resize(n_, len + 1);
+        if (K < m_) {
+          const Index delta = Kw - K;
+          while (static_cast<Index>(Vc.size()) <= delta) {
+            const Matrix<Scalar>& Ps = P(static_cast<Index>(Vc.size()) - 1);
+            Vc.push_back(Vc.back() + Ps.transpose() * Q * Ps);
+          }
+          if (delta > 0) {
+            const Matrix<Scalar>& Pd = P(delta);
+            W = Vc[static_cast<size_t>(delta)] + Pd.transpose() * W * Pd;
+            Kw = K;
+          }
+          Rj.col(len).noalias() = W * X_.col(j);
+        } else {
+          Rj.col(len).setZero();
+        }
+        for (Index c = len - 1; c >= 0; --c)
+          Rj.col(c).noalias() = wy * segy_[static_cast<size_t>(j)](c) * cy_.transpose() +
+                                wu * segu_[static_cast<size_t>(j)](c) * cu_.transpose() +
+                                phi_.transpose() * Rj.col(c + 1);
+      }
+    }
+    // near pairs (i <= j, k0_i > first_j): explicit overlap + X_iᵀ ρ_j(k0_i)
+    for (int j = 0; j < ell_; ++j) {
+      const Index fj = first_[static_cast<size_t>(j)];
+      for (int i = j; i >= 0 && k0_[static_cast<size_t>(i)] > fj; --i) {
+        const Index k0i = k0_[static_cast<size_t>(i)], fi = first_[static_cast<size_t>(i)];
+        const Index len = k0i - fj;  // overlap [fj, k0i)
+        Scalar v = wy * segy_[static_cast<size_t>(i)].segment(fj - fi, len).dot(segy_[static_cast<size_t>(j)].head(len)) +
+                   wu * segu_[static_cast<size_t>(i)].segment(fj - fi, len).dot(segu_[static_cast<size_t>(j)].head(len));
+        if (k0i < m_) v += X_.col(i).dot(R[static_cast<size_t>(j)].col(len));
+        G(i, j) = v;
+      }
+    }
+    // far pairs (k0_i <= first_j): Z_i(first_j)ᵀ ρ_j(first_j), Z_i(K) = Φ^{K-k0_i} X_i
+    walk_tails(P, [&](int j) { return first_[static_cast<size_t>(j)]; },
+               [&](int j, const Eigen::Ref<const Matrix<Scalar>>& Z) {
+                 const Index na = std::min<Index>(Z.cols(), j + 1);
+                 if (na > 0) G.col(j).head(na).noalias() = Z.leftCols(na).transpose() * R[static_cast<size_t>(j)].col(0);
+               });
+    G.template triangularView<Eigen::StrictlyLower>() = G.transpose();
+    return G;
+  }
+
+  /// R_uᵀ Bu (ℓ × ℓ): responses' u rows against the sampled basis.
+  Matrix<Scalar> cross_u(const SampledBasis<Scalar>& bu) const {
+    Matrix<Scalar> Cm = Matrix<Scalar>::Zero(ell_, ell_);
+    MatrixPowers<Scalar> P(phi_);
+    std::vector<Matrix<Scalar>> nu(static_cast<size_t>(ell_));  // ν_j on [r0_j, r1_j + 1]
+    for (int j = 0; j < ell_; ++j) {
+      const Index r0 = bu.first_row(j), r1 = bu.last_row(j);
+      if (r1 < r0) continue;
+      Matrix<Scalar>& N = nu[static_cast<size_t>(j)];
+      N.resize(n_, r1 - r0 + 2);
+      N.col(r1 - r0 + 1).setZero();
+      for (Index c = r1 - r0; c >= 0; --c)
+        N.col(c).noalias() = bu.value(r0 + c, j) * cu_.transpose() + phi_.transpose() * N.col(c + 1);
+    }
+    // near: k0_i > r0_j and first_i <= r1_j
+    for (int j = 0; j < ell_; ++j) {
+      const Index r0 = bu.first_row(j), r1 = bu.last_row(j);
+      if (r1 < r0) continue;
+      for (int i = 0; i < ell_; ++i) {
+        const Index k0i = k0_[static_cast<size_t>(i)], fi = first_[static_cast<size_t>(i)];
+        if (k0i <= r0 || fi > r1) continue;
+        Scalar v = 0;
+        for (Index k = std::max(r0, fi); k <= std::min(k0i - 1, r1); ++k)
+          v += segu_[static_cast<size_t>(i)](k - fi) * bu.value(k, j);
+        if (k0i <= r1) v += X_.col(i).dot(nu[static_cast<size_t>(j)].col(k0i - r0));
+        Cm(i, j) = v;
+      }
+    }
+    // far: k0_i <= r0_j
+    walk_tails(P, [&](int j) { return bu.last_row(j) < bu.first_row(j) ? Index(-1) : bu.first_row(j); },
+               [&](int j, const Eigen::Ref<const Matrix<Scalar>>& Z) {
+                 if (Z.cols() > 0) Cm.col(j).head(Z.cols()).noalias() = Z.transpose() * nu[static_cast<size_t>(j)].col(0);
+               });
+    return Cm;
+  }
+
+  /// Dense R_y (output 0) or R_u (output 1), m × ℓ.
+  Matrix<Scalar> dense(int output) const {
+    const Eigen::Matrix<Scalar, 1, Eigen::Dynamic>& c = output == 0 ? cy_ : cu_;
+    const std::vector<Vector<Scalar>>& seg = output == 0 ? segy_ : segu_;
+    Matrix<Scalar> O(m_, n_);  // row s: c Φ^s
+    Eigen::Matrix<Scalar, 1, Eigen::Dynamic> o = c;
+    for (Index s = 0; s < m_; ++s) {
+      O.row(s) = o;
+      o = (o * phi_).eval();
+    }
+    Matrix<Scalar> R = Matrix<Scalar>::Zero(m_, ell_);
+    for (int i = 0; i < ell_; ++i) {
+      const Index f = first_[static_cast<size_t>(i)], k0 = k0_[static_cast<size_t>(i)];
+      R.col(i).segment(f, seg[static_cast<size_t>(i)].size()) = seg[static_cast<size_t>(i)];
+      if (k0 < m_) R.col(i).segment(k0, m_ - k0).noalias() = O.topRows(m_ - k0) * X_.col(i);
+    }
+    return R;
+  }
+
+  /// Free response y(k) = C_y Φ^k x0, u(k) = C_u Φ^k x0.
+  void free_response(const Vector<Scalar>& x0, Vector<Scalar>& y, Vector<Scalar>& u) const {
+    y.resize(m_);
+    u.resize(m_);
+    Vector<Scalar> z = x0, z2(n_);
+    for (Index k = 0; k < m_; ++k) {
+      y(k) = cy_.dot(z);
+      u(k) = cu_.dot(z);
+      z2.noalias() = phi_ * z;
+      z.swap(z2);
+    }
+  }
+
+ private:
+  /// Visits columns j in order, with Z = [Φ^{K-k0_i} X_i] for every column i
+  /// whose tail has started by K = event(j) (a prefix of the columns, since
+  /// k0 is non-decreasing); event(j) must be non-decreasing in j (< 0: skip).
+  template <class Event, class Visit>
+  void walk_tails(MatrixPowers<Scalar>& P, Event event, Visit visit) const {
+    Matrix<Scalar> Z(n_, ell_), T;
+    Index pos = 0;
+    int act = 0;
+    auto advance = [&](Index to) {
+      if (to > pos && act > 0) {
+        T.noalias() = P(to - pos) * Z.leftCols(act);
+        Z.leftCols(act) = T;
+      }
+      pos = std::max(pos, to);
+    };
+    for (int j = 0; j < ell_; ++j) {
+      const Index K = event(j);
+      if (K < 0) continue;
+      while (act < ell_ && k0_[static_cast<size_t>(act)] <= K) {
+        advance(k0_[static_cast<size_t>(act)]);
+        Z.col(act) = X_.col(act);
+        ++act;
+      }
+      advance(K);
+      visit(j, Eigen::Ref<const Matrix<Scalar>>(Z.leftCols(act)));
+    }
+  }
+
+  Index n_ = 0, m_ = 0, p_ = 1, q_ = 1;
+  int ell_ = 0, d_ = 0;
+  Eigen::Matrix<Scalar, 1, Eigen::Dynamic> cy_, cu_;
+  Matrix<Scalar> phi_;
+  std::vector<Index> first_, k0_;            ///< explicit rows [first, k0), tail from k0 (m: none)
+  std::vector<Vector<Scalar>> segy_, segu_;  ///< explicit values on [first, k0)
+  Matrix<Scalar> X_;                          ///< tail states at sample k0 (columns)
+};
+
+}  // namespace flexinv::inversion::detail
