@@ -2,9 +2,13 @@
 /// \file opt/box_lsq.hpp
 /// Box-constrained linear least squares  min ‖D f − b‖²  s.t.  lo ≤ f ≤ hi
 /// (Jetto, Orsini & Romagnoli, eqs. (11)–(13) and (35)), by a bounded-variable
-/// active-set method in the style of Stark & Parker's BVLS, working on the
-/// normal equations with an up/down-dated Cholesky factor of the free block and
-/// a final corrected semi-normal refinement step on D itself.
+/// active-set method in the style of Stark & Parker's BVLS on the normal
+/// equations, in range-space form: with S⁻¹ formed once, the minimizer over the
+/// free unknowns for bound values β is x = S⁻¹g + S⁻¹E_B μ with
+/// (S⁻¹)_BB μ = β − (S⁻¹g)_B, and μ = −(gradient)_B are the multipliers. Each
+/// active-set change up/down-dates the Cholesky factor of the small block
+/// (S⁻¹)_BB, O(|B|² + n|B|), instead of a factor of the large free block.
+/// A final corrected semi-normal refinement step runs on D itself.
 
 #include "flexinv/common.hpp"
 #include "flexinv/error.hpp"
@@ -17,6 +21,7 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
+#include <string>
 #include <limits>
 #include <vector>
 
@@ -46,6 +51,12 @@ struct BoxLsqSettings {
   /// Steps of corrected semi-normal refinement on D for the final free block
   /// (only when D itself is given); 1 restores QR-like accuracy.
   int refinement_steps = 1;
+  /// Without a warm start, up to this many primal-dual active-set iterations
+  /// (Hintermüller, Ito & Kunisch's semismooth Newton step on the box) guess
+  /// the active set first; each costs one small Cholesky factorization of
+  /// (S⁻¹)_BB and changes many bounds at once. The active-set method then
+  /// starts from the guess and certifies (or corrects) it. 0 disables.
+  int pdas_iterations = 20;
 };
 
 /// Outcome of solve_box_lsq.
@@ -55,6 +66,7 @@ struct BoxLsqResult {
   std::vector<BoundState> state;    ///< active set at x
   BoxLsqStatus status = BoxLsqStatus::optimal;
   int iterations = 0;               ///< active-set changes made
+  int guess_iterations = 0;         ///< primal-dual iterations spent guessing the start (pdas_iterations)
   /// Max KKT violation in gradient units, w = Dᵀ(b − Dx): free |w_j|, at lower
   /// max(w_j, 0), at upper max(−w_j, 0) (projected gradient / complementarity).
   Scalar kkt_residual = 0;
@@ -175,77 +187,103 @@ void check_bounds(const Vector<Scalar>& lo, const Vector<Scalar>& hi, Eigen::Ind
   }
 }
 
-}  // namespace detail
 
-/// Solves min ‖D f − b‖² s.t. lo ≤ f ≤ hi from the normal equations G = DᵀD,
-/// g = Dᵀb, btb = bᵀb. If D and b are passed too (may be null), the final free
-/// block is refined on D (corrected semi-normal equations) and the objective is
-/// evaluated from the residual. Throws InvalidArgument when D is rank deficient,
-/// Infeasible when lo > hi somewhere, DimensionError on sizes.
-namespace detail {
-
-/// The active-set method on normal equations (G, g) with the caller's factor
-/// object over G (left holding the final free block's factor). full_factor, if
-/// given, is the lower Cholesky factor of the whole G computed once by the caller
-/// (it skips the full factorization and its rank check).
-///
-/// Each active-set change costs O(|F|²): the right-hand side of the free block,
-/// r_F = g_F − G_FB x_B, is kept up to date in O(|F|) per change, the free
-/// minimizer is two triangular solves with the up/down-dated factor, and the
-/// gradient is only evaluated on the bound unknowns (O(n |B|)) to choose the
-/// next one to free. The full gradient is formed once at the end for the KKT
-/// residual, after r_F is recomputed from scratch (no drift).
+/// The range-space active-set method on min ½xᵀSx − gᵀx, lo ≤ x ≤ hi, given
+/// Sinv = S⁻¹ and xu = S⁻¹g. chol (over Sinv) is left holding the factor of
+/// (S⁻¹)_BB for the final bound list. Returns the iterations (active-set
+/// changes). It stops when every multiplier has the right sign within
+/// kkt_tolerance · max(gscale, gdiag ‖x‖∞), or at the iteration cap, or when a
+/// bound cannot be added (the caller's KKT check reports either).
+/// Primal-dual active-set guess of the optimal bounds (see
+/// BoxLsqSettings::pdas_iterations): from the unconstrained solution, binds
+/// the unknowns outside the box, solves with them at their bounds, keeps bound
+/// those whose multiplier has the right sign and binds the free ones that left
+/// the box; stops when the set repeats. S is not an M-matrix here, so the
+/// iteration may cycle: then st is the set with the fewest KKT violations seen.
+/// Returns whether the set converged (it is then optimal).
 template <class Scalar>
-BoxLsqResult<Scalar> bvls_solve(const Matrix<Scalar>& G, const Vector<Scalar>& g, Scalar btb,
-                                const Vector<Scalar>& lo, const Vector<Scalar>& hi,
-                                const BoxLsqSettings<Scalar>& settings, const BoxLsqWarmStart<Scalar>& warm,
-                                const Matrix<Scalar>* D, const Vector<Scalar>* b, FreeCholesky<Scalar>& chol,
-                                const Matrix<Scalar>* full_factor = nullptr) {
+bool pdas_guess(const Matrix<Scalar>& Sinv, const Matrix<Scalar>& S, const Vector<Scalar>& xu,
+                const Vector<Scalar>& lo, const Vector<Scalar>& hi, int iterations, std::vector<BoundState>& st,
+                int& used) {
   using State = BoundState;
-  const auto t_start = std::chrono::steady_clock::now();
-  const Eigen::Index n = G.rows();
-  ::flexinv::detail::require<DimensionError>(G.cols() == n, "G must be square (got ", G.rows(), "x", G.cols(), ")");
-  ::flexinv::detail::require_size("g", g.size(), n, "g = D^T b has one entry per unknown");
-  ::flexinv::detail::require_all_finite("g (D^T b)", g);
-  check_bounds(lo, hi, n);
-  ::flexinv::detail::require(settings.kkt_tolerance > 0, "kkt_tolerance must be > 0 (got ", settings.kkt_tolerance, ")");
-  if (full_factor == nullptr) {
-    ::flexinv::detail::require_all_finite("G (D^T D)", G);
-    for (Eigen::Index j = 0; j < n; ++j)
-      ::flexinv::detail::require(G(j, j) > 0, "D is rank deficient: column ", j,
-                                 " is zero; remove that unknown or fix its bounds (lo = hi)");
+  const Eigen::Index n = Sinv.rows();
+  st.assign(static_cast<size_t>(n), State::free);
+  for (Eigen::Index j = 0; j < n; ++j)
+    st[j] = (lo(j) == hi(j) || xu(j) <= lo(j)) ? State::lower : xu(j) >= hi(j) ? State::upper : State::free;
+  std::vector<int> B;
+  std::vector<State> best;
+  int best_violations = static_cast<int>(n) + 1;
+  Matrix<Scalar> H;
+  Vector<Scalar> mu, z;
+  used = 0;
+  for (int it = 0; it < iterations; ++it) {
+    ++used;
+    B.clear();
+    for (int j = 0; j < n; ++j)
+      if (st[j] != State::free) B.push_back(j);
+    const int k = static_cast<int>(B.size());
+    H.resize(k, k);
+    mu.resize(k);
+    for (int c = 0; c < k; ++c) {
+      for (int r = 0; r < k; ++r) H(r, c) = Sinv(B[r], B[c]);
+      const int j = B[c];
+      mu(c) = (st[j] == State::lower ? lo(j) : hi(j)) - xu(j);
+    }
+    Eigen::LLT<Matrix<Scalar>> llt(H);
+    if (llt.info() != Eigen::Success) return false;
+    llt.solveInPlace(mu);
+    z = xu;
+    for (int c = 0; c < k; ++c) z.noalias() += mu(c) * Sinv.col(B[c]);
+    std::vector<State> next(st);
+    for (int c = 0; c < k; ++c) {  // bound: keep if the multiplier (gradient) has the right sign
+      const int j = B[c];
+      if (lo(j) == hi(j)) continue;
+      const Scalar trial = (st[j] == State::lower ? lo(j) : hi(j)) - mu(c) / S(j, j);
+      next[j] = trial < lo(j) ? State::lower : trial > hi(j) ? State::upper : State::free;
+    }
+    for (int j = 0; j < n; ++j)
+      if (st[j] == State::free) next[j] = z(j) < lo(j) ? State::lower : z(j) > hi(j) ? State::upper : State::free;
+    int violations = 0;  // KKT violations of the current set
+    for (int j = 0; j < n; ++j) violations += next[j] != st[j] ? 1 : 0;
+    if (violations == 0) return true;
+    if (violations < best_violations) {  // the set closest to optimal so far
+      best_violations = violations;
+      best = st;
+    }
+    st.swap(next);
   }
+  if (!best.empty()) st.swap(best);
+  return false;
+}
 
-  BoxLsqResult<Scalar> res;
+template <class Scalar>
+int bvls_range_space(const Matrix<Scalar>& Sinv, const Matrix<Scalar>& S, const Vector<Scalar>& xu, const Vector<Scalar>& lo,
+                     const Vector<Scalar>& hi, const BoxLsqSettings<Scalar>& settings,
+                     const BoxLsqWarmStart<Scalar>& warm, Scalar gscale, Scalar gdiag, FreeCholesky<Scalar>& chol,
+                     Vector<Scalar>& x, std::vector<BoundState>& st, int& guess_iterations) {
+  using State = BoundState;
+  const Eigen::Index n = Sinv.rows();
   const int max_it = settings.max_iterations > 0 ? settings.max_iterations : 10 * (static_cast<int>(n) + 1);
-  std::vector<int> all(static_cast<size_t>(n));
-  for (int j = 0; j < n; ++j) all[static_cast<size_t>(j)] = j;
-  if (full_factor != nullptr) {
-    chol.assign_full(*full_factor);
-  } else if (!chol.factor(all)) {  // full-rank check once: Cholesky of the whole G
-    throw InvalidArgument(::flexinv::detail::message(
-        "D is rank deficient (a Cholesky pivot of D^T D is below rank_tolerance = ", settings.rank_tolerance,
-        " of its diagonal): the least-squares solution is not unique; remove dependent columns or add "
-        "regularization"));
-  }
-
-  Vector<Scalar> x(n);
-  std::vector<State> st(static_cast<size_t>(n), State::free);
   if (warm.x.size() == n) {
     x = warm.x;
     ::flexinv::detail::require_all_finite("warm start x", x);
   } else {
     ::flexinv::detail::require(warm.x.size() == 0, "warm start x has size ", warm.x.size(), ", expected ", n, " or 0");
-    x = g;
-    chol.solve(x);  // unconstrained solution (eq. (6))
+    x = xu;  // unconstrained solution (eq. (6))
   }
   x = x.cwiseMax(lo).cwiseMin(hi);
-  if (warm.state.size() == static_cast<size_t>(n)) {
-    st = warm.state;
+  std::vector<State> guess;
+  const bool cold = warm.x.size() == 0 && warm.state.empty();
+  guess_iterations = 0;
+  if (cold && settings.pdas_iterations > 0)
+    pdas_guess(Sinv, S, xu, lo, hi, settings.pdas_iterations, guess, guess_iterations);
+  const std::vector<State>& start = cold ? guess : warm.state;
+  st.assign(static_cast<size_t>(n), State::free);
+  if (start.size() == static_cast<size_t>(n)) {
     for (Eigen::Index j = 0; j < n; ++j) {
-      if (st[j] == State::lower && std::isfinite(lo(j))) x(j) = lo(j);
-      else if (st[j] == State::upper && std::isfinite(hi(j))) x(j) = hi(j);
-      else st[j] = State::free;
+      const State w = start[static_cast<size_t>(j)];
+      if (w == State::lower && std::isfinite(lo(j))) { x(j) = lo(j); st[j] = w; }
+      else if (w == State::upper && std::isfinite(hi(j))) { x(j) = hi(j); st[j] = w; }
     }
   } else {
     for (Eigen::Index j = 0; j < n; ++j)
@@ -253,131 +291,91 @@ BoxLsqResult<Scalar> bvls_solve(const Matrix<Scalar>& G, const Vector<Scalar>& g
   }
   for (Eigen::Index j = 0; j < n; ++j)
     if (lo(j) == hi(j)) st[j] = State::lower;  // fixed unknowns stay bound
-
-  std::vector<int> F;
+  std::vector<int> B;
   for (int j = 0; j < n; ++j)
-    if (st[j] == State::free) F.push_back(j);
-  if (static_cast<Eigen::Index>(F.size()) != n) {
-    const bool ok = chol.factor(F);
-    ::flexinv::detail::require(ok, "D is rank deficient on the free unknowns");
+    if (st[j] != State::free) B.push_back(j);
+  if (!chol.factor(B)) {  // (S⁻¹)_BB numerically singular: start from the fixed unknowns only
+    B.clear();
+    for (int j = 0; j < n; ++j) {
+      if (lo(j) == hi(j)) B.push_back(j);
+      else st[j] = State::free;
+    }
+    ::flexinv::detail::require(chol.factor(B), "D is rank deficient on the bound unknowns");
   }
 
-  // r_F = g_F - G_FB x_B, in the order of chol.free()
-  std::vector<Scalar> rF;
-  auto recompute_rF = [&]() {
-    const auto& fr = chol.free();
-    rF.assign(fr.size(), Scalar(0));
-    Vector<Scalar> xb = x;
-    for (int j : fr) xb(j) = 0;
-    for (size_t i = 0; i < fr.size(); ++i) rF[i] = g(fr[i]) - G.col(fr[i]).dot(xb);
+  Vector<Scalar> mu, z(n);
+  // minimizer over the free unknowns for the current bound list and values
+  auto minimizer = [&]() {
+    const auto& bl = chol.free();
+    const int k = static_cast<int>(bl.size());
+    mu.resize(k);
+    for (int i = 0; i < k; ++i) mu(i) = x(bl[static_cast<size_t>(i)]) - xu(bl[static_cast<size_t>(i)]);
+    chol.solve(mu);
+    z = xu;
+    for (int i = 0; i < k; ++i) z.noalias() += mu(i) * Sinv.col(bl[static_cast<size_t>(i)]);
   };
-  recompute_rF();
-
   int it = 0;
-  Vector<Scalar> z;
-  // Inner phase: move towards the minimizer over the current free set,
-  // binding variables that reach the box on the way.
+  bool stuck = false;
   auto inner = [&]() {
     while (true) {
-      const int k = chol.size();
-      if (k == 0) return;
-      const auto& fr = chol.free();
-      z = Eigen::Map<const Vector<Scalar>>(rF.data(), k);
-      chol.solve(z);  // free minimizer
+      minimizer();
       Scalar alpha = 1;
       int hit = -1;
-      for (int i = 0; i < k; ++i) {
-        const int j = fr[static_cast<size_t>(i)];
-        if (z(i) < lo(j) || z(i) > hi(j)) {
-          const Scalar bound = z(i) < lo(j) ? lo(j) : hi(j);
-          const Scalar a = (bound - x(j)) / (z(i) - x(j));
-          if (a < alpha) { alpha = std::max(a, Scalar(0)); hit = i; }
+      for (int j = 0; j < n; ++j) {
+        if (st[j] != State::free) continue;
+        if (z(j) < lo(j) || z(j) > hi(j)) {
+          const Scalar bound = z(j) < lo(j) ? lo(j) : hi(j);
+          const Scalar a = (bound - x(j)) / (z(j) - x(j));
+          if (a < alpha) { alpha = std::max(a, Scalar(0)); hit = j; }
         }
       }
       if (hit < 0) {  // reached the free minimizer
-        for (int i = 0; i < k; ++i) x(fr[static_cast<size_t>(i)]) = z(i);
+        for (int j = 0; j < n; ++j)
+          if (st[j] == State::free) x(j) = z(j);
         return;
       }
-      for (int i = 0; i < k; ++i) {
-        const int j = fr[static_cast<size_t>(i)];
-        x(j) += alpha * (z(i) - x(j));
-      }
-      // bind every free variable at (or, by rounding, beyond) its bounds
-      for (int i = chol.size() - 1; i >= 0; --i) {
-        const int j = chol.free()[static_cast<size_t>(i)];
-        const bool at_lo = (i == hit && z(i) < lo(j)) || x(j) <= lo(j);
-        const bool at_hi = (i == hit && z(i) > hi(j)) || x(j) >= hi(j);
-        if (at_lo || at_hi) {
-          x(j) = at_lo ? lo(j) : hi(j);
-          st[static_cast<size_t>(j)] = at_lo ? State::lower : State::upper;
-          chol.remove(i);
-          rF.erase(rF.begin() + i);
-          const auto& fr2 = chol.free();
-          for (size_t l = 0; l < fr2.size(); ++l) rF[l] -= G(fr2[l], j) * x(j);
-          ++it;
+      for (int j = 0; j < n; ++j) {
+        if (st[j] != State::free) continue;
+        x(j) += alpha * (z(j) - x(j));
+        // bind every free variable at (or, by rounding, beyond) its bounds
+        const bool at_lo = (j == hit && z(j) < lo(j)) || x(j) <= lo(j);
+        const bool at_hi = (j == hit && z(j) > hi(j)) || x(j) >= hi(j);
+        if (!(at_lo || at_hi)) continue;
+        x(j) = at_lo ? lo(j) : hi(j);
+        if (!chol.add(j)) {  // (S⁻¹)_BB would be singular: cannot bind j
+          stuck = true;
+          return;
         }
+        st[static_cast<size_t>(j)] = at_lo ? State::lower : State::upper;
+        ++it;
       }
       if (it >= max_it) return;
     }
   };
 
-  const Scalar gscale = g.cwiseAbs().maxCoeff();
-  const Scalar gdiag = G.diagonal().maxCoeff();
-  auto scale_now = [&]() {
-    return std::max({gscale, gdiag * x.cwiseAbs().maxCoeff(), std::numeric_limits<Scalar>::min()});
-  };
-  // KKT residual over all unknowns: free |w_j|, at lower max(w_j, 0), at upper max(-w_j, 0), w = -grad.
-  auto kkt_full = [&]() {
-    const Vector<Scalar> w = g - G * x;
-    Scalar r = 0;
-    for (Eigen::Index j = 0; j < n; ++j) {
-      if (lo(j) == hi(j)) continue;
-      const Scalar v = st[j] == State::free ? std::abs(w(j)) : st[j] == State::lower ? std::max(w(j), Scalar(0))
-                                                                                    : std::max(-w(j), Scalar(0));
-      r = std::max(r, v);
-    }
-    return r;
-  };
-
   std::vector<char> blocked(static_cast<size_t>(n), 0);
-  int cleanups = 0;
   inner();
-  while (true) {
-    if (it >= max_it) break;
-    // the bound unknown with the largest KKT violation (gradient on B only)
-    const Scalar tol = settings.kkt_tolerance * scale_now();
-    int t = -1;
+  while (!stuck && it < max_it) {
+    // multipliers of the bound unknowns: gradient_j = mu_j, w_j = -mu_j
+    const Scalar tol = settings.kkt_tolerance *
+                       std::max({gscale, gdiag * x.cwiseAbs().maxCoeff(), std::numeric_limits<Scalar>::min()});
+    const auto& bl = chol.free();
+    int p = -1;
     Scalar best = tol;
-    for (int j = 0; j < n; ++j) {
-      if (st[j] == State::free || lo(j) == hi(j) || blocked[static_cast<size_t>(j)]) continue;
-      const Scalar wj = g(j) - G.col(j).dot(x);
-      const Scalar v = st[j] == State::lower ? wj : -wj;
-      if (v > best) { best = v; t = j; }
+    for (size_t i = 0; i < bl.size(); ++i) {
+      const int j = bl[i];
+      if (lo(j) == hi(j) || blocked[static_cast<size_t>(j)]) continue;
+      const Scalar v = st[static_cast<size_t>(j)] == State::lower ? -mu(static_cast<Eigen::Index>(i))
+                                                                  : mu(static_cast<Eigen::Index>(i));
+      if (v > best) { best = v; p = static_cast<int>(i); }
     }
-    if (t < 0) {
-      // bound unknowns satisfy KKT: clean up the free block from scratch once
-      if (cleanups++ > 2) break;
-      recompute_rF();
-      inner();
-      if (kkt_full() <= settings.kkt_tolerance * scale_now()) break;
-      std::fill(blocked.begin(), blocked.end(), 0);
-      continue;
-    }
-    if (!chol.add(t)) {
-      blocked[static_cast<size_t>(t)] = 1;
-      continue;
-    }
-    {
-      const auto& fr = chol.free();
-      for (size_t l = 0; l + 1 < fr.size(); ++l) rF[l] += G(fr[l], t) * x(t);  // t left B
-      Vector<Scalar> xb = x;
-      for (int j : fr) xb(j) = 0;
-      rF.push_back(g(t) - G.col(t).dot(xb));
-    }
+    if (p < 0) break;
+    const int t = bl[static_cast<size_t>(p)];
     const State prev = st[static_cast<size_t>(t)];
+    const Scalar xt = x(t);
+    chol.remove(p);
     st[static_cast<size_t>(t)] = State::free;
     ++it;
-    const Scalar xt = x(t);
     inner();
     if (st[static_cast<size_t>(t)] == prev && x(t) == xt) {
       blocked[static_cast<size_t>(t)] = 1;  // freeing t made no progress: try the next one
@@ -385,55 +383,24 @@ BoxLsqResult<Scalar> bvls_solve(const Matrix<Scalar>& G, const Vector<Scalar>& g
       std::fill(blocked.begin(), blocked.end(), 0);
     }
   }
+  return it;
+}
 
-  // Corrected semi-normal refinement of the free block on D itself.
-  if (D != nullptr && b != nullptr && chol.size() > 0) {
-    for (int s = 0; s < settings.refinement_steps; ++s) {
-      const Vector<Scalar> r = *b - *D * x;
-      const int k = chol.size();
-      z.resize(k);
-      for (int i = 0; i < k; ++i) z(i) = D->col(chol.free()[static_cast<size_t>(i)]).dot(r);
-      chol.solve(z);
-      for (int i = 0; i < k; ++i) {
-        const int j = chol.free()[static_cast<size_t>(i)];
-        x(j) = std::min(std::max(x(j) + z(i), lo(j)), hi(j));
-      }
-    }
-  }
-
-  res.kkt_residual = kkt_full();
-  res.kkt_scale = scale_now();
-  res.status = res.kkt_residual <= settings.kkt_tolerance * res.kkt_scale ? BoxLsqStatus::optimal
-                                                                           : BoxLsqStatus::max_iterations;
-  if (D != nullptr && b != nullptr) {
-    res.objective = (*D * x - *b).squaredNorm();
-  } else {
-    res.objective = std::max(Scalar(0), x.dot(G * x) - 2 * g.dot(x) + btb);
-  }
-  res.x = std::move(x);
-  res.state = std::move(st);
-  res.iterations = it;
-  res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_start).count();
-  return res;
+/// Projects a step δ onto the free unknowns in range-space form: δ ← δ + S⁻¹E_B ν
+/// with (S⁻¹)_BB ν = −δ_B, so that δ_B = 0 and, for δ = S⁻¹h, δ_F = S_FF⁻¹ h_F.
+template <class Scalar>
+void project_to_free(const Matrix<Scalar>& Sinv, const FreeCholesky<Scalar>& chol, Vector<Scalar>& delta) {
+  const auto& bl = chol.free();
+  const int k = static_cast<int>(bl.size());
+  if (k == 0) return;
+  Vector<Scalar> nu(k);
+  for (int i = 0; i < k; ++i) nu(i) = -delta(bl[static_cast<size_t>(i)]);
+  chol.solve(nu);
+  for (int i = 0; i < k; ++i) delta.noalias() += nu(i) * Sinv.col(bl[static_cast<size_t>(i)]);
+  for (int j : bl) delta(j) = 0;
 }
 
 }  // namespace detail
-
-/// Solves min ‖D f − b‖² s.t. lo ≤ f ≤ hi from the normal equations G = DᵀD,
-/// g = Dᵀb, btb = bᵀb. If D and b are passed too (may be null), the final free
-/// block is refined on D (corrected semi-normal equations) and the objective is
-/// evaluated from the residual. Throws InvalidArgument when D is rank deficient,
-/// Infeasible when lo > hi somewhere, DimensionError on sizes.
-template <class Scalar = double>
-BoxLsqResult<Scalar> solve_box_lsq_normal(const Matrix<Scalar>& G, const Vector<Scalar>& g, Scalar btb,
-                                          const Vector<Scalar>& lo, const Vector<Scalar>& hi,
-                                          const BoxLsqSettings<Scalar>& settings = {},
-                                          const BoxLsqWarmStart<Scalar>& warm = {},
-                                          const Matrix<Scalar>* D = nullptr,
-                                          const Vector<Scalar>* b = nullptr) {
-  detail::FreeCholesky<Scalar> chol(G, settings.rank_tolerance);
-  return detail::bvls_solve<Scalar>(G, g, btb, lo, hi, settings, warm, D, b, chol);
-}
 
 /// The residual of a least-squares problem given as an operator: for x it sets
 /// h = Dᵀ(b − D x) and returns ‖b − D x‖². Lets structured problems (a design
@@ -441,13 +408,14 @@ BoxLsqResult<Scalar> solve_box_lsq_normal(const Matrix<Scalar>& G, const Vector<
 template <class Scalar = double>
 using LsqResidual = std::function<Scalar(const Vector<Scalar>& x, Vector<Scalar>& h)>;
 
-/// Box-constrained least squares in which some unknowns are never bounded
-/// (here: the control points of the reference r_t): they are eliminated once
-/// by a Schur complement of G = DᵀD, so each solve runs the active-set method
-/// on the bounded unknowns only, then recovers the others and refines the
-/// whole free block on D. Built once per D (the Schur complement and its
-/// Cholesky factor); solve() for any g = Dᵀb and any bounds on the bounded
-/// unknowns (set-point switching re-solves this way).
+/// Box-constrained least squares from the normal equations G = DᵀD, in which
+/// some unknowns may never be bounded (here: the control points of the
+/// reference r_t): those are eliminated once by a Schur complement of G, so each
+/// solve runs the active-set method on the bounded unknowns only, then recovers
+/// the others and refines the whole free block on D. Built once per D (the
+/// Schur complement S, its Cholesky factor and S⁻¹); solve() for any g = Dᵀb and
+/// any bounds on the bounded unknowns (set-point switching re-solves this way).
+/// With no always-free unknowns it is the plain solver (solve_box_lsq_normal).
 /// Invariant: G symmetric positive definite.
 template <class Scalar = double>
 class BoxLsqSchur {
@@ -479,12 +447,13 @@ class BoxLsqSchur {
         if (!(L(j, j) * L(j, j) > tol_ * A(j, j))) return false;
       return true;
     };
+    const std::string rank_message = ::flexinv::detail::message(
+        "D is rank deficient (a Cholesky pivot of D^T D is below rank_tolerance = ", tol_,
+        " of its diagonal): the least-squares solution is not unique; remove dependent columns or add regularization");
     if (nu > 0) {
       Eigen::LLT<Matrix<Scalar>> llt(Guu);
       if (llt.info() == Eigen::Success) Luu_ = llt.matrixL();
-      if (llt.info() != Eigen::Success || !pivots_ok(Luu_, Guu))
-        throw InvalidArgument("D is rank deficient on its unbounded columns (Cholesky pivot below rank_tolerance); "
-                              "remove dependent columns");
+      if (llt.info() != Eigen::Success || !pivots_ok(Luu_, Guu)) throw InvalidArgument(rank_message);
       Luu_.template triangularView<Eigen::Lower>().solveInPlace(Gub);  // W = L⁻¹ G_UB
       W_ = std::move(Gub);
       S_.template selfadjointView<Eigen::Lower>().rankUpdate(W_.transpose(), Scalar(-1));  // S = G_BB − WᵀW
@@ -496,11 +465,13 @@ class BoxLsqSchur {
     if (nb > 0) {
       Eigen::LLT<Matrix<Scalar>> llt(S_);
       if (llt.info() == Eigen::Success) Ls_ = llt.matrixL();
-      if (llt.info() != Eigen::Success || !pivots_ok(Ls_, S_))
-        throw InvalidArgument(::flexinv::detail::message(
-            "D is rank deficient (a Cholesky pivot of D^T D is below rank_tolerance = ", tol_,
-            " of its diagonal): the least-squares solution is not unique; remove dependent columns or add "
-            "regularization"));
+      if (llt.info() != Eigen::Success || !pivots_ok(Ls_, S_)) throw InvalidArgument(rank_message);
+      // S⁻¹ = L⁻ᵀ L⁻¹
+      Matrix<Scalar> Linv = Matrix<Scalar>::Identity(nb, nb);
+      Ls_.template triangularView<Eigen::Lower>().solveInPlace(Linv);
+      Sinv_.setZero(nb, nb);
+      Sinv_.template selfadjointView<Eigen::Lower>().rankUpdate(Linv.transpose());
+      Sinv_.template triangularView<Eigen::StrictlyUpper>() = Sinv_.transpose();
     }
   }
 
@@ -539,6 +510,7 @@ class BoxLsqSchur {
     ::flexinv::detail::require_size("g", g.size(), n, "g = D^T b has one entry per unknown");
     ::flexinv::detail::require_all_finite("g (D^T b)", g);
     detail::check_bounds(lo, hi, n);
+    ::flexinv::detail::require(settings.kkt_tolerance > 0, "kkt_tolerance must be > 0 (got ", settings.kkt_tolerance, ")");
     for (int j : U_)
       ::flexinv::detail::require(std::isinf(lo(j)) && std::isinf(hi(j)), "unknown ", j,
                                  " was declared always free but has bounds [", lo(j), ", ", hi(j), "]");
@@ -549,9 +521,23 @@ class BoxLsqSchur {
       lob(i) = lo(B_[i]);
       hib(i) = hi(B_[i]);
     }
-    const Vector<Scalar> v = nu > 0 ? Vector<Scalar>(Luu_.template triangularView<Eigen::Lower>().solve(gu))
-                                    : Vector<Scalar>(0);
-    const Vector<Scalar> gt = gb - W_.transpose() * v;
+    // reduced problem on the bounded unknowns: min ½ xᵀ S x − g̃ᵀ x
+    auto reduce = [&](const Vector<Scalar>& hu, const Vector<Scalar>& hb, Vector<Scalar>& vu) {
+      vu = nu > 0 ? Vector<Scalar>(Luu_.template triangularView<Eigen::Lower>().solve(hu)) : Vector<Scalar>(0);
+      return Vector<Scalar>(hb - W_.transpose() * vu);
+    };
+    auto solve_S = [&](Vector<Scalar> r) {  // S⁻¹ r by the Cholesky factor (more accurate than Sinv · r)
+      Ls_.template triangularView<Eigen::Lower>().solveInPlace(r);
+      Ls_.transpose().template triangularView<Eigen::Upper>().solveInPlace(r);
+      return r;
+    };
+    auto recover_u = [&](const Vector<Scalar>& vv, const Vector<Scalar>& xb_part) {  // x_U = L⁻ᵀ (v − W x_B)
+      Vector<Scalar> t = vv - W_ * xb_part;
+      Luu_.transpose().template triangularView<Eigen::Upper>().solveInPlace(t);
+      return t;
+    };
+    Vector<Scalar> v;
+    const Vector<Scalar> gt = reduce(gu, gb, v);
     BoxLsqWarmStart<Scalar> wb;
     if (warm.x.size() == n) {
       wb.x.resize(nb);
@@ -559,39 +545,34 @@ class BoxLsqSchur {
     }
     if (warm.state.size() == static_cast<size_t>(n))
       for (Eigen::Index i = 0; i < nb; ++i) wb.state.push_back(warm.state[static_cast<size_t>(B_[i])]);
-    detail::FreeCholesky<Scalar> chol(S_, tol_);
-    BoxLsqResult<Scalar> core;
-    if (nb > 0) core = detail::bvls_solve<Scalar>(S_, gt, Scalar(0), lob, hib, settings, wb, nullptr, nullptr, chol, &Ls_);
+    detail::FreeCholesky<Scalar> chol(Sinv_, tol_);
+    Vector<Scalar> xb(nb);
+    std::vector<BoundState> stb;
+    int iterations = 0, guess_iterations = 0;
+    if (nb > 0) {
+      const Scalar gscale = gt.cwiseAbs().maxCoeff(), gdiag = S_.diagonal().maxCoeff();
+      iterations = detail::bvls_range_space<Scalar>(Sinv_, S_, solve_S(gt), lob, hib, settings, wb, gscale, gdiag, chol,
+                                                    xb, stb, guess_iterations);
+    }
     Vector<Scalar> x(n);
-    for (Eigen::Index i = 0; i < nb; ++i) x(B_[i]) = core.x(i);
-    auto recover_u = [&](const Vector<Scalar>& vv, const Vector<Scalar>& xb_part) {
-      // x_U = L⁻ᵀ (v − W x_B)
-      Vector<Scalar> t = vv - W_ * xb_part;
-      Luu_.transpose().template triangularView<Eigen::Upper>().solveInPlace(t);
-      return t;
-    };
+    for (Eigen::Index i = 0; i < nb; ++i) x(B_[i]) = xb(i);
     if (nu > 0) {
-      const Vector<Scalar> xu = recover_u(v, nb > 0 ? core.x : Vector<Scalar>(0));
+      const Vector<Scalar> xu = recover_u(v, xb);
       for (Eigen::Index i = 0; i < nu; ++i) x(U_[i]) = xu(i);
     }
     BoxLsqResult<Scalar> res;
     Vector<Scalar> h;
     if (residual) {
+      // corrected semi-normal refinement: one Newton step on the free unknowns, on D itself
       for (int step = 0; step < settings.refinement_steps; ++step) {
         residual(x, h);  // h = Dᵀ(b − D x)
         ::flexinv::detail::require_size("residual h", h.size(), n, "the residual operator must return D^T (b - D x)");
-        Vector<Scalar> hu(nu), hb(nb);
+        Vector<Scalar> hu(nu), hb(nb), vu;
         for (Eigen::Index i = 0; i < nu; ++i) hu(i) = h(U_[i]);
         for (Eigen::Index i = 0; i < nb; ++i) hb(i) = h(B_[i]);
-        const Vector<Scalar> vu = nu > 0 ? Vector<Scalar>(Luu_.template triangularView<Eigen::Lower>().solve(hu))
-                                         : Vector<Scalar>(0);
-        const Vector<Scalar> ht = hb - W_.transpose() * vu;
-        const int k = chol.size();
-        Vector<Scalar> dF(k);
-        for (int i = 0; i < k; ++i) dF(i) = ht(chol.free()[static_cast<size_t>(i)]);
-        chol.solve(dF);
-        Vector<Scalar> db = Vector<Scalar>::Zero(nb);
-        for (int i = 0; i < k; ++i) db(chol.free()[static_cast<size_t>(i)]) = dF(i);
+        const Vector<Scalar> ht = reduce(hu, hb, vu);
+        Vector<Scalar> db = nb > 0 ? solve_S(ht) : Vector<Scalar>(0);
+        if (nb > 0) detail::project_to_free(Sinv_, chol, db);
         for (Eigen::Index i = 0; i < nb; ++i) x(B_[i]) = std::min(std::max(x(B_[i]) + db(i), lob(i)), hib(i));
         if (nu > 0) {
           const Vector<Scalar> du = recover_u(vu, db);
@@ -604,7 +585,7 @@ class BoxLsqSchur {
       res.objective = std::max(Scalar(0), x.dot(G_ * x) - 2 * g.dot(x) + btb);
     }
     res.state.assign(static_cast<size_t>(n), BoundState::free);
-    for (Eigen::Index i = 0; i < nb; ++i) res.state[static_cast<size_t>(B_[i])] = core.state[static_cast<size_t>(i)];
+    for (Eigen::Index i = 0; i < nb; ++i) res.state[static_cast<size_t>(B_[i])] = stb[static_cast<size_t>(i)];
     Scalar r = 0;
     for (Eigen::Index j = 0; j < n; ++j) {
       if (lo(j) == hi(j)) continue;
@@ -616,17 +597,40 @@ class BoxLsqSchur {
     res.kkt_scale = std::max({g.cwiseAbs().maxCoeff(), G_.diagonal().maxCoeff() * x.cwiseAbs().maxCoeff(),
                               std::numeric_limits<Scalar>::min()});
     res.status = (r <= settings.kkt_tolerance * res.kkt_scale) ? BoxLsqStatus::optimal : BoxLsqStatus::max_iterations;
-    res.iterations = core.iterations;
+    res.iterations = iterations;
+    res.guess_iterations = guess_iterations;
     res.x = std::move(x);
     res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return res;
   }
 
  private:
-  Matrix<Scalar> G_, Luu_, W_, S_, Ls_;
+  Matrix<Scalar> G_, Luu_, W_, S_, Ls_, Sinv_;
   std::vector<int> U_, B_;
   Scalar tol_;
 };
+
+/// Solves min ‖D f − b‖² s.t. lo ≤ f ≤ hi from the normal equations G = DᵀD,
+/// g = Dᵀb, btb = bᵀb. If D and b are passed too (may be null), the final free
+/// block is refined on D (corrected semi-normal equations) and the objective is
+/// evaluated from the residual. Throws InvalidArgument when D is rank deficient,
+/// Infeasible when lo > hi somewhere, DimensionError on sizes.
+template <class Scalar = double>
+BoxLsqResult<Scalar> solve_box_lsq_normal(const Matrix<Scalar>& G, const Vector<Scalar>& g, Scalar btb,
+                                          const Vector<Scalar>& lo, const Vector<Scalar>& hi,
+                                          const BoxLsqSettings<Scalar>& settings = {},
+                                          const BoxLsqWarmStart<Scalar>& warm = {},
+                                          const Matrix<Scalar>* D = nullptr,
+                                          const Vector<Scalar>* b = nullptr) {
+  const auto t0 = std::chrono::steady_clock::now();
+  ::flexinv::detail::require<DimensionError>(G.cols() == G.rows(), "G must be square (got ", G.rows(), "x", G.cols(), ")");
+  ::flexinv::detail::require_size("g", g.size(), G.rows(), "g = D^T b has one entry per unknown");
+  detail::check_bounds(lo, hi, G.rows());
+  const BoxLsqSchur<Scalar> solver(G, std::vector<char>(static_cast<size_t>(G.rows()), 0), settings.rank_tolerance);
+  auto res = solver.solve(g, btb, lo, hi, settings, warm, D, b);
+  res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return res;
+}
 
 /// Solves min ‖D f − b‖² s.t. lo ≤ f ≤ hi (entries may be ±inf). Forms the
 /// normal equations, runs the active-set method and refines on D. Exact (to

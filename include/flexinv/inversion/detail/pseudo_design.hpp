@@ -212,6 +212,33 @@ class SplineResponses {
     }
     for (int i = 0; i < ell_; ++i)
       if (k0_[static_cast<size_t>(i)] >= m_) X_.col(i).setZero();
+    // Tail events: distinct k0 < m; between two of them the tail state evolves
+    // freely, so the recursions step event to event with C Φ^s tables.
+    MatrixPowers<Scalar> P(phi_);
+    Index maxgap = 0;
+    for (int i = 0; i < ell_; ++i) {
+      const Index k0 = k0_[static_cast<size_t>(i)];
+      if (k0 >= m_) break;
+      if (ev_.empty() || ev_.back() != k0) {
+        ev_.push_back(k0);
+        ev_first_.push_back(i);
+      }
+    }
+    ev_first_.push_back(ell_);
+    for (size_t e = 0; e < ev_.size(); ++e) {
+      const Index gap = (e + 1 < ev_.size() ? ev_[e + 1] : m_) - ev_[e];
+      maxgap = std::max(maxgap, gap);
+      ev_step_.push_back(P(gap));
+    }
+    oy_.resize(maxgap, n_);
+    ou_.resize(maxgap, n_);
+    Eigen::Matrix<Scalar, 1, Eigen::Dynamic> oy = cy_, ou = cu_;
+    for (Index s = 0; s < maxgap; ++s) {
+      oy_.row(s) = oy;
+      ou_.row(s) = ou;
+      oy = (oy * phi_).eval();
+      ou = (ou * phi_).eval();
+    }
   }
 
   Index samples() const { return m_; }
@@ -232,21 +259,13 @@ class SplineResponses {
       u.segment(f, len) += c(i) * segu_[static_cast<size_t>(i)];
     }
     Vector<Scalar> z = Vector<Scalar>::Zero(n_), z2(n_);
-    int next = 0;  // columns join the tail state in order of k0 (non-decreasing in i)
-    bool started = false;
-    for (Index k = 0; k < m_; ++k) {
-      if (started) {
-        z2.noalias() = phi_ * z;
-        z.swap(z2);
-      }
-      for (; next < ell_ && k0_[static_cast<size_t>(next)] == k; ++next) {
-        z += c(next) * X_.col(next);
-        started = true;
-      }
-      if (started) {
-        y(k) += cy_.dot(z);
-        u(k) += cu_.dot(z);
-      }
+    for (size_t e = 0; e < ev_.size(); ++e) {
+      for (int i = ev_first_[e]; i < ev_first_[e + 1]; ++i) z.noalias() += c(i) * X_.col(i);
+      const Index K = ev_[e], gap = (e + 1 < ev_.size() ? ev_[e + 1] : m_) - K;
+      y.segment(K, gap).noalias() += oy_.topRows(gap) * z;
+      u.segment(K, gap).noalias() += ou_.topRows(gap) * z;
+      z2.noalias() = ev_step_[e] * z;
+      z.swap(z2);
     }
   }
 
@@ -259,15 +278,13 @@ class SplineResponses {
                wu * segu_[static_cast<size_t>(i)].dot(vu.segment(f, len));
     }
     Vector<Scalar> lam = Vector<Scalar>::Zero(n_), l2(n_);
-    const Vector<Scalar> cyt = wy * cy_.transpose(), cut = wu * cu_.transpose();
-    int next = ell_ - 1;
-    while (next >= 0 && k0_[static_cast<size_t>(next)] >= m_) --next;
-    if (next < 0) return out;
-    const Index kmin = k0_[0];
-    for (Index k = m_ - 1; k >= kmin; --k) {
-      l2.noalias() = phi_.transpose() * lam;
-      lam = l2 + vy(k) * cyt + vu(k) * cut;
-      for (; next >= 0 && k0_[static_cast<size_t>(next)] == k; --next) out(next) += X_.col(next).dot(lam);
+    for (size_t e = ev_.size(); e-- > 0;) {
+      const Index K = ev_[e], gap = (e + 1 < ev_.size() ? ev_[e + 1] : m_) - K;
+      l2.noalias() = ev_step_[e].transpose() * lam;
+      l2.noalias() += wy * (oy_.topRows(gap).transpose() * vy.segment(K, gap));
+      if (wu != 0) l2.noalias() += wu * (ou_.topRows(gap).transpose() * vu.segment(K, gap));
+      lam.swap(l2);
+      for (int i = ev_first_[e]; i < ev_first_[e + 1]; ++i) out(i) += X_.col(i).dot(lam);
     }
     return out;
   }
@@ -434,6 +451,10 @@ class SplineResponses {
   std::vector<Index> first_, k0_;            ///< explicit rows [first, k0), tail from k0 (m: none)
   std::vector<Vector<Scalar>> segy_, segu_;  ///< explicit values on [first, k0)
   Matrix<Scalar> X_;                          ///< tail states at sample k0 (columns)
+  std::vector<Index> ev_;                     ///< distinct tail starts k0 < m, ascending
+  std::vector<int> ev_first_;                 ///< columns ev_first_[e] .. ev_first_[e+1]-1 start at ev_[e]
+  std::vector<Matrix<Scalar>> ev_step_;       ///< Φ^(gap to the next event, or to m)
+  Matrix<Scalar> oy_, ou_;                    ///< rows C_y Φ^s, C_u Φ^s for s < the largest gap
 };
 
 }  // namespace flexinv::inversion::detail
