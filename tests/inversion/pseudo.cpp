@@ -14,6 +14,7 @@
 
 #include <cmath>
 #include <complex>
+#include <optional>
 
 using flexinv::MatrixXd;
 using flexinv::VectorXd;
@@ -107,6 +108,42 @@ TEST_CASE("design-matrix columns equal an independent fine-step RK4 simulation")
   }
 }
 
+TEST_CASE("structured products D f, D^T v and the Gram matrices equal the dense design matrix") {
+  // The solver never forms D: its products run forward / adjoint recursions
+  // through the tails and the Gram matrix comes from Gramian recursions. The
+  // dense D (columns checked against RK4 above) is the reference. Cases: knot
+  // spacing a non-integer number of samples, an integer one, barely more than
+  // one sample, degrees 1, 2, 5, and few control points (long free tails, gaps
+  // of many samples between tail starts).
+  const auto sys = small_loop();
+  flexinv::testing::Rng rng(flexinv::testing::seed() + 5);
+  struct Case { int ell, degree; double tt; };
+  for (const Case c : {Case{20, 3, 4.0}, Case{23, 3, 4.0}, Case{300, 3, 4.0}, Case{380, 2, 4.0}, Case{17, 1, 4.0},
+                       Case{31, 5, 4.0}, Case{7, 3, 6.0}, Case{4, 3, 3.0}}) {
+    PseudoSettings<double> s;
+    s.control_points = c.ell;
+    s.degree = c.degree;
+    s.transient_time = c.tt;
+    s.sample_step = 0.01;
+    s.q1 = 2.0;
+    s.q2 = 0.5;
+    s.pin_final = false;
+    CAPTURE(c.ell, c.degree, c.tt);
+    const std::optional<PseudoInverter<double>> inv(std::in_place, sys, s);
+    for (Approach a : {Approach::unconstrained, Approach::constrained}) {
+      const MatrixXd D = inv->design_matrix(a);
+      VectorXd f(D.cols()), v(D.rows());
+      for (long i = 0; i < f.size(); ++i) f(i) = flexinv::testing::uniform(rng, -1, 1);
+      for (long i = 0; i < v.size(); ++i) v(i) = flexinv::testing::uniform(rng, -1, 1);
+      const VectorXd Df = D * f, Dtv = D.transpose() * v;
+      CHECK((inv->design_apply(a, f) - Df).cwiseAbs().maxCoeff() <= 1e-12 * (1 + Df.cwiseAbs().maxCoeff()));
+      CHECK((inv->design_apply_transpose(a, v) - Dtv).cwiseAbs().maxCoeff() <= 1e-12 * (1 + Dtv.cwiseAbs().maxCoeff()));
+      const MatrixXd G = D.transpose() * D;
+      CHECK((inv->gram(a) - G).cwiseAbs().maxCoeff() <= 1e-12 * G.cwiseAbs().maxCoeff());
+    }
+  }
+}
+
 TEST_CASE("UA reproduces a planted output the closed loop can reach exactly (eq. (6))") {
   const auto sys = small_loop();
   PseudoSettings<double> s;
@@ -167,6 +204,13 @@ TEST_CASE("CA on Jetto, Orsini & Romagnoli section V: û in the box, u close to 
     CHECK(std::abs(tr_ca.y(k) - 1.0) <= 0.02);
     CHECK(std::abs(tr_ua.y(k) - 1.0) <= 0.02);
   }
+  // the same optimum from the plain active-set method (no primal-dual first guess)
+  PseudoSettings<double> no_guess = s;
+  no_guess.box.pdas_iterations = 0;
+  const auto ca0 = PseudoInverter<double>(sys, no_guess).solve(Approach::constrained, f, 1.0, 0.3);
+  CHECK(ca0.box.guess_iterations == 0);
+  CHECK(ca0.box.status == flexinv::opt::BoxLsqStatus::optimal);
+  CHECK((ca0.box.x - ca.box.x).cwiseAbs().maxCoeff() <= 1e-9 * ca.box.x.cwiseAbs().maxCoeff());
   // a heavier Q2 pulls u onto û: within 1 % of the bound
   s.q2 = 1e4;
   const PseudoInverter<double> heavy(sys, s);

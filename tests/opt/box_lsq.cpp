@@ -244,11 +244,28 @@ TEST_CASE("Schur-eliminated solver agrees with the plain one and with planted so
     const MatrixXd G = p.D.transpose() * p.D;
     const VectorXd g = p.D.transpose() * p.b;
     const flexinv::opt::BoxLsqSchur<double> schur(G, fr);
-    const auto res = schur.solve(g, p.b.squaredNorm(), p.lo, p.hi, {}, {}, &p.D, &p.b);
     CAPTURE(seed, rep, m, n);
-    REQUIRE(inside(res.x, p.lo, p.hi));
-    CHECK(res.status == BoxLsqStatus::optimal);
-    CHECK((res.x - p.f).cwiseAbs().maxCoeff() <= 1e-9 * (1 + p.f.cwiseAbs().maxCoeff()));
+    // with and without the primal-dual first guess, with D given as a matrix or as an operator
+    for (int pdas : {0, 3, 20}) {
+      flexinv::opt::BoxLsqSettings<double> settings;
+      settings.pdas_iterations = pdas;
+      CAPTURE(pdas);
+      const auto res = schur.solve(g, p.b.squaredNorm(), p.lo, p.hi, settings, {}, &p.D, &p.b);
+      REQUIRE(inside(res.x, p.lo, p.hi));
+      CHECK(res.status == BoxLsqStatus::optimal);
+      CHECK(res.guess_iterations <= pdas);
+      CHECK((res.x - p.f).cwiseAbs().maxCoeff() <= 1e-9 * (1 + p.f.cwiseAbs().maxCoeff()));
+      CHECK(res.state == p.state);
+      const flexinv::opt::LsqResidual<double> op = [&](const VectorXd& x, VectorXd& h) {
+        const VectorXd r = p.b - p.D * x;
+        h = p.D.transpose() * r;
+        return r.squaredNorm();
+      };
+      const auto via_op = schur.solve(g, p.b.squaredNorm(), p.lo, p.hi, settings, {}, op);
+      CHECK((via_op.x - res.x).cwiseAbs().maxCoeff() == 0);
+      CHECK(via_op.objective == res.objective);
+    }
+    const auto res = schur.solve(g, p.b.squaredNorm(), p.lo, p.hi, {}, {}, &p.D, &p.b);
     const auto plain = solve_box_lsq<double>(p.D, p.b, p.lo, p.hi);
     CHECK((res.x - plain.x).cwiseAbs().maxCoeff() <= 1e-9 * (1 + p.f.cwiseAbs().maxCoeff()));
     CHECK(res.objective == Approx(plain.objective).epsilon(1e-9).margin(1e-14));
