@@ -227,7 +227,8 @@ int run(const std::string& scenario, std::string out_dir) {
   summary["ca"] = to_json(mca, true);
   summary["ca"]["kkt_residual"] = ca.box.kkt_residual;
   summary["ca"]["kkt_scale"] = ca.box.kkt_scale;
-  summary["ca"]["iterations"] = ca.box.iterations;
+  summary["ca"]["iterations"] = ca.box.iterations;              // active-set changes
+  summary["ca"]["guess_iterations"] = ca.box.guess_iterations;  // primal-dual first-guess iterations
   summary["ca"]["status"] = ca.box.status == opt::BoxLsqStatus::optimal ? "optimal" : "max_iterations";
   long at_bound = 0;
   for (long i = 0; i < ca.c_u.size(); ++i) at_bound += (ca.c_u(i) <= s.u_min || ca.c_u(i) >= s.u_max) ? 1 : 0;
@@ -247,7 +248,8 @@ int run(const std::string& scenario, std::string out_dir) {
     const Metrics b = evaluate(u, inversion::simulate(loop, u, tf), des, rms_end, band);
     return Json{{"degree", st.degree}, {"control_points", st.control_points}, {"q2", st.q2},
                 {"ca", to_json(a, true)}, {"ua", to_json(b, false)},
-                {"ca_iterations", c.box.iterations}, {"ca_solve_wall_time_s", c.solve_wall_time_s}};
+                {"ca_iterations", c.box.iterations}, {"ca_guess_iterations", c.box.guess_iterations},
+                {"ca_solve_wall_time_s", c.solve_wall_time_s}};
   };
   Json studies = Json::array();
   for (const auto& v : sc.value("degree_study", Json::array())) {
@@ -340,8 +342,9 @@ int run(const std::string& scenario, std::string out_dir) {
   std::printf("  CA: max|u| = %.4g, max|u_hat| = %.4g, max|u-u_hat| = %.4g, max|e| = %.4g m, rms e = %.4g m, settles at %.3g s\n",
               mca.max_abs_u, mca.max_abs_uhat, mca.max_abs_u_minus_uhat, mca.max_tracking_error,
               mca.rms_tracking_error, mca.settling_time);
-  std::printf("  CA solve: %d iterations, KKT residual %.3g, %.3f ms; build D, D^T D, b: %.3f ms\n", ca.box.iterations,
-              ca.box.kkt_residual, solve_s * 1e3, (build_s + rhs_s) * 1e3);
+  std::printf("  CA solve: %d primal-dual guesses + %d active-set changes, KKT residual %.3g, %.3f ms; "
+              "build D, D^T D, b: %.3f ms\n", ca.box.guess_iterations, ca.box.iterations, ca.box.kkt_residual,
+              solve_s * 1e3, (build_s + rhs_s) * 1e3);
   std::printf("  wrote %s/summary.json, transient.csv, control_points.csv%s\n", out_dir.c_str(),
               sw_t.empty() ? "" : ", setpoints.csv");
   return 0;
