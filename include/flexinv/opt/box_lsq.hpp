@@ -56,7 +56,7 @@ struct BoxLsqSettings {
   /// the active set first; each costs one small Cholesky factorization of
   /// (S⁻¹)_BB and changes many bounds at once. The active-set method then
   /// starts from the guess and certifies (or corrects) it. 0 disables.
-  int pdas_iterations = 20;
+  int pdas_iterations = 50;
 };
 
 /// Outcome of solve_box_lsq.
@@ -199,7 +199,8 @@ void check_bounds(const Vector<Scalar>& lo, const Vector<Scalar>& hi, Eigen::Ind
 /// the unknowns outside the box, solves with them at their bounds, keeps bound
 /// those whose multiplier has the right sign and binds the free ones that left
 /// the box; stops when the set repeats. S is not an M-matrix here, so the
-/// iteration may cycle: then st is the set with the fewest KKT violations seen.
+/// iteration may cycle (it stops at the first set seen before): then st is the
+/// set with the fewest KKT violations seen.
 /// Returns whether the set converged (it is then optimal).
 template <class Scalar>
 bool pdas_guess(const Matrix<Scalar>& Sinv, const Matrix<Scalar>& S, const Vector<Scalar>& xu,
@@ -212,6 +213,7 @@ bool pdas_guess(const Matrix<Scalar>& Sinv, const Matrix<Scalar>& S, const Vecto
     st[j] = (lo(j) == hi(j) || xu(j) <= lo(j)) ? State::lower : xu(j) >= hi(j) ? State::upper : State::free;
   std::vector<int> B;
   std::vector<State> best;
+  std::vector<std::vector<State>> seen;
   int best_violations = static_cast<int>(n) + 1;
   Matrix<Scalar> H;
   Vector<Scalar> mu, z;
@@ -250,6 +252,8 @@ bool pdas_guess(const Matrix<Scalar>& Sinv, const Matrix<Scalar>& S, const Vecto
       best_violations = violations;
       best = st;
     }
+    seen.push_back(st);
+    if (std::find(seen.begin(), seen.end(), next) != seen.end()) break;  // a cycle: stop guessing
     st.swap(next);
   }
   if (!best.empty()) st.swap(best);
