@@ -3,12 +3,14 @@
 /// Box-constrained linear least squares  min ‖D f − b‖²  s.t.  lo ≤ f ≤ hi
 /// (Jetto, Orsini & Romagnoli, eqs. (11)–(13) and (35)), by a bounded-variable
 /// active-set method in the style of Stark & Parker's BVLS on the normal
-/// equations, in range-space form: with S⁻¹ formed once, the minimizer over the
-/// free unknowns for bound values β is x = S⁻¹g + S⁻¹E_B μ with
-/// (S⁻¹)_BB μ = β − (S⁻¹g)_B, and μ = −(gradient)_B are the multipliers. Each
-/// active-set change up/down-dates the Cholesky factor of the small block
-/// (S⁻¹)_BB, O(|B|² + n|B|), instead of a factor of the large free block.
-/// A final corrected semi-normal refinement step runs on D itself.
+/// equations S = DᵀD, g = Dᵀb, in range-space form: with S⁻¹ formed once, the
+/// minimizer over the free unknowns for bound values β is x = S⁻¹g + S⁻¹E_B μ
+/// with (S⁻¹)_BB μ = β − (S⁻¹g)_B, and μ = (Sx − g)_B, the gradient on the
+/// bound unknowns, holds their multipliers. Each active-set change
+/// up/down-dates the Cholesky factor of the small block (S⁻¹)_BB,
+/// O(|B|² + n|B|), instead of a factor of the large free block. A
+/// primal-dual active-set guess starts it, and a final corrected semi-normal
+/// refinement step runs on D itself.
 
 #include "flexinv/common.hpp"
 #include "flexinv/error.hpp"
