@@ -86,8 +86,9 @@ struct BoxLsqWarmStart {
 
 namespace detail {
 
-/// Cholesky factor L Lᵀ = G(F, F) of the free block, kept for an ordered free
-/// list F and up/down-dated when a variable enters or leaves F (O(|F|²) each).
+/// Cholesky factor L Lᵀ = G(F, F) of a principal block of G for an ordered
+/// index list F, up/down-dated when an index enters or leaves F (O(|F|²) each).
+/// The active-set method keeps it over G = S⁻¹ for the list of bound unknowns.
 template <class Scalar>
 class FreeCholesky {
  public:
@@ -108,14 +109,6 @@ class FreeCholesky {
     for (int c = 0; c < k; ++c)
       if (!(L_(c, c) * L_(c, c) > tol_ * G_(F_[c], F_[c]))) return false;
     return true;
-  }
-
-  /// Takes the lower factor L (L Lᵀ = G) of the whole G, computed by the caller; F = all.
-  void assign_full(const Matrix<Scalar>& L) {
-    const int n = static_cast<int>(G_.rows());
-    F_.resize(static_cast<size_t>(n));
-    for (int j = 0; j < n; ++j) F_[static_cast<size_t>(j)] = j;
-    L_.template triangularView<Eigen::Lower>() = L;
   }
 
   /// Appends variable j; false (and no change) when it would make the block singular.
