@@ -182,8 +182,8 @@ class PseudoInverter {
     D.bottomRightCorner(m, ell) = -w2_ * bu_.dense();
     return D;
   }
-  /// D f for the design matrix of approach a (f: ℓ or 2ℓ control points), in
-  /// O(m n² + ℓ d m/ℓ) by a forward recursion.
+  /// D f for the design matrix of approach a (f: ℓ or 2ℓ control points), by a
+  /// forward recursion: O(m n + ℓ n²) plus the explicit parts of the columns.
   Vector<Scalar> design_apply(Approach a, const Vector<Scalar>& f) const {
     const Index m = times_.size();
     const int ell = s_.control_points;
@@ -197,7 +197,7 @@ class PseudoInverter {
     out.tail(m) = w2_ * (u - bu_.apply(f.tail(ell)));
     return out;
   }
-  /// Dᵀ v for the design matrix of approach a, by the adjoint recursion.
+  /// Dᵀ v for the design matrix of approach a, by the adjoint recursion (same cost).
   Vector<Scalar> design_apply_transpose(Approach a, const Vector<Scalar>& v) const {
     const Index m = times_.size();
     const int ell = s_.control_points;
@@ -209,9 +209,9 @@ class PseudoInverter {
     return out;
   }
   /// The residual operator of min ‖D f − b‖² for approach a (see opt::LsqResidual);
-  /// keeps a reference to b.
-  opt::LsqResidual<Scalar> residual(Approach a, const Vector<Scalar>& b) const {
-    return [this, a, &b](const Vector<Scalar>& f, Vector<Scalar>& h) {
+  /// holds a copy of b and a reference to this inverter.
+  opt::LsqResidual<Scalar> residual(Approach a, Vector<Scalar> b) const {
+    return [this, a, b = std::move(b)](const Vector<Scalar>& f, Vector<Scalar>& h) {
       const Vector<Scalar> r = b - design_apply(a, f);
       h = design_apply_transpose(a, r);
       return r.squaredNorm();

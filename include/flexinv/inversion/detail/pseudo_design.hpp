@@ -7,8 +7,9 @@
 /// basis function B_i: explicit values while B_i's support lasts, then a free
 /// response C Φ^s X_i from the state X_i at the first sample past the support
 /// (Φ = e^{A t_s'}). So
-///   - D f and Dᵀ v cost O(m n² + ℓ·support) by a forward / adjoint recursion
-///     instead of O(m ℓ);
+///   - D f and Dᵀ v are a forward / adjoint recursion of one tail state that
+///     steps from one tail start to the next with C Φ^s tables: O(m n + ℓ n²)
+///     plus the explicit parts, instead of O(m ℓ);
 ///   - the Gram blocks cost O(ℓ² n² + ℓ·support·n²): the part of a column pair
 ///     that lies in the later column's tail is X_iᵀ ρ_j(k0_i), with ρ_j the
 ///     adjoint state of column j, itself started from the finite-horizon
