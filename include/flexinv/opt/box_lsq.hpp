@@ -453,10 +453,12 @@ class BoxLsqSchur {
       Eigen::LLT<Matrix<Scalar>> llt(Guu);
       if (llt.info() == Eigen::Success) Luu_ = llt.matrixL();
       if (llt.info() != Eigen::Success || !pivots_ok(Luu_, Guu)) throw InvalidArgument(rank_message);
-      Luu_.template triangularView<Eigen::Lower>().solveInPlace(Gub);  // W = L⁻¹ G_UB
+      if (nb > 0) {  // (Eigen's triangular solve does not accept zero right-hand sides)
+        Luu_.template triangularView<Eigen::Lower>().solveInPlace(Gub);  // W = L⁻¹ G_UB
+        S_.template selfadjointView<Eigen::Lower>().rankUpdate(Gub.transpose(), Scalar(-1));  // S = G_BB − WᵀW
+        S_.template triangularView<Eigen::StrictlyUpper>() = S_.transpose();
+      }
       W_ = std::move(Gub);
-      S_.template selfadjointView<Eigen::Lower>().rankUpdate(W_.transpose(), Scalar(-1));  // S = G_BB − WᵀW
-      S_.template triangularView<Eigen::StrictlyUpper>() = S_.transpose();
     } else {
       Luu_.resize(0, 0);
       W_ = Matrix<Scalar>::Zero(0, nb);
