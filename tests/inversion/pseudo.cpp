@@ -14,7 +14,6 @@
 
 #include <cmath>
 #include <complex>
-#include <optional>
 
 using flexinv::MatrixXd;
 using flexinv::VectorXd;
@@ -129,17 +128,17 @@ TEST_CASE("structured products D f, D^T v and the Gram matrices equal the dense 
     s.q2 = 0.5;
     s.pin_final = false;
     CAPTURE(c.ell, c.degree, c.tt);
-    const std::optional<PseudoInverter<double>> inv(std::in_place, sys, s);
+    const PseudoInverter<double> inv(sys, s);
     for (Approach a : {Approach::unconstrained, Approach::constrained}) {
-      const MatrixXd D = inv->design_matrix(a);
+      const MatrixXd D = inv.design_matrix(a);
       VectorXd f(D.cols()), v(D.rows());
       for (long i = 0; i < f.size(); ++i) f(i) = flexinv::testing::uniform(rng, -1, 1);
       for (long i = 0; i < v.size(); ++i) v(i) = flexinv::testing::uniform(rng, -1, 1);
       const VectorXd Df = D * f, Dtv = D.transpose() * v;
-      CHECK((inv->design_apply(a, f) - Df).cwiseAbs().maxCoeff() <= 1e-12 * (1 + Df.cwiseAbs().maxCoeff()));
-      CHECK((inv->design_apply_transpose(a, v) - Dtv).cwiseAbs().maxCoeff() <= 1e-12 * (1 + Dtv.cwiseAbs().maxCoeff()));
+      CHECK((inv.design_apply(a, f) - Df).cwiseAbs().maxCoeff() <= 1e-12 * (1 + Df.cwiseAbs().maxCoeff()));
+      CHECK((inv.design_apply_transpose(a, v) - Dtv).cwiseAbs().maxCoeff() <= 1e-12 * (1 + Dtv.cwiseAbs().maxCoeff()));
       const MatrixXd G = D.transpose() * D;
-      CHECK((inv->gram(a) - G).cwiseAbs().maxCoeff() <= 1e-12 * G.cwiseAbs().maxCoeff());
+      CHECK((inv.gram(a) - G).cwiseAbs().maxCoeff() <= 1e-12 * G.cwiseAbs().maxCoeff());
     }
   }
 }

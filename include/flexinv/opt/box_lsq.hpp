@@ -183,12 +183,6 @@ void check_bounds(const Vector<Scalar>& lo, const Vector<Scalar>& hi, Eigen::Ind
 }
 
 
-/// The range-space active-set method on min ½xᵀSx − gᵀx, lo ≤ x ≤ hi, given
-/// Sinv = S⁻¹ and xu = S⁻¹g. chol (over Sinv) is left holding the factor of
-/// (S⁻¹)_BB for the final bound list. Returns the iterations (active-set
-/// changes). It stops when every multiplier has the right sign within
-/// kkt_tolerance · max(gscale, gdiag ‖x‖∞), or at the iteration cap, or when a
-/// bound cannot be added (the caller's KKT check reports either).
 /// Primal-dual active-set guess of the optimal bounds (see
 /// BoxLsqSettings::pdas_iterations): from the unconstrained solution, binds
 /// the unknowns outside the box, solves with them at their bounds, keeps bound
@@ -255,6 +249,13 @@ bool pdas_guess(const Matrix<Scalar>& Sinv, const Matrix<Scalar>& S, const Vecto
   return false;
 }
 
+/// The range-space active-set method on min ½xᵀSx − gᵀx, lo ≤ x ≤ hi, given
+/// Sinv = S⁻¹ and xu = S⁻¹g. chol (over Sinv) is left holding the factor of
+/// (S⁻¹)_BB for the final bound list. Returns the iterations (active-set
+/// changes). It stops when every multiplier has the right sign within
+/// kkt_tolerance · max(gscale, gdiag ‖x‖∞), or at the iteration cap, or when a
+/// bound cannot be added (the caller's KKT check reports either).
+/// Without a warm start it starts from pdas_guess (guess_iterations: its count).
 template <class Scalar>
 int bvls_range_space(const Matrix<Scalar>& Sinv, const Matrix<Scalar>& S, const Vector<Scalar>& xu, const Vector<Scalar>& lo,
                      const Vector<Scalar>& hi, const BoxLsqSettings<Scalar>& settings,

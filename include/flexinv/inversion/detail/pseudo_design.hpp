@@ -242,13 +242,8 @@ class SplineResponses {
     }
   }
 
-  Index samples() const { return m_; }
-  Index states() const { return n_; }
-  int columns() const { return ell_; }
   /// Fine-grid factor q: the knots lie on the grid t_s'/q.
   Index fine_factor() const { return q_; }
-  /// Φ = e^{A t_s'}.
-  const Matrix<Scalar>& phi() const { return phi_; }
 
   /// y = R_y c and u = R_u c (forward recursion through the tails).
   void apply(const Vector<Scalar>& c, Vector<Scalar>& y, Vector<Scalar>& u) const {
