@@ -1,11 +1,16 @@
 cmake_minimum_required(VERSION 3.25)
-project(flexinv VERSION 0.1.0 LANGUAGES CXX
+# One source of truth for the version: include/flexinv/version.hpp.
+file(STRINGS include/flexinv/version.hpp flexinv_version_line
+     REGEX "^#define FLEXINV_VERSION_STRING \"[0-9]+\\.[0-9]+\\.[0-9]+\"")
+string(REGEX MATCH "[0-9]+\\.[0-9]+\\.[0-9]+" flexinv_version "${flexinv_version_line}")
+project(flexinv VERSION ${flexinv_version} LANGUAGES CXX
         DESCRIPTION "Exact feedforward inversion for flexible arms")
 
 option(FLEXINV_BUILD_TESTS "Build the Catch2 tests (run by ctest)" ${PROJECT_IS_TOP_LEVEL})
 option(FLEXINV_BUILD_BENCH "Build the Google Benchmark programs" ${PROJECT_IS_TOP_LEVEL})
 option(FLEXINV_BUILD_APPS "Build the scenario command-line apps" ${PROJECT_IS_TOP_LEVEL})
 option(FLEXINV_WERROR "Treat warnings as errors on flexinv's own targets" OFF)
+option(BUILD_SHARED_LIBS "Build libflexinv as a shared library (static otherwise)" OFF)
 
 include(GNUInstallDirs)  # before any use of CMAKE_INSTALL_INCLUDEDIR below
 
@@ -36,11 +41,17 @@ set_target_properties(flexinv PROPERTIES POSITION_INDEPENDENT_CODE ON
 target_include_directories(flexinv PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+# Public headers include Eigen and nlohmann/json (io/json.hpp); CVODE and NLopt
+# stay inside src/, so they are PRIVATE (a static libflexinv still carries them
+# as link-only dependencies, which the package config then finds).
 target_link_libraries(flexinv
-  PUBLIC Eigen3::Eigen
-         SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunlinsoldense SUNDIALS::sunmatrixdense
-         NLopt::nlopt nlohmann_json::nlohmann_json
-  PRIVATE $<BUILD_INTERFACE:flexinv_warnings>)
+  PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
+  PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunlinsoldense SUNDIALS::sunmatrixdense
+          NLopt::nlopt $<BUILD_INTERFACE:flexinv_warnings>)
+# Installed apps and consumers find libflexinv.so next to them.
+if(BUILD_SHARED_LIBS AND NOT DEFINED CMAKE_INSTALL_RPATH)
+  set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
+endif()
 
 # Install and export: find_package(flexinv 0.1 REQUIRED) + flexinv::flexinv.
 include(CMakePackageConfigHelpers)
@@ -58,6 +69,17 @@ write_basic_package_version_file(${PROJECT_BINARY_DIR}/flexinvConfigVersion.cmak
 install(FILES ${PROJECT_BINARY_DIR}/flexinvConfig.cmake
               ${PROJECT_BINARY_DIR}/flexinvConfigVersion.cmake
         DESTINATION ${FLEXINV_CMAKE_DIR})
+# pkg-config: `pkg-config --cflags --libs flexinv` (add --static for libflexinv.a).
+# Relocatable: the prefix is found from the .pc file's own folder.
+file(RELATIVE_PATH FLEXINV_PC_TO_PREFIX ${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig ${CMAKE_INSTALL_PREFIX})
+configure_file(cmake/flexinv.pc.in ${PROJECT_BINARY_DIR}/flexinv.pc @ONLY)
+install(FILES ${PROJECT_BINARY_DIR}/flexinv.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
+# The scenarios and the plotting scripts that read the apps' outputs.
+install(DIRECTORY scenarios DESTINATION ${CMAKE_INSTALL_DATADIR}/flexinv)
+install(DIRECTORY scripts/plotting DESTINATION ${CMAKE_INSTALL_DATADIR}/flexinv/scripts
+        PATTERN __pycache__ EXCLUDE)
+install(PROGRAMS scripts/plot.py scripts/summary_table.py
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/flexinv/scripts)
 
 if(PROJECT_IS_TOP_LEVEL AND FLEXINV_BUILD_TESTS)
   enable_testing()

@@ -21,3 +21,37 @@ execute_process(COMMAND ${WORK_DIR}/build/flexinv_consumer RESULT_VARIABLE rc)
 if(rc)
   message(FATAL_ERROR "the consumer program failed (${rc})")
 endif()
+
+# The same program built with pkg-config alone (no CMake package): the
+# flags and libraries flexinv.pc gives, static or shared as installed.
+find_program(PKG_CONFIG pkg-config REQUIRED)
+find_program(CXX_COMPILER NAMES ${CXX} c++ g++ REQUIRED)
+set(ENV{PKG_CONFIG_PATH} ${prefix}/${LIBDIR}/pkgconfig)
+set(pc_args --cflags --libs)
+if(NOT SHARED)
+  list(APPEND pc_args --static)
+endif()
+execute_process(COMMAND ${PKG_CONFIG} ${pc_args} flexinv
+                OUTPUT_VARIABLE pc_flags OUTPUT_STRIP_TRAILING_WHITESPACE RESULT_VARIABLE rc)
+if(rc)
+  message(FATAL_ERROR "pkg-config --cflags --libs flexinv failed (${rc})")
+endif()
+separate_arguments(pc_flags UNIX_COMMAND "${pc_flags}")
+separate_arguments(extra_flags UNIX_COMMAND "${CXXFLAGS}")  # e.g. the asan preset's -fsanitize
+execute_process(COMMAND ${CXX_COMPILER} ${extra_flags} ${SOURCE_DIR}/tests/consumer/main.cpp ${pc_flags}
+                        -Wl,-rpath,${prefix}/${LIBDIR} -o ${WORK_DIR}/flexinv_consumer_pc
+                RESULT_VARIABLE rc)
+if(rc)
+  message(FATAL_ERROR "building the consumer with pkg-config failed (${rc}): ${pc_flags}")
+endif()
+execute_process(COMMAND ${WORK_DIR}/flexinv_consumer_pc RESULT_VARIABLE rc)
+if(rc)
+  message(FATAL_ERROR "the pkg-config consumer program failed (${rc})")
+endif()
+
+# What is installed besides the library: the scenarios and the plot scripts.
+foreach(f share/flexinv/scenarios/piazzi-visioli.json share/flexinv/scripts/plot.py)
+  if(NOT EXISTS ${prefix}/${f})
+    message(FATAL_ERROR "${f} is not installed")
+  endif()
+endforeach()
