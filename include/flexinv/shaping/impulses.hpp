@@ -115,6 +115,11 @@ lti::PiecewisePolynomial<Scalar> apply(const ImpulseSequence<Scalar>& s,
       }
     }
   }
+  for (auto& c : coeffs) {  // exact trailing zeros off (a final constant piece is degree 0)
+    Eigen::Index n = c.size();
+    while (n > 1 && c[n - 1] == Scalar(0)) --n;
+    c.conservativeResize(n);
+  }
   return lti::PiecewisePolynomial<Scalar>::from_pieces(merged, coeffs);
 }
 

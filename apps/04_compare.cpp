@@ -1,0 +1,112 @@
+// flexinv-compare SCENARIO [--out DIR] [--shard i/N] [--merge DIR...]
+//
+// One plant, one rest-to-rest tip move, one set of hub limits, run through
+// every method that applies (unshaped, the input shapers on the rigid
+// time-optimal profile, Piazzi & Visioli's minimum-time exact inversion) and
+// measured the same way on the true plant; robustness curves and a seeded
+// Monte Carlo sweep. --shard i/N runs the runs k with k mod N = i (0 <= i < N);
+// --merge joins the shards' output folders exactly. Writes DIR/summary.json
+// and CSVs (docs/comparison.md); plots: python scripts/plot.py DIR.
+
+#include "flexinv/compare/run.hpp"
+#include "flexinv/io/json.hpp"
+
+#include <CLI/CLI.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <exception>
+#include <iostream>
+#include <string>
+#include <vector>
+
+using namespace flexinv;
+
+namespace {
+
+const char* kApp = "flexinv-compare";
+
+int run(const std::string& path, std::string out, const std::string& shard_arg, const std::vector<std::string>& merge) {
+  const compare::CompareScenario sc = compare::read_scenario(path);
+  if (out.empty()) out = "out/" + sc.name;
+  int shard = 0, shards = 1;
+  if (!shard_arg.empty()) {
+    const auto slash = shard_arg.find('/');
+    std::size_t a = 0, b = 0;
+    try {
+      if (slash == std::string::npos) throw std::invalid_argument("");
+      shard = std::stoi(shard_arg.substr(0, slash), &a);
+      shards = std::stoi(shard_arg.substr(slash + 1), &b);
+    } catch (const std::exception&) {
+      a = 0;
+    }
+    if (a != slash || b != shard_arg.size() - slash - 1 || shards < 1 || shard < 0 || shard >= shards)
+      throw InvalidArgument("--shard must be i/N with 0 <= i < N (got '" + shard_arg + "')");
+    if (sc.sweep.runs == 0) throw InvalidArgument("--shard given but " + path + " has no sweep (sweep.runs = 0)");
+  }
+  const compare::Comparison c = compare::run_comparison(sc);
+  compare::SweepData sweep;
+  bool has_sweep = false;
+  if (!merge.empty()) {
+    std::vector<compare::SweepData> parts;
+    for (const auto& dir : merge) {
+      const io::Json s = io::read_json(dir + "/summary.json");
+      const io::Json& sw = io::get<io::Json>(s, "sweep", dir + "/summary.json");
+      const std::string sh = io::get<std::string>(sw, "shard", dir + "/summary.json: sweep");
+      const int i = std::stoi(sh.substr(0, sh.find('/'))), n = std::stoi(sh.substr(sh.find('/') + 1));
+      parts.push_back(compare::read_sweep_csv(dir + "/sweep_runs.csv", sw.at("seed").get<std::uint64_t>(),
+                                              sw.at("runs").get<long>(), i, n));
+    }
+    sweep = compare::merge_sweeps(parts);
+    if (sweep.seed != sc.sweep.seed || sweep.total_runs != sc.sweep.runs)
+      throw InvalidArgument(detail::message("--merge: the shards have seed ", sweep.seed, " and ", sweep.total_runs,
+                                            " runs, ", path, " has seed ", sc.sweep.seed, " and ", sc.sweep.runs));
+    has_sweep = true;
+  } else if (sc.sweep.runs > 0) {
+    sweep = compare::run_sweep(sc, compare::commands_of(c), shard, shards);
+    has_sweep = true;
+  }
+  compare::write_outputs(c, has_sweep ? &sweep : nullptr, kApp, out);
+
+  std::printf("%s: %s (true plant; settle band %.3g of the move)\n", kApp, sc.name.c_str(), sc.settle_band);
+  std::printf("  %-16s %10s %10s %12s %12s %9s %9s %7s\n", "method", "start s", "settle s", "resid true",
+              "resid design", "|v| max", "|a| max", "limits");
+  for (const auto& m : c.methods)
+    std::printf("  %-16s %10.4f %10.4f %12.3e %12.3e %9.4f %9.4f %7s\n", m.command.name.c_str(),
+                m.on_true.move_start, m.on_true.settle_time, m.on_true.residual_vibration,
+                m.on_design.residual_vibration, m.command.peaks.velocity, m.command.peaks.acceleration,
+                m.command.limits_respected ? "ok" : "VIOLATED");
+  for (const auto& n : c.notes) std::printf("  note: %s\n", n.c_str());
+  if (has_sweep)
+    std::printf("  sweep: %ld of %ld runs (shard %d/%d), %.2f s\n", long(sweep.runs.size()), sweep.total_runs,
+                sweep.shard, sweep.shards, sweep.wall_time_s);
+  std::printf("  wrote %s/summary.json, responses.csv, robustness_*.csv%s\n", out.c_str(),
+              has_sweep ? ", sweep_runs.csv" : "");
+  return 0;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  CLI::App app{"One problem through every method: input shaping vs exact inversion, robustness and sweeps", kApp};
+  std::string scenario, out, shard;
+  std::vector<std::string> merge;
+  app.add_option("scenario", scenario, "scenario JSON file (e.g. scenarios/compare-piazzi-visioli.json)")->required();
+  app.add_option("--out", out, "output folder (default out/<scenario stem>)");
+  app.add_option("--shard", shard, "run only the sweep runs k with k mod N = i (i/N, 0 <= i < N)");
+  app.add_option("--merge", merge, "output folders of the shards to merge (instead of running the sweep)");
+  CLI11_PARSE(app, argc, argv);
+  if (!shard.empty() && !merge.empty()) {
+    std::cerr << kApp << ": error: --shard and --merge exclude each other\n";
+    return 2;
+  }
+  try {
+    return run(scenario, out, shard, merge);
+  } catch (const std::exception& ex) {
+    std::string msg = ex.what();
+    for (auto& ch : msg)
+      if (ch == '\n') ch = ' ';
+    std::cerr << kApp << ": error: " << msg << "\n";
+    return 1;
+  }
+}

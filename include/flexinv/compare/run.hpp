@@ -1,0 +1,64 @@
+#pragma once
+/// \file compare/run.hpp
+/// One problem through every method: designs the shapers and the commands of
+/// a scenario, measures each on the design and the true plant (compare/
+/// modal_response.hpp), sweeps the true plant's frequency and damping scales,
+/// and writes summary.json (the output contract of docs/comparison.md) with
+/// the CSVs the plotting script reads.
+
+#include "flexinv/compare/commands.hpp"
+#include "flexinv/compare/modal_response.hpp"
+#include "flexinv/compare/scenario.hpp"
+#include "flexinv/compare/sweep.hpp"
+#include "flexinv/io/json.hpp"
+#include "flexinv/shaping/design.hpp"
+#include "flexinv/shaping/vibration.hpp"
+
+#include <string>
+#include <vector>
+
+namespace flexinv::compare {
+
+/// A designed shaper and its insensitivity on each design mode.
+struct ShaperReport {
+  shaping::ShaperType type{};
+  shaping::DesignResult<double> design;
+  std::vector<shaping::Insensitivity<double>> insensitivity;  ///< one per design mode
+};
+
+/// One method's command and what the measurements found.
+struct MethodReport {
+  Command command;
+  Measurement on_design;  ///< on the design plant
+  Measurement on_true;    ///< on the true plant
+  std::vector<double> frequency_residual;  ///< residual vibration at robustness frequency scales
+  shaping::Insensitivity<double> frequency_insensitivity;  ///< scales around 1 with residual ≤ tolerance
+  std::vector<double> damping_residual;    ///< residual vibration at robustness damping scales
+};
+
+/// The whole comparison (without the sweep).
+struct Comparison {
+  CompareScenario scenario;
+  std::vector<ShaperReport> shapers;
+  std::vector<MethodReport> methods;
+  std::vector<double> frequency_scales, damping_scales;  ///< the robustness grids
+  bool has_inversion = false;
+  ExactInversionInfo inversion;  ///< when has_inversion
+  std::vector<std::string> notes;  ///< methods skipped and why, fallbacks used
+  double wall_time_s = 0;
+};
+
+/// Designs, builds and measures every method of the scenario.
+Comparison run_comparison(const CompareScenario& sc);
+
+/// The commands of a comparison, in method order (for run_sweep).
+std::vector<Command> commands_of(const Comparison& c);
+
+/// summary.json (output contract); `sweep` may be null (no sweep run).
+io::Json summary_json(const Comparison& c, const SweepData* sweep, const std::string& app);
+
+/// Writes DIR/summary.json, responses.csv, robustness_frequency.csv,
+/// robustness_damping.csv and (with a sweep) sweep_runs.csv.
+void write_outputs(const Comparison& c, const SweepData* sweep, const std::string& app, const std::string& dir);
+
+}  // namespace flexinv::compare

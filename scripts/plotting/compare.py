@@ -1,0 +1,114 @@
+"""Figures of flexinv-compare (one problem through every method).
+
+responses.png       tip motion of every method on the true plant (and the
+                    hub command below), one plot, the settle band shaded
+robustness.png      residual vibration against the true plant's frequency
+                    scale (insensitivity curves of every method, 5 % line)
+                    and against its damping scale
+sweep.png           distributions of settle time and residual vibration over
+                    the Monte Carlo sweep (when DIR/sweep_runs.csv exists)
+"""
+import math
+import pathlib
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+
+def _load(path: pathlib.Path):
+    with path.open() as f:
+        header = f.readline().strip().split(",")
+    data = np.genfromtxt(path, delimiter=",", skip_header=1, ndmin=2)
+    return header, data
+
+
+def _methods(summary):
+    return list(summary["methods"].keys())
+
+
+def _style(i):
+    return ["-", "--", "-.", ":"][i % 4]
+
+
+def _responses(out_dir, summary):
+    header, data = _load(out_dir / "responses.csv")
+    col = {name: data[:, i] for i, name in enumerate(header)}
+    t = col["t"]
+    y1 = summary["y1"]
+    band = summary["settle_band"] * abs(y1)
+    fig, (ax, bx) = plt.subplots(2, 1, figsize=(8, 7), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
+    ax.axhspan(y1 - band, y1 + band, color="0.9", label=f"settle band ±{summary['settle_band']:g}")
+    for i, m in enumerate(_methods(summary)):
+        s = summary["methods"][m]
+        st = s["settle_time_s"]
+        label = f"{m} (settles {st:.2f} s)" if isinstance(st, (int, float)) else f"{m} (not settled)"
+        ax.plot(t, col[f"y_true_{m}"], _style(i), linewidth=1.2, label=label)
+        bx.plot(t, col[f"u_{m}"], _style(i), linewidth=1.0, label=m)
+    ax.set_ylabel("tip y on the true plant (m)")
+    ax.set_title(f"{summary['scenario']}: every method on the true plant", fontsize=10)
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=7, ncol=2)
+    bx.set_xlabel("t (s)")
+    bx.set_ylabel("command (hub angle, rad)")
+    bx.grid(True, alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(out_dir / "responses.png", dpi=120)
+    plt.close(fig)
+
+
+def _robustness(out_dir, summary):
+    hf, df = _load(out_dir / "robustness_frequency.csv")
+    hd, dd = _load(out_dir / "robustness_damping.csv")
+    tol = summary.get("robustness_tolerance", 0.05)
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.4))
+    for i, m in enumerate(_methods(summary)):
+        ins = summary["methods"][m]["robustness"]["insensitivity"]
+        ax.plot(df[:, 0], 100 * df[:, hf.index(m)], _style(i), linewidth=1.2, label=f"{m} (I = {ins:.3f})")
+        bx.plot(dd[:, 0], 100 * dd[:, hd.index(m)], _style(i), linewidth=1.2, label=m)
+    for a in (ax, bx):
+        a.axhline(100 * tol, color="grey", linestyle=":", linewidth=1.0)
+        a.set_ylabel("residual vibration (% of the move)")
+        a.grid(True, alpha=0.3)
+        a.set_yscale("log")
+    ax.set_xlabel("frequency scale of the true plant")
+    ax.set_title("insensitivity curves (I: width of the scale interval around 1 with ≤ 5 %)", fontsize=9)
+    bx.set_xlabel("damping scale of the true plant")
+    bx.set_xscale("log")
+    bx.set_title("damping robustness", fontsize=9)
+    ax.legend(fontsize=7, ncol=2)
+    fig.tight_layout()
+    fig.savefig(out_dir / "robustness.png", dpi=120)
+    plt.close(fig)
+
+
+def _sweep(out_dir, summary):
+    path = out_dir / "sweep_runs.csv"
+    if not path.exists():
+        return
+    header, data = _load(path)
+    methods = _methods(summary)
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.4))
+    st = [data[:, header.index(f"{m}_settle_time_s")] for m in methods]
+    rv = [100 * data[:, header.index(f"{m}_residual_vibration")] for m in methods]
+    st = [s[np.isfinite(s)] for s in st]
+    rv = [r[np.isfinite(r)] for r in rv]
+    ax.boxplot(st, labels=methods, whis=(5, 95), showfliers=False)
+    bx.boxplot(rv, labels=methods, whis=(5, 95), showfliers=False)
+    n = summary["sweep"]["runs"]
+    ax.set_title(f"settle time over {n} runs (box: quartiles, whiskers: p5-p95)", fontsize=9)
+    bx.set_title("residual vibration (% of the move)", fontsize=9)
+    bx.set_yscale("log")
+    for a in (ax, bx):
+        a.tick_params(axis="x", rotation=45, labelsize=8)
+        a.grid(True, alpha=0.3)
+    ax.set_ylabel("settle time (s)")
+    fig.tight_layout()
+    fig.savefig(out_dir / "sweep.png", dpi=120)
+    plt.close(fig)
+
+
+def plot(out_dir, summary):
+    out_dir = pathlib.Path(out_dir)
+    _responses(out_dir, summary)
+    _robustness(out_dir, summary)
+    _sweep(out_dir, summary)

@@ -1,0 +1,222 @@
+// The comparison's commands: rigid, shaped (limits raised as far as allowed),
+// and Piazzi & Visioli's minimum-time exact inversion.
+
+#include "flexinv/compare/commands.hpp"
+
+#include "flexinv/inversion/extrema.hpp"
+#include "flexinv/inversion/verify.hpp"
+#include "flexinv/traj/rest_to_rest.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace flexinv::compare {
+
+namespace {
+
+/// Max and min of the polynomial c (ascending) on [0, h], exact for degree ≤ 2
+/// of c' (stationary points by the quadratic formula), sampled otherwise.
+void poly_range(const VectorXd& c, double h, double& lo, double& hi, bool& exact) {
+  auto val = [&](double t) {
+    double v = 0;
+    for (Eigen::Index j = c.size() - 1; j >= 0; --j) v = v * t + c[j];
+    return v;
+  };
+  auto take = [&](double t) {
+    const double v = val(t);
+    lo = std::min(lo, v);
+    hi = std::max(hi, v);
+  };
+  take(0);
+  if (!(h > 0)) return;
+  take(h);
+  const Eigen::Index deg = c.size() - 1;
+  if (deg <= 1) return;
+  if (deg == 2) {
+    if (c[2] != 0) {
+      const double t = -c[1] / (2 * c[2]);
+      if (t > 0 && t < h) take(t);
+    }
+    return;
+  }
+  if (deg == 3) {  // c' = c1 + 2 c2 t + 3 c3 t²
+    const double A = 3 * c[3], B = 2 * c[2], Cc = c[1];
+    if (A == 0) {
+      if (B != 0) {
+        const double t = -Cc / B;
+        if (t > 0 && t < h) take(t);
+      }
+      return;
+    }
+    const double disc = B * B - 4 * A * Cc;
+    if (disc < 0) return;
+    const double q = -0.5 * (B + std::copysign(std::sqrt(disc), B));
+    for (double t : {q / A, q != 0 ? Cc / q : -1.0})
+      if (t > 0 && t < h) take(t);
+    return;
+  }
+  exact = false;
+  for (int i = 1; i < 256; ++i) take(h * i / 256.0);
+}
+
+}  // namespace
+
+CommandPeaks command_peaks(const lti::PiecewisePolynomial<double>& u) {
+  CommandPeaks p;
+  double lo = 0, hi = 0;  // the command is 0 before its first breakpoint
+  double vlo = 0, vhi = 0, alo = 0, ahi = 0, jlo = 0, jhi = 0;
+  for (Eigen::Index k = 0; k < u.pieces(); ++k) {
+    const bool last = k + 1 == u.pieces();
+    const double h = last ? 0.0 : u.breakpoint(k + 1) - u.breakpoint(k);
+    VectorXd c = u.coefficients(k).col(0);
+    poly_range(c, h, lo, hi, p.exact);
+    // derivatives: ascending coefficients of c', c'', c'''
+    for (int d = 1; d <= 3; ++d) {
+      VectorXd dc = VectorXd::Zero(std::max<Eigen::Index>(1, c.size() - 1));
+      for (Eigen::Index j = 1; j < c.size(); ++j) dc[j - 1] = double(j) * c[j];
+      c = dc;
+      double& a = d == 1 ? vlo : d == 2 ? alo : jlo;
+      double& b = d == 1 ? vhi : d == 2 ? ahi : jhi;
+      poly_range(c, h, a, b, p.exact);
+    }
+  }
+  p.max_input = hi;
+  p.min_input = lo;
+  p.velocity = std::max(-vlo, vhi);
+  p.acceleration = std::max(-alo, ahi);
+  p.jerk = std::max(-jlo, jhi);
+  return p;
+}
+
+bool within_limits(const CommandPeaks& p, const HubLimits& lim, double tol) {
+  auto le = [&](double v, double l) { return v <= l + tol * std::abs(l); };
+  return le(p.max_input, lim.theta_max) && le(-p.min_input, -lim.theta_min) &&
+         le(p.velocity, lim.theta_dot_max) && le(p.acceleration, lim.theta_ddot_max) &&
+         (!lim.has_jerk() || le(p.jerk, lim.theta_dddot_max));
+}
+
+namespace {
+
+traj::RestToRestLimits<double> rigid_limits(const HubLimits& lim, const std::vector<double>& s) {
+  traj::RestToRestLimits<double> r;
+  r.velocity = lim.theta_dot_max * s[0];
+  r.acceleration = lim.theta_ddot_max * s[1];
+  r.jerk = lim.has_jerk() ? lim.theta_dddot_max * s[2] : std::numeric_limits<double>::infinity();
+  return r;
+}
+
+}  // namespace
+
+Command rigid_command(double theta_f, const HubLimits& lim) {
+  const auto r = traj::rest_to_rest(theta_f, rigid_limits(lim, {1, 1, 1}));
+  Command c;
+  c.name = "unshaped";
+  c.u = r.position;
+  c.peaks = command_peaks(c.u);
+  c.limits_respected = within_limits(c.peaks, lim);
+  c.duration = r.duration;
+  c.time_optimality = lim.has_jerk()
+                          ? "rigid seven-segment jerk-limited rest-to-rest profile: closed-form minimal time under the velocity, acceleration and jerk limits"
+                          : "rigid bang-coast-bang rest-to-rest profile: closed-form minimal time under the velocity and acceleration limits";
+  return c;
+}
+
+Command shaped_command(const std::string& name, const shaping::ImpulseSequence<double>& shaper, double theta_f,
+                       const HubLimits& lim, const ShapedSettings& st) {
+  shaper.validate("shaped_command: shaper");
+  detail::require(shaper.min_amplitude() > 0, "shaped_command: shaper '", name,
+                  "' has a non-positive amplitude; the limit argument needs positive shapers");
+  const int dims = lim.has_jerk() ? 3 : 2;
+  auto build = [&](const std::vector<double>& s) {
+    return shaping::apply(shaper, traj::rest_to_rest(theta_f, rigid_limits(lim, s)).position);
+  };
+  auto duration = [&](const std::vector<double>& s) {
+    return traj::rest_to_rest(theta_f, rigid_limits(lim, s)).duration;
+  };
+  auto feasible = [&](const std::vector<double>& s) { return within_limits(command_peaks(build(s)), lim); };
+  std::vector<double> best{1, 1, 1};
+  if (st.rescale_rigid_limits) {
+    // grid over [1, smax]^dims (log spaced), then a pattern search raising each factor
+    const double smax = 1.0 / shaper.min_amplitude() / shaper.gain();
+    const int G = std::max(2, st.grid);
+    double best_T = duration(best);
+    std::vector<int> idx(dims, 0);
+    for (;;) {
+      std::vector<double> s{1, 1, 1};
+      for (int d = 0; d < dims; ++d) s[d] = std::pow(smax, double(idx[d]) / (G - 1));
+      const double T = duration(s);
+      if (T < best_T && feasible(s)) {
+        best_T = T;
+        best = s;
+      }
+      int d = 0;
+      while (d < dims && ++idx[d] == G) idx[d++] = 0;
+      if (d == dims) break;
+    }
+    double step = std::log(smax) / (G - 1);
+    for (int it = 0; it < st.refine; ++it) {
+      bool moved = false;
+      for (int d = 0; d < dims; ++d)
+        for (double sign : {1.0, -1.0}) {
+          std::vector<double> s = best;
+          s[d] = std::max(1.0, s[d] * std::exp(sign * step));
+          const double T = duration(s);
+          if (T < best_T && feasible(s)) {
+            best_T = T;
+            best = s;
+            moved = true;
+          }
+        }
+      if (!moved) step /= 2;
+    }
+  }
+  Command c;
+  c.name = name;
+  c.u = build(best);
+  c.peaks = command_peaks(c.u);
+  c.limits_respected = within_limits(c.peaks, lim);
+  c.duration = c.u.breakpoints().back() - c.u.breakpoints().front();
+  c.rigid_scale.assign(best.begin(), best.begin() + dims);
+  c.time_optimality = st.rescale_rigid_limits
+                          ? "shaper convolved with the rigid time-optimal profile whose limits are raised by the factors rigid_limit_scale, the largest (grid + pattern search) for which the shaped command still respects every limit; duration = rigid move + shaper length"
+                          : "shaper convolved with the rigid time-optimal profile at the limits (positive amplitudes summing to 1 keep the peaks inside them)";
+  return c;
+}
+
+Command exact_inversion_command(const inversion::ZpkPlant<double>& design, double y1, const HubLimits& lim,
+                                const ExactInversionSettings& st, ExactInversionInfo* info) {
+  const auto e = inversion::InverseExpansion<double>::from_plant(design);
+  const auto r = inversion::minimum_time(e, st.order, y1, lim, st.search);
+  const inversion::ExactInversion<double> inv(e, traj::TransitionPolynomial<double>(st.order, y1, r.tau_star));
+  const auto tr = inversion::truncate(inv, st.eps0, st.eps1);
+  Command c;
+  c.name = "exact_inversion";
+  double bound = 0;
+  c.u = inversion::hermite_command(inv, tr, st.hermite_step, &bound);
+  // peaks of θ_a itself (certified), not of its Hermite interpolant
+  const auto e0 = inversion::certified_extrema(inv, 0), e1 = inversion::certified_extrema(inv, 1),
+             e2 = inversion::certified_extrema(inv, 2);
+  c.peaks.max_input = e0.max_upper;
+  c.peaks.min_input = e0.min_lower;
+  c.peaks.velocity = std::max(e1.max_upper, -e1.min_lower);
+  c.peaks.acceleration = std::max(e2.max_upper, -e2.min_lower);
+  if (lim.has_jerk()) {
+    const auto e3 = inversion::certified_extrema(inv, 3);
+    c.peaks.jerk = std::max(e3.max_upper, -e3.min_lower);
+  }
+  c.limits_respected = within_limits(c.peaks, lim, 1e-6);
+  c.duration = tr.t_f - tr.t_s;
+  c.time_optimality = "minimum transition time tau* of Piazzi & Visioli problem (14)-(17) by certified bisection under the same limits; the command starts at the preaction t_s < 0 and ends at t_f (truncation eps0, eps1)";
+  if (info) {
+    info->tau_star = r.tau_star;
+    info->t_s = tr.t_s;
+    info->t_f = tr.t_f;
+    info->theta_f = inv.theta_f();
+    info->active_constraint = r.active_constraint;
+    info->input_bound = bound;
+  }
+  return c;
+}
+
+}  // namespace flexinv::compare

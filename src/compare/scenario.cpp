@@ -1,0 +1,314 @@
+// Strict reading of the comparison's scenario files.
+
+#include "flexinv/compare/scenario.hpp"
+
+#include "flexinv/lti/transfer_function.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <initializer_list>
+#include <limits>
+
+namespace flexinv::compare {
+
+namespace {
+
+using io::Json;
+
+/// ScenarioError unless every key of j is in `allowed` ("comment" always is).
+void check_keys(const Json& j, const std::string& where, std::initializer_list<const char*> allowed) {
+  if (!j.is_object()) throw ScenarioError(detail::message(where, " must be a JSON object (got ", j.dump(), ")"));
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    bool ok = it.key() == "comment";
+    for (const char* a : allowed) ok = ok || it.key() == a;
+    if (!ok) {
+      std::string list;
+      for (const char* a : allowed) list += std::string(list.empty() ? "" : ", ") + a;
+      throw ScenarioError(detail::message(where, ": unknown key '", it.key(), "'; expected one of: ", list,
+                                          " (or comment)"));
+    }
+  }
+}
+
+double number(const Json& j, const std::string& key, const std::string& where) {
+  const double v = io::get<double>(j, key, where);
+  if (!std::isfinite(v)) throw ScenarioError(detail::message(where, ": ", key, " must be finite (got ", v, ")"));
+  return v;
+}
+double number_or(const Json& j, const std::string& key, double fallback, const std::string& where) {
+  return j.contains(key) ? number(j, key, where) : fallback;
+}
+double positive(const Json& j, const std::string& key, double fallback, const std::string& where) {
+  const double v = number_or(j, key, fallback, where);
+  if (!(v > 0))
+    throw ScenarioError(detail::message(where, ": ", key, " must be > 0 (got ", v, ")"));
+  return v;
+}
+long integer_or(const Json& j, const std::string& key, long fallback, long min, const std::string& where) {
+  if (!j.contains(key)) return fallback;
+  const Json& v = j.at(key);
+  if (!v.is_number_integer())
+    throw ScenarioError(detail::message(where, ": ", key, " must be an integer (got ", v.dump(), ")"));
+  const long x = v.get<long>();
+  if (x < min) throw ScenarioError(detail::message(where, ": ", key, " must be >= ", min, " (got ", x, ")"));
+  return x;
+}
+bool boolean_or(const Json& j, const std::string& key, bool fallback, const std::string& where) {
+  if (!j.contains(key)) return fallback;
+  if (!j.at(key).is_boolean())
+    throw ScenarioError(detail::message(where, ": ", key, " must be true or false (got ", j.at(key).dump(), ")"));
+  return j.at(key).get<bool>();
+}
+
+Distribution parse_distribution(const Json& j, const std::string& where) {
+  Distribution d;
+  if (j.is_number()) {
+    d.a = d.b = j.get<double>();
+    return d;
+  }
+  const std::string type = io::get<std::string>(j, "distribution", where);
+  if (type == "fixed") {
+    check_keys(j, where, {"distribution", "value"});
+    d.a = d.b = positive(j, "value", 1, where);
+  } else if (type == "uniform") {
+    check_keys(j, where, {"distribution", "min", "max"});
+    d.type = Distribution::Type::Uniform;
+    d.a = positive(j, "min", 1, where);
+    d.b = positive(j, "max", 1, where);
+    if (!(d.b >= d.a))
+      throw ScenarioError(detail::message(where, ": max must be >= min (got min ", d.a, ", max ", d.b, ")"));
+  } else if (type == "normal") {
+    check_keys(j, where, {"distribution", "mean", "std", "min", "max"});
+    d.type = Distribution::Type::Normal;
+    d.a = positive(j, "mean", 1, where);
+    d.b = number(j, "std", where);
+    if (!(d.b >= 0)) throw ScenarioError(detail::message(where, ": std must be >= 0 (got ", d.b, ")"));
+    d.lo = positive(j, "min", 1e-3 * d.a, where);
+    d.hi = positive(j, "max", 1e3 * d.a, where);
+    if (!(d.lo < d.a && d.a < d.hi))
+      throw ScenarioError(detail::message(where, ": need min < mean < max (got ", d.lo, ", ", d.a, ", ", d.hi, ")"));
+  } else {
+    throw ScenarioError(detail::message(where, ": distribution '", type,
+                                        "' is unknown; expected fixed, uniform or normal"));
+  }
+  return d;
+}
+
+}  // namespace
+
+double Distribution::draw(double u1, double u2) const {
+  switch (type) {
+    case Type::Fixed: return a;
+    case Type::Uniform: return a + (b - a) * u1;
+    case Type::Normal: return a + b * std::sqrt(-2 * std::log(u1)) * std::cos(6.283185307179586 * u2);
+  }
+  return a;
+}
+
+inversion::ZpkPlant<double> parse_plant(const Json& j, const std::string& where, double y1) {
+  check_keys(j, where, {"zeros", "poles", "num", "den", "gain", "dc_gain", "theta_f"});
+  inversion::ZpkPlant<double> g;
+  const bool zp = j.contains("zeros") || j.contains("poles"), nd = j.contains("num") || j.contains("den");
+  if (zp == nd)
+    throw ScenarioError(where + ": give either 'zeros' and 'poles' or 'num' and 'den' (descending coefficients)");
+  try {
+    if (nd) {
+      const auto tf = lti::TransferFunction<double>::from_coefficients(io::get_vector(j, "num", where),
+                                                                       io::get_vector(j, "den", where));
+      g.zeros = tf.zeros();
+      g.poles = tf.poles();
+      g.gain = tf.num().leading() / tf.den().leading();
+    } else {
+      g.zeros = io::get_complex_vector(j, "zeros", where);
+      g.poles = io::get_complex_vector(j, "poles", where);
+      g.gain = 1;
+    }
+    const int given = int(j.contains("gain")) + int(j.contains("dc_gain")) + int(j.contains("theta_f"));
+    if (given > 1) throw ScenarioError(where + ": give at most one of 'gain', 'dc_gain', 'theta_f'");
+    if (j.contains("gain")) g.gain = number(j, "gain", where);
+    if (j.contains("dc_gain")) g = inversion::ZpkPlant<double>::with_dc_gain(g.zeros, g.poles, number(j, "dc_gain", where));
+    if (j.contains("theta_f")) {
+      const double thf = number(j, "theta_f", where);
+      if (thf == 0) throw ScenarioError(where + ": theta_f must be nonzero (got 0)");
+      g = inversion::ZpkPlant<double>::with_dc_gain(g.zeros, g.poles, y1 / thf);
+    }
+    g.validate();
+  } catch (const ScenarioError&) {
+    throw;
+  } catch (const Error& e) {
+    throw ScenarioError(where + ": " + e.what());
+  }
+  return g;
+}
+
+inversion::ZpkPlant<double> perturbed(const inversion::ZpkPlant<double>& g, double kf, double kd) {
+  detail::require_positive("perturbed: frequency scale", kf);
+  detail::require_positive("perturbed: damping scale", kd);
+  const double g0 = g.dc_gain();
+  CVector<double> z = g.zeros * kf, p = g.poles;
+  for (Eigen::Index i = 0; i < p.size(); ++i) {
+    std::complex<double> q = p[i] * kf;
+    if (std::imag(q) != 0) {
+      const double w = std::abs(q), zeta = -std::real(q) / w * kd;
+      detail::require(zeta < 1, "perturbed: damping scale ", kd, " makes the pole pair ", p[i],
+                      " overdamped (zeta = ", zeta, "); use a smaller damping scale");
+      q = std::complex<double>(-zeta * w, std::copysign(w * std::sqrt(1 - zeta * zeta), std::imag(q)));
+    }
+    p[i] = q;
+  }
+  return inversion::ZpkPlant<double>::with_dc_gain(z, p, g0);
+}
+
+CompareScenario parse_scenario(const Json& j, const std::string& where) {
+  check_keys(j, where, {"app", "description", "plant", "true_plant", "y1", "limits", "settle_band", "shaping",
+                        "exact_inversion", "robustness", "sweep", "measure"});
+  CompareScenario s;
+  if (j.contains("app") && io::get<std::string>(j, "app", where) != "flexinv-compare")
+    throw ScenarioError(detail::message(where, ": app is '", j.at("app").get<std::string>(),
+                                        "'; this file is for another app (expected flexinv-compare)"));
+  s.description = io::get_or<std::string>(j, "description", "", where);
+  s.y1 = number(j, "y1", where);
+  if (s.y1 == 0) throw ScenarioError(where + ": y1 must be nonzero (got 0): nothing to move");
+  s.design = parse_plant(io::get<Json>(j, "plant", where), where + ": plant", s.y1);
+  s.true_plant = j.contains("true_plant") ? parse_plant(j.at("true_plant"), where + ": true_plant", s.y1) : s.design;
+  {
+    const std::string w = where + ": limits";
+    const Json& l = io::get<Json>(j, "limits", where);
+    check_keys(l, w, {"theta_min", "theta_max", "theta_dot_max", "theta_ddot_max", "theta_dddot_max"});
+    s.limits.theta_min = number(l, "theta_min", w);
+    s.limits.theta_max = number(l, "theta_max", w);
+    s.limits.theta_dot_max = positive(l, "theta_dot_max", 1, w);
+    s.limits.theta_ddot_max = positive(l, "theta_ddot_max", 1, w);
+    if (!l.contains("theta_dot_max") || !l.contains("theta_ddot_max"))
+      throw ScenarioError(w + ": theta_dot_max and theta_ddot_max are required");
+    s.limits.theta_dddot_max = l.contains("theta_dddot_max") ? positive(l, "theta_dddot_max", 1, w)
+                                                              : std::numeric_limits<double>::infinity();
+    const double thf = s.theta_f();
+    if (!(s.limits.theta_min < std::min(0.0, thf) && s.limits.theta_max > std::max(0.0, thf)))
+      throw ScenarioError(detail::message(w, ": need theta_min < min(0, theta_f) and theta_max > max(0, theta_f) "
+                                          "with theta_f = y1/G(0) = ", thf, " (got theta_min ", s.limits.theta_min,
+                                          ", theta_max ", s.limits.theta_max, ")"));
+  }
+  s.settle_band = number_or(j, "settle_band", 0.02, where);
+  if (!(s.settle_band > 0 && s.settle_band < 1))
+    throw ScenarioError(detail::message(where, ": settle_band must be in (0, 1) (got ", s.settle_band, ")"));
+  s.measure.settle_band = s.settle_band;
+
+  const Json sh = io::get_or<Json>(j, "shaping", Json::object(), where);
+  {
+    const std::string w = where + ": shaping";
+    check_keys(sh, w, {"shapers", "tolerance", "modes", "rescale_rigid_limits", "grid"});
+    if (sh.contains("shapers")) {
+      if (!sh.at("shapers").is_array()) throw ScenarioError(w + ": shapers must be an array of names");
+      for (const auto& n : sh.at("shapers")) {
+        if (!n.is_string()) throw ScenarioError(detail::message(w, ": shapers: ", n.dump(), " is not a name"));
+        try {
+          s.shapers.push_back(shaping::parse_shaper_type(n.get<std::string>()));
+        } catch (const InvalidArgument& e) {
+          throw ScenarioError(w + ": shapers: " + e.what());
+        }
+      }
+    } else {
+      s.shapers.assign(shaping::all_shaper_types.begin(), shaping::all_shaper_types.end());
+    }
+    s.shaping.ei.tolerance = number_or(sh, "tolerance", 0.05, w);
+    if (!(s.shaping.ei.tolerance > 0 && s.shaping.ei.tolerance < 0.5))
+      throw ScenarioError(detail::message(w, ": tolerance must be in (0, 0.5) (got ", s.shaping.ei.tolerance, ")"));
+    s.shaped.rescale_rigid_limits = boolean_or(sh, "rescale_rigid_limits", true, w);
+    s.shaped.grid = int(integer_or(sh, "grid", s.shaped.grid, 2, w));
+    const Json modes = sh.contains("modes") ? sh.at("modes") : Json("design_plant");
+    if (modes.is_string()) {
+      if (modes.get<std::string>() != "design_plant")
+        throw ScenarioError(detail::message(w, ": modes is '", modes.get<std::string>(),
+                                            "'; expected \"design_plant\" or an array of {omega, zeta}"));
+      for (Eigen::Index i = 0; i < s.design.poles.size(); ++i)
+        if (std::imag(s.design.poles[i]) > 0) s.modes.push_back(shaping::Mode<double>::from_pole(s.design.poles[i]));
+      if (s.modes.empty()) throw ScenarioError(w + ": the design plant has no complex pole pair to shape for; give modes");
+    } else if (modes.is_array()) {
+      for (std::size_t i = 0; i < modes.size(); ++i) {
+        const std::string wm = detail::message(w, ": modes[", i, "]");
+        check_keys(modes[i], wm, {"omega", "zeta"});
+        shaping::Mode<double> m{positive(modes[i], "omega", 1, wm), number(modes[i], "zeta", wm)};
+        if (!modes[i].contains("omega")) throw ScenarioError(wm + ": omega is required");
+        if (!(m.zeta >= 0 && m.zeta < 1))
+          throw ScenarioError(detail::message(wm, ": zeta must be in [0, 1) (got ", m.zeta, ")"));
+        s.modes.push_back(m);
+      }
+      if (s.modes.empty()) throw ScenarioError(w + ": modes is empty");
+    } else {
+      throw ScenarioError(w + ": modes must be \"design_plant\" or an array of {omega, zeta}");
+    }
+  }
+
+  const Json ei = io::get_or<Json>(j, "exact_inversion", Json::object(), where);
+  {
+    const std::string w = where + ": exact_inversion";
+    check_keys(ei, w, {"enabled", "order", "eps0", "eps1", "hermite_step", "search"});
+    s.exact_inversion = boolean_or(ei, "enabled", true, w);
+    s.inversion.order = int(integer_or(ei, "order", 2, 1, w));
+    s.inversion.eps0 = positive(ei, "eps0", 2e-4, w);
+    s.inversion.eps1 = positive(ei, "eps1", 2e-4, w);
+    s.inversion.hermite_step = positive(ei, "hermite_step", 1e-3, w);
+    const Json se = io::get_or<Json>(ei, "search", Json::object(), w);
+    const std::string ws = w + ": search";
+    check_keys(se, ws, {"tau_initial", "growth", "tau_tolerance", "tau_cap", "scan_points"});
+    auto& ms = s.inversion.search;
+    ms.tau_initial = positive(se, "tau_initial", ms.tau_initial, ws);
+    ms.growth = positive(se, "growth", ms.growth, ws);
+    if (!(ms.growth > 1)) throw ScenarioError(detail::message(ws, ": growth must be > 1 (got ", ms.growth, ")"));
+    ms.tau_tolerance = positive(se, "tau_tolerance", ms.tau_tolerance, ws);
+    ms.tau_cap = positive(se, "tau_cap", ms.tau_cap, ws);
+    ms.scan_points = int(integer_or(se, "scan_points", ms.scan_points, 0, ws));
+  }
+
+  const Json rb = io::get_or<Json>(j, "robustness", Json::object(), where);
+  {
+    const std::string w = where + ": robustness";
+    check_keys(rb, w, {"frequency_scale", "damping_scale", "tolerance"});
+    auto grid = [&](const char* key, double& lo, double& hi, int& n) {
+      if (!rb.contains(key)) return;
+      const std::string wg = w + ": " + key;
+      check_keys(rb.at(key), wg, {"min", "max", "points"});
+      lo = positive(rb.at(key), "min", lo, wg);
+      hi = positive(rb.at(key), "max", hi, wg);
+      n = int(integer_or(rb.at(key), "points", n, 3, wg));
+      if (!(lo < 1 && hi > 1))
+        throw ScenarioError(detail::message(wg, ": need min < 1 < max (got ", lo, ", ", hi, ")"));
+    };
+    auto& r = s.robustness;
+    grid("frequency_scale", r.frequency_min, r.frequency_max, r.frequency_points);
+    grid("damping_scale", r.damping_min, r.damping_max, r.damping_points);
+    r.tolerance = positive(rb, "tolerance", 0.05, w);
+  }
+
+  const Json sw = io::get_or<Json>(j, "sweep", Json::object(), where);
+  {
+    const std::string w = where + ": sweep";
+    check_keys(sw, w, {"runs", "seed", "frequency_scale", "damping_scale"});
+    s.sweep.runs = integer_or(sw, "runs", 0, 0, w);
+    s.sweep.seed = std::uint64_t(integer_or(sw, "seed", 1, 0, w));
+    if (sw.contains("frequency_scale"))
+      s.sweep.frequency_scale = parse_distribution(sw.at("frequency_scale"), w + ": frequency_scale");
+    if (sw.contains("damping_scale"))
+      s.sweep.damping_scale = parse_distribution(sw.at("damping_scale"), w + ": damping_scale");
+  }
+
+  const Json me = io::get_or<Json>(j, "measure", Json::object(), where);
+  {
+    const std::string w = where + ": measure";
+    check_keys(me, w, {"max_step", "horizon"});
+    s.measure.max_step = number_or(me, "max_step", 0, w);
+    if (s.measure.max_step < 0) throw ScenarioError(detail::message(w, ": max_step must be >= 0 (got ", s.measure.max_step, ")"));
+    s.measure.horizon = positive(me, "horizon", 600, w);
+  }
+  return s;
+}
+
+CompareScenario read_scenario(const std::string& path) {
+  CompareScenario s = parse_scenario(io::read_json(path), path);
+  s.path = path;
+  s.name = std::filesystem::path(path).stem().string();
+  return s;
+}
+
+}  // namespace flexinv::compare

@@ -1,0 +1,118 @@
+// The comparison's commands: exact peaks against dense sampling, every command
+// inside the hub limits by dense sampling of its derivatives (not by
+// command_peaks), raised rigid limits never slower than the plain shaped
+// profile, and the exact inversion's τ* feasible under the same limits.
+#include <catch2/catch.hpp>
+
+#include "flexinv/compare/commands.hpp"
+#include "flexinv/shaping/closed_form.hpp"
+#include "flexinv/shaping/ei.hpp"
+#include "support/random.hpp"
+
+#include <cmath>
+
+using namespace flexinv;
+using namespace flexinv::compare;
+
+namespace {
+
+struct Sampled {
+  double lo = 0, hi = 0, v = 0, a = 0;
+};
+Sampled sample(const lti::PiecewisePolynomial<double>& u, int n = 200000) {
+  Sampled s;
+  const double t0 = u.breakpoint(0) - 0.1, t1 = u.breakpoints().back() + 0.1;
+  for (int i = 0; i <= n; ++i) {
+    const double t = t0 + (t1 - t0) * i / n;
+    const double x = u.derivative_value(t, 0)(0);
+    s.lo = std::min(s.lo, x);
+    s.hi = std::max(s.hi, x);
+    s.v = std::max(s.v, std::abs(u.derivative_value(t, 1)(0)));
+    s.a = std::max(s.a, std::abs(u.derivative_value(t, 2)(0)));
+  }
+  return s;
+}
+
+HubLimits pv_limits() {
+  HubLimits l;
+  l.theta_min = -1e-3;
+  l.theta_max = 0.084;
+  l.theta_dot_max = 1;
+  l.theta_ddot_max = 2;
+  return l;
+}
+
+}  // namespace
+
+TEST_CASE("command_peaks equals dense sampling on random cubic pieces (from above, tightly)") {
+  const auto seed = testing::seed();
+  CAPTURE(seed);
+  testing::Rng rng(seed);
+  for (int i = 0; i < testing::count(10); ++i) {
+    std::vector<double> br{0};
+    std::vector<Eigen::VectorXd> co;
+    for (int k = 0; k < 8; ++k) {
+      Eigen::VectorXd c(4);
+      for (int j = 0; j < 4; ++j) c[j] = testing::uniform(rng, -2, 2);
+      co.push_back(c);
+      br.push_back(br.back() + testing::uniform(rng, 0.1, 1));
+    }
+    co.push_back(Eigen::VectorXd::Constant(1, 0.5));
+    const auto u = lti::PiecewisePolynomial<double>::from_pieces(br, co);
+    const auto p = command_peaks(u);
+    const auto s = sample(u);
+    CHECK(p.exact);
+    CHECK(p.max_input >= s.hi - 1e-12);
+    CHECK(p.max_input <= s.hi + 1e-6);
+    CHECK(p.min_input <= s.lo + 1e-12);
+    CHECK(p.velocity >= s.v - 1e-12);
+    CHECK(p.velocity <= s.v + 1e-5);
+    CHECK(p.acceleration >= s.a - 1e-12);
+  }
+}
+
+TEST_CASE("shaped commands respect the limits (sampled) and raising the rigid limits only helps") {
+  const HubLimits lim = pv_limits();
+  const shaping::Mode<double> m{std::hypot(1.16, 2.99), 1.16 / std::hypot(1.16, 2.99)};
+  for (double thf : {0.083, 0.5}) {
+    HubLimits l = lim;
+    l.theta_max = thf + 1e-3;
+    for (const auto& s : {shaping::zv(m), shaping::zvd(m), shaping::mzv(m), shaping::ei_shaper(m, 1).shaper}) {
+      CAPTURE(thf, s.size());
+      ShapedSettings plain;
+      plain.rescale_rigid_limits = false;
+      const auto a = shaped_command("x", s, thf, l, plain), b = shaped_command("x", s, thf, l);
+      const auto sa = sample(a.u), sb = sample(b.u);
+      CHECK(a.limits_respected);
+      CHECK(b.limits_respected);
+      CHECK(sb.v <= l.theta_dot_max * (1 + 1e-9));
+      CHECK(sb.a <= l.theta_ddot_max * (1 + 1e-9));
+      CHECK(sb.lo >= -1e-15);
+      CHECK(sb.hi <= thf * (1 + 1e-12));
+      CHECK(b.duration <= a.duration + 1e-12);
+      CHECK(b.u.derivative_value(b.u.breakpoints().back() + 1, 0)(0) == Approx(thf).epsilon(1e-13));
+      (void)sa;
+    }
+  }
+  // a short move under a two-impulse ZV: no overlap, the acceleration can be raised to 1/max A
+  const auto zv = shaping::zv(m);
+  const auto c = shaped_command("zv", zv, 0.083, lim);
+  REQUIRE(c.rigid_scale.size() == 2);
+  CHECK(c.rigid_scale[1] == Approx(1 / zv.amplitudes[0]).epsilon(1e-3));
+}
+
+TEST_CASE("exact inversion command: minimum time feasible under the same limits, preaction before 0") {
+  CVector<double> z(2), p(2);
+  z << 9.31, -6.93;
+  p << std::complex<double>(-1.16, 2.99), std::complex<double>(-1.16, -2.99);
+  const auto g = inversion::ZpkPlant<double>::with_dc_gain(z, p, 0.1 / 0.083);
+  ExactInversionInfo info;
+  const auto c = exact_inversion_command(g, 0.1, pv_limits(), ExactInversionSettings{}, &info);
+  CHECK(c.limits_respected);
+  CHECK(info.t_s < 0);
+  CHECK(info.active_constraint == "acceleration");
+  CHECK(c.peaks.acceleration == Approx(2.0).epsilon(1e-4));  // the active constraint at tau*
+  const auto s = sample(c.u);
+  CHECK(s.v <= 1.0 + 1e-3);  // the Hermite interpolant stays within its error bound of θ_a
+  CHECK(c.u.breakpoint(0) == Approx(info.t_s));
+}

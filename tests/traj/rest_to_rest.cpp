@@ -1,0 +1,124 @@
+// Rigid time-optimal rest-to-rest profiles: limits and boundary conditions by
+// dense sampling, Pontryagin's structure (at every instant one limit is
+// active), and the minimal time against independent computations: the
+// trapezoid by integrating dt = dx / v_max(x) along the velocity limit curve,
+// the jerk-limited profile by a brute-force search over symmetric
+// seven-segment timings.
+#include <catch2/catch.hpp>
+
+#include "flexinv/traj/rest_to_rest.hpp"
+#include "support/random.hpp"
+
+#include <cmath>
+
+using namespace flexinv;
+using namespace flexinv::traj;
+
+namespace {
+
+// minimal time by quadrature of the velocity limit curve (no jerk limit)
+double trapezoid_time_by_quadrature(double D, double v, double a) {
+  const int n = 2000000;
+  double T = 0;
+  for (int i = 0; i < n; ++i) {
+    const double x = D * (i + 0.5) / n;
+    const double vl = std::min({v, std::sqrt(2 * a * x), std::sqrt(2 * a * (D - x))});
+    T += (D / n) / vl;
+  }
+  return T;
+}
+
+// minimal time over symmetric seven-segment timings (Tj, Ta) by a grid search
+// with refinement: constraints a = j Tj ≤ a_max, v = j Tj (Tj + Ta) ≤ v_max,
+// and the cruise Tv ≥ 0 that completes the distance
+double jerk_time_by_search(double D, double v, double a, double j) {
+  double best = 1e300, cTj = 0, cTa = 0, span_j = a / j, span_a = v / a + 1;
+  for (int pass = 0; pass < 8; ++pass) {
+    const double j0 = std::max(0.0, cTj - span_j), a0 = std::max(0.0, cTa - span_a);
+    for (int p = 0; p <= 200; ++p)
+      for (int q = 0; q <= 200; ++q) {
+        const double Tj = j0 + 2 * span_j * p / 200, Ta = a0 + 2 * span_a * q / 200;
+        if (Tj <= 0 || j * Tj > a * (1 + 1e-12)) continue;
+        const double vp = j * Tj * (Tj + Ta);
+        if (vp > v * (1 + 1e-12)) continue;
+        const double Dacc = vp * (2 * Tj + Ta);  // both ramps
+        if (Dacc > D) continue;
+        const double T = 2 * (2 * Tj + Ta) + (D - Dacc) / vp;
+        if (T < best) {
+          best = T;
+          cTj = Tj;
+          cTa = Ta;
+        }
+      }
+    span_j /= 20;
+    span_a /= 20;
+  }
+  return best;
+}
+
+void check_profile(const RestToRest<double>& r, const RestToRestLimits<double>& lim) {
+  const double D = r.distance, T = r.duration;
+  CHECK(r(T + 1e-9, 0) == Approx(D).margin(1e-12));
+  CHECK(std::abs(r(T - 1e-12, 1)) < 1e-9);
+  for (int i = 0; i <= 4000; ++i) {
+    const double t = T * i / 4000.0;
+    CAPTURE(t);
+    const double v = std::abs(r(t, 1)), a = std::abs(r(t, 2)), jj = std::abs(r(t, 3));
+    REQUIRE(v <= lim.velocity * (1 + 1e-12));
+    REQUIRE(a <= lim.acceleration * (1 + 1e-12));
+    if (std::isfinite(lim.jerk)) REQUIRE(jj <= lim.jerk * (1 + 1e-12));
+    // Pontryagin: one limit active (strictly inside segments)
+    const bool active = v >= lim.velocity * (1 - 1e-9) || a >= lim.acceleration * (1 - 1e-9) ||
+                        (std::isfinite(lim.jerk) && jj >= lim.jerk * (1 - 1e-9));
+    bool at_switch = false;
+    for (double s : r.switch_times) at_switch = at_switch || std::abs(t - s) < 1e-9;
+    if (!at_switch) CHECK(active);
+  }
+}
+
+}  // namespace
+
+TEST_CASE("trapezoidal profiles: limits, rest at both ends, minimal time by quadrature") {
+  const auto seed = testing::seed();
+  CAPTURE(seed);
+  testing::Rng rng(seed);
+  for (int i = 0; i < testing::count(6); ++i) {
+    RestToRestLimits<double> lim{testing::uniform(rng, 0.2, 3), testing::uniform(rng, 0.2, 5)};
+    const double D = testing::uniform(rng, 0.01, 4) * (i % 2 ? -1 : 1);
+    CAPTURE(D, lim.velocity, lim.acceleration);
+    const auto r = rest_to_rest(D, lim);
+    REQUIRE(r.kind == RestToRest<double>::Kind::Trapezoidal);
+    check_profile(r, lim);
+    CHECK(r.duration == Approx(trapezoid_time_by_quadrature(std::abs(D), lim.velocity, lim.acceleration)).epsilon(1e-4));
+  }
+}
+
+TEST_CASE("jerk-limited profiles: limits, Pontryagin structure, minimal time by search") {
+  const auto seed = testing::seed();
+  CAPTURE(seed);
+  testing::Rng rng(seed);
+  for (int i = 0; i < testing::count(8); ++i) {
+    RestToRestLimits<double> lim{testing::uniform(rng, 0.2, 3), testing::uniform(rng, 0.2, 5),
+                                 testing::uniform(rng, 0.5, 40)};
+    const double D = testing::uniform(rng, 0.005, 4);
+    CAPTURE(D, lim.velocity, lim.acceleration, lim.jerk);
+    const auto r = rest_to_rest(D, lim);
+    REQUIRE(r.kind == RestToRest<double>::Kind::JerkLimited);
+    check_profile(r, lim);
+    const double Ts = jerk_time_by_search(D, lim.velocity, lim.acceleration, lim.jerk);
+    CHECK(r.duration <= Ts * (1 + 1e-9));  // nothing the search finds is faster ...
+    CHECK(r.duration == Approx(Ts).epsilon(1e-6));  // ... and the search gets there
+    // a jerk limit only adds constraints: never faster than the trapezoid
+    CHECK(r.duration >= rest_to_rest(D, RestToRestLimits<double>{lim.velocity, lim.acceleration}).duration);
+  }
+  // a huge jerk limit tends to the trapezoid
+  const RestToRestLimits<double> stiff{1.0, 2.0, 1e7};
+  CHECK(rest_to_rest(0.7, stiff).duration == Approx(rest_to_rest(0.7, RestToRestLimits<double>{1.0, 2.0}).duration).epsilon(1e-5));
+}
+
+TEST_CASE("rest_to_rest rejects bad limits and a zero move") {
+  CHECK_THROWS_WITH(rest_to_rest(1.0, RestToRestLimits<double>{-1.0, 1.0}), Catch::Contains("velocity"));
+  CHECK_THROWS_WITH(rest_to_rest(1.0, RestToRestLimits<double>{1.0, 0.0}), Catch::Contains("acceleration"));
+  CHECK_THROWS_WITH(rest_to_rest(1.0, RestToRestLimits<double>{1.0, 1.0, -2.0}), Catch::Contains("jerk"));
+  CHECK_THROWS_WITH(rest_to_rest(0.0, RestToRestLimits<double>{}), Catch::Contains("nonzero"));
+}
