@@ -58,20 +58,27 @@ def _responses(out_dir, summary):
 
 def _robustness(out_dir, summary):
     hf, df = _load(out_dir / "robustness_frequency.csv")
+    hg, dg = _load(out_dir / "robustness_frequency_design.csv")
     hd, dd = _load(out_dir / "robustness_damping.csv")
     tol = summary.get("robustness_tolerance", 0.05)
-    fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.4))
+    fig, (cx, ax, bx) = plt.subplots(1, 3, figsize=(16, 4.6))
     for i, m in enumerate(_methods(summary)):
         ins = summary["methods"][m]["robustness"]["insensitivity"]
+        ind = summary["methods"][m]["robustness_design"]["insensitivity"]
+        cx.plot(dg[:, 0], 100 * np.maximum(dg[:, hg.index(m)], 1e-9), _style(i), linewidth=1.2, label=f"{m} (I = {ind:.3f})")
         ax.plot(df[:, 0], 100 * df[:, hf.index(m)], _style(i), linewidth=1.2, label=f"{m} (I = {ins:.3f})")
         bx.plot(dd[:, 0], 100 * dd[:, hd.index(m)], _style(i), linewidth=1.2, label=m)
-    for a in (ax, bx):
+    cx.set_xlabel("frequency scale of the design plant")
+    cx.set_title("on the design plant (the shapers' own insensitivity)", fontsize=9)
+    cx.legend(fontsize=7, ncol=2)
+    for a in (cx, ax, bx):
         a.axhline(100 * tol, color="grey", linestyle=":", linewidth=1.0)
         a.set_ylabel("residual vibration (% of the move)")
         a.grid(True, alpha=0.3)
         a.set_yscale("log")
+    cx.set_ylim(1e-4, 200)
     ax.set_xlabel("frequency scale of the true plant")
-    ax.set_title("insensitivity curves (I: width of the scale interval around 1 with ≤ 5 %)", fontsize=9)
+    ax.set_title("on the true plant (I: width of the scale interval around 1 with ≤ 5 %)", fontsize=9)
     bx.set_xlabel("damping scale of the true plant")
     bx.set_xscale("log")
     bx.set_title("damping robustness", fontsize=9)

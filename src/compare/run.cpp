@@ -85,11 +85,17 @@ Comparison run_comparison(const CompareScenario& sc) {
     is.step = (rb.frequency_max - rb.frequency_min) / (rb.frequency_points - 1);
     is.max_scale = rb.frequency_max;
     is.slack = 0;
-    const auto f = [&](double k) {
-      if (k < rb.frequency_min) return 1e300;
-      return measure(ModalPlant(perturbed(sc.true_plant, k, 1)), cmd.u, sc.y1, sc.measure).residual_vibration;
+    auto curve = [&](const inversion::ZpkPlant<double>& base) {
+      return [&, base](double k) {
+        if (k < rb.frequency_min) return 1e300;
+        return measure(ModalPlant(perturbed(base, k, 1)), cmd.u, sc.y1, sc.measure).residual_vibration;
+      };
     };
-    m.frequency_insensitivity = shaping::insensitivity_of<double>(f, is);
+    m.frequency_insensitivity = shaping::insensitivity_of<double>(curve(sc.true_plant), is);
+    for (double k : c.frequency_scales)
+      m.design_frequency_residual.push_back(
+          measure(ModalPlant(perturbed(sc.design, k, 1)), cmd.u, sc.y1, sc.measure).residual_vibration);
+    m.design_frequency_insensitivity = shaping::insensitivity_of<double>(curve(sc.design), is);
     m.command = std::move(cmd);
     c.methods.push_back(std::move(m));
   }
@@ -164,6 +170,10 @@ Json summary_json(const Comparison& c, const SweepData* sweep, const std::string
                            {"insensitivity_interval", {m.frequency_insensitivity.lo, m.frequency_insensitivity.hi}},
                            {"damping_scale", c.damping_scales},
                            {"damping_residual_vibration", vec(m.damping_residual)}};
+    e["robustness_design"] = Json{{"frequency_scale", c.frequency_scales},
+                                  {"residual_vibration", vec(m.design_frequency_residual)},
+                                  {"insensitivity", m.design_frequency_insensitivity.width()},
+                                  {"insensitivity_interval", {m.design_frequency_insensitivity.lo, m.design_frequency_insensitivity.hi}}};
     methods[cm.name] = e;
   }
   j["methods"] = methods;
@@ -263,6 +273,15 @@ void write_outputs(const Comparison& c, const SweepData* sweep, const std::strin
       cc.push_back(Eigen::Map<const VectorXd>(m.frequency_residual.data(), Eigen::Index(m.frequency_residual.size())));
     }
     io::write_csv(dir + "/robustness_frequency.csv", h, cc);
+  }
+  {
+    std::vector<std::string> h{"frequency_scale"};
+    std::vector<VectorXd> cc{Eigen::Map<const VectorXd>(c.frequency_scales.data(), Eigen::Index(c.frequency_scales.size()))};
+    for (const auto& m : c.methods) {
+      h.push_back(m.command.name);
+      cc.push_back(Eigen::Map<const VectorXd>(m.design_frequency_residual.data(), Eigen::Index(m.design_frequency_residual.size())));
+    }
+    io::write_csv(dir + "/robustness_frequency_design.csv", h, cc);
   }
   {
     std::vector<std::string> h{"damping_scale"};

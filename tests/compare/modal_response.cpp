@@ -58,7 +58,11 @@ TEST_CASE("modal_response equals the exact forced response of a modal realizatio
     const double scale = ref.y.cwiseAbs().maxCoeff();
     CAPTURE(i, scale);
     CHECK((y.transpose() - ref.y.row(0)).cwiseAbs().maxCoeff() < 1e-10 * std::max(1.0, scale));
-    CHECK(ModalPlant(g).dc_gain() == Approx(g.dc_gain()).epsilon(1e-12));
+    // G(0) from the residues: rounding relative to the sum of the terms' sizes
+    const ModalPlant mp(g);
+    double terms = std::abs(mp.direct());
+    for (std::size_t k = 0; k < mp.poles().size(); ++k) terms += mp.weights()[k] * std::abs(mp.residues()[k] / mp.poles()[k]);
+    CHECK(std::abs(mp.dc_gain() - g.dc_gain()) <= 1e-13 * terms);
   }
 }
 

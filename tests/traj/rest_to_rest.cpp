@@ -16,14 +16,15 @@ using namespace flexinv::traj;
 
 namespace {
 
-// minimal time by quadrature of the velocity limit curve (no jerk limit)
+// minimal time by quadrature of the velocity limit curve (no jerk limit):
+// T = ∫ dx / min(v, √(2ax), √(2a(D − x))) = 2 ∫_0^{D/2} dx / min(v, √(2ax)); with
+// x = (D/2)σ² the integrand D σ / min(v, σ√(aD)) is bounded (midpoint rule)
 double trapezoid_time_by_quadrature(double D, double v, double a) {
   const int n = 2000000;
   double T = 0;
   for (int i = 0; i < n; ++i) {
-    const double x = D * (i + 0.5) / n;
-    const double vl = std::min({v, std::sqrt(2 * a * x), std::sqrt(2 * a * (D - x))});
-    T += (D / n) / vl;
+    const double s = (i + 0.5) / n;
+    T += 2 * D * s / std::min(v, s * std::sqrt(a * D)) / n;
   }
   return T;
 }
@@ -33,7 +34,7 @@ double trapezoid_time_by_quadrature(double D, double v, double a) {
 // and the cruise Tv ≥ 0 that completes the distance
 double jerk_time_by_search(double D, double v, double a, double j) {
   double best = 1e300, cTj = 0, cTa = 0, span_j = a / j, span_a = v / a + 1;
-  for (int pass = 0; pass < 8; ++pass) {
+  for (int pass = 0; pass < 40; ++pass) {
     const double j0 = std::max(0.0, cTj - span_j), a0 = std::max(0.0, cTa - span_a);
     for (int p = 0; p <= 200; ++p)
       for (int q = 0; q <= 200; ++q) {
@@ -50,8 +51,8 @@ double jerk_time_by_search(double D, double v, double a, double j) {
           cTa = Ta;
         }
       }
-    span_j /= 20;
-    span_a /= 20;
+    span_j /= 2;  // slow shrink: the optimum sits on the v = v_max ridge
+    span_a /= 2;
   }
   return best;
 }
@@ -89,7 +90,7 @@ TEST_CASE("trapezoidal profiles: limits, rest at both ends, minimal time by quad
     const auto r = rest_to_rest(D, lim);
     REQUIRE(r.kind == RestToRest<double>::Kind::Trapezoidal);
     check_profile(r, lim);
-    CHECK(r.duration == Approx(trapezoid_time_by_quadrature(std::abs(D), lim.velocity, lim.acceleration)).epsilon(1e-4));
+    CHECK(r.duration == Approx(trapezoid_time_by_quadrature(std::abs(D), lim.velocity, lim.acceleration)).epsilon(1e-7));
   }
 }
 

@@ -34,6 +34,10 @@ struct MethodReport {
   std::vector<double> frequency_residual;  ///< residual vibration at robustness frequency scales
   shaping::Insensitivity<double> frequency_insensitivity;  ///< scales around 1 with residual ≤ tolerance
   std::vector<double> damping_residual;    ///< residual vibration at robustness damping scales
+  /// The same frequency sweep on the design plant (the classic insensitivity
+  /// of a shaper, for the plant it was designed on).
+  std::vector<double> design_frequency_residual;
+  shaping::Insensitivity<double> design_frequency_insensitivity;  ///< on the design plant
 };
 
 /// The whole comparison (without the sweep).
