@@ -14,3 +14,4 @@
 #include "flexinv/inversion.hpp"
 #include "flexinv/sim.hpp"
 #include "flexinv/io.hpp"
+#include "flexinv/shaping.hpp"

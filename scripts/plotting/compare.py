@@ -99,8 +99,8 @@ def _sweep(out_dir, summary):
     rv = [100 * data[:, header.index(f"{m}_residual_vibration")] for m in methods]
     st = [s[np.isfinite(s)] for s in st]
     rv = [r[np.isfinite(r)] for r in rv]
-    ax.boxplot(st, labels=methods, whis=(5, 95), showfliers=False)
-    bx.boxplot(rv, labels=methods, whis=(5, 95), showfliers=False)
+    ax.boxplot(st, tick_labels=methods, whis=(5, 95), showfliers=False)
+    bx.boxplot(rv, tick_labels=methods, whis=(5, 95), showfliers=False)
     n = summary["sweep"]["runs"]
     ax.set_title(f"settle time over {n} runs (box: quartiles, whiskers: p5-p95)", fontsize=9)
     bx.set_title("residual vibration (% of the move)", fontsize=9)

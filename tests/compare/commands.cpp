@@ -24,7 +24,10 @@ Sampled sample(const lti::PiecewisePolynomial<double>& u, int n = 200000) {
   const double t0 = u.breakpoint(0) - 0.1, t1 = u.breakpoints().back() + 0.1;
   std::vector<double> ts;
   for (int i = 0; i <= n; ++i) ts.push_back(t0 + (t1 - t0) * i / n);
-  for (double b : u.breakpoints()) ts.push_back(b - 1e-12);  // left limits at the (discontinuous) joints
+  for (double b : u.breakpoints()) {  // both one-sided values at the (discontinuous) joints
+    ts.push_back(b - 1e-12);
+    ts.push_back(b);
+  }
   for (double t : ts) {
     const double x = u.derivative_value(t, 0)(0);
     s.lo = std::min(s.lo, x);
