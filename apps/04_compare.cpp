@@ -77,7 +77,10 @@ int run(const std::string& path, std::string out, const std::string& shard_arg, 
                 m.on_design.residual_vibration, m.command.peaks.velocity, m.command.peaks.acceleration,
                 m.command.limits_respected ? "ok" : "VIOLATED");
   for (const auto& n : c.notes) std::printf("  note: %s\n", n.c_str());
-  if (has_sweep)
+  if (has_sweep && !merge.empty())
+    std::printf("  sweep: %ld of %ld runs merged from %zu shard folders\n", long(sweep.runs.size()), sweep.total_runs,
+                merge.size());
+  else if (has_sweep)
     std::printf("  sweep: %ld of %ld runs (shard %d/%d), %.2f s\n", long(sweep.runs.size()), sweep.total_runs,
                 sweep.shard, sweep.shards, sweep.wall_time_s);
   std::printf("  wrote %s/summary.json, responses.csv, robustness_*.csv%s\n", out.c_str(),

@@ -190,7 +190,7 @@ Json summary_json(const Comparison& c, const SweepData* sweep, const std::string
     s["runs"] = sweep->total_runs;
     s["seed"] = sweep->seed;
     s["runs_here"] = long(sweep->runs.size());
-    s["shard"] = detail::message(sweep->shard, "/", sweep->shards);
+    s["shard"] = detail::message(sweep->shard, "/", sweep->shards);  // "0/1" for a whole (or merged) sweep
     s["complete"] = long(sweep->runs.size()) == sweep->total_runs;
     s["wall_time_s"] = sweep->wall_time_s;
     auto dist = [](const Distribution& d) {
