@@ -219,8 +219,6 @@ Measurement measure(const ModalPlant& g, const lti::PiecewisePolynomial<double>&
     std::vector<C> z(nm), e(nm);
     for (std::size_t m = 0; m < nm; ++m) e[m] = amp[m];
     double prev = free_resp(0), prev2 = prev;
-    int sign_best_idx = 0;
-    (void)sign_best_idx;
     for (;;) {
       const double d = step_at(s);
       for (std::size_t m = 0; m < nm; ++m) {
@@ -277,8 +275,8 @@ Measurement measure(const ModalPlant& g, const lti::PiecewisePolynomial<double>&
     return (a + b) / 2;
   };
   if (s_out >= 0) {
-    const double sc = s_out == 0 && std::abs(free_resp(0)) > band && d_out == 0 ? 0 : s_out;
-    r.settle_time = r.command_end + bisect(free_resp, sc, sc + (d_out > 0 ? d_out : step_at(sc))) - r.move_start;
+    // the last sample outside the band and the next one (inside): bisect the crossing
+    r.settle_time = r.command_end + bisect(free_resp, s_out, s_out + (d_out > 0 ? d_out : step_at(s_out))) - r.move_start;
     return r;
   }
   // inside the band for all t >= command_end: scan the command backwards

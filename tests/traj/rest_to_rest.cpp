@@ -2,8 +2,8 @@
 // dense sampling, Pontryagin's structure (at every instant one limit is
 // active), and the minimal time against independent computations: the
 // trapezoid by integrating dt = dx / v_max(x) along the velocity limit curve,
-// the jerk-limited profile by a brute-force search over symmetric
-// seven-segment timings.
+// the jerk-limited profile by nested 1-D searches over symmetric seven-segment
+// timings.
 #include <catch2/catch.hpp>
 
 #include "flexinv/traj/rest_to_rest.hpp"
@@ -29,30 +29,39 @@ double trapezoid_time_by_quadrature(double D, double v, double a) {
   return T;
 }
 
-// minimal time over symmetric seven-segment timings (Tj, Ta) by a grid search
-// with refinement: constraints a = j Tj ≤ a_max, v = j Tj (Tj + Ta) ≤ v_max,
-// and the cruise Tv ≥ 0 that completes the distance
+// minimal time over symmetric seven-segment timings by nested 1-D searches:
+// for a peak velocity v_p ≤ v_max, the shortest ramp 0 → v_p with peak
+// acceleration a_p ≤ min(a_max, √(v_p j)) lasts T1 = a_p/j + v_p/a_p (convex in
+// a_p: ternary search); the move lasts T1 + D/v_p if v_p·T1 ≤ D (grid search
+// over v_p with local refinement)
 double jerk_time_by_search(double D, double v, double a, double j) {
-  double best = 1e300, cTj = 0, cTa = 0, span_j = a / j, span_a = v / a + 1;
-  for (int pass = 0; pass < 40; ++pass) {
-    const double j0 = std::max(0.0, cTj - span_j), a0 = std::max(0.0, cTa - span_a);
-    for (int p = 0; p <= 200; ++p)
-      for (int q = 0; q <= 200; ++q) {
-        const double Tj = j0 + 2 * span_j * p / 200, Ta = a0 + 2 * span_a * q / 200;
-        if (Tj <= 0 || j * Tj > a * (1 + 1e-12)) continue;
-        const double vp = j * Tj * (Tj + Ta);
-        if (vp > v * (1 + 1e-12)) continue;
-        const double Dacc = vp * (2 * Tj + Ta);  // both ramps
-        if (Dacc > D) continue;
-        const double T = 2 * (2 * Tj + Ta) + (D - Dacc) / vp;
-        if (T < best) {
-          best = T;
-          cTj = Tj;
-          cTa = Ta;
-        }
+  auto ramp = [&](double vp) {
+    double lo = 1e-12, hi = std::min(a, std::sqrt(vp * j));
+    for (int it = 0; it < 200; ++it) {
+      const double m1 = lo + (hi - lo) / 3, m2 = hi - (hi - lo) / 3;
+      if (m1 / j + vp / m1 <= m2 / j + vp / m2) hi = m2;
+      else lo = m1;
+    }
+    const double ap = (lo + hi) / 2;
+    return ap / j + vp / ap;
+  };
+  auto total = [&](double vp) {
+    const double T1 = ramp(vp);
+    return vp * T1 <= D ? T1 + D / vp : 1e300;
+  };
+  double best = 1e300, bv = 0, lo = 0, hi = v;
+  for (int pass = 0; pass < 30; ++pass) {
+    for (int i = 1; i <= 400; ++i) {
+      const double vp = lo + (hi - lo) * i / 400;
+      const double T = total(vp);
+      if (T < best) {
+        best = T;
+        bv = vp;
       }
-    span_j /= 2;  // slow shrink: the optimum sits on the v = v_max ridge
-    span_a /= 2;
+    }
+    const double w = (hi - lo) / 50;
+    lo = std::max(0.0, bv - w);
+    hi = std::min(v, bv + w);
   }
   return best;
 }
@@ -108,13 +117,26 @@ TEST_CASE("jerk-limited profiles: limits, Pontryagin structure, minimal time by 
     check_profile(r, lim);
     const double Ts = jerk_time_by_search(D, lim.velocity, lim.acceleration, lim.jerk);
     CHECK(r.duration <= Ts * (1 + 1e-9));  // nothing the search finds is faster ...
-    CHECK(r.duration == Approx(Ts).epsilon(1e-6));  // ... and the search gets there
+    CHECK(r.duration == Approx(Ts).epsilon(1e-9));  // ... and the search gets there
     // a jerk limit only adds constraints: never faster than the trapezoid
     CHECK(r.duration >= rest_to_rest(D, RestToRestLimits<double>{lim.velocity, lim.acceleration}).duration);
   }
   // a huge jerk limit tends to the trapezoid
   const RestToRestLimits<double> stiff{1.0, 2.0, 1e7};
   CHECK(rest_to_rest(0.7, stiff).duration == Approx(rest_to_rest(0.7, RestToRestLimits<double>{1.0, 2.0}).duration).epsilon(1e-5));
+}
+
+TEST_CASE("moves exactly at the case boundaries (segments of zero or rounding-level length)") {
+  const RestToRestLimits<double> lim{1.0, 2.0, 10.0}, trap{1.0, 2.0};
+  // velocity limit just reached; acceleration limit just reached; trapezoid just touching v_max
+  for (double D : {1.0 * (1.0 / 2.0 + 2.0 / 10.0), 2 * 8.0 / 100.0, 0.7, 0.3 * 3.0 * (0.3 / 3.0 + 3.0 / 7.0)}) {
+    CAPTURE(D);
+    check_profile(rest_to_rest(D, lim), lim);
+    CHECK(rest_to_rest(D, lim).duration == Approx(jerk_time_by_search(D, 1.0, 2.0, 10.0)).epsilon(1e-9));
+  }
+  check_profile(rest_to_rest(0.5, trap), trap);  // D = v²/a
+  const RestToRestLimits<double> odd{0.3, 3.0, 7.0};
+  check_profile(rest_to_rest(0.3 * (0.3 / 3.0 + 3.0 / 7.0), odd), odd);
 }
 
 TEST_CASE("rest_to_rest rejects bad limits and a zero move") {

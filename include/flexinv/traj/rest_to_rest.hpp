@@ -94,7 +94,7 @@ RestToRest<Scalar> rest_to_rest(Scalar distance, const RestToRestLimits<Scalar>&
   Scalar t = 0, p = 0, vel = 0, acc = 0;
   r.switch_times.push_back(0);
   for (const Seg& s : segs) {
-    if (!(s.T > 0)) continue;
+    if (!(s.T > 0) || t + s.T == t) continue;  // empty, or lost to rounding (e.g. a cruise of 1e-17 s)
     if (s.set_a) acc = s.a0;
     Vector<Scalar> c(4);
     c << sgn * p, sgn * vel, sgn * acc / 2, sgn * s.jerk / 6;
