@@ -176,7 +176,11 @@ Measurement measure(const ModalPlant& g, const lti::PiecewisePolynomial<double>&
       const double h = u.breakpoint(k + 1) - u.breakpoint(k);
       const MatrixXd& c = u.coefficients(k);
       const int deg = int(c.rows()) - 1;
-      if (h != hprev || deg > dprev) {
+      // widths that differ only by the rounding of the breakpoints (uniform cells) share one
+      // exponential: the error is |p|·8ε·|t| per piece, far below the commands' own accuracy
+      const double round = 8 * std::numeric_limits<double>::epsilon() *
+                           std::max(std::abs(u.breakpoint(k)), std::abs(u.breakpoint(k + 1)));
+      if (std::abs(h - hprev) > round || deg > dprev) {
         for (std::size_t m = 0; m < nm; ++m) {
           cache[m][0] = std::exp(g.poles()[m] * h);
           integrals(g.poles()[m], h, deg, &cache[m][1]);
