@@ -5,3 +5,4 @@
 #include "flexinv/traj/transition.hpp"
 #include "flexinv/traj/bspline.hpp"
 #include "flexinv/traj/scurve.hpp"
+#include "flexinv/traj/rest_to_rest.hpp"
