@@ -14,6 +14,7 @@
 #include "flexinv/inversion/setpoint.hpp"
 #include "flexinv/io/csv.hpp"
 #include "flexinv/io/json.hpp"
+#include "flexinv/lti/balance.hpp"
 #include "flexinv/lti/pole_placement.hpp"
 #include "flexinv/lti/realization.hpp"
 #include "flexinv/lti/transfer_function.hpp"
@@ -200,6 +201,13 @@ int run(const std::string& scenario, std::string out_dir) {
   }
   const auto tr_ca = inversion::simulate(loop, ca, tf), tr_ua = inversion::simulate(loop, ua, tf);
   const Metrics mca = evaluate(ca, tr_ca, des, rms_end, band), mua = evaluate(ua, tr_ua, des, rms_end, band);
+  // CA with the actual input u(t_k) bounded at the samples too (EffortBound::samples)
+  auto s_act = s;
+  s_act.effort_bound = inversion::EffortBound::samples;
+  const inversion::PseudoInverter<double> inv_act(loop, s_act);
+  const auto cs = inv_act.solve(Approach::constrained, des.y, des.y_final, des.t_s);
+  const auto tr_cs = inversion::simulate(loop, cs, tf);
+  const Metrics mcs = evaluate(cs, tr_cs, des, rms_end, band);
 
   Json summary;
   summary["app"] = kApp;
@@ -216,12 +224,21 @@ int run(const std::string& scenario, std::string out_dir) {
   summary["u_steady"] = ca.u_ss;
   summary["r_steady"] = ca.r_ss;
   Json poles_cl = Json::array();
+  double pole_err = 0;  // max over placed poles of |nearest eigenvalue - pole| / |pole|
   {
-    Eigen::EigenSolver<MatrixXd> es(loop.A, false);
+    MatrixXd ab = loop.A;
+    lti::balance(ab);  // the companion realization has entries up to 9e7: balance first
+    Eigen::EigenSolver<MatrixXd> es(ab, false);
     for (long i = 0; i < es.eigenvalues().size(); ++i)
       poles_cl.push_back(Json::array({es.eigenvalues()(i).real(), es.eigenvalues()(i).imag()}));
+    for (long i = 0; i < poles.size(); ++i) {
+      double best = 1e300;
+      for (long j = 0; j < es.eigenvalues().size(); ++j) best = std::min(best, std::abs(es.eigenvalues()(j) - poles(i)));
+      pole_err = std::max(pole_err, best / std::max(std::abs(poles(i)), 1e-300));
+    }
   }
   summary["closed_loop_eigenvalues"] = poles_cl;
+  summary["closed_loop_eigenvalue_error"] = pole_err;
   summary["ua"] = to_json(mua, false);
   summary["ua"]["solve_wall_time_s"] = ua_solve_s;
   summary["ca"] = to_json(mca, true);
@@ -230,6 +247,19 @@ int run(const std::string& scenario, std::string out_dir) {
   summary["ca"]["iterations"] = ca.box.iterations;              // active-set changes
   summary["ca"]["guess_iterations"] = ca.box.guess_iterations;  // primal-dual first-guess iterations
   summary["ca"]["status"] = ca.box.status == opt::BoxLsqStatus::optimal ? "optimal" : "max_iterations";
+  summary["ca"]["max_abs_u_samples"] = ca.max_abs_u;    // |u(t_k)| at the samples t_k = k t_s'
+  summary["ca"]["u_violation_samples"] = ca.u_violation;  // how far u(t_k) leaves the bounds
+  summary["ca"]["uhat_violation"] = ca.uhat_violation;
+  summary["ca_samples"] = to_json(mcs, true);
+  summary["ca_samples"]["max_abs_u_samples"] = cs.max_abs_u;
+  summary["ca_samples"]["u_violation_samples"] = cs.u_violation;
+  summary["ca_samples"]["uhat_violation"] = cs.uhat_violation;
+  summary["ca_samples"]["status"] = cs.ineq.status == opt::LinearIneqStatus::optimal ? "optimal" : cs.ineq.message;
+  summary["ca_samples"]["iterations"] = cs.ineq.iterations;
+  summary["ca_samples"]["active_rows"] = static_cast<long>(cs.ineq.active.size());
+  summary["ca_samples"]["stationarity"] = cs.ineq.stationarity;
+  summary["ca_samples"]["solve_wall_time_s"] = cs.solve_wall_time_s;
+  summary["ca_samples"]["tracking_cost_increase"] = cs.tracking_cost / ca.tracking_cost - 1;
   long at_bound = 0;
   for (long i = 0; i < ca.c_u.size(); ++i) at_bound += (ca.c_u(i) <= s.u_min || ca.c_u(i) >= s.u_max) ? 1 : 0;
   summary["ca"]["control_points_at_bounds"] = at_bound;
@@ -302,6 +332,12 @@ int run(const std::string& scenario, std::string out_dir) {
 
   Json headline = Json::array();
   headline.push_back(row("CA max |u| (bound " + detail::message(s.u_max) + ")", mca.max_abs_u, paper_value("ca_max_abs_u"), ""));
+  headline.push_back(row("CA max |u(t_k)| at the samples, u_hat bounded (paper)", ca.max_abs_u, nullptr, ""));
+  headline.push_back(row("CA max |u(t_k)| at the samples, u(t_k) bounded too", cs.max_abs_u, nullptr, ""));
+  headline.push_back(row("CA max |u| on the fine grid, u(t_k) bounded too", mcs.max_abs_u, nullptr, ""));
+  headline.push_back(row("CA tracking cost, u_hat bounded (paper)", ca.tracking_cost, nullptr, "m^2 s"));
+  headline.push_back(row("CA tracking cost, u(t_k) bounded too", cs.tracking_cost, nullptr, "m^2 s"));
+  headline.push_back(row("closed-loop eigenvalues vs placed poles (max relative)", pole_err, nullptr, ""));
   headline.push_back(row("UA max |u| (violates the bound)", mua.max_abs_u, paper_value("ua_max_abs_u"), ""));
   headline.push_back(row("CA max |u_hat| (<= bound by convex hull)", mca.max_abs_uhat, nullptr, ""));
   headline.push_back(row("CA max |u - u_hat|", mca.max_abs_u_minus_uhat, nullptr, ""));
@@ -320,8 +356,9 @@ int run(const std::string& scenario, std::string out_dir) {
     std::vector<VectorXd> cols;
     VectorXd yd(tf.size());
     for (long k = 0; k < tf.size(); ++k) yd(k) = des.y(tf(k));
-    cols = {tf, yd, tr_ua.y, tr_ca.y, tr_ua.u, tr_ca.u, tr_ca.u_hat, tr_ua.r, tr_ca.r};
-    io::write_csv(out_dir + "/transient.csv", {"t", "y_d", "y_ua", "y_ca", "u_ua", "u_ca", "uhat_ca", "r_ua", "r_ca"},
+    cols = {tf, yd, tr_ua.y, tr_ca.y, tr_ua.u, tr_ca.u, tr_ca.u_hat, tr_ua.r, tr_ca.r, tr_cs.y, tr_cs.u, tr_cs.u_hat};
+    io::write_csv(out_dir + "/transient.csv", {"t", "y_d", "y_ua", "y_ca", "u_ua", "u_ca", "uhat_ca", "r_ua", "r_ca",
+                                               "y_cas", "u_cas", "uhat_cas"},
                   cols);
     // control points at their Greville abscissae t_i = mean of knots i+1..i+d
     const auto& kn = inv->basis().knots();
@@ -342,6 +379,11 @@ int run(const std::string& scenario, std::string out_dir) {
   std::printf("  CA: max|u| = %.4g, max|u_hat| = %.4g, max|u-u_hat| = %.4g, max|e| = %.4g m, rms e = %.4g m, settles at %.3g s\n",
               mca.max_abs_u, mca.max_abs_uhat, mca.max_abs_u_minus_uhat, mca.max_tracking_error,
               mca.rms_tracking_error, mca.settling_time);
+  std::printf("  CA, u(t_k) bounded too: max|u(t_k)| = %.10g, max|u| (fine grid) = %.6g, rms e = %.4g m, "
+              "tracking cost %.4g (paper formulation %.4g), %d active-set changes, %.3f ms\n",
+              cs.max_abs_u, mcs.max_abs_u, mcs.rms_tracking_error, cs.tracking_cost, ca.tracking_cost,
+              cs.ineq.iterations, cs.solve_wall_time_s * 1e3);
+  std::printf("  closed-loop eigenvalues (balanced) vs placed poles: %.2e relative\n", pole_err);
   std::printf("  CA solve: %d primal-dual guesses + %d active-set changes, KKT residual %.3g, %.3f ms; "
               "build D, D^T D, b: %.3f ms\n", ca.box.guess_iterations, ca.box.iterations, ca.box.kkt_residual,
               solve_s * 1e3, (build_s + rhs_s) * 1e3);

@@ -7,6 +7,7 @@ fig4_effort.png            u_t(t): UA dashed, CA solid, u_hat red dashed, bounds
 fig5_reference.png         r_t(t): UA dashed, CA solid                                (Fig. 5)
 fig6_effort_zoom.png       CA u_t and u_hat over [0, 6], control points as circles    (Fig. 6)
 fig7_setpoints.png         set-point switching of Remark 1 (if setpoints.csv exists)
+fig8_actual_bound.png      CA u_t over [0, 6]: u_hat bounded (paper) vs u(t_k) bounded too (if u_cas exists)
 """
 import pathlib
 
@@ -87,6 +88,16 @@ def plot(out_dir: pathlib.Path, summary: dict) -> None:
         for v in (lo, hi):
             ax.axhline(v, color="grey", linestyle=":", linewidth=1.0)
     _save(fig, ax, out_dir, "fig6_effort_zoom.png", "t [s]", "u", f"CA effort and its B-spline image (Fig. 6), {tag}")
+
+    if "u_cas" in d:
+        fig, ax = plt.subplots(figsize=(6.4, 4.0))
+        ax.plot(t[m], d["u_ca"][m], "b-", label="u_t, u_hat bounded (paper, eq. (35))")
+        ax.plot(t[m], d["u_cas"][m], "g-", label="u_t, u(t_k) bounded too")
+        if lo is not None:
+            for v in (lo, hi):
+                ax.axhline(v, color="grey", linestyle=":", linewidth=1.0)
+        _save(fig, ax, out_dir, "fig8_actual_bound.png", "t [s]", "u",
+              f"Actual effort under the two CA formulations, {tag}")
 
     sp = out_dir / "setpoints.csv"
     if sp.exists():

@@ -12,8 +12,12 @@
 #include "flexinv/traj/scurve.hpp"
 #include "support/random.hpp"
 
+#include <boost/multiprecision/cpp_bin_float.hpp>
+
 #include <cmath>
 #include <complex>
+#include <map>
+#include <string>
 
 using flexinv::MatrixXd;
 using flexinv::VectorXd;
@@ -71,7 +75,145 @@ StateSpace<double> paper_loop() {
   return flexinv::lti::servo_design(plant, poles).closed_loop;
 }
 
+// Section V settings (scenarios/jetto-orsini-romagnoli.json): l = 120, d = 3,
+// t_t = 15, t_s' = 0.01, Q1 = Q2 = 1, |u| <= 4.
+PseudoSettings<double> paper_settings() {
+  PseudoSettings<double> s;
+  s.control_points = 120;
+  s.transient_time = 15.0;
+  s.sample_step = 0.01;
+  s.u_min = -4;
+  s.u_max = 4;
+  return s;
+}
+
+// A random plant (a lightly damped pair, a real pole, one zero) under state
+// feedback + error integrator with random stable poles: outputs y and u.
+StateSpace<double> random_loop(flexinv::testing::Rng& rng) {
+  const double w = flexinv::testing::uniform(rng, 3, 12), z = flexinv::testing::uniform(rng, 0.02, 0.2);
+  const double p = flexinv::testing::uniform(rng, 0.5, 3), zero = flexinv::testing::uniform(rng, 2, 8);
+  VectorXd num(2), den(4);
+  num << w * w * p / zero, w * w * p;  // (s/zero + 1) w² p / ((s² + 2ζws + w²)(s + p))
+  den << 1, 2 * z * w + p, w * w + 2 * z * w * p, w * w * p;
+  const auto plant = flexinv::lti::to_state_space(flexinv::lti::TransferFunction<double>::from_coefficients(num, den));
+  using C = std::complex<double>;
+  flexinv::CVector<double> poles(4);
+  const double a = flexinv::testing::uniform(rng, 1, 3), bw = flexinv::testing::uniform(rng, 0.8, 1.2) * w;
+  poles << C(-a), C(-1.5 * a), C(-0.3 * bw, bw), C(-0.3 * bw, -bw);
+  return flexinv::lti::servo_design(plant, poles).closed_loop;
+}
+
+// Independent exact build of design-matrix columns in 50 significant digits:
+// the closed loop (the double matrices as given, unbalanced) with the polynomial
+// pieces of B_i as exosystem, stepped through the merged sample / knot times by
+// exponentials of the augmented matrix from a Taylor series with scaling and
+// squaring, each step length computed on its own (no powers, no balancing).
+// Returns the sampled y (row 0) and u (row 1) of column i.
+using Mp = boost::multiprecision::cpp_bin_float_50;
+using MpMatrix = Eigen::Matrix<Mp, Eigen::Dynamic, Eigen::Dynamic>;
+
+MpMatrix mp_expm(const MpMatrix& a) {
+  Mp nrm = 0;
+  for (long i = 0; i < a.rows(); ++i) {
+    Mp row = 0;
+    for (long j = 0; j < a.cols(); ++j) row += abs(a(i, j));
+    if (row > nrm) nrm = row;
+  }
+  int squarings = 0;
+  Mp scale = 1;
+  while (nrm / scale > Mp(0.25)) scale *= 2, ++squarings;
+  const MpMatrix x = a / scale;
+  MpMatrix term = MpMatrix::Identity(a.rows(), a.cols()), sum = term;
+  for (int k = 1; k < 45; ++k) {
+    term = (term * x).eval() / Mp(k);
+    sum += term;
+  }
+  for (int k = 0; k < squarings; ++k) sum = (sum * sum).eval();
+  return sum;
+}
+
+MatrixXd mp_column(const StateSpace<double>& sys, const flexinv::traj::BSplineBasis<double>& basis, long N, double tt,
+                   int i) {
+  const long n = sys.states(), d = basis.degree(), ell = basis.size(), spans = ell - d, na = n + d + 1;
+  MpMatrix M = MpMatrix::Zero(na, na);
+  for (long r = 0; r < n; ++r) {
+    for (long c = 0; c < n; ++c) M(r, c) = sys.A(r, c);
+    M(r, n) = sys.B(r, 0);
+  }
+  for (long j = 0; j < d; ++j) M(n + j, n + j + 1) = 1;
+  // integer time units of t_t / (N spans): sample k at k spans, knot j at j N
+  const Mp unit = Mp(tt) / Mp(N * spans);
+  std::map<long, MpMatrix> E;
+  auto step = [&](long len) -> const MpMatrix& {
+    auto it = E.find(len);
+    if (it == E.end()) it = E.emplace(len, mp_expm(M * (unit * Mp(len)))).first;
+    return it->second;
+  };
+  MatrixXd out = MatrixXd::Zero(2, N + 1);
+  Eigen::Matrix<Mp, Eigen::Dynamic, 1> z = Eigen::Matrix<Mp, Eigen::Dynamic, 1>::Zero(na);
+  long pos = 0, k = 0;
+  auto emit_until = [&](long until) {  // samples with k spans <= until
+    for (; k <= N && k * spans <= until; ++k) {
+      z = (step(k * spans - pos) * z).eval();
+      pos = k * spans;
+      Mp y = 0, u = 0;
+      for (long j = 0; j < n; ++j) y += Mp(sys.C(0, j)) * z(j), u += Mp(sys.C(1, j)) * z(j);
+      out(0, k) = static_cast<double>(y);
+      out(1, k) = static_cast<double>(u);
+    }
+  };
+  const int mu0 = std::max<int>(i, d), mu1 = std::min<int>(i + d, ell - 1);
+  for (int mu = mu0; mu <= mu1; ++mu) {
+    const long s0 = (mu - d) * N, s1 = s0 + N;
+    emit_until(s0);
+    z = (step(s0 - pos) * z).eval();
+    pos = s0;
+    const VectorXd piece = basis.piece(i, mu);  // ascending powers of t − knot
+    Mp fact = 1;
+    for (long j = 0; j <= d; ++j) {
+      if (j > 0) fact *= Mp(j);
+      z(n + j) = Mp(piece(j)) * fact;  // r^(j) at the span start
+    }
+    emit_until(s1);
+    z = (step(s1 - pos) * z).eval();
+    pos = s1;
+    for (long j = 0; j <= d; ++j) z(n + j) = 0;
+  }
+  emit_until(N * spans);
+  return out;
+}
+
 }  // namespace
+
+TEST_CASE("design-matrix columns equal an independent 50-digit exact build to 1e-11 (paper loop and others)") {
+  // Jetto, Orsini & Romagnoli section V: l = 120 (knot spacing 500/39 samples),
+  // and the small loop with l = 23 (an integer knot spacing) and l = 20.
+  struct Case { StateSpace<double> sys; int ell; double tt; };
+  const std::vector<Case> cases = {{paper_loop(), 120, 15.0}, {small_loop(), 23, 4.0}, {small_loop(), 20, 4.0}};
+  for (const auto& c : cases) {
+    PseudoSettings<double> s;
+    s.control_points = c.ell;
+    s.transient_time = c.tt;
+    s.sample_step = 0.01;
+    const PseudoInverter<double> inv(c.sys, s);
+    const MatrixXd D = inv.design_matrix(Approach::constrained);
+    const long m = inv.sample_times().size(), N = m - 1;
+    const double w = std::sqrt(0.01);
+    for (int i : {0, 1, 2, 5, c.ell / 2, c.ell - 3, c.ell - 1}) {
+      const MatrixXd ref = mp_column(c.sys, inv.basis(), N, c.tt, i);
+      double ey = 0, eu = 0;
+      for (long k = 0; k < m; ++k) {
+        ey = std::max(ey, std::abs(D(k, i) / w - ref(0, k)));
+        eu = std::max(eu, std::abs(D(m + k, i) / w - ref(1, k)));
+      }
+      ey /= ref.row(0).cwiseAbs().maxCoeff();
+      eu /= ref.row(1).cwiseAbs().maxCoeff();
+      CAPTURE(c.ell, i, ey, eu);
+      CHECK(ey <= 1e-11);
+      CHECK(eu <= 1e-11);
+    }
+  }
+}
 
 TEST_CASE("design-matrix columns equal an independent fine-step RK4 simulation") {
   const auto sys = small_loop();
@@ -171,11 +313,25 @@ TEST_CASE("UA reproduces a planted output the closed loop can reach exactly (eq.
   CHECK((sol.c_r - c).cwiseAbs().maxCoeff() <= 1e-6);
 }
 
-TEST_CASE("CA on Jetto, Orsini & Romagnoli section V: û in the box, u close to it, UA violates") {
+// KKT conditions of min ‖D f − b‖² under the CA box, from the dense D (whose
+// columns are checked against RK4 and a 50-digit build): free unknowns
+// w_j = [Dᵀ(b − D f)]_j = 0, at a lower bound w_j ≤ 0, at an upper bound w_j ≥ 0.
+double box_kkt_violation(const MatrixXd& D, const VectorXd& b, const VectorXd& f, const VectorXd& lo,
+                         const VectorXd& hi) {
+  const VectorXd w = D.transpose() * (b - D * f);
+  double v = 0;
+  for (long j = 0; j < f.size(); ++j) {
+    if (lo(j) == hi(j)) continue;
+    if (f(j) <= lo(j)) v = std::max(v, w(j));
+    else if (f(j) >= hi(j)) v = std::max(v, -w(j));
+    else v = std::max(v, std::abs(w(j)));
+  }
+  return v;
+}
+
+TEST_CASE("CA on Jetto, Orsini & Romagnoli section V: optimal on the dense D, u reported as simulated, UA violates") {
   const auto sys = paper_loop();
-  PseudoSettings<double> s;  // defaults: l = 120, d = 3, t_t = 15, t_s' = 0.01, Q1 = Q2 = 1
-  s.u_min = -4;
-  s.u_max = 4;
+  const auto s = paper_settings();
   const PseudoInverter<double> inv(sys, s);
   CHECK(inv.dc_gain_y() == Approx(1.0).epsilon(1e-9));
   CHECK(std::abs(inv.dc_gain_u()) < 1e-9);
@@ -184,39 +340,172 @@ TEST_CASE("CA on Jetto, Orsini & Romagnoli section V: û in the box, u close to 
   const auto ca = inv.solve(Approach::constrained, f, 1.0, 0.3);
   const auto ua = inv.solve(Approach::unconstrained, f, 1.0, 0.3);
   CHECK(ca.box.status == flexinv::opt::BoxLsqStatus::optimal);
-  CHECK(ca.box.kkt_residual <= 1e-10 * ca.box.kkt_scale);
-  // control points of û inside the box always (eq. (35))
+  // optimality through the dense D, not the solver's structured Schur path
+  const MatrixXd D = inv.design_matrix(Approach::constrained);
+  const VectorXd b = inv.rhs(Approach::constrained, f);
+  const long ell = s.control_points;
+  VectorXd lo = VectorXd::Constant(2 * ell, -1e300), hi = VectorXd::Constant(2 * ell, 1e300);
+  lo.tail(ell).setConstant(-4.0);
+  hi.tail(ell).setConstant(4.0);
+  lo(ell - 1) = hi(ell - 1) = 1.0;
+  lo(2 * ell - 1) = hi(2 * ell - 1) = 0.0;
+  const double kkt = box_kkt_violation(D, b, ca.box.x, lo, hi);
+  CAPTURE(kkt);
+  CHECK(kkt <= 1e-9 * (D.transpose() * b).cwiseAbs().maxCoeff());
   CHECK(ca.c_u.maxCoeff() <= 4.0);
   CHECK(ca.c_u.minCoeff() >= -4.0);
-  // exact simulation on a grid 10x finer than t_s'
+  // exact simulation (independent of D) on a grid 10x finer than t_s'
   const VectorXd t = VectorXd::LinSpaced(15001, 0.0, 15.0);
   const auto tr_ca = flexinv::inversion::simulate(sys, ca, t);
   const auto tr_ua = flexinv::inversion::simulate(sys, ua, t);
   CHECK(tr_ca.u_hat.cwiseAbs().maxCoeff() <= 4.0 + 1e-12);  // convex hull: û inside the box everywhere
-  const double max_u_ca = tr_ca.u.cwiseAbs().maxCoeff(), max_u_ua = tr_ua.u.cwiseAbs().maxCoeff();
-  CAPTURE(max_u_ca, max_u_ua);
-  CHECK(max_u_ua > 4.0);          // UA violates |u| <= 4
-  CHECK(max_u_ca < 1.06 * 4.0);   // with Q2 = 1 CA's u overshoots the bound by ~5 % (docs)
-  CHECK(ua.tracking_cost < ca.tracking_cost);  // UA tracks better
+  // the figures PseudoSolution reports are those of the simulated u at the samples
+  double max_uk = 0;
+  for (long k = 0; k < t.size(); k += 10) max_uk = std::max(max_uk, std::abs(tr_ca.u(k)));
+  CHECK(std::abs(ca.max_abs_u - max_uk) <= 1e-9 * max_uk);
+  CHECK(std::abs(ca.u_violation - std::max(0.0, max_uk - 4.0)) <= 1e-9 * max_uk);
+  CHECK(ca.max_abs_uhat <= 4.0);
+  CHECK(ca.uhat_violation == 0.0);
+  // the paper's formulation bounds û, not u: u leaves the box (issue #11; docs)
+  CHECK(ca.u_violation > 0.01);
+  CHECK(tr_ua.u.cwiseAbs().maxCoeff() > 100.0);  // UA ignores the bound (610 in the docs)
   // both settle to 1 within [0, 6] (2 % band)
   for (long k = 6000; k < t.size(); ++k) {
     CHECK(std::abs(tr_ca.y(k) - 1.0) <= 0.02);
     CHECK(std::abs(tr_ua.y(k) - 1.0) <= 0.02);
   }
   // the same optimum from the plain active-set method (no primal-dual first guess)
-  PseudoSettings<double> no_guess = s;
+  auto no_guess = s;
   no_guess.box.pdas_iterations = 0;
   const auto ca0 = PseudoInverter<double>(sys, no_guess).solve(Approach::constrained, f, 1.0, 0.3);
   CHECK(ca0.box.guess_iterations == 0);
   CHECK(ca0.box.status == flexinv::opt::BoxLsqStatus::optimal);
   CHECK((ca0.box.x - ca.box.x).cwiseAbs().maxCoeff() <= 1e-9 * ca.box.x.cwiseAbs().maxCoeff());
-  // a heavier Q2 pulls u onto û: within 1 % of the bound
-  s.q2 = 1e4;
-  const PseudoInverter<double> heavy(sys, s);
-  const auto ca2 = heavy.solve(Approach::constrained, f, 1.0, 0.3);
-  const auto tr2 = flexinv::inversion::simulate(sys, ca2, t);
-  CAPTURE(tr2.u.cwiseAbs().maxCoeff());
-  CHECK(tr2.u.cwiseAbs().maxCoeff() <= 1.01 * 4.0);
+}
+
+TEST_CASE("CA with the actual input bounded at the samples (EffortBound::samples), section V") {
+  const auto sys = paper_loop();
+  auto s = paper_settings();
+  s.effort_bound = flexinv::inversion::EffortBound::samples;
+  const PseudoInverter<double> inv(sys, s);
+  const PseudoInverter<double> paper(sys, paper_settings());
+  const flexinv::traj::SCurve<double> yd(0.0, 0.3, 0.0, 1.0);
+  auto f = [&](double t) { return yd(t); };
+  const auto cs = inv.solve(Approach::constrained, f, 1.0, 0.3);
+  const auto cp = paper.solve(Approach::constrained, f, 1.0, 0.3);
+  CAPTURE(cs.ineq.iterations, cs.ineq.message, cs.ineq.stationarity, cs.ineq.wall_time_s);
+  REQUIRE(cs.ineq.status == flexinv::opt::LinearIneqStatus::optimal);
+  // independent check: the exact closed-loop simulation of r(t) at 0.1 ms
+  const long fine = 100;
+  const VectorXd t = VectorXd::LinSpaced(1500 * fine + 1, 0.0, 15.0);
+  const auto tr = flexinv::inversion::simulate(sys, cs, t);
+  double max_samples = 0, max_all = 0, max_udd = 0;
+  const double h = t(1) - t(0);
+  for (long k = 0; k < t.size(); ++k) {
+    max_all = std::max(max_all, std::abs(tr.u(k)));
+    if (k % fine == 0) max_samples = std::max(max_samples, std::abs(tr.u(k)));
+    if (k > 0 && k + 1 < t.size()) max_udd = std::max(max_udd, std::abs(tr.u(k + 1) - 2 * tr.u(k) + tr.u(k - 1)) / (h * h));
+  }
+  // intersample bound: at an interior maximum u' = 0, so |u(t*)| <= |u(t_k)| + max|u''| (t_s'/2)^2 / 2
+  const double ts = s.sample_step, inter_bound = max_udd * ts * ts / 8;
+  CAPTURE(max_samples, max_all, max_udd, inter_bound, cs.tracking_cost, cp.tracking_cost);
+  CHECK(max_samples <= 4.0 + 1e-9);
+  CHECK(std::abs(cs.max_abs_u - max_samples) <= 1e-9 * max_samples);
+  CHECK(cs.u_violation <= 1e-9);
+  CHECK(max_all <= 4.0 + inter_bound + 1e-9);
+  CHECK(tr.u_hat.cwiseAbs().maxCoeff() <= 4.0 + 1e-12);  // û's box is kept too
+  // the bound is active (the paper's solution violates it), and costs tracking
+  CHECK(max_samples >= 4.0 - 1e-9);
+  CHECK(cs.tracking_cost >= cp.tracking_cost);
+  // optimality from the dense D and dense rows of R_u: stationarity with λ >= 0
+  const MatrixXd D = inv.design_matrix(Approach::constrained);
+  const VectorXd b = inv.rhs(Approach::constrained, f);
+  const long ell = s.control_points, m = inv.sample_times().size();
+  const MatrixXd Ru = D.block(m, 0, m, ell) / std::sqrt(s.q2 * s.sample_step);
+  VectorXd grad = D.transpose() * (D * cs.box.x - b);  // ∇ of ½‖Df − b‖²
+  const VectorXd uk = Ru * cs.c_r;
+  CHECK((uk.cwiseAbs().maxCoeff()) <= 4.0 + 1e-9);
+  for (size_t j = 0; j < cs.ineq.active.size(); ++j) {
+    const long k = cs.ineq.active[j];
+    const double lam = cs.ineq.multipliers(static_cast<long>(j)), sig = cs.ineq.active_side[j] < 0 ? 1.0 : -1.0;
+    CHECK(lam >= 0);
+    if (k < m) {
+      CHECK(std::abs(uk(k) - (sig > 0 ? -4.0 : 4.0)) <= 1e-9);
+      grad.head(ell) -= lam * sig * Ru.row(k).transpose();
+    } else {
+      // û rows: the free û unknowns in order, skipping the pinned last one
+      grad(ell + (k - m)) -= lam * sig;
+    }
+  }
+  grad(ell - 1) = grad(2 * ell - 1) = 0;  // pinned unknowns carry no condition
+  CAPTURE(grad.cwiseAbs().maxCoeff());
+  CHECK(grad.cwiseAbs().maxCoeff() <= 1e-8 * (D.transpose() * b).cwiseAbs().maxCoeff());
+}
+
+TEST_CASE("EffortBound::samples on random loops: u(t_k) in the box by simulation, from rest and from a state") {
+  flexinv::testing::Rng rng(flexinv::testing::seed() + 17);
+  const int cases = flexinv::testing::count(4);
+  for (int c = 0; c < cases; ++c) {
+    const auto sys = random_loop(rng);
+    PseudoSettings<double> s;
+    s.control_points = 30 + 7 * c;
+    s.transient_time = 8.0;
+    s.sample_step = 0.01;
+    s.q2 = flexinv::testing::uniform(rng, 0.5, 5);
+    // the bound: u_max cuts 40 % off the unconstrained overshoot of u above ũ (a fast S-curve)
+    const PseudoInverter<double> free_inv(sys, s);
+    const flexinv::traj::SCurve<double> yd(0.0, 0.4, 0.0, 1.0);
+    auto f = [&](double t) { return yd(t); };
+    const auto fr = free_inv.solve(Approach::constrained, f, 1.0, 0.4);
+    const double peak = flexinv::inversion::simulate(sys, fr, free_inv.sample_times()).u.maxCoeff();
+    REQUIRE(peak > fr.u_ss + 0.1);
+    const double u_hi = fr.u_ss + 0.6 * (peak - fr.u_ss), u_lo = -u_hi;
+    s.u_min = u_lo;
+    s.u_max = u_hi;
+    s.effort_bound = flexinv::inversion::EffortBound::samples;
+    const PseudoInverter<double> inv(sys, s);
+    VectorXd x0 = VectorXd::Zero(sys.states());
+    if (c % 2 == 1)
+      for (long i = 0; i < x0.size(); ++i) x0(i) = flexinv::testing::uniform(rng, -0.05, 0.05);
+    const auto sol = inv.solve(Approach::constrained, f, 1.0, 0.4, x0);
+    CAPTURE(c, u_lo, u_hi, peak, sol.ineq.iterations, sol.ineq.message);
+    REQUIRE(sol.ineq.status == flexinv::opt::LinearIneqStatus::optimal);
+    const auto tr = flexinv::inversion::simulate(sys, sol, inv.sample_times(), x0);
+    CHECK(tr.u.maxCoeff() <= u_hi + 1e-9 * std::max(1.0, u_hi));
+    CHECK(tr.u.minCoeff() >= u_lo - 1e-9 * std::max(1.0, u_hi));
+    CHECK(tr.u.maxCoeff() >= u_hi - 1e-9 * std::max(1.0, u_hi));  // the bound is active
+    CHECK(std::abs(sol.max_abs_u - tr.u.cwiseAbs().maxCoeff()) <= 1e-9 * std::max(1.0, u_hi));
+    CHECK(sol.c_u.maxCoeff() <= u_hi);
+    CHECK(sol.c_u.minCoeff() >= u_lo);
+    CHECK(std::abs(tr.y(tr.y.size() - 1) - 1.0) <= 0.05);
+  }
+}
+
+TEST_CASE("required settings: l, t_t and t_s' have no default and a missing one is named") {
+  const auto sys = small_loop();
+  auto named = [&](const PseudoSettings<double>& s, const std::string& field) {
+    try {
+      PseudoInverter<double> inv(sys, s);
+      FAIL("no error for a missing " << field);
+    } catch (const flexinv::InvalidArgument& e) {
+      CHECK_THAT(e.what(), Catch::Contains(field));
+    }
+  };
+  PseudoSettings<double> s;
+  s.control_points = 20;
+  s.transient_time = 4.0;
+  s.sample_step = 0.01;
+  CHECK_NOTHROW(PseudoInverter<double>(sys, s));
+  auto a = s;
+  a.control_points = 0;
+  named(a, "control_points");
+  auto b = s;
+  b.transient_time = 0;
+  named(b, "transient_time");
+  auto c = s;
+  c.sample_step = 0;
+  named(c, "sample_step");
+  named(PseudoSettings<double>{}, "control_points");
 }
 
 TEST_CASE("clear errors: A1, A2, t_t <= t_s, too few control points, infeasible steady state") {
@@ -224,6 +513,7 @@ TEST_CASE("clear errors: A1, A2, t_t <= t_s, too few control points, infeasible 
   PseudoSettings<double> s;
   s.control_points = 12;
   s.transient_time = 3.0;
+  s.sample_step = 0.01;
   // A1: unstable closed loop
   MatrixXd A = sys.A;
   A(0, 0) = 0.5;
@@ -265,6 +555,7 @@ TEST_CASE("set-point switching (Remark 1): each transition starts from the state
   PseudoSettings<double> s;
   s.control_points = 30;
   s.transient_time = 6.0;
+  s.sample_step = 0.01;
   s.u_min = -3;
   s.u_max = 3;
   const PseudoInverter<double> inv(sys, s);

@@ -38,7 +38,7 @@ Matrix<double> random_orthogonal(ft::Rng& rng, int n) {
 // whose entries span many decades, would itself be ill-conditioned).
 StateSpace<double> hide(const StateSpace<double>& ss, ft::Rng& rng) {
   Matrix<double> A = ss.A;
-  const Vector<double> dsc = lti::detail::balance(A);
+  const Vector<double> dsc = lti::balance(A);
   const Matrix<double> B = ss.B.cwiseQuotient(dsc), Cm = ss.C.cwiseProduct(dsc.transpose());
   const Matrix<double> T = random_orthogonal(rng, int(ss.states()));
   return StateSpace<double>(T.transpose() * A * T, T.transpose() * B, Cm * T, ss.D);

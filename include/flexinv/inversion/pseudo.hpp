@@ -20,11 +20,13 @@
 #include "flexinv/common.hpp"
 #include "flexinv/error.hpp"
 #include "flexinv/inversion/detail/pseudo_design.hpp"
+#include "flexinv/lti/balance.hpp"
 #include "flexinv/lti/expm.hpp"
 #include "flexinv/lti/forced_response.hpp"
 #include "flexinv/lti/piecewise.hpp"
 #include "flexinv/lti/state_space.hpp"
 #include "flexinv/opt/box_lsq.hpp"
+#include "flexinv/opt/lsq_linear_ineq.hpp"
 #include "flexinv/traj/bspline.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -41,56 +43,41 @@
 
 namespace flexinv::inversion {
 
-namespace detail {
+/// Which effort constraint the constrained approach (CA) enforces.
+enum class EffortBound {
+  /// u_min ≤ c_u ≤ u_max on the control points of û (eq. (35)): û stays in the
+  /// box everywhere (convex hull), the actual u = F x only approximately (the
+  /// paper's formulation; a box-constrained LS).
+  control_points,
+  /// the box of eq. (35) and u_min ≤ u(t_k) ≤ u_max at every sample t_k of the
+  /// actual input: a least-squares problem under general linear inequalities,
+  /// solved by opt::lsq_linear_ineq on the rows of D's structure.
+  samples,
+};
 
-/// Diagonal balancing (Parlett & Reinsch, radix 2): returns d such that
-/// diag(d)⁻¹ A diag(d) has rows and columns of comparable 1-norms. Companion
-/// realizations of lightly damped arms have entries from 1 to 1e8; exponentials
-/// of the balanced matrix are far more accurate.
-template <class Scalar>
-Vector<Scalar> balance_scaling(const Matrix<Scalar>& A) {
-  const Eigen::Index n = A.rows();
-  Matrix<Scalar> a = A;
-  Vector<Scalar> d = Vector<Scalar>::Ones(n);
-  for (int sweep = 0; sweep < 100; ++sweep) {
-    bool changed = false;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      const Scalar c = a.col(i).cwiseAbs().sum() - std::abs(a(i, i));
-      const Scalar r = a.row(i).cwiseAbs().sum() - std::abs(a(i, i));
-      if (c == 0 || r == 0) continue;
-      const Scalar f = std::exp2(std::round(std::log2(std::sqrt(r / c))));
-      if (f != 1 && c * f + r / f < Scalar(0.95) * (c + r)) {
-        a.col(i) *= f;
-        a.row(i) /= f;
-        d(i) *= f;
-        changed = true;
-      }
-    }
-    if (!changed) break;
-  }
-  return d;
-}
-
-}  // namespace detail
-
-/// Settings of the pseudo-inversion; defaults are the paper's section V choices
-/// where it gives them (ℓ = 120, t_t = 15, t_s' = 0.01, Q1 = Q2 = 1).
+/// Settings of the pseudo-inversion. The problem-dependent numbers (ℓ, t_t,
+/// t_s') have no default: they are required (0 = unset; the constructor names
+/// the missing one). Section V of Jetto, Orsini & Romagnoli uses ℓ = 120,
+/// t_t = 15 s, t_s' = 0.01 s (scenarios/jetto-orsini-romagnoli.json).
 template <class Scalar = double>
 struct PseudoSettings {
-  int control_points = 120;       ///< ℓ, control points of r_t and of û_t each
-  int degree = 3;                 ///< d (the paper does not state it; cubic by default)
-  Scalar transient_time = 15;     ///< t_t: the transient interval T_t = [0, t_t] (eq. (18))
-  Scalar sample_step = Scalar(0.01);  ///< t_s' of eqs. (8)–(13); t_t / t_s' must be an integer
-  Scalar q1 = 1;                  ///< weight Q1 of the tracking error e1 (eq. (23))
+  int control_points = 0;         ///< ℓ, control points of r_t and of û_t each (required)
+  int degree = 3;                 ///< d (the paper does not state it; cubic: C² reference and effort)
+  Scalar transient_time = 0;      ///< t_t: the transient interval T_t = [0, t_t] (eq. (18)) (required)
+  Scalar sample_step = 0;         ///< t_s' of eqs. (8)–(13); t_t / t_s' must be an integer (required)
+  Scalar q1 = 1;                  ///< weight Q1 of the tracking error e1 (eq. (23)); only Q1/Q2 matters
   Scalar q2 = 1;                  ///< weight Q2 of the effort error e2 = û − u (eq. (23))
-  Scalar u_min = -std::numeric_limits<Scalar>::infinity();  ///< lower bound of (16)/(35), CA only
-  Scalar u_max = std::numeric_limits<Scalar>::infinity();   ///< upper bound of (16)/(35), CA only
+  Scalar u_min = -std::numeric_limits<Scalar>::infinity();  ///< lower bound of (16)/(35), CA only (−inf: none)
+  Scalar u_max = std::numeric_limits<Scalar>::infinity();   ///< upper bound of (16)/(35), CA only (+inf: none)
+  /// Which effort constraint CA enforces (default: the paper's eq. (35)).
+  EffortBound effort_bound = EffortBound::control_points;
   /// Fix the last control points to the steady state r̃ and ũ of eq. (21), so
   /// r_t and û_t end exactly there (the clamped spline ends at its last point).
   bool pin_final = true;
   /// |W_ry(0)| below this times ‖C‖‖A⁻¹B‖ counts as a zero at s = 0 (A2).
   Scalar dc_gain_tolerance = Scalar(1e-10);
-  opt::BoxLsqSettings<Scalar> box;  ///< settings of the box-constrained solver
+  opt::BoxLsqSettings<Scalar> box;         ///< settings of the box-constrained solver (EffortBound::control_points)
+  opt::LinearIneqSettings<Scalar> ineq;    ///< settings of the inequality-constrained solver (EffortBound::samples)
 };
 
 /// Which of the paper's two approaches.
@@ -108,7 +95,17 @@ struct PseudoSolution {
   Scalar u_ss = 0;                 ///< ũ = W_ru(0) r̃ (eq. (21))
   Scalar cost = 0;                 ///< sampled cost ‖Q^{1/2} e‖² t_s' of the approach (≈ (23))
   Scalar tracking_cost = 0;        ///< its Q1 part, Σ Q1 e1(t_k)² t_s'
-  opt::BoxLsqResult<Scalar> box;   ///< status, iterations, KKT residual, wall time of the solve
+  EffortBound effort_bound = EffortBound::control_points;  ///< the CA constraint that was enforced
+  opt::BoxLsqResult<Scalar> box;   ///< status, iterations, KKT residual, wall time (UA, CA with control_points)
+  opt::LinearIneqResult<Scalar> ineq;  ///< status, iterations, KKT figures (CA with EffortBound::samples)
+  /// max_k |u(t_k)| of the actual input at the samples (from the responses in D).
+  Scalar max_abs_u = 0;
+  /// max_k of the amount u(t_k) leaves [u_min, u_max] (0 when inside; bounds of the settings).
+  Scalar u_violation = 0;
+  /// max |û(t)| (= max |c_u| by the convex hull; 0 for UA).
+  Scalar max_abs_uhat = 0;
+  /// the amount the control points of û leave [u_min, u_max] (0 inside; 0 for UA).
+  Scalar uhat_violation = 0;
   double rhs_wall_time_s = 0;      ///< time to build b and Dᵀb
   double solve_wall_time_s = 0;    ///< time of the least-squares solve
 
@@ -282,7 +279,20 @@ class PseudoInverter {
       if (a == Approach::constrained) lo(nv - 1) = hi(nv - 1) = sol.u_ss;
     }
     Vector<Scalar> e;  // residual b − D f at the solution
-    if (a == Approach::constrained) {
+    Vector<Scalar> fu;  // free response of u from x0 (empty: none)
+    if (x0.size() > 0 && !x0.isZero(0)) {
+      Vector<Scalar> fy;
+      resp_.free_response(sc_.cwiseInverse().asDiagonal() * x0, fy, fu);
+    }
+    sol.effort_bound = s_.effort_bound;
+    if (a == Approach::constrained && s_.effort_bound == EffortBound::samples) {
+      sol.ineq = solve_samples(g, lo, hi, fu);
+      sol.box.x = sol.ineq.x;
+      sol.box.status = sol.ineq.status == opt::LinearIneqStatus::optimal ? opt::BoxLsqStatus::optimal
+                                                                          : opt::BoxLsqStatus::max_iterations;
+      sol.box.iterations = sol.ineq.iterations;
+      sol.box.wall_time_s = sol.ineq.wall_time_s;
+    } else if (a == Approach::constrained) {
       // the reference's control points are unbounded: eliminated once (Schur complement);
       // refinement and objective on D itself through its structure
       sol.box = schur_->solve(g, b.squaredNorm(), lo, hi, s_.box, warm,
@@ -322,11 +332,87 @@ class PseudoInverter {
     if (e.size() != b.size()) e = b - design_apply(a, sol.box.x);
     sol.cost = e.squaredNorm();
     sol.tracking_cost = e.head(times_.size()).squaredNorm();
+    // the actual input at the samples, and how far each formulation's effort leaves the box
+    Vector<Scalar> yk, uk;
+    resp_.apply(sol.c_r, yk, uk);
+    if (fu.size() > 0) uk += fu;
+    sol.max_abs_u = uk.cwiseAbs().maxCoeff();
+    sol.u_violation = std::max({Scalar(0), uk.maxCoeff() - s_.u_max, s_.u_min - uk.minCoeff()});
+    if (sol.c_u.size() > 0) {
+      sol.max_abs_uhat = sol.c_u.cwiseAbs().maxCoeff();
+      sol.uhat_violation = std::max({Scalar(0), sol.c_u.maxCoeff() - s_.u_max, s_.u_min - sol.c_u.minCoeff()});
+    }
     return sol;
   }
 
  private:
   using Index = Eigen::Index;
+
+  /// CA with EffortBound::samples: min ‖D f − b‖² (G = DᵀD, g = Dᵀb) subject to
+  /// lo ≤ f ≤ hi on the control points of û (eq. (35)) and u_min ≤ u(t_k) ≤ u_max,
+  /// u = R_u c_r + fu, at every sample. Pinned control points are eliminated;
+  /// the sample rows come from D's structure (values by the forward recursion,
+  /// single rows by SplineResponses::row).
+  opt::LinearIneqResult<Scalar> solve_samples(const Vector<Scalar>& g, const Vector<Scalar>& lo,
+                                              const Vector<Scalar>& hi, const Vector<Scalar>& fu) const {
+    const int ell = s_.control_points;
+    const Index m = times_.size(), nv = 2 * ell;
+    std::vector<Index> freev, pinned;
+    for (Index j = 0; j < nv; ++j) (lo(j) == hi(j) ? pinned : freev).push_back(j);
+    const Index nf = static_cast<Index>(freev.size());
+    const Matrix<Scalar>& G = schur_->gram();
+    Vector<Scalar> fpin = Vector<Scalar>::Zero(nv);
+    for (Index j : pinned) fpin(j) = lo(j);
+    Matrix<Scalar> Gr(nf, nf);
+    Vector<Scalar> gr(nf);
+    const Vector<Scalar> Gp = G * fpin;
+    for (Index a = 0; a < nf; ++a) {
+      gr(a) = g(freev[a]) - Gp(freev[a]);
+      for (Index c = 0; c < nf; ++c) Gr(a, c) = G(freev[a], freev[c]);
+    }
+    // rows: u(t_k), k < m, then the free control points of û (those with finite bounds)
+    std::vector<Index> uhat_rows;  // position in freev of each bounded û unknown
+    for (Index a = 0; a < nf; ++a)
+      if (freev[a] >= ell && (std::isfinite(lo(freev[a])) || std::isfinite(hi(freev[a])))) uhat_rows.push_back(a);
+    Vector<Scalar> y0, u0;
+    resp_.apply(fpin.head(ell), y0, u0);  // u of the pinned part
+    if (fu.size() > 0) u0 += fu;
+    opt::LinearConstraints<Scalar> con;
+    con.rows = m + static_cast<Index>(uhat_rows.size());
+    con.lower.resize(con.rows);
+    con.upper.resize(con.rows);
+    con.lower.head(m) = Vector<Scalar>::Constant(m, s_.u_min) - u0;
+    con.upper.head(m) = Vector<Scalar>::Constant(m, s_.u_max) - u0;
+    for (size_t r = 0; r < uhat_rows.size(); ++r) {
+      con.lower(m + static_cast<Index>(r)) = lo(freev[uhat_rows[r]]);
+      con.upper(m + static_cast<Index>(r)) = hi(freev[uhat_rows[r]]);
+    }
+    // column a of the reduced problem is c_r(freev[a]) when freev[a] < ell
+    con.values = [&, this](const Vector<Scalar>& x, Vector<Scalar>& v) {
+      Vector<Scalar> cr = Vector<Scalar>::Zero(ell), yy, uu;
+      for (Index a = 0; a < nf; ++a)
+        if (freev[a] < ell) cr(freev[a]) = x(a);
+      resp_.apply(cr, yy, uu);
+      v.resize(con.rows);
+      v.head(m) = uu;
+      for (size_t r = 0; r < uhat_rows.size(); ++r) v(m + static_cast<Index>(r)) = x(uhat_rows[r]);
+    };
+    con.row = [&, this](Index k, Vector<Scalar>& row) {
+      row.setZero(nf);
+      if (k < m) {
+        const Vector<Scalar> full = resp_.row(1, k);
+        for (Index a = 0; a < nf; ++a)
+          if (freev[a] < ell) row(a) = full(freev[a]);
+      } else {
+        row(uhat_rows[static_cast<size_t>(k - m)]) = 1;
+      }
+    };
+    opt::LinearIneqResult<Scalar> r = opt::lsq_linear_ineq<Scalar>(Gr, gr, con, s_.ineq);
+    Vector<Scalar> f = fpin;
+    for (Index a = 0; a < nf; ++a) f(freev[a]) = r.x(a);
+    r.x = std::move(f);
+    return r;
+  }
 
   void validate() {
     sys_.validate();
@@ -335,6 +421,16 @@ class PseudoInverter {
                                     "row 0 the output y = C x, row 1 the effort u = F x");
     ::flexinv::detail::require<NotApplicable>(sys_.D.isZero(0), "closed_loop has a direct feedthrough D = ",
                                               sys_.D.transpose(), "; eqs. (14)-(15) have none");
+    // the problem-dependent settings have no default (0 = unset)
+    ::flexinv::detail::require(s_.control_points != 0, "PseudoSettings::control_points (l, the number of control "
+                               "points of r_t and u^_t) is required and was not set; choose it so that the knot "
+                               "spacing t_t / (l - d) resolves the fastest closed-loop mode you want to use");
+    ::flexinv::detail::require(s_.transient_time != 0, "PseudoSettings::transient_time (t_t, eq. (18)) is required "
+                               "and was not set; take t_t several closed-loop time constants beyond the "
+                               "transition time t_s");
+    ::flexinv::detail::require(s_.sample_step != 0, "PseudoSettings::sample_step (t_s', eqs. (8)-(13)) is required "
+                               "and was not set; take it well below the fastest closed-loop time constant, "
+                               "with t_t / t_s' an integer");
     ::flexinv::detail::require(s_.degree >= 0, "degree must be >= 0 (got ", s_.degree, ")");
     ::flexinv::detail::require(s_.control_points >= s_.degree + 1 + (s_.pin_final ? 1 : 0),
                                "control_points must be >= degree + ", 1 + (s_.pin_final ? 1 : 0), " = ",
@@ -377,7 +473,7 @@ class PseudoInverter {
     const int ell = s_.control_points, d = s_.degree;
     const Index m = N_ + 1;
     // Work in balanced coordinates x' = diag(sc)⁻¹ x (outputs unchanged).
-    sc_ = detail::balance_scaling<Scalar>(sys_.A);
+    sc_ = lti::balancing_scaling<Scalar>(sys_.A);
     const Matrix<Scalar> Ab = sc_.cwiseInverse().asDiagonal() * sys_.A * sc_.asDiagonal();
     const Matrix<Scalar> Bb = sc_.cwiseInverse().asDiagonal() * sys_.B;
     const Matrix<Scalar> Cb = sys_.C * sc_.asDiagonal();
@@ -433,7 +529,7 @@ struct PseudoTrace {
 template <class Scalar = double>
 PseudoTrace<Scalar> simulate(const lti::StateSpace<Scalar>& closed_loop, const PseudoSolution<Scalar>& sol,
                              const Vector<Scalar>& times, const Vector<Scalar>& x0 = {}) {
-  const Vector<Scalar> sc = detail::balance_scaling<Scalar>(closed_loop.A);
+  const Vector<Scalar> sc = lti::balancing_scaling<Scalar>(closed_loop.A);
   const lti::StateSpace<Scalar> bal(sc.cwiseInverse().asDiagonal() * closed_loop.A * sc.asDiagonal(),
                                     sc.cwiseInverse().asDiagonal() * closed_loop.B, closed_loop.C * sc.asDiagonal(),
                                     closed_loop.D);

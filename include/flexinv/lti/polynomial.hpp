@@ -7,6 +7,7 @@
 
 #include "flexinv/common.hpp"
 #include "flexinv/error.hpp"
+#include "flexinv/lti/balance.hpp"
 // Parsed before flexinv::lti::detail opens below: state_space.hpp names
 // flexinv::detail helpers as plain `detail::` from inside flexinv::lti.
 #include "flexinv/lti/state_space.hpp"
@@ -22,49 +23,6 @@
 namespace flexinv::lti {
 
 namespace detail {
-
-/// Diagonal similarity balancing (Parlett & Reinsch, as LAPACK xGEBAL without
-/// permutations): overwrites `a` by D⁻¹ a D with D = diag(d), powers of 2, so
-/// that row and column norms are comparable; returns d. Eigenvalues are
-/// unchanged (exactly: the scaling is by powers of the radix).
-template <class Scalar>
-Vector<Scalar> balance(Matrix<Scalar>& a, int max_sweeps = 100) {
-  using std::abs;
-  const Eigen::Index n = a.rows();
-  Vector<Scalar> d = Vector<Scalar>::Ones(n);
-  const Scalar radix = Scalar(2), sqrdx = radix * radix;
-  bool done = false;
-  for (int sweep = 0; sweep < max_sweeps && !done; ++sweep) {
-    done = true;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      Scalar c = 0, r = 0;
-      for (Eigen::Index j = 0; j < n; ++j) {
-        if (j == i) continue;
-        c += abs(a(j, i));
-        r += abs(a(i, j));
-      }
-      if (c == Scalar(0) || r == Scalar(0)) continue;
-      Scalar g = r / radix, f = 1;
-      const Scalar s = c + r;
-      while (c < g) {
-        f *= radix;
-        c *= sqrdx;
-      }
-      g = r * radix;
-      while (c > g) {
-        f /= radix;
-        c /= sqrdx;
-      }
-      if ((c + r) / f < Scalar(0.95) * s) {
-        done = false;
-        a.row(i) /= f;
-        a.col(i) *= f;
-        d(i) *= f;
-      }
-    }
-  }
-  return d;
-}
 
 /// Sorts complex numbers by real part, then imaginary part (deterministic order).
 template <class Scalar>
@@ -287,7 +245,7 @@ class Polynomial {
     // Companion with the coefficients in the last column: eigenvalues = roots.
     for (int i = 1; i < m; ++i) comp(i, i - 1) = 1;
     for (int i = 0; i < m; ++i) comp(i, m - 1) = -q(i);
-    detail::balance(comp);
+    balance(comp);
     Eigen::EigenSolver<Matrix<Scalar>> es(comp, false);
     flexinv::detail::require<SolverError>(es.info() == Eigen::Success,
                                           "Polynomial::roots: companion eigenvalue iteration "

@@ -48,7 +48,7 @@ namespace detail {
 template <class Scalar>
 Polynomial<Scalar> char_poly(Matrix<Scalar> a) {
   if (a.rows() == 0) return Polynomial<Scalar>::constant(Scalar(1));
-  balance(a);
+  lti::balance(a);
   Eigen::EigenSolver<Matrix<Scalar>> es(a, false);
   flexinv::detail::require<SolverError>(es.info() == Eigen::Success,
                                         "char_poly: eigenvalue iteration did not converge (n = ",

@@ -23,7 +23,7 @@ namespace detail {
 template <class Scalar>
 CVector<Scalar> real_eigenvalues(Matrix<Scalar> a, const char* where) {
   if (a.rows() == 0) return CVector<Scalar>(0);
-  balance(a);
+  lti::balance(a);
   Eigen::EigenSolver<Matrix<Scalar>> es(a, false);
   flexinv::detail::require<SolverError>(es.info() == Eigen::Success, where,
                                         ": eigenvalue iteration did not converge (n = ", a.rows(),
@@ -83,7 +83,7 @@ CVector<Scalar> invariant_zeros(const StateSpace<Scalar>& ss,
                                             "invariant_zeros");
   }
   Matrix<Scalar> A = ss.A;
-  const Vector<Scalar> dscale = detail::balance(A);
+  const Vector<Scalar> dscale = lti::balance(A);
   Vector<Scalar> b = ss.B.col(0).cwiseQuotient(dscale);
   Vector<Scalar> c = ss.C.row(0).transpose().cwiseProduct(dscale);
   Scalar d = ss.D(0, 0);

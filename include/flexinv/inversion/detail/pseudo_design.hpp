@@ -398,6 +398,31 @@ class SplineResponses {
     return R;
   }
 
+  /// Row k of R_y (output 0) or R_u (output 1): every column's response at t_k,
+  /// from the structure (explicit values, then C Φ^(k−k0) X_i stepped back
+  /// event to event): O(ℓ n + (events) n²).
+  Vector<Scalar> row(int output, Index k) const {
+    const std::vector<Vector<Scalar>>& seg = output == 0 ? segy_ : segu_;
+    const Matrix<Scalar>& O = output == 0 ? oy_ : ou_;
+    Vector<Scalar> a = Vector<Scalar>::Zero(ell_);
+    for (int i = 0; i < ell_; ++i) {
+      const Index f = first_[static_cast<size_t>(i)], len = seg[static_cast<size_t>(i)].size();
+      if (k >= f && k < f + len) a(i) = seg[static_cast<size_t>(i)](k - f);
+    }
+    size_t e = 0;
+    while (e < ev_.size() && ev_[e] <= k) ++e;
+    if (e == 0) return a;
+    --e;  // the last tail start <= k
+    Eigen::Matrix<Scalar, 1, Eigen::Dynamic> o = O.row(k - ev_[e]);
+    for (;;) {
+      for (int i = ev_first_[e]; i < ev_first_[e + 1]; ++i) a(i) += o.dot(X_.col(i));
+      if (e == 0) break;
+      --e;
+      o = (o * ev_step_[e]).eval();
+    }
+    return a;
+  }
+
   /// Free response y(k) = C_y Φ^k x0, u(k) = C_u Φ^k x0.
   void free_response(const Vector<Scalar>& x0, Vector<Scalar>& y, Vector<Scalar>& u) const {
     y.resize(m_);
