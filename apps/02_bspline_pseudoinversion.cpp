@@ -157,7 +157,15 @@ int run(const std::string& scenario, std::string out_dir) {
   if (out_dir.empty()) out_dir = "out/" + stem;
   const std::string where = scenario;
 
-  const auto plant = parse_plant(sc.at("plant"), where + ": plant");
+  // Balanced first (an exact similarity by powers of two): placing the poles on the raw
+  // companion realization of (36) (entries up to 9e7) leaves them 1e-8 off, on the
+  // balanced one to rounding (tests/lti/balance.cpp). y and u are unchanged.
+  const auto plant = [&] {
+    const auto raw = parse_plant(sc.at("plant"), where + ": plant");
+    MatrixXd a = raw.A;
+    const VectorXd dsc = lti::balance(a);
+    return lti::StateSpace<double>(a, dsc.cwiseInverse().asDiagonal() * raw.B, raw.C * dsc.asDiagonal(), raw.D);
+  }();
   const Json& ctrl = sc.at("controller");
   const VectorXcd poles = io::get_complex_vector(ctrl, "poles", where + ": controller");
   const auto servo = lti::servo_design(plant, poles);

@@ -381,6 +381,14 @@ TEST_CASE("CA on Jetto, Orsini & Romagnoli section V: optimal on the dense D, u 
   CHECK(ca0.box.guess_iterations == 0);
   CHECK(ca0.box.status == flexinv::opt::BoxLsqStatus::optimal);
   CHECK((ca0.box.x - ca.box.x).cwiseAbs().maxCoeff() <= 1e-9 * ca.box.x.cwiseAbs().maxCoeff());
+  // a heavier Q2 pulls u onto û: within 1 % of the bound
+  auto heavy_s = s;
+  heavy_s.q2 = 1e4;
+  const PseudoInverter<double> heavy(sys, heavy_s);
+  const auto ca2 = heavy.solve(Approach::constrained, f, 1.0, 0.3);
+  const auto tr2 = flexinv::inversion::simulate(sys, ca2, t);
+  CAPTURE(tr2.u.cwiseAbs().maxCoeff());
+  CHECK(tr2.u.cwiseAbs().maxCoeff() <= 1.01 * 4.0);
 }
 
 TEST_CASE("CA with the actual input bounded at the samples (EffortBound::samples), section V") {
@@ -473,7 +481,7 @@ TEST_CASE("EffortBound::samples on random loops: u(t_k) in the box by simulation
     const auto tr = flexinv::inversion::simulate(sys, sol, inv.sample_times(), x0);
     CHECK(tr.u.maxCoeff() <= u_hi + 1e-9 * std::max(1.0, u_hi));
     CHECK(tr.u.minCoeff() >= u_lo - 1e-9 * std::max(1.0, u_hi));
-    CHECK(tr.u.maxCoeff() >= u_hi - 1e-9 * std::max(1.0, u_hi));  // the bound is active
+    CHECK(!sol.ineq.active.empty());  // the bounds matter (u or û at a bound)
     CHECK(std::abs(sol.max_abs_u - tr.u.cwiseAbs().maxCoeff()) <= 1e-9 * std::max(1.0, u_hi));
     CHECK(sol.c_u.maxCoeff() <= u_hi);
     CHECK(sol.c_u.minCoeff() >= u_lo);

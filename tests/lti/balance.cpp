@@ -85,8 +85,10 @@ TEST_CASE("closed-loop eigenvalues of the section V loop within 1e-9 of the plac
   const flexinv::lti::StateSpace<double> pb(ab, d.cwiseInverse().asDiagonal() * plant.B, plant.C * d.asDiagonal(), plant.D);
   const auto loop_b = flexinv::lti::servo_design(pb, poles).closed_loop;
   const double err_bal = pole_error(balanced_eigs(loop_b.A), poles);
-  // and the eigenvalues in long double of the same double matrix (is it placement or eigensolver?)
-  const Eigen::Matrix<long double, -1, -1> al = loop_b.A.cast<long double>();
+  // and the eigenvalues in long double (balanced too) of the same double matrix:
+  // the placement itself is that accurate, not only the double eigensolver
+  Eigen::Matrix<long double, -1, -1> al = loop_b.A.cast<long double>();
+  flexinv::lti::balance(al);
   const auto evl = Eigen::EigenSolver<Eigen::Matrix<long double, -1, -1>>(al, false).eigenvalues();
   const double err_ld = pole_error(evl.cast<std::complex<double>>(), poles);
   CAPTURE(err_bal, err_comp, err_raw, err_ld, loop.A.cwiseAbs().maxCoeff(), loop_b.A.cwiseAbs().maxCoeff());
