@@ -6,7 +6,8 @@
 /// control effort (eq. (30)) minimize the sampled cost (23) with residual
 /// e = b − D f of eqs. (31)–(34); the constrained approach (CA) keeps the
 /// control points of û inside the box (eq. (35)), the unconstrained one (UA)
-/// drops û and its bounds.
+/// drops û and its bounds. With EffortBound::samples CA also keeps the actual
+/// input u(t_k) inside the box at every sample (opt/lsq_linear_ineq.hpp).
 ///
 /// Design matrix: the closed-loop responses to every basis function are exact
 /// (an augmented exponential with the polynomial pieces as exosystem, stepped
