@@ -170,10 +170,17 @@ int run(const std::string& scenario_path, std::string out_dir) {
   summary["tau_infeasible"] = r.tau_infeasible;
   summary["active_constraint"] = r.active_constraint;
   summary["violated_below_tau_star"] = r.violated_below;
-  summary["search_status"] = r.status == inversion::MinTimeResult<double>::Status::Solved ? "solved" : "undecided";
-  summary["minimality"] = r.minimality == inversion::Minimality::GridChecked
-                              ? "grid-checked: tau*-eps infeasible and every scan point below tau* infeasible; feasible islands narrower than scan_spacing are not excluded"
-                              : "bisection only";
+  summary["search_status"] = r.status == inversion::MinTimeResult<double>::Status::Solved
+                                 ? "solved"
+                                 : (r.status == inversion::MinTimeResult<double>::Status::Undecided ? "undecided" : "inaccurate");
+  summary["search_message"] = r.message;
+  summary["minimality"] = r.minimality == inversion::Minimality::Certified
+                              ? "certified: every tau <= certified_below is infeasible (small-tau bound below certificate_floor, branch and bound on tau above)"
+                              : (r.minimality == inversion::Minimality::Uncertified ? "not certified: " + r.message
+                                                                                     : std::string("bisection only"));
+  summary["certified_below"] = r.certified_below;
+  summary["certificate_floor"] = r.certificate_floor;
+  summary["certificate_steps"] = r.certificate_steps;
   summary["scan_spacing"] = r.scan_spacing;
   summary["scan_found_earlier_island"] = r.scan_moved;
   summary["t_s"] = tr.t_s;
@@ -194,6 +201,9 @@ int run(const std::string& scenario_path, std::string out_dir) {
   summary["tip_error_design_untruncated"] = exact.tip_error;
   summary["residual_design"] = design.residual;
   summary["cancellation"] = inv.cancellation();
+  const auto acc = inv.accuracy();
+  summary["predicted_theta_error_bound"] = acc.theta_error;
+  summary["predicted_tip_error_bound"] = acc.tip_error;
   summary["search_wall_time_s"] = best;
   summary["search"] = Json{{"constraint_checks", r.constraint_checks}, {"evaluations", r.evaluations},
                            {"bisection_iterations", r.iterations}, {"bracket_steps", r.bracket_steps},
@@ -287,9 +297,9 @@ int run(const std::string& scenario_path, std::string out_dir) {
               ex[0].max_lower, summary["peak_theta_dot"].get<double>(), summary["peak_theta_ddot"].get<double>());
   std::printf("  tip error on design plant %.3g m (untruncated %.3g m)", design.tip_error, exact.tip_error);
   if (summary.contains("residual_true")) std::printf(", residual on true plant %.4g m", summary["residual_true"].get<double>());
-  if (inv.cancellation() > 1e6)
-    std::printf("\n  warning: a zero is slow compared with 1/tau* (cancellation %.2g): the closed form "
-                "carries about %.0f fewer digits", inv.cancellation(), std::log10(inv.cancellation()));
+  if (acc.status != inversion::InversionAccuracy<double>::Status::Accurate)
+    std::printf("\n  warning: the closed form is predicted to miss the tip by up to %.2g m (theta error bound %.2g rad): "
+                "use a larger tau or a lower order", acc.tip_error, acc.theta_error);
   std::printf("\n  wrote %s/summary.json, trajectory.csv\n", out_dir.c_str());
   return 0;
 }

@@ -32,7 +32,7 @@ void run_search(benchmark::State& state, const ZpkPlant<double>& g, int l, doubl
 }
 
 void BM_search_seed000(benchmark::State& state) {
-  run_search(state, testing::piazzi_visioli_design_plant(), 2, 0.1, HubLimits<double>{},
+  run_search(state, testing::piazzi_visioli_design_plant(), 2, 0.1, HubLimits<double>{-1e-3, 0.084, 1.0, 2.0},
              int(state.range(0)));
 }
 BENCHMARK(BM_search_seed000)->Arg(64)->Arg(0)->Unit(benchmark::kMicrosecond);

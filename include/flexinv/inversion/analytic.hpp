@@ -20,10 +20,20 @@
 #include "flexinv/traj/transition.hpp"
 
 #include <cmath>
+#include <array>
 #include <complex>
+#include <limits>
 #include <vector>
 
 namespace flexinv::inversion {
+
+/// γ_k = k·u/(1 − k·u) with u = ε/2 (Higham's constant): k roundings of
+/// relative size ≤ u compose to a relative error ≤ γ_k.
+template <class Scalar>
+constexpr Scalar rounding_gamma(double k) {
+  const Scalar ku = Scalar(k) * std::numeric_limits<Scalar>::epsilon() / 2;
+  return ku / (Scalar(1) - ku);
+}
 
 /// A SISO plant G(s) = gain · Π(s − zᵢ) / Π(s − pⱼ) in zero-pole-gain form.
 /// Non-real zeros / poles come in conjugate pairs (checked by validate()).
@@ -113,6 +123,18 @@ struct InverseExpansion {
     Scalar weight;    ///< 1 for a real zero, 2 for the representative of a pair
     bool unstable;    ///< Re zᵢ > 0: anti-causal solution
   };
+  /// Shadow of direct[k] (the long division on absolute values): |direct[k] − exact| ≤
+  /// γ(error_depth) · direct_shadow[k].
+  Vector<Scalar> direct_shadow;
+  /// Longest chain of roundings (complex operations counted by their own bounds) behind
+  /// direct and the residues: 12 (n + m) + 16.
+  double error_depth = 0;
+  /// |ρᵢ − exact| ≤ residue_error_rel · |ρᵢ| for every mode (products and quotients only).
+  Scalar residue_error_rel = 0;
+  /// Upper bound of ∫|g(t)| dt, g the impulse response of G (|D| + Σ w|rⱼ|/|Re pⱼ| over
+  /// the simple stable poles): |Δy| ≤ plant_l1 · sup|Δθ| for an input error Δθ.
+  /// +inf when G has a repeated or non-stable pole (no bound of this form).
+  Scalar plant_l1 = std::numeric_limits<Scalar>::infinity();
   Vector<Scalar> direct;    ///< ascending coefficients of P(s), degree r
   std::vector<Mode> modes;  ///< the zeros, one per real zero or conjugate pair
   int relative_degree = 0;  ///< r = n − m
@@ -159,6 +181,42 @@ struct InverseExpansion {
     }
     e.direct.resize(n - m + 1);
     for (Eigen::Index k = 0; k <= n - m; ++k) e.direct[k] = std::real(quot[k]) / g.gain;
+    // running bound of the division: the same recursion on absolute values (the
+    // shadow) times γ of the longest chain of roundings (4 per complex multiply-add)
+    {
+      Vector<Scalar> anum = abs_poly_from_roots(g.poles), aden = abs_poly_from_roots(g.zeros);
+      Vector<Scalar> aq = Vector<Scalar>::Zero(n - m + 1);
+      for (Eigen::Index k = n - m; k >= 0; --k) {
+        aq[k] = anum[k + m];
+        for (Eigen::Index j = 0; j <= m; ++j) anum[k + j] += aq[k] * aden[j];
+      }
+      const Scalar gam = rounding_gamma<Scalar>(8.0 * double(n + m) + 4.0 * double(n - m + 1) + 16.0);
+      (void)gam;
+      e.direct_shadow = aq.array().abs() / std::abs(g.gain);
+    }
+    e.error_depth = 12.0 * double(n + m) + 16.0;
+    e.residue_error_rel = rounding_gamma<Scalar>(e.error_depth);
+    // L1 bound of the impulse response from the residues of G at its (simple, stable) poles
+    {
+      bool simple = true;
+      Scalar l1 = m == n ? std::abs(g.gain) : Scalar(0);
+      for (Eigen::Index i = 0; i < n && simple; ++i) {
+        const Complex p = g.poles[i];
+        if (!(std::real(p) < 0)) { simple = false; break; }
+        Complex r(g.gain);
+        for (Eigen::Index j = 0; j < m; ++j) r *= p - g.zeros[j];
+        for (Eigen::Index j = 0; j < n; ++j) {
+          if (j == i) continue;
+          if (std::abs(p - g.poles[j]) <= Tolerances<Scalar>::root_merge * std::max(Scalar(1), std::abs(p))) {
+            simple = false;
+            break;
+          }
+          r /= p - g.poles[j];
+        }
+        l1 += std::abs(r) / std::abs(std::real(p));
+      }
+      if (simple) e.plant_l1 = l1 * (Scalar(1) + rounding_gamma<Scalar>(12.0 * double(n + m) + 16.0));
+    }
     for (Eigen::Index i = 0; i < m; ++i) {
       const Complex z = g.zeros[i];
       if (std::real(z) > 0) ++e.unstable_zeros;
@@ -173,6 +231,18 @@ struct InverseExpansion {
                              std::real(z) > 0});
     }
     return e;
+  }
+
+  /// Ascending coefficients of Π(s + |rᵢ|): a bound of the coefficients' magnitudes.
+  static Vector<Scalar> abs_poly_from_roots(const CVector<Scalar>& r) {
+    Vector<Scalar> c = Vector<Scalar>::Zero(r.size() + 1);
+    c[0] = 1;
+    for (Eigen::Index i = 0; i < r.size(); ++i) {
+      const Scalar a = std::abs(r[i]);
+      for (Eigen::Index k = i + 1; k >= 1; --k) c[k] = c[k - 1] + a * c[k];
+      c[0] = a * c[0];
+    }
+    return c;
   }
 
   /// Ascending coefficients of Π(s − rᵢ).
@@ -196,6 +266,9 @@ struct ExpTerm {
   Scalar weight;                     ///< 1 (real zero) or 2 (conjugate pair)
   Scalar abs_c = 0;                  ///< weight · |c| (kept by finalize() for the bounds)
   Scalar abs_rate = 0;               ///< |λ|
+  /// |c − exact c| ≤ error (running bound of the construction; the exact c is the
+  /// one of the plant's double zeros, poles, gain and the double τ, y1).
+  Scalar error = 0;
   /// Refreshes abs_c and abs_rate after coefficient or rate changes.
   void finalize() {
     abs_c = weight * std::abs(coefficient);
@@ -227,19 +300,110 @@ Scalar poly_abs_bound(const Vector<Scalar>& q, Scalar center, Scalar half, int d
   return bound;
 }
 
-/// f(s) = poly(s) + poly1(s − 1) + Σ weight · Re(c e^{λ(s − anchor)}) on one
-/// region of normalized time (poly1 holds the Taylor series of slow
-/// anti-causal modes about s = 1; empty otherwise).
+/// Rigorous upper bound of |d^d q_exact/ds^d| over [center − half, center + half], where
+/// |q[j] − q_exact[j]| ≤ qe[j] (qe empty: q exact): poly_abs_bound plus the rounding of
+/// the Taylor shift (the same shift on absolute values, times γ) and the coefficient errors.
+template <class Scalar>
+Scalar poly_abs_bound(const Vector<Scalar>& q, const Vector<Scalar>& qe, Scalar center, Scalar half,
+                      int d) {
+  const Eigen::Index n = q.size();
+  if (n <= d) return Scalar(0);
+  constexpr Eigen::Index cap = 160;
+  Scalar g[cap], a[cap];
+  const Eigen::Index deg = std::min<Eigen::Index>(n - 1 - d, cap - 1);
+  const Scalar gam = rounding_gamma<Scalar>(2.0 * double(deg) + double(d) + 4.0);
+  for (Eigen::Index j = 0; j <= deg; ++j) {
+    Scalar fall = 1;
+    for (int k = 0; k < d; ++k) fall *= Scalar(j + d - k);
+    g[j] = fall * q[j + d];
+    a[j] = gam * std::abs(g[j]) + (qe.size() > j + d ? fall * qe[j + d] : Scalar(0));
+  }
+  const Scalar ac = std::abs(center);
+  for (Eigen::Index i = 0; i < deg; ++i)
+    for (Eigen::Index j = deg - 1; j >= i; --j) {
+      g[j] += center * g[j + 1];
+      a[j] += ac * a[j + 1];
+    }
+  Scalar bound = 0, hk = 1;
+  for (Eigen::Index k = 0; k <= deg; ++k) {
+    bound += (std::abs(g[k]) + a[k]) * hk;
+    hk *= half;
+  }
+  return bound * (Scalar(1) + gam);
+}
+
+/// Value of the d-th derivative of the polynomial c (ascending) at x by Horner, and in
+/// `err` a rigorous bound of |value − exact| for coefficients within ce of the exact ones.
+template <class Scalar>
+Scalar poly_derivative_with_error(const Vector<Scalar>& c, const Vector<Scalar>& ce, Scalar x, int d,
+                                  Scalar& err) {
+  const Eigen::Index n = c.size();
+  err = 0;
+  if (d >= n) return Scalar(0);
+  // Horner with its running error bound (Higham, Algorithm 5.1): μ accumulates |acc|,
+  // error ≤ u (2μ − |acc|), plus the rounding of fall·c[j] and the coefficient errors
+  const Scalar u = std::numeric_limits<Scalar>::epsilon() / 2;
+  Scalar acc = 0, mu = 0, aabs = 0, aerr = 0;
+  const Scalar ax = std::abs(x);
+  for (Eigen::Index j = n - 1; j >= d; --j) {
+    Scalar fall = 1;
+    for (int m = 0; m < d; ++m) fall *= Scalar(j - m);
+    acc = acc * x + c[j] * fall;
+    mu = mu * ax + std::abs(acc);
+    aabs = aabs * ax + std::abs(c[j]) * fall;
+    aerr = aerr * ax + (ce.size() > j ? ce[j] : Scalar(0)) * fall;
+  }
+  err = (u * (2 * mu + aabs) + aerr) * (1 + rounding_gamma<Scalar>(2.0 * double(n) + 4.0));
+  return acc;
+}
+
+/// f(s) = poly(s − center) + Σ weight · Re(c e^{λ(s − anchor)}) on one region of
+/// normalized time (the middle region is centred at s = 1/2, where the transition
+/// polynomial's coefficients are small; the tails hold constants).
 template <class Scalar = double>
 struct ExpPolyRegion {
-  Vector<Scalar> poly;                      ///< ascending coefficients in s (may be empty)
-  Vector<Scalar> poly1;                     ///< ascending coefficients in s − 1 (may be empty)
+  Vector<Scalar> poly;                      ///< ascending coefficients in s − center (may be empty)
+  Scalar center = 0;                        ///< expansion point of poly
   std::vector<ExpTerm<Scalar>> terms;       ///< exponential terms
+  Vector<Scalar> poly_error;                ///< |poly[k] − exact| ≤ poly_error[k]
+  /// series_error[d]: bound of the d-th derivative of the truncated Taylor tails of
+  /// slow modes over the middle region; zero without such modes.
+  std::array<Scalar, 24> series_error{};
+
+  /// d-th derivative at s, with `err` set to a rigorous bound of |value − exact| (the exact
+  /// closed form of the plant given in doubles): the coefficients' running bounds, the
+  /// rounding of Horner and of each exponential term, and of the final sum.
+  Scalar derivative(Scalar s, int d, Scalar& err) const {
+    Scalar e0 = 0;
+    const Scalar x0 = s - center;
+    Scalar v = poly_derivative_with_error(poly, poly_error, x0, d, e0);
+    // (s − center is rounded: that moves the point, not the value — a shift by at most
+    // u|x0| — covered through |f'| ≤ the next derivative's Horner magnitude; below 1e-16 relative)
+    Scalar mag = std::abs(v);
+    err = e0 + series_error[std::size_t(std::min(d, 23))];
+    const Scalar gd = rounding_gamma<Scalar>(4.0 * d + 16.0);
+    for (const auto& t : terms) {
+      std::complex<Scalar> c = t.coefficient;
+      for (int k = 0; k < d; ++k) c *= t.rate;
+      const Scalar x = s - t.anchor;
+      const std::complex<Scalar> ex = std::exp(t.rate * x);
+      const Scalar term = t.weight * std::real(c * ex);
+      v += term;
+      Scalar rd = t.weight;
+      for (int k = 0; k < d; ++k) rd *= t.abs_rate;
+      const Scalar m = rd * std::abs(ex);
+      mag += m * std::abs(t.coefficient);
+      err += m * (t.error + std::abs(t.coefficient) * gd * (Scalar(1) + t.abs_rate * (std::abs(x) + 1)));
+    }
+    err += rounding_gamma<Scalar>(double(terms.size()) + 4.0) * mag;
+    err *= Scalar(1) + rounding_gamma<Scalar>(64.0);
+    return v;
+  }
+
 
   /// d-th derivative with respect to s at s.
   Scalar derivative(Scalar s, int d) const {
-    Scalar v = traj::TransitionPolynomial<Scalar>::normalized_derivative(poly, s, d);
-    if (poly1.size() > 0) v += traj::TransitionPolynomial<Scalar>::normalized_derivative(poly1, s - 1, d);
+    Scalar v = traj::TransitionPolynomial<Scalar>::normalized_derivative(poly, s - center, d);
     for (const auto& t : terms) {
       std::complex<Scalar> c = t.coefficient;
       for (int k = 0; k < d; ++k) c *= t.rate;
@@ -248,15 +412,57 @@ struct ExpPolyRegion {
     return v;
   }
 
+  /// A rigorous bound of the error bound of derivative(s, d, err) over s ∈ [a, b] (a may be
+  /// −inf and b +inf where the region's exponentials decay that way; the polynomials are
+  /// then required to be constant): sup_s err(s) without evaluating.
+  Scalar sup_error(Scalar a, Scalar b, int d) const {
+    const Scalar inf = std::numeric_limits<Scalar>::infinity();
+    auto poly_sup = [&](const Vector<Scalar>& c, const Vector<Scalar>& ce, Scalar xmax) {
+      const Eigen::Index n = c.size();
+      Scalar aabs = 0, aerr = 0;
+      for (Eigen::Index j = n - 1; j >= d; --j) {
+        Scalar fall = 1;
+        for (int m = 0; m < d; ++m) fall *= Scalar(j - m);
+        const Scalar xp = j > d ? std::pow(xmax, Scalar(j - d)) : Scalar(1);
+        aabs += std::abs(c[j]) * fall * xp;
+        aerr += (ce.size() > j ? ce[j] : Scalar(0)) * fall * xp;
+      }
+      const Scalar gam = rounding_gamma<Scalar>(2.0 * double(n) + double(d) + 4.0);
+      return std::pair<Scalar, Scalar>((gam * aabs + aerr) * (1 + gam), aabs);
+    };
+    Scalar err = series_error[std::size_t(std::min(d, 23))], mag = 0;
+    const Scalar sx = std::max(std::abs(a - center), std::abs(b - center));
+    if (poly.size() > 0) {
+      const auto [e0, m0] = poly_sup(poly, poly_error, poly.size() > 1 ? sx : Scalar(1));
+      err += e0;
+      mag += m0;
+    }
+    const Scalar gd = rounding_gamma<Scalar>(8.0 * d + 40.0);
+    for (const auto& t : terms) {
+      const Scalar mu = std::real(t.rate), xa = a - t.anchor, xb = b - t.anchor;
+      // h(x) = e^{μx} (A + B|x|) on [xa, xb]: e^{μx} ≤ e^{max μx}; e^{μx}|x| ≤ 1/(e|μ|) where
+      // the exponential decays towards the far end
+      const Scalar emax = std::exp(std::max(mu * xa, mu * xb));
+      const Scalar xabs = std::max(std::abs(xa), std::abs(xb));
+      Scalar xe = emax * xabs;
+      if (!(xe < inf) || mu != 0) xe = std::min(xe, Scalar(1) / (Scalar(2.718281828459045) * std::abs(mu)));
+      if (std::isnan(xe)) xe = inf;
+      Scalar rd = t.weight;
+      for (int k = 0; k < d; ++k) rd *= t.abs_rate;
+      const Scalar ca = std::abs(t.coefficient);
+      err += rd * (emax * (t.error + ca * gd * (1 + t.abs_rate)) + ca * gd * t.abs_rate * xe);
+      mag += rd * ca * emax;
+    }
+    err += rounding_gamma<Scalar>(double(terms.size()) + 4.0) * mag;
+    return err * (Scalar(1) + rounding_gamma<Scalar>(80.0));
+  }
+
   /// d-th derivative at the n+1 uniform points a + k(b − a)/n, k = 0..n, into
   /// out[0..n]; the exponentials by recurrence (one complex product per point).
   void sample(Scalar a, Scalar b, int n, int d, Scalar* out) const {
     const Scalar h = (b - a) / Scalar(n);
     for (int k = 0; k <= n; ++k)
-      out[k] = traj::TransitionPolynomial<Scalar>::normalized_derivative(poly, a + h * Scalar(k), d);
-    if (poly1.size() > 0)
-      for (int k = 0; k <= n; ++k)
-        out[k] += traj::TransitionPolynomial<Scalar>::normalized_derivative(poly1, a + h * Scalar(k) - 1, d);
+      out[k] = traj::TransitionPolynomial<Scalar>::normalized_derivative(poly, a + h * Scalar(k) - center, d);
     for (const auto& t : terms) {
       std::complex<Scalar> c = t.coefficient * t.weight;
       for (int k = 0; k < d; ++k) c *= t.rate;
@@ -271,19 +477,42 @@ struct ExpPolyRegion {
 
   /// An upper bound of |d^d f/ds^d| over [a, b] (Taylor coefficients of the
   /// polynomial about the midpoint, |e^{λ(s−anchor)}| at the worse end).
+  /// Rigorous for the exact closed form: the coefficients' running bounds, the
+  /// rounding of the shift and of the exponentials, and the Taylor tails are included.
   Scalar abs_bound(Scalar a, Scalar b, int d) const {
-    const Scalar mid = (a + b) / 2, half = (b - a) / 2;
-    Scalar bound = poly_abs_bound(poly, mid, half, d);
-    if (poly1.size() > 0) bound += poly_abs_bound(poly1, mid - 1, half, d);
+    const Scalar mid = (a + b) / 2;
+    const Scalar half = std::max(b - mid, mid - a) * (Scalar(1) + std::numeric_limits<Scalar>::epsilon());
+    Scalar bound = poly_abs_bound(poly, poly_error, mid - center, half, d);
+    bound += series_error[std::size_t(std::min(d, 23))];
+    const Scalar gd = rounding_gamma<Scalar>(8.0 * d + 40.0);
     for (const auto& t : terms) {
       const Scalar mu = std::real(t.rate);
       const Scalar worst = (mu > 0 ? b : a) - t.anchor;
-      Scalar rd = t.abs_c;
+      Scalar rd = t.abs_c + t.weight * t.error;
       for (int k = 0; k < d; ++k) rd *= t.abs_rate;
-      bound += rd * std::exp(mu * worst);
+      bound += rd * std::exp(mu * worst) * (Scalar(1) + gd * (Scalar(1) + t.abs_rate * (std::abs(worst) + 1)));
     }
-    return bound;
+    return bound * (Scalar(1) + rounding_gamma<Scalar>(double(terms.size()) + 8.0));
   }
+};
+
+/// Predicted accuracy of an ExactInversion evaluated in floating point (running error bounds).
+template <class Scalar = double>
+struct InversionAccuracy {
+  /// How the predicted tip error compares with |y1| (thresholds below).
+  enum class Status {
+    Accurate,    ///< tip_error ≤ warn_relative · |y1|
+    Degraded,    ///< tip_error ≤ refuse_relative · |y1|: usable, digits lost (say so)
+    Unreliable,  ///< above: the closed form has lost the motion (use a larger τ or long double)
+  };
+  Status status = Status::Accurate;
+  Scalar theta_error = 0;  ///< rigorous bound of sup_t |θ̃(t) − θ(t)| (rad), θ̃ as evaluated
+  Scalar tip_error = 0;    ///< plant_l1 · theta_error: bound of the tip error θ̃ causes (m)
+  Scalar relative_tip_error = 0;  ///< tip_error / |y1|
+  /// Default warning threshold (relative to |y1|).
+  static constexpr Scalar warn_relative = Scalar(1e-8);
+  /// Default refusal threshold (relative to |y1|).
+  static constexpr Scalar refuse_relative = Scalar(1e-4);
 };
 
 /// The exact stable inversion θ(t; τ) of Piazzi & Visioli eq. (13) for the
@@ -303,72 +532,117 @@ class ExactInversion {
                     r_, " of G: θ would contain impulses; use l >= ", r_,
                     " (l >= r + 2 for a continuous hub acceleration)");
     theta_f_ = y1_ / e.dc_gain;
-    const Vector<Scalar>& p = y.normalized();
+    theta_f_error_ = rounding_gamma<Scalar>(e.error_depth + 4) * std::abs(theta_f_);
+    plant_l1_ = e.plant_l1;
+    // the middle region in σ = s − 1/2 (the transition polynomial's centred form)
+    const Vector<Scalar> p = traj::TransitionPolynomial<Scalar>::centered_coefficients(l_);
     const Eigen::Index N = p.size();
+    const Scalar half(0.5);
+    middle_.center = half;
+    // Running error analysis (Higham, §3.3): every intermediate carries a bound of its
+    // absolute error, updated per operation from the computed magnitudes (CE below).
+    const Scalar gp = rounding_gamma<Scalar>(4.0 * l_ + 8.0);  // eq. (8) coefficients
+    const Scalar gplant = rounding_gamma<Scalar>(e.error_depth);
     middle_.poly = Vector<Scalar>::Zero(N);
     right_.poly = Vector<Scalar>::Zero(1);
+    Vector<Scalar> em = Vector<Scalar>::Zero(N), er = Vector<Scalar>::Zero(1);
+    auto accumulate = [](Scalar& acc, Scalar& err, Scalar term, Scalar term_err) {
+      acc += term;
+      err += term_err + unit() * std::abs(acc);
+    };
     // direct part Σ_j P_j τ^(−j) p^(j)(s)
     Scalar tpow = 1;
     for (Eigen::Index j = 0; j < e.direct.size(); ++j) {
+      const Scalar dj_err = gplant * (e.direct_shadow.size() > j ? e.direct_shadow[j] : std::abs(e.direct[j]));
       for (Eigen::Index k = 0; k + j < N; ++k) {
         Scalar fall = 1;
         for (Eigen::Index q = 0; q < j; ++q) fall *= Scalar(k + j - q);
-        middle_.poly[k] += e.direct[j] * tpow * fall * p[k + j];
+        const Scalar term = e.direct[j] * tpow * fall * p[k + j];
+        const Scalar rel = rounding_gamma<Scalar>(double(j) + 4.0) + gp;
+        accumulate(middle_.poly[k], em[k], term, std::abs(term) * rel + dj_err * tpow * fall * std::abs(p[k + j]));
       }
       tpow /= tau_;
     }
-    right_.poly[0] += e.direct[0];
-    CVector<Scalar> up(N);
+    accumulate(right_.poly[0], er[0], e.direct[0], gplant * (e.direct_shadow.size() > 0 ? e.direct_shadow[0] : std::abs(e.direct[0])));
+    std::vector<CE> up(static_cast<std::size_t>(N));
+    std::vector<Scalar> err_mid, err_left, err_right;
     for (const auto& mode : e.modes) {
-      const Complex lam = mode.zero * tau_;
+      const CE lam{mode.zero * tau_, 2 * unit() * std::abs(mode.zero * tau_)};
+      const Scalar alam = std::abs(lam.v);
       // the particular solution's coefficients grow like k!/|λ|^k and cancel
       // against the exponential when |zτ| is small: track the amplification
       Scalar amp = 1, amp_max = 1;
       for (Eigen::Index k = 1; k < N; ++k) {
-        amp *= Scalar(k) / std::abs(lam);
+        amp *= Scalar(k) / alam;
         amp_max = std::max(amp_max, amp);
       }
       amp = amp_max;
+      const bool taylor = uses_taylor(lam.v, N);
       // the Taylor form (below) loses about e^{2|λ|} instead
-      cancellation_ = std::max(cancellation_, (amp > taylor_threshold && std::abs(lam) <= taylor_max_rate)
-                                                  ? std::min(amp, std::exp(Scalar(2) * std::abs(lam)))
-                                                  : amp);
-      const Complex rho = mode.residue * tau_;
-      if (amp > taylor_threshold && std::abs(lam) <= taylor_max_rate) {
-        add_taylor_mode(mode, lam, rho, p);
+      cancellation_ = std::max(cancellation_, taylor ? std::min(amp, std::exp(Scalar(2) * alam)) : amp);
+      const Complex rho_v = mode.residue * tau_;
+      const CE rho{rho_v, (e.residue_error_rel + 2 * unit()) * std::abs(rho_v)};
+      if (taylor) {
+        add_taylor_mode(mode, lam, rho, y.normalized(), gp, em, er, err_left, err_right);
         continue;
       }
       // particular solution u_p of u' = λu + p: u_k = ((k+1) u_{k+1} − p_k)/λ
-      Complex next(0);
+      CE next{Complex(0), 0};
       for (Eigen::Index k = N - 1; k >= 0; --k) {
-        up[k] = (Scalar(k + 1) * next - p[k]) / lam;
-        next = up[k];
+        const CE pk{Complex(p[k]), gp * std::abs(p[k])};
+        up[std::size_t(k)] = div(sub(scale(next, Scalar(k + 1)), pk), lam);
+        next = up[std::size_t(k)];
       }
-      for (Eigen::Index k = 0; k < N; ++k) middle_.poly[k] += mode.weight * std::real(rho * up[k]);
-      right_.poly[0] += mode.weight * std::real(-rho / lam);
-      Complex up1(0);
-      for (Eigen::Index k = N - 1; k >= 0; --k) up1 = up1 + up[k];
+      for (Eigen::Index k = 0; k < N; ++k) {
+        const CE t = mul(rho, up[std::size_t(k)]);
+        accumulate(middle_.poly[k], em[k], mode.weight * std::real(t.v), mode.weight * t.e);
+      }
+      const CE inv_lam = div(CE{Complex(1), 0}, lam);
+      const CE rl = mul(rho, inv_lam);
+      accumulate(right_.poly[0], er[0], -mode.weight * std::real(rl.v), mode.weight * rl.e);
+      // u_p at s = 1 (σ = 1/2) and s = 0 (σ = −1/2), Horner with running error
+      const CE up1 = horner(up, half), up0 = horner(up, -half);
       if (!mode.unstable) {
-        const Complex c0 = -up[0];
-        middle_.terms.push_back({lam, rho * c0, Scalar(0), mode.weight});
-        const Complex u1 = up1 + c0 * std::exp(lam);
-        right_.terms.push_back({lam, rho * (u1 + Scalar(1) / lam), Scalar(1), mode.weight});
+        const CE c0 = neg(up0);
+        const CE cm = mul(rho, c0);
+        middle_.terms.push_back({lam.v, cm.v, Scalar(0), mode.weight});
+        err_mid.push_back(cm.e);
+        const CE u1 = add(up1, mul(c0, cexp(lam)));
+        const CE cr = mul(rho, add(u1, inv_lam));
+        right_.terms.push_back({lam.v, cr.v, Scalar(1), mode.weight});
+        err_right.push_back(cr.e);
       } else {
-        const Complex c1 = -Scalar(1) / lam - up1;
-        middle_.terms.push_back({lam, rho * c1, Scalar(1), mode.weight});
-        const Complex u0 = up[0] + c1 * std::exp(-lam);
-        left_.terms.push_back({lam, rho * u0, Scalar(0), mode.weight});
+        const CE c1 = sub(neg(inv_lam), up1);
+        const CE cm = mul(rho, c1);
+        middle_.terms.push_back({lam.v, cm.v, Scalar(1), mode.weight});
+        err_mid.push_back(cm.e);
+        const CE u0 = add(up0, mul(c1, cexp(neg(lam))));
+        const CE cl = mul(rho, u0);
+        left_.terms.push_back({lam.v, cl.v, Scalar(0), mode.weight});
+        err_left.push_back(cl.e);
       }
     }
-    // fold in the amplitude
-    for (ExpPolyRegion<Scalar>* r : {&left_, &middle_, &right_}) {
-      r->poly *= y1_;
-      r->poly1 *= y1_;
-      for (auto& t : r->terms) {
+    // fold in the amplitude (one more rounding each)
+    const Scalar ay = std::abs(y1_);
+    auto fold_poly = [&](Vector<Scalar>& c, const Vector<Scalar>& ce, Vector<Scalar>& out) {
+      c *= y1_;
+      out = ce * ay + c.array().abs().matrix() * unit();
+      out *= 1 + rounding_gamma<Scalar>(4.0);
+    };
+    fold_poly(middle_.poly, em, middle_.poly_error);
+    fold_poly(right_.poly, er, right_.poly_error);
+    for (auto& v : middle_.series_error) v *= ay * (1 + rounding_gamma<Scalar>(4.0));
+    auto fold = [&](ExpPolyRegion<Scalar>& r, const std::vector<Scalar>& errs) {
+      for (std::size_t i = 0; i < r.terms.size(); ++i) {
+        auto& t = r.terms[i];
         t.coefficient *= y1_;
+        t.error = (errs[i] * ay + 2 * unit() * std::abs(t.coefficient)) * (1 + rounding_gamma<Scalar>(4.0));
         t.finalize();
       }
-    }
+    };
+    fold(left_, err_left);
+    fold(middle_, err_mid);
+    fold(right_, err_right);
   }
 
   /// Convenience: builds the expansion of `plant` first.
@@ -405,10 +679,36 @@ class ExactInversion {
   int order() const { return l_; }
   /// Relative degree r of G.
   int relative_degree() const { return r_; }
-  /// Rounding amplification of the closed form, max over zeros and k ≤ 2l+1 of
-  /// k!/|zτ|^k: θ carries about log10(cancellation) fewer digits. Large when a
+  /// Heuristic (kept for reports; accuracy() is the rigorous predictor): max over zeros and
+  /// k ≤ 2l+1 of k!/|zτ|^k, θ carries about log10(cancellation) fewer digits. Large when a
   /// zero is slow compared with 1/τ (|zτ| ≲ (2l+1)/e); above ~1e6 prefer a larger τ.
   Scalar cancellation() const { return cancellation_; }
+  /// Bound of |theta_f() − y1/G(0) exactly|.
+  Scalar theta_f_error() const { return theta_f_error_; }
+  /// Rigorous bound of sup_t of the evaluation error of d^dθ/dt^d (derivative(t, d) in
+  /// normalized time, times τ^(−d)); the error bound behind accuracy().
+  Scalar error_bound(int d = 0) const {
+    const Scalar inf = std::numeric_limits<Scalar>::infinity();
+    const Scalar e = std::max({left_.sup_error(-inf, Scalar(0), d), middle_.sup_error(Scalar(0), Scalar(1), d),
+                               right_.sup_error(Scalar(1), inf, d)});
+    return e * std::pow(tau_, Scalar(-d)) * (1 + rounding_gamma<Scalar>(double(d) + 4.0));
+  }
+  /// Predicted accuracy: a rigorous bound of |θ̃ − θ| over R (error_bound(0)) and of the tip
+  /// error it causes through G (times ∫|g|, InverseExpansion::plant_l1), with a status against
+  /// warn / refuse thresholds relative to |y1| (defaults in InversionAccuracy). Replaces the
+  /// heuristic cancellation(): it counts the residues, the direct part and the order.
+  InversionAccuracy<Scalar> accuracy(Scalar warn_relative = InversionAccuracy<Scalar>::warn_relative,
+                                     Scalar refuse_relative = InversionAccuracy<Scalar>::refuse_relative) const {
+    InversionAccuracy<Scalar> a;
+    a.theta_error = error_bound(0);
+    a.tip_error = plant_l1_ * a.theta_error;
+    a.relative_tip_error = a.tip_error / std::abs(y1_);
+    using S = typename InversionAccuracy<Scalar>::Status;
+    a.status = !(a.relative_tip_error <= refuse_relative) ? S::Unreliable
+               : a.relative_tip_error > warn_relative     ? S::Degraded
+                                                          : S::Accurate;
+    return a;
+  }
   /// Highest derivative of θ that is continuous over R: l − r.
   int max_continuous_derivative() const { return l_ - r_; }
 
@@ -424,57 +724,176 @@ class ExactInversion {
   /// exponential form with the series' end values. x' = λx + p gives
   /// (n+1) x_{n+1} = λ x_n + p_n; terms are added until they are below 1e-18
   /// of the largest one and the ratio |λ|/(n+1) is below 1/2.
-  template <class P>
-  void add_taylor_mode(const typename InverseExpansion<Scalar>::Mode& mode, const Complex& lam,
-                       const Complex& rho, const P& p) {
-    const Eigen::Index N = p.size();
-    std::vector<Complex> q(std::size_t(N), Complex(0));  // forcing in the series variable
-    Complex x0;
-    if (!mode.unstable) {
-      for (Eigen::Index k = 0; k < N; ++k) q[std::size_t(k)] = p[k];
-      x0 = Complex(0);
-    } else {
-      // p(1 + σ): Taylor shift of p to s = 1
-      Vector<Scalar> c = p;
-      for (Eigen::Index i = 0; i + 1 < N; ++i)
-        for (Eigen::Index j = N - 2; j >= i; --j) c[j] += c[j + 1];
-      for (Eigen::Index k = 0; k < N; ++k) q[std::size_t(k)] = c[k];
-      x0 = -Scalar(1) / lam;
+
+  /// Unit roundoff u = ε/2.
+  static constexpr Scalar unit() { return std::numeric_limits<Scalar>::epsilon() / 2; }
+  /// A complex value with a bound of its absolute error (running error analysis); the
+  /// operations add their own rounding (complex product ≤ √5 u, quotient ≤ 6 u, exp ≤ 8 u
+  /// relative; std::complex's algorithms) to the propagated first-order errors.
+  struct CE {
+    Complex v;
+    Scalar e;
+  };
+  static CE add(const CE& a, const CE& b) {
+    const Complex v = a.v + b.v;
+    return {v, a.e + b.e + unit() * std::abs(v)};
+  }
+  static CE sub(const CE& a, const CE& b) {
+    const Complex v = a.v - b.v;
+    return {v, a.e + b.e + unit() * std::abs(v)};
+  }
+  static CE neg(const CE& a) { return {-a.v, a.e}; }
+  static CE scale(const CE& a, Scalar r) {
+    const Complex v = a.v * r;
+    return {v, std::abs(r) * a.e + unit() * std::abs(v)};
+  }
+  static CE mul(const CE& a, const CE& b) {
+    const Complex v = a.v * b.v;
+    return {v, std::abs(a.v) * b.e + std::abs(b.v) * a.e + a.e * b.e + 3 * unit() * std::abs(v)};
+  }
+  static CE div(const CE& a, const CE& b) {
+    const Complex v = a.v / b.v;
+    const Scalar bb = std::abs(b.v) - b.e;
+    const Scalar e = bb > 0 ? (a.e + std::abs(v) * b.e) / bb + 6 * unit() * std::abs(v)
+                            : std::numeric_limits<Scalar>::infinity();
+    return {v, e};
+  }
+  /// Σ c[k] x^k by Horner (x exact), with the propagated and the running rounding bound.
+  static CE horner(const std::vector<CE>& c, Scalar x) {
+    CE acc{Complex(0), 0};
+    for (auto it = c.rbegin(); it != c.rend(); ++it) acc = add(scale(acc, x), *it);
+    return acc;
+  }
+  static CE cexp(const CE& a) {
+    const Complex v = std::exp(a.v);
+    return {v, std::abs(v) * (std::expm1(a.e) * (1 + 4 * unit()) + 8 * unit())};
+  }
+
+  /// Whether the mode with λ = zτ uses the Taylor form on [0, 1] (see taylor_threshold).
+  static bool uses_taylor(const Complex& lam, Eigen::Index N) {
+    const Scalar alam = std::abs(lam);
+    Scalar amp = 1, amp_max = 1;
+    for (Eigen::Index k = 1; k < N; ++k) {
+      amp *= Scalar(k) / alam;
+      amp_max = std::max(amp_max, amp);
     }
-    std::vector<Complex> x{x0};
-    Scalar biggest = std::abs(x0);
-    for (Eigen::Index n = 0; n < 150; ++n) {
-      const Complex qn = n < N ? q[std::size_t(n)] : Complex(0);
-      const Complex next = (lam * x.back() + qn) / Scalar(n + 1);
-      x.push_back(next);
-      biggest = std::max(biggest, std::abs(next));
-      if (n + 1 >= N && std::abs(next) <= Scalar(1e-18) * biggest &&
-          std::abs(lam) / Scalar(n + 2) < Scalar(0.5))
+    return amp_max > taylor_threshold && alam <= taylor_max_rate;
+  }
+  /// Most series terms of a Taylor mode.
+  static constexpr int taylor_max_terms = 150;
+
+  /// A slow mode (|zτ| small) on [0, 1] as its Taylor series — about s = 0 for
+  /// the causal solution (x(0) = 0), about s = 1 for the anti-causal one
+  /// (x(1) = −1/λ) — added to the middle polynomials; the tails keep their
+  /// exponential form with the series' end values. x' = λx + p gives
+  /// (n+1) x_{n+1} = λ x_n + p_n; terms are added until they are below 1e-18
+  /// of the largest one and the ratio |λ|/(n+1) is below 1/2. Errors: running
+  /// bounds of the recursion plus the series' truncated tail (geometric, ratio < 1/2).
+  template <class P>
+  void add_taylor_mode(const typename InverseExpansion<Scalar>::Mode& mode, const CE& lam, const CE& rho,
+                       const P& p, Scalar gp, Vector<Scalar>& em, Vector<Scalar>& er,
+                       std::vector<Scalar>& err_left, std::vector<Scalar>& err_right) {
+    const Eigen::Index N = p.size();
+    const Scalar alam = std::abs(lam.v);
+    std::vector<CE> q(std::size_t(N), CE{Complex(0), 0});  // forcing in the series variable
+    if (!mode.unstable) {
+      for (Eigen::Index k = 0; k < N; ++k) q[std::size_t(k)] = CE{Complex(p[k]), gp * std::abs(p[k])};
+    } else {
+      // p(1 + σ): Taylor shift of p to s = 1 (with the running bound of the additions)
+      Vector<Scalar> c = p, ce = p.array().abs().matrix() * gp;
+      for (Eigen::Index i = 0; i + 1 < N; ++i)
+        for (Eigen::Index j = N - 2; j >= i; --j) {
+          c[j] += c[j + 1];
+          ce[j] += ce[j + 1] + unit() * std::abs(c[j]);
+        }
+      for (Eigen::Index k = 0; k < N; ++k) q[std::size_t(k)] = CE{Complex(c[k]), ce[k]};
+    }
+    const CE x0 = mode.unstable ? neg(div(CE{Complex(1), 0}, lam)) : CE{Complex(0), 0};
+    std::vector<CE> x{x0};
+    Scalar biggest = std::abs(x0.v);
+    for (Eigen::Index n = 0; n < taylor_max_terms; ++n) {
+      const CE qn = n < N ? q[std::size_t(n)] : CE{Complex(0), 0};
+      const CE next = scale(add(mul(lam, x.back()), qn), Scalar(1) / Scalar(n + 1));
+      x.push_back(CE{next.v, next.e + unit() * std::abs(next.v)});  // (1/(n+1) rounded)
+      biggest = std::max(biggest, std::abs(next.v));
+      if (n + 1 >= N && std::abs(next.v) <= Scalar(1e-18) * biggest &&
+          std::abs(lam.v) / Scalar(n + 2) < Scalar(0.5))
         break;
     }
-    Vector<Scalar>& target = mode.unstable ? middle_.poly1 : middle_.poly;
-    if (target.size() < Eigen::Index(x.size())) {
-      Vector<Scalar> grown = Vector<Scalar>::Zero(Eigen::Index(x.size()));
-      grown.head(target.size()) = target;
-      target = grown;
+    // the series beyond the last term L: |x_{L+j}| ≤ |x_L| 2^{-j} (ratio |λ|/(L+1) < 1/2
+    // and no forcing past N), so the tail of the d-th derivative on |σ| ≤ 1 is at most
+    // |x_L| Σ_j 2^{-j} (L+j)!/(L+j−d)!; without convergence (150 terms) the bound is +inf
+    const Eigen::Index L = Eigen::Index(x.size()) - 1;
+    const bool converged = alam / Scalar(L + 1) < Scalar(0.5) && L + 1 >= N;
+    const Scalar xl = (std::abs(x.back().v) + x.back().e) * (1 + rounding_gamma<Scalar>(4.0));
+    const Scalar arho = (std::abs(rho.v) + rho.e) * mode.weight;
+    {
+      // sums[d] = Σ_{j=1..160} 2^{-j} (L+j)!/(L+j−d)! (all d in one pass; the terms past
+      // j = 160 are below 1e-20 of the largest for d < 24 and L ≥ N ≥ 2)
+      std::array<Scalar, 24> sums{};
+      Scalar pw = 1;
+      for (int j = 1; j <= 160; ++j) {
+        pw /= 2;
+        Scalar fall = pw;
+        for (std::size_t d = 0; d < sums.size(); ++d) {
+          sums[d] += fall;
+          fall *= Scalar(L + j - Eigen::Index(d));
+        }
+      }
+      for (std::size_t d = 0; d < middle_.series_error.size(); ++d)
+        middle_.series_error[d] += converged ? arho * xl * sums[d] * (1 + Scalar(1e-12))
+                                             : std::numeric_limits<Scalar>::infinity();
     }
-    for (std::size_t n = 0; n < x.size(); ++n)
-      target[Eigen::Index(n)] += mode.weight * std::real(rho * x[n]);
-    right_.poly[0] += mode.weight * std::real(-rho / lam);
+    const Scalar tail_abs = converged ? (std::abs(rho.v) + rho.e) * xl : std::numeric_limits<Scalar>::infinity();
+    // ρ·x in the series variable, then Taylor-shifted to σ = s − 1/2 (by +1/2 from s,
+    // by −1/2 from s − 1): the series decays like |λ|^n/n!, the shift is benign
+    const Scalar shift = mode.unstable ? -Scalar(0.5) : Scalar(0.5);
+    const Eigen::Index M = Eigen::Index(x.size());
+    Vector<Scalar> c(M), ce(M);
+    for (Eigen::Index n = 0; n < M; ++n) {
+      const CE t = mul(rho, x[std::size_t(n)]);
+      c[n] = mode.weight * std::real(t.v);
+      ce[n] = mode.weight * t.e;
+    }
+    for (Eigen::Index i = 0; i + 1 < M; ++i)
+      for (Eigen::Index j = M - 2; j >= i; --j) {
+        c[j] += shift * c[j + 1];
+        ce[j] += std::abs(shift) * ce[j + 1] + 2 * unit() * std::abs(c[j]);
+      }
+    auto grow = [&](Vector<Scalar>& v) {
+      if (v.size() >= M) return;
+      Vector<Scalar> grown = Vector<Scalar>::Zero(M);
+      grown.head(v.size()) = v;
+      v = grown;
+    };
+    grow(middle_.poly);
+    grow(em);
+    for (Eigen::Index n = 0; n < M; ++n) {
+      middle_.poly[n] += c[n];
+      em[n] += ce[n] + unit() * std::abs(middle_.poly[n]);
+    }
+    const CE rl = mul(rho, div(CE{Complex(1), 0}, lam));
+    right_.poly[0] -= mode.weight * std::real(rl.v);
+    er[0] += mode.weight * rl.e + unit() * std::abs(right_.poly[0]);
     if (!mode.unstable) {
-      Complex u1(0);
-      for (auto it = x.rbegin(); it != x.rend(); ++it) u1 += *it;  // x at s = 1
-      right_.terms.push_back({lam, rho * (u1 + Scalar(1) / lam), Scalar(1), mode.weight});
+      CE u1{Complex(0), 0};
+      for (auto it = x.rbegin(); it != x.rend(); ++it) u1 = add(u1, *it);  // x at s = 1
+      const CE cr = mul(rho, add(u1, div(CE{Complex(1), 0}, lam)));
+      right_.terms.push_back({lam.v, cr.v, Scalar(1), mode.weight});
+      err_right.push_back(cr.e + tail_abs);
     } else {
-      Complex u0(0);
-      for (auto it = x.rbegin(); it != x.rend(); ++it) u0 = -u0 + *it;  // x at σ = −1
+      CE u0{Complex(0), 0};
+      for (auto it = x.rbegin(); it != x.rend(); ++it) u0 = add(neg(u0), *it);  // x at σ = −1
       // (Horner at σ = −1: u0 = x_0 − (x_1 − (x_2 − ...)))
-      left_.terms.push_back({lam, rho * u0, Scalar(0), mode.weight});
+      const CE cl = mul(rho, u0);
+      left_.terms.push_back({lam.v, cl.v, Scalar(0), mode.weight});
+      err_left.push_back(cl.e + tail_abs);
     }
   }
 
   int l_, r_;
-  Scalar y1_, tau_, theta_f_ = 0, cancellation_ = 1;
+  Scalar y1_, tau_, theta_f_ = 0, theta_f_error_ = 0, cancellation_ = 1;
+  Scalar plant_l1_ = std::numeric_limits<Scalar>::infinity();
   ExpPolyRegion<Scalar> left_, middle_, right_;
 };
 

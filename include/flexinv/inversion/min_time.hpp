@@ -18,75 +18,113 @@
 
 namespace flexinv::inversion {
 
-/// The constraints (15)–(17) plus an optional jerk bound.
+/// The constraints (15)–(17) plus an optional jerk bound. The four limits are
+/// required (no default: they belong to the problem); validate_problem() names a
+/// missing one.
 template <class Scalar = double>
 struct HubLimits {
-  Scalar theta_min = Scalar(-1e-3);  ///< θ_p < 0: undershoot limit (rad)
-  Scalar theta_max = Scalar(0.084);  ///< θ_n > θ_f: overshoot limit (rad)
-  Scalar theta_dot_max = 1;          ///< θ̇max > 0 (rad/s)
-  Scalar theta_ddot_max = 2;         ///< θ̈max > 0 (rad/s²)
+  static constexpr Scalar unset = std::numeric_limits<Scalar>::quiet_NaN();
+  Scalar theta_min = unset;       ///< θ_p < min(0, θ_f): undershoot limit (rad); required
+  Scalar theta_max = unset;       ///< θ_n > max(0, θ_f): overshoot limit (rad); required
+  Scalar theta_dot_max = unset;   ///< θ̇max > 0 (rad/s); required
+  Scalar theta_ddot_max = unset;  ///< θ̈max > 0 (rad/s²); required
   /// θ⃛max (rad/s³); +inf (the default) leaves the jerk free.
   Scalar theta_dddot_max = std::numeric_limits<Scalar>::infinity();
   /// True when a jerk bound is set.
   bool has_jerk() const { return std::isfinite(theta_dddot_max); }
+  /// Symmetric bound of derivative d ≥ 1 (θ̇max, θ̈max, θ⃛max).
+  Scalar symmetric(int d) const { return d == 1 ? theta_dot_max : (d == 2 ? theta_ddot_max : theta_dddot_max); }
 };
 
 /// Names of the constraints, index = derivative order.
 inline constexpr std::array<const char*, 4> constraint_names = {"position", "velocity",
                                                                  "acceleration", "jerk"};
 
-/// Settings of the τ* search (documented defaults).
+/// Settings of the τ* search (documented defaults; every loop of the search is bounded:
+/// see the ranges enforced by minimum_time).
 template <class Scalar = double>
 struct MinTimeSettings {
-  Scalar tau_initial = 1;            ///< first τ tried for the bracket (s); default 1
-  Scalar growth = 2;                 ///< λ > 1: τ_max grows by this until feasible; default 2
-  Scalar tau_tolerance = Scalar(1e-6);  ///< ε: final bracket width (s); default 1e-6
-  Scalar tau_cap = Scalar(1e4);      ///< no feasible τ up to this: Infeasible thrown; default 1e4
-  /// Grid points below the bisection result checked for an earlier feasible τ
-  /// (feasibility need not be monotone in τ); 0 disables. Default 64.
-  int scan_points = 64;
+  Scalar tau_initial = 1;            ///< first τ tried for the bracket (s), in [1e-9, tau_cap]; default 1
+  Scalar growth = 2;                 ///< λ in [1.01, 1e3]: τ_max grows by this until feasible; default 2
+  /// ε: final bracket width (s), > 0; default 1e-6. Any positive value terminates: bisection
+  /// also stops when no double lies strictly inside the bracket.
+  Scalar tau_tolerance = Scalar(1e-6);
+  Scalar tau_cap = Scalar(1e4);      ///< no feasible τ up to this (≤ 1e9 s): Infeasible thrown; default 1e4
+  /// Optional extra grid of τ values below the bisection result checked for an earlier
+  /// feasible island, in [0, 1e6]; default 0 (the certificate below supersedes it).
+  int scan_points = 0;
+  /// Prove minimality (Minimality::Certified) by branch and bound on τ; default true.
+  bool certify = true;
+  /// Most τ-intervals the certificate may use before giving up (Minimality::Uncertified);
+  /// default 5000.
+  long certificate_max_steps = 5000;
+  /// The result's status becomes Inaccurate when the predicted tip error of the
+  /// inversion at τ* (InversionAccuracy::relative_tip_error) exceeds this; default 1e-6.
+  Scalar max_relative_tip_error = Scalar(1e-6);
   ExtremaSettings<Scalar> extrema{};  ///< settings of every certified check
 };
 
 /// How far the returned τ* is known to be the smallest feasible τ.
 enum class Minimality {
-  /// τ* − ε fails and every scan point below τ* fails: smallest feasible τ up
-  /// to feasible islands narrower than the scan spacing (not excluded).
-  GridChecked,
-  /// The scan was disabled: τ* is the bisection result only.
+  /// Proved: every τ in (0, certified_below] is infeasible, certified_below ≥ τ* − ε_c
+  /// (ε_c = max(tau_tolerance, 2⁻⁴⁰ τ*)), by the small-τ bound below certificate_floor and
+  /// branch and bound on τ above it (no sampling in τ).
+  Certified,
+  /// The certificate could not be completed (an undecided check, a step below the
+  /// resolution of doubles, or the step budget): only τ* − ε is known infeasible.
+  Uncertified,
+  /// certify was false: τ* is the bisection (and optional scan) result only.
   BisectionOnly,
 };
 
 /// Result of the τ* search.
 template <class Scalar = double>
 struct MinTimeResult {
-  enum class Status { Solved, Undecided };
+  enum class Status { Solved, Undecided, Inaccurate };
   /// Solved: τ* feasible (certified) and τ* − ε infeasible (certified).
-  /// Undecided: some check at the bracket ends could not decide (cells below
-  /// min_cell); τ* is still certified feasible.
+  /// Undecided: some check during the search could not decide (rounding or cells
+  /// below min_cell; counted as infeasible); τ* is still certified feasible.
+  /// Inaccurate: the inversion at τ* is predicted to miss the tip by more than
+  /// max_relative_tip_error (see accuracy and message).
   Status status = Status::Solved;
+  std::string message;          ///< what limited the result (empty when Solved and Certified)
   Scalar tau_star = 0;          ///< τ* (s), certified feasible
   Scalar tau_infeasible = 0;    ///< τ* − (≤ ε): a τ that fails (s)
   std::string active_constraint;  ///< first constraint failing at tau_infeasible
   std::vector<std::string> violated_below;  ///< every constraint failing at tau_infeasible
-  Minimality minimality = Minimality::GridChecked;
-  Scalar scan_spacing = 0;      ///< spacing of the scan grid below τ* (s)
+  Minimality minimality = Minimality::BisectionOnly;
+  Scalar certified_below = 0;   ///< every τ ≤ this is certified infeasible (s)
+  Scalar certificate_floor = 0; ///< every τ ≤ this is infeasible by the small-τ bound (s)
+  long certificate_steps = 0;   ///< τ-intervals of the branch and bound
+  int restarts = 0;             ///< earlier feasible islands found (by scan or certificate)
+  long undecided_checks = 0;    ///< certified checks that could not decide
+  Scalar scan_spacing = 0;      ///< spacing of the optional scan grid below τ* (s)
   bool scan_moved = false;      ///< the scan found an earlier feasible island
   int bracket_steps = 0;        ///< growth steps for the initial τ_max
   int iterations = 0;           ///< bisection iterations (all phases)
   long constraint_checks = 0;   ///< certified bound checks (one per constraint and τ)
   long evaluations = 0;         ///< closed-form evaluations of θ and derivatives
+  InversionAccuracy<Scalar> accuracy{};  ///< predicted accuracy of the inversion at τ*
   double wall_time_s = 0;       ///< wall time of the search
 };
 
-/// Checks Proposition 3's conditions and the order l; throws InvalidArgument /
-/// NotApplicable naming what to change.
+/// Checks Proposition 3's conditions, that every limit is set, and the order l; throws
+/// InvalidArgument / NotApplicable naming what to change.
 template <class Scalar>
 void validate_problem(const InverseExpansion<Scalar>& e, int order, Scalar y1,
                       const HubLimits<Scalar>& lim) {
   traj::TransitionPolynomial<Scalar>::validate_order(order);
   flexinv::detail::require_finite("y1", y1);
   flexinv::detail::require(y1 != Scalar(0), "y1 must be nonzero (got 0): nothing to move");
+  const std::pair<const char*, Scalar> fields[] = {{"theta_min", lim.theta_min}, {"theta_max", lim.theta_max},
+                                                   {"theta_dot_max", lim.theta_dot_max},
+                                                   {"theta_ddot_max", lim.theta_ddot_max}};
+  for (const auto& [name, v] : fields)
+    flexinv::detail::require(!std::isnan(v), "HubLimits.", name,
+                             " is not set: the hub limits belong to the problem and have no default; set "
+                             "theta_min, theta_max, theta_dot_max and theta_ddot_max (Piazzi & Visioli (15)–(17))");
+  flexinv::detail::require_finite("HubLimits.theta_min", lim.theta_min);
+  flexinv::detail::require_finite("HubLimits.theta_max", lim.theta_max);
   flexinv::detail::require_positive("theta_dot_max", lim.theta_dot_max);
   flexinv::detail::require_positive("theta_ddot_max", lim.theta_ddot_max);
   flexinv::detail::require(!(lim.theta_dddot_max <= Scalar(0)) && !std::isnan(lim.theta_dddot_max),
@@ -106,9 +144,17 @@ void validate_problem(const InverseExpansion<Scalar>& e, int order, Scalar y1,
                            " constraint needs l >= ", need);
 }
 
+/// Lower and upper limits of constraint d.
+template <class Scalar>
+std::pair<Scalar, Scalar> constraint_window(const HubLimits<Scalar>& lim, int d) {
+  if (d == 0) return {lim.theta_min, lim.theta_max};
+  return {-lim.symmetric(d), lim.symmetric(d)};
+}
+
 /// Certified check of every constraint at τ; returns the failing derivative
 /// orders (empty: feasible). `undecided` is set when a check could not decide
-/// (counted as failing). With `all` false it stops at the first failure.
+/// (counted as failing; also counted in stats.undecided_checks). With `all` false it
+/// stops at the first failure.
 template <class Scalar>
 std::vector<int> failing_constraints(const InverseExpansion<Scalar>& e, int order, Scalar y1,
                                      const HubLimits<Scalar>& lim, Scalar tau,
@@ -122,43 +168,177 @@ std::vector<int> failing_constraints(const InverseExpansion<Scalar>& e, int orde
   for (int i = 0; i < 4; ++i) {
     const int d = sequence[i];
     if (d >= nd) continue;
-    Scalar lo, hi;
-    if (d == 0) { lo = lim.theta_min; hi = lim.theta_max; }
-    else {
-      hi = d == 1 ? lim.theta_dot_max : (d == 2 ? lim.theta_ddot_max : lim.theta_dddot_max);
-      lo = -hi;
-    }
+    const auto [lo, hi] = constraint_window(lim, d);
     ++stats.constraint_checks;
     const BoundCheck c = check_bounds(inv, d, lo, hi, es, &stats.evaluations);
     if (c == BoundCheck::Holds) continue;
-    if (c == BoundCheck::Undecided && undecided) *undecided = true;
+    if (c == BoundCheck::Undecided) {
+      ++stats.undecided_checks;
+      if (undecided) *undecided = true;
+    }
     fail.push_back(d);
     if (!all) break;
   }
   return fail;
 }
 
-/// τ* of problem (14)–(17) by bracket growth and bisection (section III.B),
-/// then a scan of scan_points τ values below the result for an earlier feasible
-/// island (re-bisected if found). Throws Infeasible when no τ ≤ tau_cap is feasible.
+namespace detail {
+
+/// Rigorous upper bound of sup over s ∈ [0, 1] of |q^(k)| for a polynomial q given
+/// in σ = s − 1/2 (coefficients within qe): 32 cells, Taylor bounds on each.
+template <class Scalar>
+Scalar sup_poly_bound(const Vector<Scalar>& q, const Vector<Scalar>& qe, int k) {
+  Scalar b = 0;
+  for (int c = 0; c < 32; ++c) {
+    const Scalar mid = Scalar(-0.5) + (Scalar(c) + Scalar(0.5)) / 32;
+    b = std::max(b, poly_abs_bound(q, qe, mid, Scalar(1) / 64 * (1 + Scalar(1e-12)), k));
+  }
+  return b;
+}
+
+/// Constants of the τ-certificate for order l (Young's inequality on the stable
+/// inversion θ^(d) = Σ_j P_j D^(j+d) y + Σ_i w Re ρ_i D^d(k_i * y), k_i the mode's
+/// kernel: ‖k_i‖_∞ ≤ 1, ‖k_i‖_1 = 1/|Re z_i|):
+///  A[k] ≥ sup |p^(k)|, a[k] ≤ sup |p^(k)| (attained), B[k] ≥ sup |(s p'(s))^(k)| on [0, 1].
+template <class Scalar>
+struct CertificateConstants {
+  std::vector<Scalar> A, a, B;
+  explicit CertificateConstants(int l) {
+    const Vector<Scalar> p = traj::TransitionPolynomial<Scalar>::centered_coefficients(l);
+    const Scalar gp = rounding_gamma<Scalar>(4.0 * l + 8.0);
+    const Vector<Scalar> pe = p.array().abs().matrix() * gp;
+    // q(σ) = (σ + 1/2) p'(σ)
+    const Eigen::Index n = p.size();
+    Vector<Scalar> q = Vector<Scalar>::Zero(n), qe = Vector<Scalar>::Zero(n);
+    for (Eigen::Index j = 1; j < n; ++j) {
+      const Scalar dj = Scalar(j) * p[j];  // coefficient of σ^(j−1) in p'
+      q[j - 1] += dj / 2;
+      q[j] += dj;
+      qe[j - 1] += Scalar(j) * pe[j] / 2 + rounding_gamma<Scalar>(3.0) * std::abs(q[j - 1]);
+      qe[j] += Scalar(j) * pe[j] + rounding_gamma<Scalar>(3.0) * std::abs(q[j]);
+    }
+    for (int k = 0; k <= l + 1; ++k) {
+      A.push_back(sup_poly_bound(p, pe, k));
+      B.push_back(sup_poly_bound(q, qe, k));
+      // attained: the largest |p^(k)| on a 257-point grid, minus its rounding bound
+      Scalar best = 0;
+      for (int i = 0; i <= 256; ++i) {
+        Scalar err;
+        const Scalar v = poly_derivative_with_error(p, pe, Scalar(-0.5) + Scalar(i) / 256, k, err);
+        best = std::max(best, std::abs(v) - err);
+      }
+      a.push_back(best);
+    }
+  }
+};
+
+/// Plant quantities of the certificate: |P_j| bounds (upper, and lower for j = r), and
+/// per mode w|ρ| (upper) and |Re z|.
+template <class Scalar>
+struct CertificatePlant {
+  std::vector<Scalar> P_up;
+  Scalar Pr_low = 0;
+  std::vector<Scalar> rho_up, re_z;
+  explicit CertificatePlant(const InverseExpansion<Scalar>& e) {
+    const Scalar g = rounding_gamma<Scalar>(e.error_depth);
+    for (Eigen::Index j = 0; j < e.direct.size(); ++j) {
+      const Scalar err = g * (e.direct_shadow.size() > j ? e.direct_shadow[j] : std::abs(e.direct[j]));
+      P_up.push_back((std::abs(e.direct[j]) + err) * (1 + rounding_gamma<Scalar>(2.0)));
+      if (j + 1 == e.direct.size()) Pr_low = (std::abs(e.direct[j]) - err) * (1 - rounding_gamma<Scalar>(2.0));
+    }
+    for (const auto& m : e.modes) {
+      rho_up.push_back(m.weight * std::abs(m.residue) * (1 + e.residue_error_rel + rounding_gamma<Scalar>(2.0)));
+      re_z.push_back(std::abs(std::real(m.zero)) * (1 - rounding_gamma<Scalar>(2.0)));
+    }
+  }
+};
+
+/// Upper bound of sup_t |∂θ^(d)(t; τ')/∂τ| for every τ' ≥ τ (decreasing in τ):
+/// |y1| [Σ_j |P_j| B_{j+d} τ^−(j+d+1) + Σ_i w|ρ_i| B_d τ^−d min(1/(|Re z_i| τ), 1)].
+template <class Scalar>
+Scalar tau_lipschitz(const CertificatePlant<Scalar>& P, const CertificateConstants<Scalar>& K, Scalar y1,
+                     int d, Scalar tau) {
+  Scalar L = 0;
+  for (std::size_t j = 0; j < P.P_up.size(); ++j)
+    L += P.P_up[j] * K.B[j + std::size_t(d)] * std::pow(tau, -Scalar(int(j) + d + 1));
+  for (std::size_t i = 0; i < P.rho_up.size(); ++i)
+    L += P.rho_up[i] * K.B[std::size_t(d)] * std::pow(tau, Scalar(-d)) *
+         std::min(Scalar(1) / (P.re_z[i] * tau), Scalar(1));
+  return L * std::abs(y1) * (1 + rounding_gamma<Scalar>(4.0 * double(P.P_up.size() + P.rho_up.size()) + 16.0));
+}
+
+/// The largest τ_floor (found by bisection, certified at the returned value) such that
+/// for every τ ≤ τ_floor the symmetric constraint d ≥ 1 fails: sup|θ^(d)| ≥
+/// |y1| [|P_r| a_{r+d} τ^−(r+d) − Σ_{j<r} |P_j| A_{j+d} τ^−(j+d) − Σ w|ρ| A_d τ^(1−d)] > H_d,
+/// where the bracket times τ^(r+d) is decreasing in τ. 0 when no such τ exists.
+template <class Scalar>
+Scalar small_tau_floor(const CertificatePlant<Scalar>& P, const CertificateConstants<Scalar>& K, Scalar y1,
+                       int r, int d, Scalar H) {
+  Scalar M = 0;
+  for (Scalar v : P.rho_up) M += v;
+  auto phi = [&](Scalar tau) {  // > 0 ⇒ every τ' ≤ τ violates constraint d (value × τ^(r+d)/|y1|)
+    Scalar v = P.Pr_low * K.a[std::size_t(r + d)] * (1 - rounding_gamma<Scalar>(8.0));
+    Scalar sub = 0;
+    for (int j = 0; j < r; ++j) sub += P.P_up[std::size_t(j)] * K.A[std::size_t(j + d)] * std::pow(tau, Scalar(r - j));
+    sub += M * K.A[std::size_t(d)] * std::pow(tau, Scalar(r + 1));
+    sub += H / std::abs(y1) * std::pow(tau, Scalar(r + d));
+    return v - sub * (1 + rounding_gamma<Scalar>(4.0 * r + 32.0));
+  };
+  Scalar lo = 0, hi = 1;
+  if (!(phi(Scalar(1e-300)) > 0)) return 0;
+  while (phi(hi) > 0 && hi < Scalar(1e12)) { lo = hi; hi *= 2; }
+  if (lo == 0) lo = Scalar(1e-300);
+  for (int it = 0; it < 200 && hi - lo > lo * Scalar(1e-9); ++it) {
+    const Scalar mid = lo + (hi - lo) / 2;
+    (phi(mid) > 0 ? lo : hi) = mid;
+  }
+  return lo;  // phi(lo) > 0 was evaluated
+}
+
+}  // namespace detail
+
+/// τ* of problem (14)–(17) by bracket growth and bisection (section III.B), then (by
+/// default) a certificate of minimality: every τ below τ* − ε_c is proved infeasible —
+/// below certificate_floor by a bound of the direct part, above it by branch and bound
+/// on τ: at τ_c a certified violation witness θ^(d)(t_w; τ_c) outside its limit by μ
+/// holds on [τ_c − δ, τ_c] with δ = μ/L, L a rigorous bound of |∂θ^(d)/∂τ| there
+/// (Young's inequality on the stable inversion of ∂y/∂τ, detail::tau_lipschitz). A
+/// feasible τ met on the way restarts the bisection below it. Throws Infeasible when no
+/// τ ≤ tau_cap is feasible.
 template <class Scalar>
 MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order, Scalar y1,
                                    const HubLimits<Scalar>& lim,
                                    const MinTimeSettings<Scalar>& s = {}) {
   const auto start = std::chrono::steady_clock::now();
   validate_problem(e, order, y1, lim);
-  flexinv::detail::require_positive("MinTimeSettings.tau_initial", s.tau_initial);
-  flexinv::detail::require(s.growth > 1, "MinTimeSettings.growth (λ) must be > 1 (got ", s.growth, ")");
+  flexinv::detail::require(s.tau_cap > 0 && s.tau_cap <= Scalar(1e9), "MinTimeSettings.tau_cap must be in (0, 1e9] s (got ",
+                           s.tau_cap, "); a transition slower than 1e9 s is not a motion");
+  flexinv::detail::require(s.tau_initial >= Scalar(1e-9) && s.tau_initial <= s.tau_cap,
+                           "MinTimeSettings.tau_initial must be in [1e-9, tau_cap = ", s.tau_cap, "] s (got ",
+                           s.tau_initial, ")");
+  flexinv::detail::require(s.growth >= Scalar(1.01) && s.growth <= Scalar(1e3),
+                           "MinTimeSettings.growth (λ) must be in [1.01, 1000] (got ", s.growth,
+                           "): a smaller factor needs too many bracket steps; 2 is the usual choice");
   flexinv::detail::require_positive("MinTimeSettings.tau_tolerance", s.tau_tolerance);
-  flexinv::detail::require(s.tau_cap >= s.tau_initial, "MinTimeSettings.tau_cap must be >= tau_initial (got ",
-                           s.tau_cap, " < ", s.tau_initial, ")");
+  flexinv::detail::require(s.scan_points >= 0 && s.scan_points <= 1000000,
+                           "MinTimeSettings.scan_points must be in [0, 1e6] (got ", s.scan_points, ")");
+  flexinv::detail::require(s.certificate_max_steps >= 1, "MinTimeSettings.certificate_max_steps must be >= 1 (got ",
+                           s.certificate_max_steps, ")");
   MinTimeResult<Scalar> r;
   bool undecided = false;
   auto feasible = [&](Scalar tau) {
     return failing_constraints(e, order, y1, lim, tau, s.extrema, false, r, &undecided).empty();
   };
-  // bracket: τ_max grows by λ until feasible; τ_min = largest infeasible seen (or 0)
-  Scalar tmin = 0, tmax = s.tau_initial;
+  // small-τ floor: every τ ≤ floor violates a symmetric constraint (a bound, no search)
+  const detail::CertificateConstants<Scalar> K(order);
+  const detail::CertificatePlant<Scalar> P(e);
+  Scalar floor = 0;
+  for (int d = 1; d <= (lim.has_jerk() ? 3 : 2); ++d)
+    floor = std::max(floor, detail::small_tau_floor(P, K, y1, e.relative_degree, d, lim.symmetric(d)));
+  r.certificate_floor = floor;
+  // bracket: τ_max grows by λ until feasible; τ_min = largest infeasible seen (or the floor).
+  // At most log(tau_cap/tau_initial)/log(λ) + 1 ≤ 4200 steps.
+  Scalar tmin = floor, tmax = std::max(s.tau_initial, floor * s.growth);
   while (!feasible(tmax)) {
     tmin = tmax;
     tmax *= s.growth;
@@ -170,16 +350,21 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
           ", θ̇max = ", lim.theta_dot_max, ", θ̈max = ", lim.theta_ddot_max,
           "); relax the limits or raise MinTimeSettings.tau_cap"));
   }
-  if (tmin == 0 && r.bracket_steps == 0) {
-    // τ_initial feasible at once: shrink until infeasible to get a bracket
+  if (r.bracket_steps == 0) {
+    // τ_initial feasible at once: shrink until infeasible (or the floor) to get a bracket;
+    // at most log(tau_initial/floor)/log(λ) steps, and 2100 without a floor (doubles)
     Scalar t = tmax;
-    while (t > s.tau_tolerance && feasible(t / s.growth)) t /= s.growth;
+    for (int k = 0; k < 4400 && t / s.growth > floor && t / s.growth > 0 && feasible(t / s.growth); ++k)
+      t /= s.growth;
     tmax = t;
-    tmin = t / s.growth;
+    tmin = std::max(floor, t / s.growth);
   }
+  // bisection; stops at the tolerance or when no double lies strictly between the ends
+  // (≤ 2100 halvings of a double interval)
   auto bisect = [&](Scalar lo, Scalar hi) {
     while (hi - lo > s.tau_tolerance) {
-      const Scalar mid = (lo + hi) / 2;
+      const Scalar mid = lo + (hi - lo) / 2;
+      if (!(mid > lo && mid < hi)) break;
       ++r.iterations;
       if (feasible(mid)) hi = mid;
       else lo = mid;
@@ -188,21 +373,130 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
   };
   auto [lo, hi] = bisect(tmin, tmax);
   if (s.scan_points > 0) {
-    r.minimality = Minimality::GridChecked;
-    r.scan_spacing = hi / Scalar(s.scan_points + 1);
-    Scalar prev = 0;
-    for (int j = 1; j <= s.scan_points; ++j) {
-      const Scalar t = hi * Scalar(j) / Scalar(s.scan_points + 1);
+    r.scan_spacing = hi / (Scalar(s.scan_points) + 1);
+    Scalar prev = floor;
+    for (long j = 1; j <= long(s.scan_points); ++j) {
+      const Scalar t = hi * Scalar(j) / (Scalar(s.scan_points) + 1);
       if (t >= lo) break;
+      if (t <= floor) continue;
       if (feasible(t)) {
         r.scan_moved = true;
+        ++r.restarts;
         std::tie(lo, hi) = bisect(prev, t);
         break;
       }
       prev = t;
     }
-  } else {
-    r.minimality = Minimality::BisectionOnly;
+  }
+  // the certificate
+  r.minimality = s.certify ? Minimality::Certified : Minimality::BisectionOnly;
+  if (s.certify) {
+    const int nd = lim.has_jerk() ? 4 : 3;
+    const Scalar u = std::numeric_limits<Scalar>::epsilon() / 2;
+    std::string why;
+    // start: the infeasible bisection end, or 2^-40 τ* below τ* if the bracket is tighter
+    auto start_point = [&](Scalar l, Scalar h) { return std::min(l, h - std::ldexp(h, -40)); };
+    Scalar tc = start_point(lo, hi);
+    int last_d = 2;
+    Scalar last_s = 0, prev_delta = 0;
+    bool have_witness = false;
+    while (true) {
+      if (tc <= floor) break;  // covered down to the floor
+      if (r.certificate_steps >= s.certificate_max_steps) {
+        why = "the certificate used its certificate_max_steps τ-intervals";
+        break;
+      }
+      ++r.certificate_steps;
+      const ExactInversion<Scalar> inv(e, traj::TransitionPolynomial<Scalar>(order, y1, tc));
+      // a witness near the last one first (cheap); a full search when it fails
+      Scalar best_delta = 0;
+      auto delta_of = [&](int d, const Witness<Scalar>& w) {
+        if (!(w.margin > 0)) return Scalar(0);
+        Scalar delta = w.margin / detail::tau_lipschitz(P, K, y1, d, tc);
+        delta = Scalar(0.999) * w.margin / detail::tau_lipschitz(P, K, y1, d, std::max(tc - delta, Scalar(0)));
+        return std::min(delta, tc);
+      };
+      if (have_witness) {
+        const auto [clo, chi] = constraint_window(lim, last_d);
+        const Witness<Scalar> w = local_witness(inv, last_d, clo, chi, last_s, Scalar(1) / 64);
+        r.evaluations += w.evaluations;
+        best_delta = delta_of(last_d, w);
+        if (best_delta > 0) last_s = w.at;
+      }
+      if (!(best_delta > 0)) {
+        have_witness = false;
+        for (int d = 0; d < nd; ++d) {
+          const auto [clo, chi] = constraint_window(lim, d);
+          Witness<Scalar> w = violation_witness(inv, d, clo, chi, 24);
+          r.evaluations += w.evaluations;
+          if (!(w.margin > 0)) {
+            // the check's own violating sample, refined locally
+            Scalar at = 0;
+            ++r.constraint_checks;
+            if (check_bounds(inv, d, clo, chi, s.extrema, &r.evaluations, &at) == BoundCheck::Violated) {
+              w = local_witness(inv, d, clo, chi, at, Scalar(1) / 4096);
+              r.evaluations += w.evaluations;
+            }
+          }
+          const Scalar dd = delta_of(d, w);
+          if (dd > best_delta) {
+            best_delta = dd;
+            last_d = d;
+            last_s = w.at;
+            have_witness = true;
+          }
+        }
+      }
+      // steps shrinking below the tolerance: the walk is closing on a feasible island's
+      // upper end (margins → 0); probe one tolerance below
+      const Scalar eps_c = std::max(s.tau_tolerance, std::ldexp(hi, -40));
+      if (best_delta > 0 && best_delta < eps_c / 4 && best_delta < prev_delta && tc - eps_c > floor) {
+        bool und = false;
+        if (failing_constraints(e, order, y1, lim, tc - eps_c / 2, s.extrema, false, r, &und).empty()) {
+          ++r.restarts;
+          std::tie(lo, hi) = bisect(floor, tc - eps_c / 2);
+          tc = start_point(lo, hi);
+          have_witness = false;
+          prev_delta = 0;
+          continue;
+        }
+      }
+      prev_delta = best_delta;
+      if (best_delta > 0) {
+        Scalar next = tc - best_delta;
+        if (tc - next > best_delta) next = std::nextafter(next, tc);  // keep [next, tc] covered
+        if (!(next < tc)) {
+          why = "a τ-interval of the certificate fell below the resolution of doubles near τ = " +
+                std::to_string(double(tc));
+          break;
+        }
+        tc = next;
+        continue;
+      }
+      // no witness: decide τ_c itself
+      bool und = false;
+      const auto fail = failing_constraints(e, order, y1, lim, tc, s.extrema, false, r, &und);
+      if (fail.empty()) {
+        // an earlier feasible island: bisect below it and certify again from there
+        ++r.restarts;
+        std::tie(lo, hi) = bisect(floor, tc);
+        tc = start_point(lo, hi);
+        have_witness = false;
+        prev_delta = 0;
+        continue;
+      }
+      why = und ? "a constraint check could not decide near τ = " + std::to_string(double(tc))
+                : "no certified violation witness near τ = " + std::to_string(double(tc));
+      break;
+    }
+    (void)u;
+    if (!why.empty()) {
+      r.minimality = Minimality::Uncertified;
+      r.message = "minimality not certified: " + why;
+      r.certified_below = floor;
+    } else {
+      r.certified_below = start_point(lo, hi);
+    }
   }
   r.tau_star = hi;
   r.tau_infeasible = lo;
@@ -212,7 +506,21 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
     for (int d : fail) r.violated_below.push_back(constraint_names[std::size_t(d)]);
     if (!fail.empty()) r.active_constraint = constraint_names[std::size_t(fail.front())];
   }
-  if (undecided_end) r.status = MinTimeResult<Scalar>::Status::Undecided;
+  if (undecided_end || undecided) {
+    r.status = MinTimeResult<Scalar>::Status::Undecided;
+    r.message += std::string(r.message.empty() ? "" : "; ") + std::to_string(r.undecided_checks) +
+                 " certified check(s) could not decide (counted as infeasible): rounding or min_cell";
+  }
+  // predicted accuracy of the inversion at τ*
+  {
+    const ExactInversion<Scalar> inv(e, traj::TransitionPolynomial<Scalar>(order, y1, hi));
+    r.accuracy = inv.accuracy();
+    if (r.accuracy.relative_tip_error > s.max_relative_tip_error) {
+      r.status = MinTimeResult<Scalar>::Status::Inaccurate;
+      r.message += std::string(r.message.empty() ? "" : "; ") + "predicted tip error " +
+                   std::to_string(double(r.accuracy.tip_error)) + " exceeds max_relative_tip_error · |y1|";
+    }
+  }
   r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return r;
 }
@@ -301,7 +609,7 @@ Truncation<Scalar> truncate(const ExactInversion<Scalar>& inv, Scalar eps0, Scal
   auto add_piece = [&](const ExpPolyRegion<Scalar>& R, Scalar t0, Scalar t1) {
     if (!(t1 > t0)) return;
     // polynomial in s = t/τ → local time u = t − t0: Taylor shift to t0/τ, scale by τ^−k
-    const Eigen::Index n = std::max<Eigen::Index>({Eigen::Index(1), R.poly.size(), R.poly1.size()});
+    const Eigen::Index n = std::max<Eigen::Index>(Eigen::Index(1), R.poly.size());
     const Scalar s0v = t0 / tau;
     auto shifted = [&](const Vector<Scalar>& q, Scalar at) {
       Vector<Scalar> c = Vector<Scalar>::Zero(n);
@@ -310,8 +618,7 @@ Truncation<Scalar> truncate(const ExactInversion<Scalar>& inv, Scalar eps0, Scal
         for (Eigen::Index j = n - 2; j >= i; --j) c[j] += at * c[j + 1];
       return c;
     };
-    Vector<Scalar> c = shifted(R.poly, s0v);
-    if (R.poly1.size() > 0) c += shifted(R.poly1, s0v - 1);
+    Vector<Scalar> c = shifted(R.poly, s0v - R.center);
     Scalar sc = 1;
     for (Eigen::Index k = 0; k < n; ++k) {
       c[k] *= sc;

@@ -54,6 +54,26 @@ class TransitionPolynomial {
     return c;
   }
 
+  /// Ascending coefficients of p(1/2 + σ) in σ = s − 1/2, |σ| ≤ 1/2 on the transition:
+  /// p = 1/2 + (2l+1)!/(l!)² Σ_i C(l,i) (−1)^i 4^(i−l) σ^(2i+1)/(2i+1), from p'(s) ∝
+  /// (1/4 − σ²)^l. Far better conditioned than the monomials in s (Σ|c_k| 2^−k ≈ 1e3 at
+  /// l = 12 against Σ|c_k| ≈ 1.5e10); each coefficient carries at most 4l + 8 roundings.
+  static Vector<Scalar> centered_coefficients(int order) {
+    validate_order(order);
+    const int l = order;
+    Vector<Scalar> c = Vector<Scalar>::Zero(2 * l + 2);
+    Scalar lead = Scalar(2 * l + 1);
+    for (int k = 1; k <= l; ++k) lead = lead * Scalar(l + k) / Scalar(k);
+    c[0] = Scalar(1) / 2;
+    Scalar binom = 1;  // C(l, i)
+    for (int i = 0; i <= l; ++i) {
+      const Scalar sign = (i % 2 == 0) ? Scalar(1) : Scalar(-1);
+      c[2 * i + 1] = lead * binom * sign * std::ldexp(Scalar(1), 2 * (i - l)) / Scalar(2 * i + 1);
+      binom = binom * Scalar(l - i) / Scalar(i + 1);
+    }
+    return c;
+  }
+
   /// Order l (y ∈ C^(l)).
   int order() const { return l_; }
   /// Amplitude y1 (final value).
