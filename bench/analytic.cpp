@@ -1,7 +1,9 @@
-// τ* search of Piazzi & Visioli (certified checks, bisection to 1e-6 s, scan
-// for earlier feasible islands) on the seed-000 plant (Table II) and on an
-// 8th-order plant; counters: constraint checks and closed-form evaluations
-// per search. Target: the whole certified search under 1 ms.
+// τ* search of Piazzi & Visioli (certified checks, bisection to 1e-6 s, then the
+// certificate of minimality: small-τ bound + branch and bound on τ) on the seed-000
+// plant (Table II) and on an 8th-order plant; Arg(1): with the certificate, Arg(0):
+// bisection only. Counters: constraint checks, closed-form evaluations, certificate
+// τ-intervals. Targets (issue 11): whole search incl. certificate ≤ 100 µs (paper
+// plant) and ≤ 1 ms (8th order).
 #include <benchmark/benchmark.h>
 
 #include "flexinv/inversion/min_time.hpp"
@@ -13,9 +15,9 @@ using namespace flexinv::inversion;
 namespace {
 
 void run_search(benchmark::State& state, const ZpkPlant<double>& g, int l, double y1,
-                const HubLimits<double>& lim, int scan_points) {
+                const HubLimits<double>& lim, bool certify) {
   MinTimeSettings<double> s;
-  s.scan_points = scan_points;
+  s.certify = certify;
   MinTimeResult<double> r;
   for (auto _ : state) {
     // the plant expansion is part of a re-plan: include it
@@ -28,14 +30,16 @@ void run_search(benchmark::State& state, const ZpkPlant<double>& g, int l, doubl
   state.counters["checks"] = double(r.constraint_checks);
   state.counters["evaluations"] = double(r.evaluations);
   state.counters["bisections"] = r.iterations;
+  state.counters["cert_steps"] = double(r.certificate_steps);
+  state.counters["certified"] = r.minimality == Minimality::Certified ? 1.0 : 0.0;
   state.SetLabel(r.active_constraint);
 }
 
 void BM_search_seed000(benchmark::State& state) {
   run_search(state, testing::piazzi_visioli_design_plant(), 2, 0.1, HubLimits<double>{-1e-3, 0.084, 1.0, 2.0},
-             int(state.range(0)));
+             state.range(0) != 0);
 }
-BENCHMARK(BM_search_seed000)->Arg(64)->Arg(0)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_search_seed000)->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
 
 ZpkPlant<double> eighth_order() {
   using C = std::complex<double>;
@@ -49,9 +53,9 @@ ZpkPlant<double> eighth_order() {
 
 void BM_search_8th_order(benchmark::State& state) {
   HubLimits<double> lim{-2e-3, 0.1, 1.0, 2.0};
-  run_search(state, eighth_order(), 2 + 2, 0.1, lim, int(state.range(0)));
+  run_search(state, eighth_order(), 2 + 2, 0.1, lim, state.range(0) != 0);
 }
-BENCHMARK(BM_search_8th_order)->Arg(64)->Arg(0)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_search_8th_order)->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
 
 void BM_certified_extrema_seed000(benchmark::State& state) {
   const auto e = InverseExpansion<double>::from_plant(testing::piazzi_visioli_design_plant());

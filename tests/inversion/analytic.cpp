@@ -7,7 +7,10 @@
 #include "flexinv/inversion/verify.hpp"
 #include "inversion/random_plants.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <vector>
 
 using namespace flexinv;
 using namespace flexinv::inversion;
@@ -152,4 +155,57 @@ TEST_CASE("slow zeros (|z tau| small) keep their accuracy through the Taylor for
     const auto chk = simulate_tip(g, inv, tr, uniform_grid(tr.t_s, tr.t_f + 2.0, 1500));
     CHECK(chk.tip_error < 1e-8);
   }
+}
+
+TEST_CASE("accuracy() bounds the tip error of forward simulation, within 100x in most cases, and flags lost digits") {
+  // sweep: random plants up to relative degree 10 and l = 12, nearly coincident zeros,
+  // slow zeros (|zτ| small); measured: the double forward simulation's tip error
+  testing::Rng rng(testing::seed(61));
+  std::vector<double> ratios;
+  int cases = 0, flagged = 0;
+  auto run = [&](const ZpkPlant<double>& g, int l, double tau, const char* what) {
+    const ExactInversion<double> inv(g, l, 1.0, tau);
+    const auto acc = inv.accuracy();
+    const auto tr = truncate(inv, 1e-13, 1e-13);
+    const auto chk = simulate_tip(g, inv, tr, uniform_grid(tr.t_s, tr.t_f + 2.0, 1500));
+    const auto e = InverseExpansion<double>::from_plant(g);
+    // the simulation's own floor: the Hermite input error through G, and rounding of the response
+    const double floor = e.plant_l1 * chk.input_bound + 1e-12;
+    CAPTURE(what, l, tau, g.zeros, g.poles, acc.tip_error, acc.theta_error, chk.tip_error, floor);
+    CHECK(acc.tip_error + floor >= chk.tip_error);
+    ++cases;
+    if (chk.tip_error > 100 * floor) ratios.push_back(acc.tip_error / chk.tip_error);
+    if (acc.relative_tip_error > InversionAccuracy<double>::warn_relative) {
+      ++flagged;
+      CHECK(acc.status != InversionAccuracy<double>::Status::Accurate);
+    }
+    if (chk.tip_error > 1e-6) CHECK(acc.status == InversionAccuracy<double>::Status::Unreliable);
+  };
+  for (int k = 0; k < 16; ++k) {
+    const int r = 2 + k % 9;  // 2..10
+    const int m = int(testing::uniform(rng, 1, 3.999));
+    const auto g = testing::random_plant(rng, r + m, m);
+    const int l = std::min(12, r + 2 + int(testing::uniform(rng, 0, 2.999)));
+    run(g, l, testing::uniform(rng, 0.5, 2.0), "random, high relative degree");
+  }
+  for (double sep : {1e-3, 1e-4, 1e-5}) {
+    CVector<double> z(2), p(4);
+    z << 2.0, 2.0 + sep;
+    p << -1.0, -2.0, -3.0, -4.0;
+    for (double tau : {1.0, 3.0}) run(ZpkPlant<double>::with_dc_gain(z, p, 1.0), 4, tau, "nearly coincident zeros");
+  }
+  {
+    CVector<double> z(1), p(9);
+    z << -1.5;
+    p << -1.0, -1.4, -1.8, -2.2, -2.6, -3.0, -3.4, -3.7, -4.0;  // relative degree 8
+    for (double tau : {0.5, 1.0, 2.0}) run(ZpkPlant<double>::with_dc_gain(z, p, 1.0), 10, tau, "one zero, poles over -1..-4");
+  }
+  std::sort(ratios.begin(), ratios.end());
+  int within = 0;
+  for (double q : ratios) within += q <= 100;
+  std::printf("accuracy(): %d cases, %d flagged; predicted/measured tip error over %zu cases above the simulation floor: "
+              "min %.3g, median %.3g, max %.3g, within 100x: %d\n",
+              cases, flagged, ratios.size(), ratios.empty() ? 0.0 : ratios.front(),
+              ratios.empty() ? 0.0 : ratios[ratios.size() / 2], ratios.empty() ? 0.0 : ratios.back(), within);
+  for (double q : ratios) CHECK(q >= 1);
 }

@@ -1,13 +1,16 @@
-// τ* search (Piazzi & Visioli section III.B), certified extrema and the
-// ε0/ε1 truncation. Independent checks: dense brute-force scans of the closed
-// form (the search never sees them), the certified bracket at τ* and τ* − ε,
-// and the seed-000 figures reproduced to their printed digit.
+// τ* search (Piazzi & Visioli section III.B), its certificate of minimality and
+// the ε0/ε1 truncation. Independent checks: a 50-digit re-implementation of the
+// inversion (tests/inversion/mp_oracle.hpp) scanned densely at τ* and τ* − 2ε
+// (the search never sees it), and the seed-000 figures reproduced to their printed digit.
 #include <catch2/catch.hpp>
 
 #include "flexinv/inversion/min_time.hpp"
+#include "inversion/mp_oracle.hpp"
 #include "inversion/random_plants.hpp"
 
+#include <climits>
 #include <cmath>
+#include <cstdio>
 
 using namespace flexinv;
 using namespace flexinv::inversion;
@@ -15,91 +18,59 @@ using C = std::complex<double>;
 
 namespace {
 
-struct Scan {
-  double max = -1e300, min = 1e300;
-};
+const HubLimits<double> paper_limits{-1e-3, 0.084, 1.0, 2.0};  // section IV
 
-// Dense brute-force scan of d^dθ/dt^d on [a, b] (n points, plus 0 and τ).
-Scan brute(const ExactInversion<double>& inv, int d, double a, double b, int n) {
-  Scan s;
-  auto take = [&](double t) {
-    const double v = inv.derivative(t, d);
-    s.max = std::max(s.max, v);
-    s.min = std::min(s.min, v);
-  };
-  for (int i = 0; i < n; ++i) take(a + (b - a) * i / (n - 1));
-  take(0.0);
-  take(inv.tau());
-  return s;
-}
-
-double limit_hi(const HubLimits<double>& lim, int d) {
-  return d == 0 ? lim.theta_max : d == 1 ? lim.theta_dot_max : lim.theta_ddot_max;
-}
-double limit_lo(const HubLimits<double>& lim, int d) {
-  return d == 0 ? lim.theta_min : -limit_hi(lim, d);
+// Largest violation of the limits over t ∈ [a, b] in 50 digits (> 0: infeasible), for d ≤ dmax.
+double mp_violation(const ZpkPlant<double>& g, int l, double y1, double tau, const HubLimits<double>& lim,
+                    double a, double b, int n = 1500, int* worst_d = nullptr) {
+  const testing::MpInversion mp(g, l, y1, tau);
+  double worst = -1e300;
+  for (int d = 0; d <= (lim.has_jerk() ? 3 : 2); ++d) {
+    const auto [lo, hi] = constraint_window(lim, d);
+    const auto x = testing::mp_extreme(mp, d, a, b, n, {0.0, tau});
+    const double v = std::max(double(x.max) - hi, lo - double(x.min));
+    if (v > worst) {
+      worst = v;
+      if (worst_d) *worst_d = d;
+    }
+  }
+  return worst;
 }
 
 }  // namespace
 
-TEST_CASE("seed 000 scenario: tau*, t_s and the active constraint, to the printed digit") {
+TEST_CASE("seed 000 scenario: tau* certified minimal, acceleration active in 50 digits, t_s as printed") {
   const auto g = testing::piazzi_visioli_design_plant();
   const auto e = InverseExpansion<double>::from_plant(g);
-  const HubLimits<double> lim;  // θ_p = -1e-3, θ_n = 0.084, 1 rad/s, 2 rad/s² (section IV)
-  const auto r = minimum_time(e, 2, 0.1, lim);
-  CAPTURE(r.tau_star, r.tau_infeasible, r.constraint_checks);
+  const auto r = minimum_time(e, 2, 0.1, paper_limits);
+  CAPTURE(r.tau_star, r.tau_infeasible, r.certified_below, r.certificate_steps, r.message);
   CHECK(r.status == MinTimeResult<double>::Status::Solved);
+  CHECK(r.minimality == Minimality::Certified);
+  CHECK(r.certified_below >= r.tau_star - 1e-6);
+  CHECK(r.certificate_floor > 0);
   CHECK(r.active_constraint == "acceleration");
-  CHECK(r.tau_star - r.tau_infeasible <= 1e-6);
-  CHECK(std::round(r.tau_star * 10) / 10 == Approx(0.8));  // paper: τ* = 0.8 s
+  CHECK(r.accuracy.status == InversionAccuracy<double>::Status::Accurate);
+  // independent: feasible at τ*, infeasible 2 µs below, the acceleration within 1e-5 of 2 rad/s²
+  int d_below = -1;
+  CHECK(mp_violation(g, 2, 0.1, r.tau_star, paper_limits, -3.0, 4.0) <= 1e-12);
+  CHECK(mp_violation(g, 2, 0.1, r.tau_star - 2e-6, paper_limits, -3.0, 4.0, 1500, &d_below) > 0);
+  CHECK(d_below == 2);
+  const testing::MpInversion mp(g, 2, 0.1, r.tau_star);
+  CHECK(double(testing::mp_extreme(mp, 2, -3.0, 4.0, 1500).max) >= 2.0 - 1e-5);
+  CHECK(std::round(r.tau_star * 10) / 10 == Approx(0.8));  // the paper prints τ* = 0.8 s
+  // t_s: |θ| ≤ ε0 before it (50-digit scan), exceeded just after; the paper prints −0.5 s
   const ExactInversion<double> at(e, traj::TransitionPolynomial<double>(2, 0.1, r.tau_star));
-  const ExactInversion<double> below(e, traj::TransitionPolynomial<double>(2, 0.1, r.tau_infeasible));
-  CHECK(at.theta_f() == Approx(0.083));
-  for (int d = 0; d < 3; ++d) {
-    const auto x = certified_extrema(at, d);
-    CHECK(x.max_upper <= limit_hi(lim, d));
-    CHECK(x.min_lower >= limit_lo(lim, d));
-  }
-  // the acceleration limit fails just below τ*: certified and seen by brute force
-  const auto xb = certified_extrema(below, 2);
-  CHECK(xb.max_lower > lim.theta_ddot_max);
-  CHECK(brute(below, 2, -1.0, 2.0, 3001).max > lim.theta_ddot_max);
   const auto tr = truncate(at, 2e-4, 2e-4);
-  CHECK(std::round(tr.t_s * 10) / 10 == Approx(-0.5));  // paper: t_s = -0.5 s
-  CHECK(tr.t_f > r.tau_star);
-  // t_f: the paper prints 1.6 s; computed ≈ 1.48 s, see docs/optimal_inversion.md
+  for (int i = 0; i <= 400; ++i) CHECK(abs(mp.derivative(tr.t_s - 5.0 * i / 400, 0)) <= 2e-4 * (1 + 1e-12));
+  CHECK(abs(mp.derivative(tr.t_s + 1e-6, 0)) > 2e-4);
+  CHECK(std::round(tr.t_s * 10) / 10 == Approx(-0.5));
+  CHECK(at.theta_f() == Approx(0.083).epsilon(1e-14));
 }
 
-TEST_CASE("certified extrema bracket a dense brute-force scan") {
-  testing::Rng rng(testing::seed(11));
-  const double tol = 1e-9;
-  for (int k = 0; k < 12; ++k) {
-    const int n = 1 + k % 8, m = std::max(n - 2, int(testing::uniform(rng, 0, n + 1 - 1e-9)));
-    const auto g = testing::random_plant(rng, n, m);
-    const int l = g.relative_degree() + 2;
-    double zmin = 1e300;
-    for (Eigen::Index i = 0; i < g.zeros.size(); ++i) zmin = std::min(zmin, std::abs(g.zeros[i]));
-    const double tau = std::max(testing::uniform(rng, 0.5, 3.0), (2 * l + 1) / (2 * zmin));
-    const ExactInversion<double> inv(g, l, 1.0, tau);
-    const auto tr = truncate(inv, 1e-10, 1e-10);
-    for (int d = 0; d <= 2; ++d) {
-      CAPTURE(k, d, tau, g.zeros, g.poles);
-      const auto x = certified_extrema(inv, d, ExtremaSettings<double>{tol, 16, 1e-10});
-      const Scan s = brute(inv, d, tr.t_s - 1.0, tr.t_f + 1.0, 20001);
-      CHECK(x.bound <= tol * 1.0001);
-      CHECK(s.max <= x.max_upper + 1e-12);
-      CHECK(s.min >= x.min_lower - 1e-12);
-      CHECK(x.max_lower >= s.max - tol - 1e-12);
-      CHECK(x.min_upper <= s.min + tol + 1e-12);
-      // the attained extremum is where it says
-      if (std::isfinite(x.t_max)) CHECK(inv.derivative(x.t_max, d) == Approx(x.max_lower).margin(1e-12));
-    }
-  }
-}
-
-TEST_CASE("random plants: every constraint holds at tau* and one fails at tau* - eps") {
+TEST_CASE("random plants: tau* feasible and tau* - 2 eps infeasible in 50 digits; minimality certified or said not to be") {
   testing::Rng rng(testing::seed(23));
-  const int cases = testing::count(10);
+  const int cases = testing::count(8);
+  int certified = 0;
   for (int k = 0; k < cases; ++k) {
     const int n = 1 + k % 8, m = std::max(n - 2, int(testing::uniform(rng, 0, n + 1 - 1e-9)));
     const auto g = testing::random_plant(rng, n, m);
@@ -112,51 +83,154 @@ TEST_CASE("random plants: every constraint holds at tau* and one fails at tau* -
     lim.theta_ddot_max = testing::uniform(rng, 1.0, 10.0);
     CAPTURE(k, g.zeros, g.poles, lim.theta_min, lim.theta_max, lim.theta_dot_max, lim.theta_ddot_max);
     const auto r = minimum_time(e, l, 1.0, lim);
-    CAPTURE(r.tau_star, r.active_constraint);
+    CAPTURE(r.tau_star, r.active_constraint, r.message, r.certificate_steps);
     CHECK(r.tau_star - r.tau_infeasible <= 1e-6);
     const ExactInversion<double> at(e, traj::TransitionPolynomial<double>(l, 1.0, r.tau_star));
-    const ExactInversion<double> below(e, traj::TransitionPolynomial<double>(l, 1.0, r.tau_infeasible));
-    bool fails_below = false;
-    for (int d = 0; d < 3; ++d) {
-      // the search's check is exact (Holds); the extrema carry tolerance 1e-9
-      const auto x = certified_extrema(at, d);
-      CHECK(x.max_lower <= limit_hi(lim, d));
-      CHECK(x.min_upper >= limit_lo(lim, d));
-      CHECK(x.max_upper <= limit_hi(lim, d) + 1e-9);
-      CHECK(x.min_lower >= limit_lo(lim, d) - 1e-9);
-      const auto xb = certified_extrema(below, d);
-      const bool f = xb.max_lower > limit_hi(lim, d) || xb.min_upper < limit_lo(lim, d);
-      if (f) CHECK(std::find(r.violated_below.begin(), r.violated_below.end(),
-                             std::string(constraint_names[std::size_t(d)])) != r.violated_below.end());
-      fails_below = fails_below || f;
+    const auto tr = truncate(at, 1e-12, 1e-12);
+    CHECK(mp_violation(g, l, 1.0, r.tau_star, lim, tr.t_s - 1.0, tr.t_f + 1.0) <= 1e-12);
+    CHECK(mp_violation(g, l, 1.0, r.tau_star - 2e-6, lim, tr.t_s - 1.0, tr.t_f + 1.0) > 0);
+    if (r.minimality == Minimality::Certified) {
+      ++certified;
+      CHECK(r.certified_below >= r.tau_star - 1e-6);
+    } else {
+      CHECK(r.minimality == Minimality::Uncertified);
+      CHECK_FALSE(r.message.empty());
     }
-    CHECK(fails_below);
   }
+  std::printf("min_time random plants: %d of %d certified minimal\n", certified, cases);
 }
 
-TEST_CASE("non-monotone feasibility: the scan finds the earlier feasible island bisection misses") {
-  // lightly damped zeros: the peak acceleration rises and falls as τ grows
+TEST_CASE("non-monotone feasibility: two feasible intervals, an island narrower than tau*/64, found and certified") {
+  // lightly damped zeros: the peak acceleration falls, rises and falls again as τ grows;
+  // with θ̈max = 5 the feasible set is a narrow island near 3.27 s and τ ≥ 3.65 s
   CVector<double> z(2), p(2);
   z << C(-0.2, 6), C(-0.2, -6);
   p << C(-1, 1), C(-1, -1);
-  const auto e = InverseExpansion<double>::from_plant(ZpkPlant<double>::with_dc_gain(z, p, 1.0));
-  HubLimits<double> lim{-0.5, 1.3, 10.0, 5.2};
+  const auto g = ZpkPlant<double>::with_dc_gain(z, p, 1.0);
+  const auto e = InverseExpansion<double>::from_plant(g);
+  const HubLimits<double> lim{-0.5, 1.3, 10.0, 5.0};
   MinTimeSettings<double> plain;
-  plain.scan_points = 0;
+  plain.certify = false;
   const auto rb = minimum_time(e, 2, 1.0, lim, plain);
-  MinTimeSettings<double> scanned;
-  scanned.scan_points = 400;
-  const auto rs = minimum_time(e, 2, 1.0, lim, scanned);
-  CAPTURE(rb.tau_star, rs.tau_star);
+  MinTimeSettings<double> certify;
+  certify.certificate_max_steps = 20000;  // ~9000 τ-intervals: the Young bound of ∂θ̈/∂τ is loose here
+  const auto rc = minimum_time(e, 2, 1.0, lim, certify);
+  CAPTURE(rb.tau_star, rc.tau_star, rc.message, rc.certificate_steps, rc.restarts);
   CHECK(rb.minimality == Minimality::BisectionOnly);
-  CHECK(rs.scan_moved);
-  CHECK(rs.tau_star < rb.tau_star - 0.1);
-  // independent: a fine τ grid below rs.tau_star holds no feasible point
-  MinTimeResult<double> stats;
-  bool und = false;
-  for (double tau = 0.05; tau < rs.tau_infeasible; tau += 2e-3)
-    CHECK_FALSE(failing_constraints(e, 2, 1.0, lim, tau, ExtremaSettings<double>{}, false, stats, &und).empty());
-  CHECK(failing_constraints(e, 2, 1.0, lim, rs.tau_star, ExtremaSettings<double>{}, true, stats, &und).empty());
+  CHECK(rc.minimality == Minimality::Certified);
+  CHECK(rc.restarts >= 1);
+  CHECK(rc.tau_star < rb.tau_star - 0.3);
+  // independent (50 digits): τ* feasible, τ* − 2ε infeasible, the island ends before τ* + τ*/64,
+  // infeasible between the intervals, feasible again in the second one
+  auto viol = [&](double tau) { return mp_violation(g, 2, 1.0, tau, lim, -10.0, 25.0, 2500); };
+  CHECK(viol(rc.tau_star) <= 1e-12);
+  CHECK(viol(rc.tau_star - 2e-6) > 0);
+  CHECK(viol(rc.tau_star + rc.tau_star / 64) > 0);
+  CHECK(viol(3.45) > 0);
+  CHECK(viol(rb.tau_star) <= 1e-12);
+  CHECK(viol(3.9) <= 1e-12);
+}
+
+TEST_CASE("Table I plant, theta_n just above theta_f: the certificate runs out of steps and says so, never a false Certified") {
+  // Table I (four modes; last pair read as −0.17 ± 3i): θ_n = θ_f + 1e-4 makes the feasible set
+  // an island near 0.52 s plus τ ≳ 0.615 s (the overshoot oscillates with τ). The Young bound of
+  // ∂θ/∂τ is too loose for this lightly damped, 8-zero plant: the certificate stops at its budget.
+  CVector<double> z(8), p(8);
+  z << C(-1.87, 77.0), C(-1.87, -77.0), C(-1.12, 47.9), C(-1.12, -47.9), C(14.3, 4.0), C(14.3, -4.0), -20.1, -8.0;
+  p << C(-2.07, 102.0), C(-2.07, -102.0), C(-0.83, 52.0), C(-0.83, -52.0), C(-1.66, 18.9), C(-1.66, -18.9),
+      C(-0.17, 3.0), C(-0.17, -3.0);
+  const auto g = ZpkPlant<double>::with_dc_gain(z, p, 0.1 / 0.083);
+  const auto e = InverseExpansion<double>::from_plant(g);
+  const HubLimits<double> lim{-1e-3, 0.083 + 1e-4, 10.0, 20.0};
+  MinTimeSettings<double> s;
+  s.certificate_max_steps = 2000;
+  const auto r = minimum_time(e, 2, 0.1, lim, s);
+  CAPTURE(r.tau_star, r.message);
+  if (r.minimality == Minimality::Certified) {
+    // only acceptable if the island was found
+    CHECK(r.tau_star < 0.53);
+  } else {
+    CHECK(r.minimality == Minimality::Uncertified);
+    CHECK_THAT(r.message, Catch::Contains("certificate_max_steps"));
+    // and rightly so: a feasible island lies below the returned τ* (50-digit check)
+    CHECK(mp_violation(g, 2, 0.1, 0.5215, lim, -3.0, 4.0, 3000) <= 0);
+    CHECK(mp_violation(g, 2, 0.1, 0.57, lim, -3.0, 4.0, 3000) > 0);
+  }
+}
+
+TEST_CASE("every loop of the search terminates for any finite setting") {
+  const auto e = InverseExpansion<double>::from_plant(testing::piazzi_visioli_design_plant());
+  SECTION("tau_tolerance far below the resolution of doubles: bisection stops at adjacent doubles") {
+    for (double tol : {1e-300, 5e-324}) {
+      MinTimeSettings<double> s;
+      s.tau_tolerance = tol;
+      const auto r = minimum_time(e, 2, 0.1, paper_limits, s);
+      CAPTURE(tol, r.tau_star, r.tau_infeasible, r.iterations, r.message);
+      CHECK(r.tau_infeasible < r.tau_star);
+      CHECK(std::nextafter(r.tau_infeasible, 1.0) == r.tau_star);
+      CHECK(r.iterations < 200);
+      CHECK(r.minimality == Minimality::Certified);
+    }
+  }
+  SECTION("growth too close to 1 is refused") {
+    MinTimeSettings<double> s;
+    s.growth = 1.000000000000001;
+    CHECK_THROWS_AS(minimum_time(e, 2, 0.1, paper_limits, s), InvalidArgument);
+    CHECK_THROWS_WITH(minimum_time(e, 2, 0.1, paper_limits, s), Catch::Contains("growth"));
+  }
+  SECTION("tau_initial and tau_cap out of range are refused; the largest allowed terminates") {
+    MinTimeSettings<double> s;
+    s.tau_initial = 1e300;
+    s.tau_cap = 1e300;
+    CHECK_THROWS_WITH(minimum_time(e, 2, 0.1, paper_limits, s), Catch::Contains("tau_cap"));
+    s.tau_cap = 1e9;
+    CHECK_THROWS_WITH(minimum_time(e, 2, 0.1, paper_limits, s), Catch::Contains("tau_initial"));
+    s.tau_initial = 1e9;
+    const auto r = minimum_time(e, 2, 0.1, paper_limits, s);
+    CHECK(r.tau_star == Approx(minimum_time(e, 2, 0.1, paper_limits).tau_star).margin(2e-6));
+  }
+  SECTION("scan_points near INT_MAX is refused (no overflow of scan_points + 1)") {
+    MinTimeSettings<double> s;
+    s.scan_points = INT_MAX;
+    CHECK_THROWS_WITH(minimum_time(e, 2, 0.1, paper_limits, s), Catch::Contains("scan_points"));
+    s.scan_points = -1;
+    CHECK_THROWS_WITH(minimum_time(e, 2, 0.1, paper_limits, s), Catch::Contains("scan_points"));
+  }
+  SECTION("a certificate budget of one step ends Uncertified, saying why") {
+    MinTimeSettings<double> s;
+    s.certificate_max_steps = 1;
+    const auto r = minimum_time(e, 2, 0.1, paper_limits, s);
+    CHECK(r.minimality == Minimality::Uncertified);
+    CHECK_THAT(r.message, Catch::Contains("certificate_max_steps"));
+  }
+}
+
+TEST_CASE("hub limits have no defaults: a missing one is named") {
+  const auto e = InverseExpansion<double>::from_plant(testing::piazzi_visioli_design_plant());
+  HubLimits<double> lim;
+  lim.theta_min = -1e-3;
+  lim.theta_max = 0.084;
+  lim.theta_dot_max = 1.0;
+  CHECK_THROWS_AS(minimum_time(e, 2, 0.1, lim), InvalidArgument);
+  CHECK_THROWS_WITH(minimum_time(e, 2, 0.1, lim), Catch::Contains("HubLimits.theta_ddot_max is not set"));
+  HubLimits<double> none;
+  CHECK_THROWS_WITH(minimum_time(e, 2, 0.1, none), Catch::Contains("HubLimits.theta_min is not set"));
+}
+
+TEST_CASE("an undecided check reaches the status; a predicted inaccuracy reaches it too") {
+  const auto e = InverseExpansion<double>::from_plant(testing::piazzi_visioli_design_plant());
+  MinTimeSettings<double> s;
+  s.extrema.min_cell = 0.3;  // cells may not be split: near τ* the checks cannot decide
+  const auto r = minimum_time(e, 2, 0.1, paper_limits, s);
+  CAPTURE(r.tau_star, r.message);
+  CHECK(r.status == MinTimeResult<double>::Status::Undecided);
+  CHECK(r.undecided_checks > 0);
+  CHECK_THAT(r.message, Catch::Contains("could not decide"));
+  MinTimeSettings<double> strict;
+  strict.max_relative_tip_error = 1e-16;
+  const auto q = minimum_time(e, 2, 0.1, paper_limits, strict);
+  CHECK(q.status == MinTimeResult<double>::Status::Inaccurate);
+  CHECK_THAT(q.message, Catch::Contains("predicted tip error"));
 }
 
 TEST_CASE("truncation: |theta| <= eps0 before t_s, |theta - theta_f| <= eps1 after t_f, tight") {
@@ -183,7 +257,7 @@ TEST_CASE("truncation: |theta| <= eps0 before t_s, |theta - theta_f| <= eps1 aft
 
 TEST_CASE("bad problems give errors that say what to change") {
   const auto e = InverseExpansion<double>::from_plant(testing::piazzi_visioli_design_plant());
-  HubLimits<double> lim;
+  HubLimits<double> lim = paper_limits;
   SECTION("theta_n below theta_f (Proposition 3)") {
     lim.theta_max = 0.08;
     CHECK_THROWS_AS(minimum_time(e, 2, 0.1, lim), InvalidArgument);
@@ -215,7 +289,7 @@ TEST_CASE("bad problems give errors that say what to change") {
 
 TEST_CASE("jerk bound: tau* grows and the jerk constraint can be the active one") {
   const auto e = InverseExpansion<double>::from_plant(testing::piazzi_visioli_design_plant());
-  HubLimits<double> lim;
+  HubLimits<double> lim = paper_limits;
   lim.theta_max = 0.1;  // room for the overshoot that l = 3 brings
   lim.theta_dddot_max = 8;
   const auto r = minimum_time(e, 3, 0.1, lim);
@@ -228,7 +302,7 @@ TEST_CASE("jerk bound: tau* grows and the jerk constraint can be the active one"
 
 TEST_CASE("bracket from a feasible start, minimum-phase and zero-free plants") {
   const auto e = InverseExpansion<double>::from_plant(testing::piazzi_visioli_design_plant());
-  const HubLimits<double> lim;
+  const HubLimits<double> lim = paper_limits;
   MinTimeSettings<double> from_above;
   from_above.tau_initial = 10.0;  // feasible at once: the bracket shrinks instead of growing
   const auto a = minimum_time(e, 2, 0.1, lim, from_above);

@@ -221,3 +221,39 @@ class MpInversion {
 };
 
 }  // namespace flexinv::testing
+
+namespace flexinv::testing {
+
+/// Max and min of θ^(d) over t ∈ [a, b] in 50 digits: n uniform samples, then a golden-section
+/// refinement (60 steps) around the best sample of each (and the extra points `also`).
+struct MpExtreme {
+  Mp max = -1e300, min = 1e300;
+  double t_max = 0, t_min = 0;
+};
+inline MpExtreme mp_extreme(const MpInversion& mp, int d, double a, double b, int n,
+                            std::vector<double> also = {}) {
+  MpExtreme x;
+  auto take = [&](double t) {
+    const Mp v = mp.derivative(t, d);
+    if (v > x.max) { x.max = v; x.t_max = t; }
+    if (v < x.min) { x.min = v; x.t_min = t; }
+  };
+  for (int i = 0; i <= n; ++i) take(a + (b - a) * i / n);
+  for (double t : also) take(t);
+  const double h = (b - a) / n;
+  for (int sign : {1, -1}) {
+    double lo = (sign > 0 ? x.t_max : x.t_min) - h, hi = (sign > 0 ? x.t_max : x.t_min) + h;
+    const double g = 0.3819660112501051;
+    double x1 = lo + g * (hi - lo), x2 = hi - g * (hi - lo);
+    Mp f1 = sign * mp.derivative(x1, d), f2 = sign * mp.derivative(x2, d);
+    for (int it = 0; it < 60; ++it) {
+      if (f1 > f2) { hi = x2; x2 = x1; f2 = f1; x1 = lo + g * (hi - lo); f1 = sign * mp.derivative(x1, d); }
+      else { lo = x1; x1 = x2; f1 = f2; x2 = hi - g * (hi - lo); f2 = sign * mp.derivative(x2, d); }
+    }
+    take(x1);
+    take(x2);
+  }
+  return x;
+}
+
+}  // namespace flexinv::testing

@@ -423,8 +423,10 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
         best_delta = delta_of(last_d, w);
         if (best_delta > 0) last_s = w.at;
       }
-      if (!(best_delta > 0)) {
-        have_witness = false;
+      // a full search when the local witness fails or its steps shrink (another peak of
+      // θ^(d) over t may have taken over)
+      if (!(best_delta > 0) || best_delta < Scalar(0.9) * prev_delta) {
+        have_witness = best_delta > 0;
         for (int d = 0; d < nd; ++d) {
           const auto [clo, chi] = constraint_window(lim, d);
           Witness<Scalar> w = violation_witness(inv, d, clo, chi, 24);
