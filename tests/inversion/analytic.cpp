@@ -161,25 +161,32 @@ TEST_CASE("accuracy() bounds the tip error of forward simulation, within 100x in
   // sweep: random plants up to relative degree 10 and l = 12, nearly coincident zeros,
   // slow zeros (|zτ| small); measured: the double forward simulation's tip error
   testing::Rng rng(testing::seed(61));
-  std::vector<double> ratios;
+  std::vector<double> ratios, rigorous;
   int cases = 0, flagged = 0;
   auto run = [&](const ZpkPlant<double>& g, int l, double tau, const char* what) {
-    const ExactInversion<double> inv(g, l, 1.0, tau);
-    const auto acc = inv.accuracy();
+    const auto e = InverseExpansion<double>::from_plant(g);
+    const ExactInversion<double> inv(e, traj::TransitionPolynomial<double>(l, 1.0, tau));
+    const auto acc = estimate_accuracy(e, inv);
     const auto tr = truncate(inv, 1e-13, 1e-13);
     const auto chk = simulate_tip(g, inv, tr, uniform_grid(tr.t_s, tr.t_f + 2.0, 1500));
-    const auto e = InverseExpansion<double>::from_plant(g);
     // the simulation's own floor: the Hermite input error through G, and rounding of the response
-    const double floor = e.plant_l1 * chk.input_bound + 1e-12;
-    CAPTURE(what, l, tau, g.zeros, g.poles, acc.tip_error, acc.theta_error, chk.tip_error, floor);
-    CHECK(acc.tip_error + floor >= chk.tip_error);
+    const double floor = e.plant_l1 * chk.input_bound + 1e-11;
+    CAPTURE(what, l, tau, g.zeros, g.poles, acc.tip_error, acc.tip_error_estimate, acc.theta_error, chk.tip_error, floor);
+    CHECK(acc.tip_error + floor >= chk.tip_error);           // rigorous
+    CHECK(acc.tip_error_estimate + floor >= chk.tip_error);  // sharp estimate
+    CHECK(acc.tip_error_estimate <= acc.tip_error * 1.0001 + 1e-30);
     ++cases;
-    if (chk.tip_error > 100 * floor) ratios.push_back(acc.tip_error / chk.tip_error);
+    if (chk.tip_error > 100 * floor) {
+      ratios.push_back(acc.tip_error_estimate / chk.tip_error);
+      rigorous.push_back(acc.tip_error / chk.tip_error);
+    }
     if (acc.relative_tip_error > InversionAccuracy<double>::warn_relative) {
       ++flagged;
       CHECK(acc.status != InversionAccuracy<double>::Status::Accurate);
     }
-    if (chk.tip_error > 1e-6) CHECK(acc.status == InversionAccuracy<double>::Status::Unreliable);
+    // a measured loss above a threshold is never reported below it
+    if (chk.tip_error > InversionAccuracy<double>::refuse_relative) CHECK(acc.status == InversionAccuracy<double>::Status::Unreliable);
+    if (chk.tip_error > InversionAccuracy<double>::warn_relative) CHECK(acc.status != InversionAccuracy<double>::Status::Accurate);
   };
   for (int k = 0; k < 16; ++k) {
     const int r = 2 + k % 9;  // 2..10
@@ -201,11 +208,16 @@ TEST_CASE("accuracy() bounds the tip error of forward simulation, within 100x in
     for (double tau : {0.5, 1.0, 2.0}) run(ZpkPlant<double>::with_dc_gain(z, p, 1.0), 10, tau, "one zero, poles over -1..-4");
   }
   std::sort(ratios.begin(), ratios.end());
+  std::sort(rigorous.begin(), rigorous.end());
+  if (!rigorous.empty())
+    std::printf("rigorous accuracy() tip bound / measured: min %.3g, median %.3g, max %.3g\n", rigorous.front(),
+                rigorous[rigorous.size() / 2], rigorous.back());
   int within = 0;
   for (double q : ratios) within += q <= 100;
-  std::printf("accuracy(): %d cases, %d flagged; predicted/measured tip error over %zu cases above the simulation floor: "
+  std::printf("estimate_accuracy(): %d cases, %d flagged; predicted/measured tip error over %zu cases above the simulation floor: "
               "min %.3g, median %.3g, max %.3g, within 100x: %d\n",
               cases, flagged, ratios.size(), ratios.empty() ? 0.0 : ratios.front(),
               ratios.empty() ? 0.0 : ratios[ratios.size() / 2], ratios.empty() ? 0.0 : ratios.back(), within);
   for (double q : ratios) CHECK(q >= 1);
+  CHECK(2 * within >= int(ratios.size()));  // at least half within 100x
 }

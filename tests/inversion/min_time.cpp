@@ -227,7 +227,7 @@ TEST_CASE("an undecided check reaches the status; a predicted inaccuracy reaches
   CHECK(r.undecided_checks > 0);
   CHECK_THAT(r.message, Catch::Contains("could not decide"));
   MinTimeSettings<double> strict;
-  strict.max_relative_tip_error = 1e-16;
+  strict.max_relative_tip_error = 1e-300;
   const auto q = minimum_time(e, 2, 0.1, paper_limits, strict);
   CHECK(q.status == MinTimeResult<double>::Status::Inaccurate);
   CHECK_THAT(q.message, Catch::Contains("predicted tip error"));

@@ -135,6 +135,8 @@ struct InverseExpansion {
   /// the simple stable poles): |Δy| ≤ plant_l1 · sup|Δθ| for an input error Δθ.
   /// +inf when G has a repeated or non-stable pole (no bound of this form).
   Scalar plant_l1 = std::numeric_limits<Scalar>::infinity();
+  /// The plant expanded (kept for estimate_accuracy's higher-precision re-evaluation).
+  ZpkPlant<Scalar> plant;
   Vector<Scalar> direct;    ///< ascending coefficients of P(s), degree r
   std::vector<Mode> modes;  ///< the zeros, one per real zero or conjugate pair
   int relative_degree = 0;  ///< r = n − m
@@ -169,6 +171,7 @@ struct InverseExpansion {
             "separate them slightly or use the B-spline pseudo-inversion");
     }
     InverseExpansion e;
+    e.plant = g;
     e.relative_degree = int(n - m);
     e.dc_gain = g.dc_gain();
     // P(s) = quotient of Π(s − p) by Π(s − z), divided by the gain.
@@ -508,7 +511,12 @@ struct InversionAccuracy {
   Status status = Status::Accurate;
   Scalar theta_error = 0;  ///< rigorous bound of sup_t |θ̃(t) − θ(t)| (rad), θ̃ as evaluated
   Scalar tip_error = 0;    ///< plant_l1 · theta_error: bound of the tip error θ̃ causes (m)
-  Scalar relative_tip_error = 0;  ///< tip_error / |y1|
+  Scalar relative_tip_error = 0;  ///< tip_error / |y1| (the status uses this)
+  /// estimate_accuracy only (0 otherwise): 3 · max over a grid of |θ̃ − θ| against a
+  /// long-double evaluation of the same plant (plus that one's own rigorous bound) ...
+  Scalar theta_error_estimate = 0;
+  /// ... and plant_l1 times it: the predictor of the tip error (tighter than tip_error).
+  Scalar tip_error_estimate = 0;
   /// Default warning threshold (relative to |y1|).
   static constexpr Scalar warn_relative = Scalar(1e-8);
   /// Default refusal threshold (relative to |y1|).
@@ -896,5 +904,64 @@ class ExactInversion {
   Scalar plant_l1_ = std::numeric_limits<Scalar>::infinity();
   ExpPolyRegion<Scalar> left_, middle_, right_;
 };
+
+/// Predicted accuracy of `inv` with a sharp estimate: θ̃ is compared with the same inversion
+/// built in long double from e.plant on `samples` points per region (tails out to where the
+/// exponentials fall below 1e-17 of their size) — the largest difference, tripled (the
+/// difference is partly rounding noise between the samples), plus the
+/// long-double evaluation's rigorous bound, is theta_error_estimate; times InverseExpansion::
+/// plant_l1 it is tip_error_estimate, which then sets relative_tip_error and the status. The
+/// rigorous theta_error / tip_error of accuracy() stay in the result. Falls back to accuracy()
+/// when long double carries no more digits than Scalar.
+template <class Scalar>
+InversionAccuracy<Scalar> estimate_accuracy(const InverseExpansion<Scalar>& e, const ExactInversion<Scalar>& inv,
+                                            int samples = 2048,
+                                            Scalar warn_relative = InversionAccuracy<Scalar>::warn_relative,
+                                            Scalar refuse_relative = InversionAccuracy<Scalar>::refuse_relative) {
+  using L = long double;
+  InversionAccuracy<Scalar> a = inv.accuracy(warn_relative, refuse_relative);
+  if (std::numeric_limits<L>::digits <= std::numeric_limits<Scalar>::digits || e.plant.poles.size() == 0 ||
+      samples < 2)
+    return a;
+  const auto& g = e.plant;
+  ZpkPlant<L> gl;
+  gl.zeros = g.zeros.template cast<std::complex<L>>();
+  gl.poles = g.poles.template cast<std::complex<L>>();
+  gl.gain = L(g.gain);
+  const InverseExpansion<L> el = InverseExpansion<L>::from_plant(gl);
+  const ExactInversion<L> il(el, traj::TransitionPolynomial<L>(inv.order(), L(inv.amplitude()), L(inv.tau())));
+  auto extent = [](const auto& region) {
+    double S = 0;
+    for (const auto& t : region.terms) {
+      const double mu = std::abs(double(std::real(t.rate)));
+      if (mu > 0) S = std::max(S, 40.0 / mu);
+    }
+    return std::min(S, 1e6);
+  };
+  const double SL = extent(inv.left()), SR = extent(inv.right());
+  Scalar worst = 0;
+  auto scan = [&](double a0, double b0) {
+    for (int k = 0; k <= samples; ++k) {
+      const double sd = a0 + (b0 - a0) * k / samples;
+      const Scalar s(sd);
+      const Scalar v = inv.region_at(s).derivative(s, 0);
+      const L w = il.region_at(L(s)).derivative(L(s), 0);
+      const Scalar diff = Scalar(std::abs(L(v) - w));
+      if (!(diff <= worst)) worst = diff;  // (NaN propagates as +inf below)
+    }
+  };
+  if (SL > 0) scan(-SL, 0);
+  scan(0, 1);
+  if (SR > 0) scan(1, 1 + SR);
+  if (std::isnan(worst)) worst = std::numeric_limits<Scalar>::infinity();
+  a.theta_error_estimate = 3 * worst + Scalar(il.error_bound(0));
+  a.tip_error_estimate = e.plant_l1 * a.theta_error_estimate;
+  a.relative_tip_error = a.tip_error_estimate / std::abs(inv.amplitude());
+  using S = typename InversionAccuracy<Scalar>::Status;
+  a.status = !(a.relative_tip_error <= refuse_relative) ? S::Unreliable
+             : a.relative_tip_error > warn_relative     ? S::Degraded
+                                                        : S::Accurate;
+  return a;
+}
 
 }  // namespace flexinv::inversion

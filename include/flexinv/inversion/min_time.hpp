@@ -517,10 +517,12 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
   {
     const ExactInversion<Scalar> inv(e, traj::TransitionPolynomial<Scalar>(order, y1, hi));
     r.accuracy = inv.accuracy();
+    // the rigorous bound is pessimistic (≈1e2–1e4×): sharpen it before warning
+    if (r.accuracy.relative_tip_error > s.max_relative_tip_error) r.accuracy = estimate_accuracy(e, inv);
     if (r.accuracy.relative_tip_error > s.max_relative_tip_error) {
       r.status = MinTimeResult<Scalar>::Status::Inaccurate;
       r.message += std::string(r.message.empty() ? "" : "; ") + "predicted tip error " +
-                   std::to_string(double(r.accuracy.tip_error)) + " exceeds max_relative_tip_error · |y1|";
+                   std::to_string(double(std::max(r.accuracy.tip_error_estimate, Scalar(0)) > 0 ? r.accuracy.tip_error_estimate : r.accuracy.tip_error)) + " exceeds max_relative_tip_error · |y1|";
     }
   }
   r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
