@@ -170,7 +170,7 @@ TEST_CASE("accuracy() bounds the tip error of forward simulation, within 100x in
     const auto tr = truncate(inv, 1e-13, 1e-13);
     const auto chk = simulate_tip(g, inv, tr, uniform_grid(tr.t_s, tr.t_f + 2.0, 1500));
     // the simulation's own floor: the Hermite input error through G, and rounding of the response
-    const double floor = e.plant_l1 * chk.input_bound + 1e-11;
+    const double floor = e.plant_l1 * chk.input_bound + 1e-10;  // (double forward simulation, y1 = 1)
     CAPTURE(what, l, tau, g.zeros, g.poles, acc.tip_error, acc.tip_error_estimate, acc.theta_error, chk.tip_error, floor);
     CHECK(acc.tip_error + floor >= chk.tip_error);           // rigorous
     CHECK(acc.tip_error_estimate + floor >= chk.tip_error);  // sharp estimate

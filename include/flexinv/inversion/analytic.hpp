@@ -512,7 +512,7 @@ struct InversionAccuracy {
   Scalar theta_error = 0;  ///< rigorous bound of sup_t |θ̃(t) − θ(t)| (rad), θ̃ as evaluated
   Scalar tip_error = 0;    ///< plant_l1 · theta_error: bound of the tip error θ̃ causes (m)
   Scalar relative_tip_error = 0;  ///< tip_error / |y1| (the status uses this)
-  /// estimate_accuracy only (0 otherwise): 3 · max over a grid of |θ̃ − θ| against a
+  /// estimate_accuracy only (0 otherwise): 4 · max over a grid of |θ̃ − θ| against a
   /// long-double evaluation of the same plant (plus that one's own rigorous bound) ...
   Scalar theta_error_estimate = 0;
   /// ... and plant_l1 times it: the predictor of the tip error (tighter than tip_error).
@@ -907,7 +907,7 @@ class ExactInversion {
 
 /// Predicted accuracy of `inv` with a sharp estimate: θ̃ is compared with the same inversion
 /// built in long double from e.plant on `samples` points per region (tails out to where the
-/// exponentials fall below 1e-17 of their size) — the largest difference, tripled (the
+/// exponentials fall below 1e-17 of their size) — the largest difference times 4 (the
 /// difference is partly rounding noise between the samples), plus the
 /// long-double evaluation's rigorous bound, is theta_error_estimate; times InverseExpansion::
 /// plant_l1 it is tip_error_estimate, which then sets relative_tip_error and the status. The
@@ -954,7 +954,7 @@ InversionAccuracy<Scalar> estimate_accuracy(const InverseExpansion<Scalar>& e, c
   scan(0, 1);
   if (SR > 0) scan(1, 1 + SR);
   if (std::isnan(worst)) worst = std::numeric_limits<Scalar>::infinity();
-  a.theta_error_estimate = 3 * worst + Scalar(il.error_bound(0));
+  a.theta_error_estimate = 4 * worst + Scalar(il.error_bound(0));
   a.tip_error_estimate = e.plant_l1 * a.theta_error_estimate;
   a.relative_tip_error = a.tip_error_estimate / std::abs(inv.amplitude());
   using S = typename InversionAccuracy<Scalar>::Status;

@@ -522,7 +522,8 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
     if (r.accuracy.relative_tip_error > s.max_relative_tip_error) {
       r.status = MinTimeResult<Scalar>::Status::Inaccurate;
       r.message += std::string(r.message.empty() ? "" : "; ") + "predicted tip error " +
-                   std::to_string(double(std::max(r.accuracy.tip_error_estimate, Scalar(0)) > 0 ? r.accuracy.tip_error_estimate : r.accuracy.tip_error)) + " exceeds max_relative_tip_error · |y1|";
+                   std::to_string(double(r.accuracy.tip_error_estimate > 0 ? r.accuracy.tip_error_estimate
+                                                                           : r.accuracy.tip_error)) + " exceeds max_relative_tip_error · |y1|";
     }
   }
   r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
