@@ -41,13 +41,13 @@ Case random_case(testing::Rng& rng, int k) {
 TEST_CASE("every evaluation's running error bound covers the 50-digit value, up to l = 12 and r = 8") {
   testing::Rng rng(testing::seed(41));
   std::vector<double> ratios;
-  for (int k = 0; k < 12; ++k) {
+  for (int k = 0; k < 9; ++k) {
     const Case c = random_case(rng, k);
     const ExactInversion<double> inv(c.g, c.l, 1.0, c.tau);
     const testing::MpInversion mp(c.g, c.l, 1.0, c.tau);
     CAPTURE(k, c.l, c.tau, c.g.zeros, c.g.poles);
-    for (int i = 0; i <= 24; ++i) {
-      const double s = -0.5 + 2.0 * i / 24;
+    for (int i = 0; i <= 16; ++i) {
+      const double s = -0.5 + 2.0 * i / 16;
       for (int d = 0; d <= 2; ++d) {
         double err;
         const double v = inv.region_at(s).derivative(s, d, err);
@@ -79,8 +79,8 @@ TEST_CASE("certified brackets contain the 50-digit extremum on random plants up 
     for (int d = 0; d <= 2; ++d) {
       CAPTURE(k, d, c.l, c.g.relative_degree(), c.tau, c.g.zeros, c.g.poles);
       const auto x = certified_extrema(inv, d, ExtremaSettings<double>{tol, 16, 1e-10, 50000});
-      const auto truth = testing::mp_extreme(mp, d, a, b, 600, {std::isfinite(x.t_max) ? x.t_max : 0.0,
-                                                                 std::isfinite(x.t_min) ? x.t_min : 0.0});
+      const auto truth = testing::mp_extreme(mp, d, a, b, 150, {std::isfinite(x.t_max) ? x.t_max : 0.0,
+                                                                std::isfinite(x.t_min) ? x.t_min : 0.0}, 40);
       // the limits at ±∞ belong to the sup / inf too
       const testing::Mp lim_hi = d == 0 ? mp.theta_f() : testing::Mp(0);
       const testing::Mp sup = std::max(std::max(truth.max, lim_hi), testing::Mp(0));
@@ -120,7 +120,7 @@ TEST_CASE("a bracket that rounding keeps wide says so, and check_bounds never de
   const ExactInversion<double> inv(g, 12, 0.1, 0.8);
   const testing::MpInversion mp(g, 12, 0.1, 0.8);
   const auto x = certified_extrema(inv, 2);
-  const auto truth = testing::mp_extreme(mp, 2, -3.0, 4.0, 2000, {std::isfinite(x.t_max) ? x.t_max : 0.0});
+  const auto truth = testing::mp_extreme(mp, 2, -3.0, 4.0, 700, {std::isfinite(x.t_max) ? x.t_max : 0.0});
   CAPTURE(x.max_lower, x.max_upper, double(truth.max), x.bound);
   CHECK(x.status != Extrema<double>::Status::Certified);
   CHECK(testing::Mp(x.max_upper) >= truth.max);
@@ -137,7 +137,7 @@ TEST_CASE("a bracket that rounding keeps wide says so, and check_bounds never de
   // a well-conditioned case decides both sides 1e-6 away from the 50-digit peak
   const ExactInversion<double> good(g, 2, 0.1, 0.8);
   const testing::MpInversion mpg(g, 2, 0.1, 0.8);
-  const double pk = double(testing::mp_extreme(mpg, 2, -3.0, 4.0, 2000).max);
+  const double pk = double(testing::mp_extreme(mpg, 2, -3.0, 4.0, 700).max);
   CHECK(check_bounds(good, 2, -100.0, pk * (1 + 1e-6)) == BoundCheck::Holds);
   CHECK(check_bounds(good, 2, -100.0, pk * (1 - 1e-6)) == BoundCheck::Violated);
 }

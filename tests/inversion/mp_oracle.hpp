@@ -225,13 +225,13 @@ class MpInversion {
 namespace flexinv::testing {
 
 /// Max and min of θ^(d) over t ∈ [a, b] in 50 digits: n uniform samples, then a golden-section
-/// refinement (60 steps) around the best sample of each (and the extra points `also`).
+/// refinement (golden_steps, default 60) around the best sample of each (and the extra points `also`).
 struct MpExtreme {
   Mp max = -1e300, min = 1e300;
   double t_max = 0, t_min = 0;
 };
 inline MpExtreme mp_extreme(const MpInversion& mp, int d, double a, double b, int n,
-                            std::vector<double> also = {}) {
+                            std::vector<double> also = {}, int golden_steps = 60) {
   MpExtreme x;
   auto take = [&](double t) {
     const Mp v = mp.derivative(t, d);
@@ -246,7 +246,7 @@ inline MpExtreme mp_extreme(const MpInversion& mp, int d, double a, double b, in
     const double g = 0.3819660112501051;
     double x1 = lo + g * (hi - lo), x2 = hi - g * (hi - lo);
     Mp f1 = sign * mp.derivative(x1, d), f2 = sign * mp.derivative(x2, d);
-    for (int it = 0; it < 60; ++it) {
+    for (int it = 0; it < golden_steps; ++it) {
       if (f1 > f2) { hi = x2; x2 = x1; f2 = f1; x1 = lo + g * (hi - lo); f1 = sign * mp.derivative(x1, d); }
       else { lo = x1; x1 = x2; f1 = f2; x2 = hi - g * (hi - lo); f2 = sign * mp.derivative(x2, d); }
     }
