@@ -8,12 +8,14 @@
 #include "flexinv/model/flexarm.hpp"
 #include "flexinv/sim/linear.hpp"
 #include "flexinv/sim/simulate.hpp"
+#include "sim/arms.hpp"
 
 #include <benchmark/benchmark.h>
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <string>
 
 namespace {
 
@@ -76,6 +78,7 @@ void BM_FlexarmPdLoop(benchmark::State& state) {
   const Setup setup;
   CvodeSettings s;
   s.method = state.range(0) == 0 ? Method::bdf : Method::adams;
+  s.jacobian = state.range(1) == 0 ? JacobianMode::exact : JacobianMode::finite_difference;
   s.rtol = 1e-8;
   s.atol = 1e-10;
   Trajectory tr;
@@ -83,13 +86,85 @@ void BM_FlexarmPdLoop(benchmark::State& state) {
     tr = simulate(setup.arm, setup.loop, setup.x0, setup.times, s);
     benchmark::DoNotOptimize(tr.q.data());
   }
-  state.SetLabel(to_string(s.method) + " rtol 1e-8");
+  state.SetLabel(to_string(s.method) + " " + to_string(s.jacobian) + " rtol 1e-8");
   state.counters["steps"] = static_cast<double>(tr.stats.steps);
   state.counters["rhs_calls"] = static_cast<double>(tr.stats.rhs_evaluations);
   state.counters["jac_evals"] = static_cast<double>(tr.stats.jacobian_evaluations);
   state.counters["tip_err_deg"] = setup.max_tip_error_deg(tr);
 }
-BENCHMARK(BM_FlexarmPdLoop)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_FlexarmPdLoop)
+    ->Args({0, 0})
+    ->Args({0, 1})
+    ->Args({0, 2})
+    ->Args({1, 0})
+    ->Unit(benchmark::kMillisecond);
+
+// Beam-built arms (tests/sim/arms.hpp): the 3-link arm of issue #10 (1, 2, 1
+// modes) through 0.25 / −0.2 / 0.15 rad in 2 s, and N all-flexible links of 2
+// modes each through 0.2 rad per joint; 3 s closed loop, PD gains 100 / 8,
+// BDF, rtol 1e-8, atol 1e-10.
+// The Christoffel-symbol path the library used before the kinetic-energy
+// recursion (c from dofs dual passes of B and an O(dofs³) contraction; no
+// exact Jacobian, so CVODE differences f): the "before" of docs/simulation.md.
+template <class M>
+class ChristoffelReference : public flexinv::model::FlexibleModel {
+ public:
+  explicit ChristoffelReference(const M& m) : m_(m) {}
+  int joints() const override { return m_.joints(); }
+  int deformations() const override { return m_.deformations(); }
+  MatrixXd inertia(const VectorXd& q) const override { return m_.inertia(q); }
+  VectorXd bias(const VectorXd& q, const VectorXd& v) const override {
+    return m_.template christoffel_bias_t<double>(q, v);
+  }
+  MatrixXd stiffness() const override { return m_.stiffness(); }
+  MatrixXd damping() const override { return m_.damping(); }
+  MatrixXd input_map() const override { return m_.input_map(); }
+  MatrixXd output_map() const override { return m_.output_map(); }
+
+ private:
+  const M& m_;
+};
+
+void run_arm(benchmark::State& state, const flexinv::model::Manipulator& arm,
+             const VectorXd& stroke) {
+  const simtest::ClosedLoopMove move(arm, stroke);
+  CvodeSettings s;
+  s.rtol = 1e-8;
+  s.atol = 1e-10;
+  s.jacobian = state.range(1) == 0 ? JacobianMode::exact : JacobianMode::finite_difference;
+  const ChristoffelReference<flexinv::model::Manipulator> before(arm);
+  const bool reference = state.range(1) == 2;
+  const flexinv::model::FlexibleModel& model =
+      reference ? static_cast<const flexinv::model::FlexibleModel&>(before) : arm;
+  Trajectory tr;
+  for (auto _ : state) {
+    tr = simulate(model, move.loop, move.x0, move.times, s);
+    benchmark::DoNotOptimize(tr.q.data());
+  }
+  state.SetLabel(std::to_string(arm.joints()) + " links, " + std::to_string(arm.dofs()) +
+                 " dofs, " + (reference ? std::string("Christoffel reference (before)") : to_string(s.jacobian)));
+  state.counters["steps"] = static_cast<double>(tr.stats.steps);
+  state.counters["rhs_calls"] = static_cast<double>(tr.stats.rhs_evaluations);
+  state.counters["jac_evals"] = static_cast<double>(tr.stats.jacobian_evaluations);
+  state.counters["joint_err_rad"] = move.max_joint_error(tr);
+}
+
+void BM_ThreeLinkPdLoop(benchmark::State& state) {
+  run_arm(state, simtest::three_link_arm(), simtest::three_link_stroke());
+}
+BENCHMARK(BM_ThreeLinkPdLoop)
+    ->Args({0, 0})
+    ->Args({0, 1})
+    ->Args({0, 2})
+    ->Unit(benchmark::kMillisecond);
+
+void BM_AllFlexiblePdLoop(benchmark::State& state) {
+  const auto links = static_cast<int>(state.range(0));
+  run_arm(state, simtest::all_flexible_arm(links), VectorXd::Constant(links, 0.2));
+}
+BENCHMARK(BM_AllFlexiblePdLoop)
+    ->ArgsProduct({{1, 2, 3, 4}, {0, 1, 2}})
+    ->Unit(benchmark::kMillisecond);
 
 // The same closed loop on the model linearized at q = 0 (exact LTI response,
 // degree-7 input pieces between the 10 ms output times), for comparison.

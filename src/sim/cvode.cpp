@@ -12,6 +12,7 @@
 #include <sunlinsol/sunlinsol_dense.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -27,6 +28,16 @@ std::string to_string(Method m) {
       return "bdf";
     case Method::adams:
       return "adams";
+  }
+  return "unknown";
+}
+
+std::string to_string(JacobianMode m) {
+  switch (m) {
+    case JacobianMode::exact:
+      return "exact";
+    case JacobianMode::finite_difference:
+      return "finite_difference";
   }
   return "unknown";
 }
@@ -50,14 +61,17 @@ void CvodeSettings::validate() const {
   flexinv::detail::require(max_order >= 0 && max_order <= order_cap, "CvodeSettings.max_order must be in [0, ",
                   order_cap, "] for ", to_string(method), " (got ", max_order,
                   "); use 0 for CVODE's default");
-  for (std::size_t i = 0; i < breakpoints.size(); ++i) {
+  flexinv::detail::require(jacobian == JacobianMode::exact || jacobian == JacobianMode::finite_difference,
+                           "CvodeSettings.jacobian must be JacobianMode::exact or "
+                           "JacobianMode::finite_difference (got ",
+                           static_cast<int>(jacobian), ")");
+  for (Eigen::Index i = 0; i < atol_per_state.size(); ++i)
+    flexinv::detail::require(std::isfinite(atol_per_state(i)) && atol_per_state(i) > 0.0,
+                             "CvodeSettings.atol_per_state[", i, "] must be > 0 (got ",
+                             atol_per_state(i), "); use e.g. 1e-10, or leave atol_per_state empty");
+  for (std::size_t i = 0; i < breakpoints.size(); ++i)
     flexinv::detail::require(std::isfinite(breakpoints[i]), "CvodeSettings.breakpoints[", i,
                              "] must be finite (got ", breakpoints[i], ")");
-    flexinv::detail::require(i == 0 || breakpoints[i] >= breakpoints[i - 1],
-                             "CvodeSettings.breakpoints must be sorted (breakpoints[", i - 1,
-                             "] = ", breakpoints[i - 1], ", breakpoints[", i, "] = ", breakpoints[i],
-                             "); sort them");
-  }
 }
 
 namespace detail {
@@ -118,7 +132,9 @@ struct CvodeHolder {
 // Data shared with the C callbacks.
 struct CallbackData {
   const OdeRhs* f = nullptr;
+  const OdeJacobian* jac = nullptr;
   VectorXd x, xdot;
+  MatrixXd J;
   std::exception_ptr error;  // first exception thrown by f
   std::string last_message;  // last message of CVODE's error handler
 };
@@ -142,6 +158,28 @@ int rhs_callback(realtype t, N_Vector y, N_Vector ydot, void* user_data) {
   } catch (...) {
     if (!data->error) data->error = std::current_exception();
     return -1;  // non-recoverable: CVODE stops and returns CV_RHSFUNC_FAIL
+  }
+}
+
+int jac_callback(realtype t, N_Vector y, N_Vector /*fy*/, SUNMatrix jm, void* user_data,
+                 N_Vector, N_Vector, N_Vector) {
+  auto* data = static_cast<CallbackData*>(user_data);
+  try {
+    const auto n = static_cast<Eigen::Index>(N_VGetLength_Serial(y));
+    data->x = Eigen::Map<const VectorXd>(N_VGetArrayPointer_Serial(y), n);
+    data->J.setZero(n, n);
+    (*data->jac)(static_cast<double>(t), data->x, data->J);
+    if (data->J.rows() != n || data->J.cols() != n)
+      throw DimensionError(flexinv::detail::message(
+          "sim::integrate: the Jacobian resized J to ", data->J.rows(), "x", data->J.cols(),
+          ", expected ", n, "x", n, "; write into the given matrix"));
+    if (!data->J.allFinite()) return 1;  // recoverable: CVODE retries with a smaller step
+    // SUNDIALS dense matrices are column-major with leading dimension n.
+    Eigen::Map<MatrixXd>(SUNDenseMatrix_Data(jm), n, n) = data->J;
+    return 0;
+  } catch (...) {
+    if (!data->error) data->error = std::current_exception();
+    return -1;
   }
 }
 
@@ -206,12 +244,21 @@ void accumulate(CvodeStatistics& s, const Counters& now, const Counters& base) {
 
 CvodeResult integrate(const OdeRhs& f, double t0, const VectorXd& x0, const VectorXd& times,
                       const CvodeSettings& settings) {
+  return integrate(f, OdeJacobian(), t0, x0, times, settings);
+}
+
+CvodeResult integrate(const OdeRhs& f, const OdeJacobian& jac, double t0, const VectorXd& x0,
+                      const VectorXd& times, const CvodeSettings& settings) {
   const auto start = std::chrono::steady_clock::now();
   settings.validate();
   flexinv::detail::require(static_cast<bool>(f), "sim::integrate: the right-hand side f is empty");
   flexinv::detail::require(x0.size() > 0, "sim::integrate: x0 is empty; give the initial state");
   flexinv::detail::require_all_finite("sim::integrate: x0", x0);
   detail::validate_time_grid("sim::integrate", times, t0);
+  if (settings.atol_per_state.size() != 0)
+    flexinv::detail::require_size("sim::integrate: CvodeSettings.atol_per_state",
+                                  settings.atol_per_state.size(), x0.size(),
+                                  "one absolute tolerance per state, or leave it empty");
 
   const auto n = static_cast<sunindextype>(x0.size());
   CallbackData data;
@@ -230,7 +277,15 @@ CvodeResult integrate(const OdeRhs& f, double t0, const VectorXd& x0, const Vect
   check_null(cv.mem, "CVodeCreate");
   check(CVodeSetErrHandlerFn(cv.mem, error_handler, &data), "CVodeSetErrHandlerFn", t0, data);
   check(CVodeInit(cv.mem, rhs_callback, t0, y.v), "CVodeInit", t0, data);
-  check(CVodeSStolerances(cv.mem, settings.rtol, settings.atol), "CVodeSStolerances", t0, data);
+  VectorHolder atol;
+  if (settings.atol_per_state.size() != 0) {
+    atol.v = N_VNew_Serial(n, ctx.ctx);
+    check_null(atol.v, "N_VNew_Serial");
+    Eigen::Map<VectorXd>(N_VGetArrayPointer_Serial(atol.v), x0.size()) = settings.atol_per_state;
+    check(CVodeSVtolerances(cv.mem, settings.rtol, atol.v), "CVodeSVtolerances", t0, data);
+  } else {
+    check(CVodeSStolerances(cv.mem, settings.rtol, settings.atol), "CVodeSStolerances", t0, data);
+  }
   check(CVodeSetUserData(cv.mem, &data), "CVodeSetUserData", t0, data);
 
   MatrixHolder a;
@@ -240,6 +295,10 @@ CvodeResult integrate(const OdeRhs& f, double t0, const VectorXd& x0, const Vect
   ls.ls = SUNLinSol_Dense(y.v, a.m, ctx.ctx);
   check_null(ls.ls, "SUNLinSol_Dense");
   check(CVodeSetLinearSolver(cv.mem, ls.ls, a.m), "CVodeSetLinearSolver", t0, data);
+  if (jac && settings.jacobian == JacobianMode::exact) {
+    data.jac = &jac;
+    check(CVodeSetJacFn(cv.mem, jac_callback), "CVodeSetJacFn", t0, data);
+  }
 
   check(CVodeSetMaxNumSteps(cv.mem, settings.max_steps), "CVodeSetMaxNumSteps", t0, data);
   if (settings.initial_step > 0)
@@ -257,10 +316,26 @@ CvodeResult integrate(const OdeRhs& f, double t0, const VectorXd& x0, const Vect
   double t_now = t0;        // where the state y.v is
   bool started = false;     // CVode has been called since the last (re)initialization
   Counters base;            // counters at the last restart
-  std::size_t ib = 0;       // next breakpoint
-  const auto& bps = settings.breakpoints;
   const double t_last = times(times.size() - 1);
   const double t_beyond = t_last + 1.0 + std::abs(t_last - t0);
+  // Breakpoints strictly inside (t0, t_last), sorted, without duplicates.
+  std::vector<double> bps;
+  for (double b : settings.breakpoints)
+    if (b > t0 && b < t_last) bps.push_back(b);
+  std::sort(bps.begin(), bps.end());
+  bps.erase(std::unique(bps.begin(), bps.end()), bps.end());
+  std::size_t ib = 0;  // next breakpoint
+  // CVODE's stop time is always the next breakpoint: in CV_NORMAL mode it
+  // steps beyond an output time and interpolates back, so a stop time set
+  // only when the output loop reaches the breakpoint may already be behind
+  // it (CV_ILL_INPUT). CVODE 6.4 keeps the stop time through CVodeReInit
+  // and has no CVodeClearStopTime: after the last breakpoint it is moved
+  // beyond the last output time.
+  auto arm_stop = [&](double t_at) {
+    check(CVodeSetStopTime(cv.mem, ib < bps.size() ? bps[ib] : t_beyond), "CVodeSetStopTime", t_at,
+          data);
+  };
+  if (!bps.empty()) arm_stop(t0);
   auto advance = [&](double tout) {
     const int flag = CVode(cv.mem, tout, y.v, &t_reached, CV_NORMAL);
     if (data.error) std::rethrow_exception(data.error);
@@ -273,14 +348,11 @@ CvodeResult integrate(const OdeRhs& f, double t0, const VectorXd& x0, const Vect
     // Stop exactly at every breakpoint in (t_now, tout], then restart there.
     while (ib < bps.size() && bps[ib] <= tout) {
       const double b = bps[ib++];
-      if (b <= t_now) continue;
-      check(CVodeSetStopTime(cv.mem, b), "CVodeSetStopTime", t_now, data);
       advance(b);
       accumulate(stats, read_counters(cv.mem, b, data), base);
       check(CVodeReInit(cv.mem, b, y.v), "CVodeReInit", b, data);
-      // CVODE 6.4 keeps the old stop time through CVodeReInit (and has no
-      // CVodeClearStopTime): move it beyond the last output time.
-      check(CVodeSetStopTime(cv.mem, t_beyond), "CVodeSetStopTime", b, data);
+      ++stats.restarts;
+      arm_stop(b);
       base = read_counters(cv.mem, b, data);
       started = false;
     }

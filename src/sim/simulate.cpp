@@ -73,7 +73,81 @@ Trajectory assemble(const model::FlexibleModel& m, const VectorXd& times, Matrix
   return tr;
 }
 
+// The exact Jacobian of x = (q, q̇) ↦ (q̇, B⁻¹ (g(t, q, q̇) − c)) with
+// g = G u − D q̇ − K q the non-inertial forces, whose state dependence beyond
+// −D, −K is −Gq (on q) and −Gqd (on q̇), constant:
+//   ∂q̈/∂q = −B⁻¹ (∂(B q̈ + c)/∂q + K + Gq),  ∂q̈/∂q̇ = −B⁻¹ (∂c/∂q̇ + D + Gqd),
+// with ∂(B q̈ + c)/∂q at the current q̈ from model.force_derivatives. Empty
+// (difference quotients) when the model has no exact derivatives.
+template <class Forces>
+OdeJacobian model_jacobian(const model::FlexibleModel& model, const VectorXd& q0,
+                           Forces forces, const MatrixXd& Gq, const MatrixXd& Gqd) {
+  const int n = model.dofs();
+  {
+    MatrixXd a, b;
+    if (!model.force_derivatives(q0, VectorXd::Zero(n), VectorXd::Zero(n), a, b))
+      return OdeJacobian();
+  }
+  const MatrixXd K = model.stiffness(), D = model.damping();
+  return [&model, forces, K, D, Gq, Gqd, n](double t, const VectorXd& x, MatrixXd& J) {
+    const VectorXd q = x.head(n), qd = x.tail(n);
+    const Eigen::LDLT<MatrixXd> ldlt(model.inertia(q));
+    const VectorXd qdd = ldlt.solve(forces(t, q, qd) - model.bias(q, qd));
+    MatrixXd dF_dq, dc_dqd;
+    model.force_derivatives(q, qd, qdd, dF_dq, dc_dqd);
+    J.topRightCorner(n, n).setIdentity();
+    J.bottomLeftCorner(n, n) = -ldlt.solve(dF_dq + K + Gq);
+    J.bottomRightCorner(n, n) = -ldlt.solve(dc_dqd + D + Gqd);
+  };
+}
+
 }  // namespace
+
+MatrixXd state_jacobian(const model::FlexibleModel& model, const PdLoop& loop, double t,
+                        const VectorXd& x) {
+  const char* where = "sim::state_jacobian";
+  const int n = model.dofs(), m = model.inputs(), N = model.joints();
+  require<DimensionError>(x.size() == 2 * n, where, ": x has size ", x.size(),
+                          ", expected 2 dofs() = ", 2 * n);
+  require<DimensionError>(loop.F_P.rows() == m && loop.F_P.cols() == N && loop.F_D.rows() == m &&
+                              loop.F_D.cols() == N,
+                          where, ": F_P and F_D must be inputs() x joints() = ", m, "x", N);
+  const MatrixXd H = joint_measure_matrix(model, loop.measure);
+  const MatrixXd K = model.stiffness(), D = model.damping(), G = model.input_map();
+  auto forces = [&](double tt, const VectorXd& q, const VectorXd& qd) -> VectorXd {
+    const VectorXd u = eval(loop.tau_d, tt, m, "tau_d") +
+                       loop.F_P * (eval(loop.theta_d, tt, N, "theta_d") - H * q) +
+                       loop.F_D * (eval(loop.theta_dot_d, tt, N, "theta_dot_d") - H * qd);
+    return G * u - D * qd - K * q;
+  };
+  const OdeJacobian jac = model_jacobian(model, x.head(n), forces, G * loop.F_P * H, G * loop.F_D * H);
+  require<NotApplicable>(static_cast<bool>(jac), where,
+                         ": the model has no exact derivatives (force_derivatives returned false)");
+  MatrixXd J = MatrixXd::Zero(2 * n, 2 * n);
+  jac(t, x, J);
+  return J;
+}
+
+VectorXd state_tolerances(const model::FlexibleModel& model, double atol, const VectorXd& q0) {
+  require(std::isfinite(atol) && atol > 0, "sim::state_tolerances: atol must be > 0 (got ", atol,
+          "); use e.g. 1e-10");
+  validate_model(model, q0, "sim::state_tolerances");
+  const int n = model.dofs(), N = model.joints();
+  const MatrixXd Phi = model.output_map(), K = model.stiffness(), B = model.inertia(q0);
+  VectorXd tol(2 * n);
+  for (int j = 0; j < n; ++j) {
+    double pos = atol, rate = atol;
+    if (j >= N) {
+      const double reach = Phi.col(j).cwiseAbs().maxCoeff();
+      if (reach > 0) pos = atol / reach;
+      const double w2 = K(j, j) / B(j, j);
+      rate = pos * (w2 > 1.0 ? std::sqrt(w2) : 1.0);
+    }
+    tol(j) = pos;
+    tol(n + j) = rate;
+  }
+  return tol;
+}
 
 MatrixXd joint_measure_matrix(const model::FlexibleModel& model, JointMeasure measure) {
   const int N = model.joints(), n = model.dofs();
@@ -112,9 +186,14 @@ Trajectory simulate(const model::FlexibleModel& model, const Signal& u, const In
     xdot.head(n) = qd;
     xdot.tail(n) = model.inertia(q).ldlt().solve(f);
   };
+  const MatrixXd zero_gain = MatrixXd::Zero(n, n);
+  const OdeJacobian jac = model_jacobian(model, x0.q, [&](double t, const VectorXd& q,
+                                                          const VectorXd& qd) -> VectorXd {
+    return G * eval(u, t, m, "u") - D * qd - K * q;
+  }, zero_gain, zero_gain);
   VectorXd xi(2 * n);
   xi << x0.q, x0.qdot;
-  CvodeResult r = integrate(rhs, x0.t0, xi, times, settings);
+  CvodeResult r = integrate(rhs, jac, x0.t0, xi, times, settings);
   MatrixXd us(m, times.size());
   for (Eigen::Index k = 0; k < times.size(); ++k) us.col(k) = eval(u, times(k), m, "u");
   r.stats.wall_time = seconds_since(start);
@@ -154,9 +233,14 @@ Trajectory simulate(const model::FlexibleModel& model, const PdLoop& loop, const
     xdot.head(n) = qd;
     xdot.tail(n) = model.inertia(q).ldlt().solve(f);
   };
+  // u depends on the state: ∂(G u)/∂q = −G F_P H, ∂(G u)/∂q̇ = −G F_D H.
+  const OdeJacobian jac = model_jacobian(model, x0.q, [&](double t, const VectorXd& q,
+                                                          const VectorXd& qd) -> VectorXd {
+    return G * control(t, q, qd) - D * qd - K * q;
+  }, G * loop.F_P * H, G * loop.F_D * H);
   VectorXd xi(2 * n);
   xi << x0.q, x0.qdot;
-  CvodeResult r = integrate(rhs, x0.t0, xi, times, settings);
+  CvodeResult r = integrate(rhs, jac, x0.t0, xi, times, settings);
   MatrixXd us(m, times.size());
   for (Eigen::Index k = 0; k < times.size(); ++k)
     us.col(k) = control(times(k), r.x.col(k).head(n), r.x.col(k).tail(n));

@@ -4,6 +4,7 @@
 // energy, the modes with the joints held, the preset file, bad parameters.
 
 #include "flexinv/model/flexarm.hpp"
+#include "flexinv/sim/simulate.hpp"
 #include "support/random.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -11,6 +12,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <vector>
 
 using flexinv::MatrixXd;
 using flexinv::VectorXd;
@@ -146,19 +148,66 @@ TEST_CASE("FLEXARM: hand-derived centrifugal terms of the rigid part") {
   CHECK(c3(2) == Approx(-0.336 * s * w1 * w2).epsilon(1e-13));
 }
 
-TEST_CASE("FLEXARM: two flexible modes at 4.716 and 14.395 Hz with the joints held") {
-  // Joints held (θ̈ = 0): the deformation rows give B_δδ δ̈ + D δ̇ + K δ = 0;
-  // undamped frequencies from the generalized eigenproblem K v = ω² B_δδ v.
+TEST_CASE("FLEXARM: held-joint modes seen in a CVODE free vibration (frequency and decay)") {
+  // The joints are held by the simulator's prescribed-motion mode (θ ≡ θ0,
+  // the torques solved at every instant through [B Z, −G]) and the forearm is
+  // released from a deformation along one coordinate. The frequency and the
+  // damping are then measured from the nonlinear time response — interpolated
+  // zero crossings and successive peak ratios (logarithmic decrement) — not
+  // read from the coefficients: a path through the inertia coupling, the
+  // Christoffel/energy forces, the input map and CVODE.
   const LumpedArm arm = flexarm();
+  const auto& p = arm.parameters();
   for (double t2 : {0.0, 1.0, 2.5}) {
-    VectorXd q = VectorXd::Zero(4);
-    q(1) = t2;
-    const MatrixXd bdd = arm.inertia(q).bottomRightCorner(2, 2);
-    const MatrixXd kdd = arm.stiffness().bottomRightCorner(2, 2);
-    Eigen::GeneralizedSelfAdjointEigenSolver<MatrixXd> es(kdd, bdd);
-    const VectorXd f = es.eigenvalues().cwiseSqrt() / (2 * std::numbers::pi);
-    CHECK(f(0) == Approx(4.716).epsilon(1e-12));
-    CHECK(f(1) == Approx(14.395).epsilon(1e-12));
+    for (int mode = 0; mode < 2; ++mode) {
+      const double f_expected = p.frequency_hz(mode), zeta = p.damping_ratio(mode);
+      const double fd = f_expected * std::sqrt(1 - zeta * zeta);
+      const double periods = mode == 0 ? 6.0 : 15.0;
+      const int per_period = 400;
+      const int samples = static_cast<int>(periods * per_period);
+      const VectorXd times = VectorXd::LinSpaced(samples + 1, 0.0, periods / fd);
+      flexinv::sim::JointMotion hold;
+      hold.theta = [t2](double) { return VectorXd((VectorXd(2) << 0.3, t2).finished()); };
+      hold.theta_dot = [](double) { return VectorXd(VectorXd::Zero(2)); };
+      hold.theta_ddot = [](double) { return VectorXd(VectorXd::Zero(2)); };
+      flexinv::sim::InitialState x0;
+      x0.q = VectorXd::Zero(4);
+      x0.q(0) = 0.3;
+      x0.q(1) = t2;
+      x0.q(2 + mode) = 1e-4;  // small: the linear frequency
+      x0.qdot = VectorXd::Zero(4);
+      flexinv::sim::CvodeSettings s;
+      s.rtol = 1e-11;
+      s.atol = 1e-15;
+      const auto tr = flexinv::sim::simulate(arm, hold, x0, times, s);
+      const VectorXd d = tr.q.row(2 + mode).transpose();
+      // Zero crossings by linear interpolation between samples.
+      std::vector<double> zc;
+      for (Eigen::Index k = 1; k < d.size(); ++k)
+        if ((d(k - 1) < 0) != (d(k) < 0))
+          zc.push_back(times(k - 1) + (times(k) - times(k - 1)) * d(k - 1) / (d(k - 1) - d(k)));
+      REQUIRE(zc.size() >= 10);
+      const double half_period = (zc.back() - zc.front()) / static_cast<double>(zc.size() - 1);
+      const double f_measured = 1.0 / (2 * half_period);
+      // Logarithmic decrement over whole periods: |δ| at t = k T_d from the start.
+      const double td = 1.0 / f_measured;
+      const int whole = static_cast<int>(periods) - 1;
+      auto at = [&](double t) {
+        const double u = t / (times(1) - times(0));
+        const auto k = static_cast<Eigen::Index>(u);
+        return d(k) + (u - static_cast<double>(k)) * (d(k + 1) - d(k));
+      };
+      const double decrement = std::log(at(0.0) / at(whole * td)) / whole;
+      const double zeta_measured = decrement / std::sqrt(4 * std::numbers::pi * std::numbers::pi +
+                                                         decrement * decrement);
+      CAPTURE(t2, mode, f_measured, zeta_measured, zc.size());
+      // Interpolation error of crossings with 400 samples per period is far
+      // below 1e-6 relative; CVODE at rtol 1e-11 likewise.
+      CHECK(f_measured == Approx(fd).epsilon(1e-6));
+      CHECK(zeta_measured == Approx(zeta).epsilon(1e-4));
+      // The other mode stays at rest: B_δδ = I and K diagonal decouple them.
+      CHECK(tr.q.row(3 - mode).cwiseAbs().maxCoeff() < 1e-12);
+    }
   }
 }
 
@@ -230,4 +279,35 @@ TEST_CASE("Lumped arm: bad parameters throw clear errors") {
   CHECK_THROWS_AS(arm.bias(q, VectorXd::Zero(4)), InvalidArgument);
   CHECK_THROWS_AS(load_lumped_model(FLEXINV_SOURCE_DIR "/scenarios/no_such_file.json"),
                   flexinv::ScenarioError);
+}
+
+TEST_CASE("FLEXARM: energy-route forces and their exact derivatives") {
+  // c from the Euler–Lagrange equations of the written-out kinetic energy
+  // (the default) against c from the Christoffel symbols of B; the exact
+  // derivatives of B q̈ + c against fourth-order central differences.
+  const auto seed = ft::seed(31);
+  CAPTURE(seed);
+  ft::Rng rng(seed);
+  for (InertiaForm form : {InertiaForm::full, InertiaForm::undeformed}) {
+    const LumpedArm arm = flexarm(form);
+    for (int trial = 0; trial < ft::count(20); ++trial) {
+      const VectorXd q = random_q(rng, 4), v = random_qdot(rng, 4), a = random_qdot(rng, 4);
+      CAPTURE(trial, q.transpose(), v.transpose());
+      CHECK(arm.kinetic_energy_t(q, v) == Approx(kinetic(arm, q, v)).epsilon(1e-14));
+      const VectorXd c = arm.bias(q, v), c_chr = arm.christoffel_bias_t<double>(q, v);
+      CHECK((c - c_chr).cwiseAbs().maxCoeff() < 1e-13 * (1.0 + c_chr.cwiseAbs().maxCoeff()));
+      MatrixXd dfdq, dcdv;
+      REQUIRE(arm.force_derivatives(q, v, a, dfdq, dcdv));
+      const double h = 1e-3;
+      for (int k = 0; k < 4; ++k) {
+        const VectorXd ek = VectorXd::Unit(4, k);
+        auto f = [&](double s) { return VectorXd(arm.inertia(q + s * ek) * a + arm.bias(q + s * ek, v)); };
+        const VectorXd fq = (8.0 * (f(h) - f(-h)) - (f(2 * h) - f(-2 * h))) / (12.0 * h);
+        auto g = [&](double s) { return arm.bias(q, v + s * ek); };
+        const VectorXd fv = (g(h) - g(-h)) / (2 * h);  // exact for a quadratic in q̇
+        CHECK((dfdq.col(k) - fq).cwiseAbs().maxCoeff() < 1e-9 * (1.0 + fq.cwiseAbs().maxCoeff()));
+        CHECK((dcdv.col(k) - fv).cwiseAbs().maxCoeff() < 1e-11 * (1.0 + fv.cwiseAbs().maxCoeff()));
+      }
+    }
+  }
 }

@@ -1,11 +1,13 @@
 // Linearization about any configuration: first-order agreement of the
 // nonlinear and linearized accelerations (error O(ε²)), dual-number and
-// finite-difference paths agree, natural frequencies with the joints held /
-// free / held at the motors against eigenvalues of the linearized A and the
-// interlacing that constraints imply.
+// finite-difference paths agree, held-joint frequencies of beam links against
+// the closed-form tip-mass frequency equation (solved here), the damped
+// held-joint modes as the stiff-PD limit of the linearization, free-joint
+// frequencies against eigenvalues of the linearized A and interlacing.
 
 #include "flexinv/model/flexarm.hpp"
 #include "flexinv/model/linearize.hpp"
+#include "flexinv/model/manipulator.hpp"
 #include "support/random.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -13,6 +15,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <complex>
+#include <utility>
+#include <vector>
 #include <cstdio>
 #include <numbers>
 
@@ -118,32 +123,138 @@ TEST_CASE("Dual-number and finite-difference linearizations agree") {
   CHECK((a.system.C - arm.output_map() * MatrixXd::Identity(4, 8)).norm() == 0.0);
 }
 
-TEST_CASE("FLEXARM modes with the joints held: 4.716 and 14.395 Hz, zeta 0.07 and 0.03") {
-  // Eigenvalues of the damped deformation subsystem with θ clamped,
-  // [0 I; −B_δδ⁻¹K_δδ −B_δδ⁻¹D_δδ]: |λ| = ω_i and −Re λ / |λ| = ζ_i.
-  const LumpedArm arm = flexarm();
-  for (double t2 : {0.0, 0.9, 2.2}) {
-    VectorXd q0 = VectorXd::Zero(4);
-    q0(1) = t2;
-    const MatrixXd bdd = arm.inertia(q0).bottomRightCorner(2, 2);
-    MatrixXd a = MatrixXd::Zero(4, 4);
-    a.topRightCorner(2, 2).setIdentity();
-    a.bottomLeftCorner(2, 2) = -bdd.ldlt().solve(arm.stiffness().bottomRightCorner(2, 2));
-    a.bottomRightCorner(2, 2) = -bdd.ldlt().solve(arm.damping().bottomRightCorner(2, 2));
-    const Eigen::VectorXcd ev = Eigen::EigenSolver<MatrixXd>(a).eigenvalues();
-    std::vector<std::complex<double>> up;
-    for (Eigen::Index i = 0; i < 4; ++i)
-      if (ev(i).imag() > 0) up.push_back(ev(i));
-    REQUIRE(up.size() == 2);
-    std::sort(up.begin(), up.end(), [](auto x, auto y) { return std::abs(x) < std::abs(y); });
-    CHECK(std::abs(up[0]) / two_pi == Approx(4.716).epsilon(1e-12));
-    CHECK(std::abs(up[1]) / two_pi == Approx(14.395).epsilon(1e-12));
-    CHECK(-up[0].real() / std::abs(up[0]) == Approx(0.07).epsilon(1e-10));
-    CHECK(-up[1].real() / std::abs(up[1]) == Approx(0.03).epsilon(1e-10));
-    const VectorXd held = natural_frequencies(arm, q0, JointCondition::held) / two_pi;
-    CHECK(held(0) == Approx(4.716).epsilon(1e-12));
-    CHECK(held(1) == Approx(14.395).epsilon(1e-12));
+namespace {
+
+// Clamped beam (EI, γ, L) with a tip mass M and rotary inertia J: the roots
+// λ = βL of the 2×2 boundary determinant at x = L,
+//   EI w″(L) − J ω² w′(L) = 0,   EI w‴(L) + M ω² w(L) = 0,
+// for w = a (cosh βx − cos βx) + b (sinh βx − sin βx) (clamped at 0), with
+// ω² = β⁴ EI/γ. Written here from the boundary conditions (sign-change scan +
+// bisection on the determinant scaled by 1/cosh² λ), independently of
+// model/beam.hpp's root finder. Returns the first n ω (rad/s).
+std::vector<double> tip_mass_frequencies(double ei, double gamma, double len, double M, double J,
+                                         int n) {
+  auto det = [&](double lam) {
+    const double b = lam / len, w2 = b * b * b * b * ei / gamma;
+    const double ch = std::cosh(lam), sh = std::sinh(lam), c = std::cos(lam), s = std::sin(lam);
+    // derivatives of u1 = cosh − cos and u2 = sinh − sin at x = L
+    const double u1 = ch - c, u1p = b * (sh + s), u1pp = b * b * (ch + c), u1ppp = b * b * b * (sh - s);
+    const double u2 = sh - s, u2p = b * (ch - c), u2pp = b * b * (sh + s), u2ppp = b * b * b * (ch + c);
+    const double r11 = ei * u1pp - J * w2 * u1p, r12 = ei * u2pp - J * w2 * u2p;
+    const double r21 = ei * u1ppp + M * w2 * u1, r22 = ei * u2ppp + M * w2 * u2;
+    return (r11 * r22 - r12 * r21) / (ch * ch * ei * ei * b * b * b * b * b);
+  };
+  std::vector<double> w;
+  const double step = 1e-3;
+  double flo = det(step);
+  for (double hi = 2 * step; static_cast<int>(w.size()) < n; hi += step) {
+    const double fhi = det(hi);
+    if ((flo < 0) != (fhi < 0)) {
+      double a = hi - step, b = hi, fa = flo;
+      for (int it = 0; it < 200 && b - a > 1e-15 * b; ++it) {
+        const double m = 0.5 * (a + b), fm = det(m);
+        if ((fm < 0) == (fa < 0)) {
+          a = m;
+          fa = fm;
+        } else {
+          b = m;
+        }
+      }
+      const double lam = 0.5 * (a + b);
+      w.push_back(lam * lam / (len * len) * std::sqrt(ei / gamma));
+    }
+    flo = fhi;
   }
+  return w;
+}
+
+Manipulator one_link(int modes, ModeShapes shapes, double M, double J) {
+  ManipulatorParameters p;
+  LinkParameters l;
+  l.length = 0.8;
+  l.mass = 1.6;
+  l.flexible = true;
+  l.modes = modes;
+  l.flexural_rigidity = 30.0;
+  l.damping_ratio = VectorXd::Constant(modes, 0.02);
+  l.hub_inertia = 0.05;
+  p.links = {l};
+  p.payload_mass = M;
+  p.payload_inertia = J;
+  p.mode_shapes = shapes;
+  return Manipulator(p);
+}
+
+}  // namespace
+
+TEST_CASE("Held-joint frequencies of a beam link against the tip-mass frequency equation") {
+  // Independent route: the roots of the boundary determinant above. Two
+  // model paths: exact tip-mass assumed modes (quadrature of the link
+  // integrals; equal to rounding), and clamped-free modes, whose held-joint
+  // eigenvalues are a Rayleigh–Ritz approximation of the payload-loaded beam:
+  // above the exact ones and decreasing as modes are added.
+  const double ei = 30.0, gamma = 1.6 / 0.8, len = 0.8;
+  for (const auto& [M, J] : {std::pair{0.0, 0.0}, std::pair{0.4, 0.0}, std::pair{0.4, 0.006},
+                             std::pair{2.0, 0.02}}) {
+    CAPTURE(M, J);
+    const std::vector<double> exact = tip_mass_frequencies(ei, gamma, len, M, J, 4);
+    VectorXd q0 = VectorXd::Zero(5);
+    q0(0) = 0.4;
+    const VectorXd w_tm = natural_frequencies(one_link(4, ModeShapes::tip_mass, M, J), q0,
+                                              JointCondition::held);
+    for (int i = 0; i < 4; ++i)
+      CHECK(w_tm(i) == Approx(exact[static_cast<std::size_t>(i)]).epsilon(1e-9));
+    VectorXd previous = VectorXd::Constant(2, 1e300);
+    for (int modes : {2, 4, 8}) {
+      VectorXd q = VectorXd::Zero(1 + modes);
+      q(0) = -1.1;
+      const VectorXd w = natural_frequencies(one_link(modes, ModeShapes::clamped_free, M, J), q,
+                                             JointCondition::held);
+      CAPTURE(modes, w.transpose());
+      for (int i = 0; i < 2; ++i) {
+        CHECK(w(i) >= exact[static_cast<std::size_t>(i)] * (1 - 1e-12));
+        CHECK(w(i) <= previous(i) * (1 + 1e-12));
+      }
+      previous = w.head(2);
+    }
+    // Eight clamped-free modes bring the first frequency within 1 % (the
+    // tip shear these modes lack converges slowly).
+    CHECK(previous(0) == Approx(exact[0]).epsilon(1e-2));
+  }
+}
+
+TEST_CASE("Damped held-joint modes as the stiff-PD limit of the linearization") {
+  // The held-joint damped modes λ = −ζω ± iω√(1−ζ²) seen through
+  // linearize(): a joint PD of growing stiffness k_p (k_d = 0.2√k_p) clamps
+  // the joint in the limit, so the closed-loop eigenvalues nearest the beam's
+  // modes converge to the held ones. A is built by dual numbers from B(q) and
+  // c(q, q̇); the limit comes from the tip-mass frequency equation above and
+  // the ζ = 0.02 the link was given.
+  const Manipulator arm = one_link(4, ModeShapes::tip_mass, 0.4, 0.006);
+  const std::vector<double> w = tip_mass_frequencies(30.0, 2.0, 0.8, 0.4, 0.006, 2);
+  VectorXd q0 = VectorXd::Zero(5);
+  q0(0) = 0.9;
+  const Linearization lin = linearize(arm, q0);
+  double previous_err = 1e300;
+  for (double kp : {1e4, 1e6, 1e8}) {
+    MatrixXd fb = MatrixXd::Zero(1, 10);
+    fb(0, 0) = kp;
+    fb(0, 5) = 0.2 * std::sqrt(kp);
+    const Eigen::VectorXcd ev =
+        Eigen::EigenSolver<MatrixXd>(lin.system.A - lin.system.B * fb).eigenvalues();
+    double err = 0;
+    for (int mode = 0; mode < 2; ++mode) {
+      const double wm = w[static_cast<std::size_t>(mode)];
+      const std::complex<double> target(-0.02 * wm, wm * std::sqrt(1 - 0.02 * 0.02));
+      double best = 1e300;
+      for (Eigen::Index i = 0; i < ev.size(); ++i) best = std::min(best, std::abs(ev(i) - target));
+      err = std::max(err, best / std::abs(target));
+    }
+    CAPTURE(kp, err);
+    CHECK(err < previous_err);
+    previous_err = err;
+  }
+  CHECK(previous_err < 1e-4);
 }
 
 TEST_CASE("Free-joint frequencies: eigenvalues of the undamped linearization, interlacing") {

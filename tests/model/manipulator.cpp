@@ -371,3 +371,51 @@ TEST_CASE("Manipulator: bad parameters throw clear errors") {
   const Manipulator arm(base);
   CHECK_THROWS_AS(arm.inertia(VectorXd::Zero(3)), flexinv::DimensionError);
 }
+
+TEST_CASE("Manipulator: link recursion, kinetic-energy recursion, Christoffel form, derivatives") {
+  // Routes that share no code beyond the link integrals: T from the
+  // O(dofs) recursion (kinetic_energy_t) against ½ q̇ᵀ B q̇ with B from the
+  // Jacobian assembly (inertia_t); B q̈ + c from the Newton–Euler-like link
+  // recursion (the default for the full B), from T's Euler–Lagrange
+  // equations, and from B plus the Christoffel symbols of B; the
+  // exact derivatives of B q̈ + c (force_derivatives, dual numbers) against
+  // sixth-order central differences of inertia() and bias().
+  const auto seed = ft::seed(29);
+  CAPTURE(seed);
+  ft::Rng rng(seed);
+  for (InertiaForm form : {InertiaForm::full, InertiaForm::undeformed}) {
+    for (ModeShapes shapes : {ModeShapes::clamped_free, ModeShapes::tip_mass}) {
+      const Manipulator arm(three_links(form, shapes));
+      const int n = arm.dofs();
+      for (int trial = 0; trial < ft::count(8); ++trial) {
+        const VectorXd q = random_q(rng, arm), v = random_v(rng, n), a = random_v(rng, n);
+        CAPTURE(trial, q.transpose(), v.transpose());
+        const double t_b = 0.5 * v.dot(arm.inertia(q) * v);
+        CHECK(arm.kinetic_energy_t(q, v) == Approx(t_b).epsilon(1e-13));
+        const VectorXd c = arm.bias(q, v), c_chr = arm.christoffel_bias_t<double>(q, v);
+        CHECK((c - c_chr).cwiseAbs().maxCoeff() < 1e-12 * (1.0 + c_chr.cwiseAbs().maxCoeff()));
+        // B q̈ + c by the link recursion (full B) or the energy (B(θ, 0)), by
+        // the energy route, and by B from inertia_t plus the Christoffel form.
+        const VectorXd f = arm.forces_t<double>(q, v, a);
+        const VectorXd f_chr = arm.inertia(q) * a + c_chr;
+        const VectorXd f_energy = arm.energy_forces_t<double>(q, v, a);
+        CHECK((f - f_chr).cwiseAbs().maxCoeff() < 1e-12 * (1.0 + f_chr.cwiseAbs().maxCoeff()));
+        CHECK((f_energy - f_chr).cwiseAbs().maxCoeff() < 1e-12 * (1.0 + f_chr.cwiseAbs().maxCoeff()));
+        CHECK(arm.recursive_forces_apply() == (form == InertiaForm::full));
+        MatrixXd dfdq, dcdv;
+        REQUIRE(arm.force_derivatives(q, v, a, dfdq, dcdv));
+        const double h = 1e-3;
+        for (int k = 0; k < n; ++k) {
+          const VectorXd ek = VectorXd::Unit(n, k);
+          const VectorXd fq = d6([&](double s) {
+            return (arm.inertia(q + s * ek) * a + arm.bias(q + s * ek, v)).eval();
+          }, h);
+          const VectorXd fv = d6([&](double s) { return arm.bias(q, v + s * ek); }, h);
+          CHECK((dfdq.col(k) - fq).cwiseAbs().maxCoeff() < 1e-8 * (1.0 + fq.cwiseAbs().maxCoeff()));
+          // c is quadratic in q̇: the central difference is exact to rounding.
+          CHECK((dcdv.col(k) - fv).cwiseAbs().maxCoeff() < 1e-10 * (1.0 + fv.cwiseAbs().maxCoeff()));
+        }
+      }
+    }
+  }
+}

@@ -7,10 +7,14 @@
 
 #include <catch2/catch.hpp>
 
+#include <algorithm>
 #include <cmath>
+#include <random>
 #include <stdexcept>
+#include <vector>
 #include <string>
 
+using flexinv::MatrixXd;
 using flexinv::VectorXd;
 using namespace flexinv::sim;
 
@@ -224,10 +228,196 @@ TEST_CASE("breakpoints: CVODE stops and restarts at input discontinuities", "[si
     CHECK(with.stats.rhs_evaluations > with.stats.steps);
   }
   CvodeSettings s;
-  s.breakpoints = {0.5, 0.2};
-  CHECK_THROWS_AS(integrate(Oscillator{}.rhs(), 0.0, VectorXd::Unit(2, 0), VectorXd::Ones(1), s),
-                  flexinv::InvalidArgument);
   s.breakpoints = {std::nan("")};
   CHECK_THROWS_AS(integrate(Oscillator{}.rhs(), 0.0, VectorXd::Unit(2, 0), VectorXd::Ones(1), s),
                   flexinv::InvalidArgument);
+}
+
+namespace {
+
+// ẍ + 2ζω ẋ + ω² x = u(t), u piecewise constant (levels[k] on [b_k, b_{k+1})),
+// integrated exactly: on each piece x − u/ω² follows the damped oscillator's
+// closed-form transition matrix. An independent path from CVODE.
+struct JumpingOscillator {
+  double w = 9.0, z = 0.03;
+  std::vector<double> jumps;   // sorted switching times
+  std::vector<double> levels;  // levels.size() == jumps.size() + 1
+
+  double input(double t) const {
+    const auto k = std::upper_bound(jumps.begin(), jumps.end(), t) - jumps.begin();
+    return levels[static_cast<std::size_t>(k)];
+  }
+  // Exact state from x(t0) = x0 to time t.
+  Eigen::Vector2d exact(double t0, Eigen::Vector2d x, double t) const {
+    const double a = z * w, wd = w * std::sqrt(1 - z * z);
+    auto propagate = [&](Eigen::Vector2d s, double dt, double u) {
+      const double xp = u / (w * w);
+      s(0) -= xp;
+      const double e = std::exp(-a * dt), c = std::cos(wd * dt), sn = std::sin(wd * dt);
+      Eigen::Matrix2d P;
+      P << c + a / wd * sn, sn / wd, -w * w / wd * sn, c - a / wd * sn;
+      s = e * (P * s);
+      s(0) += xp;
+      return s;
+    };
+    double tc = t0;
+    for (double b : jumps) {
+      if (b <= tc) continue;
+      if (b >= t) break;
+      x = propagate(x, b - tc, input(tc));
+      tc = b;
+    }
+    return propagate(x, t - tc, input(tc));
+  }
+};
+
+}  // namespace
+
+TEST_CASE("breakpoints are honoured on every output grid, in any order", "[sim][cvode]") {
+  // Sweep: 16 output grids (uniform of several densities, random, one with
+  // output times on the jumps) × 5 breakpoint sets (sorted, unsorted, with
+  // duplicates and out-of-range entries, a jump right after t0, a jump just
+  // before the last output), against the exact piecewise response.
+  std::mt19937_64 rng(20261216);
+  std::uniform_real_distribution<double> U(0.0, 1.0);
+  const double t0 = 0.0, T = 3.0;
+  std::vector<VectorXd> grids;
+  for (int n : {1, 2, 3, 4, 6, 9, 13, 31, 61, 150, 301})
+    grids.push_back(VectorXd::LinSpaced(n, T / n, T));
+  for (int g = 0; g < 4; ++g) {
+    std::vector<double> pts;
+    for (int i = 0; i < 5 + 9 * g; ++i) pts.push_back(T * U(rng));
+    pts.push_back(T);
+    std::sort(pts.begin(), pts.end());
+    pts.erase(std::unique(pts.begin(), pts.end()), pts.end());
+    grids.push_back(Eigen::Map<VectorXd>(pts.data(), static_cast<Eigen::Index>(pts.size())));
+  }
+  grids.push_back((VectorXd(5) << 0.0, 0.7, 1.3, 2.2, T).finished());  // starts at t0, hits jumps
+  REQUIRE(grids.size() == 16);
+
+  std::vector<std::vector<double>> sets = {
+      {0.7, 1.3, 2.2},                       // sorted
+      {2.2, 0.7, 1.3},                       // unsorted
+      {1.3, 0.7, 1.3, -2.0, 0.0, 2.2, T, 7.0, 0.7},  // duplicates, t0, t_last, outside
+      {1e-3, 0.31, 0.3100001, 2.95},         // right after t0, two close jumps
+      {2.9999, 1.0 / 3, 0.05},               // just before the last output
+  };
+  int cases = 0;
+  for (const auto& set : sets) {
+    std::vector<double> jumps;
+    for (double b : set)
+      if (b > t0 && b < T) jumps.push_back(b);
+    std::sort(jumps.begin(), jumps.end());
+    jumps.erase(std::unique(jumps.begin(), jumps.end()), jumps.end());
+    JumpingOscillator osc;
+    osc.jumps = jumps;
+    for (std::size_t k = 0; k <= jumps.size(); ++k)
+      osc.levels.push_back(30.0 * (U(rng) - 0.5));
+    const OdeRhs f = [&osc](double t, const VectorXd& x, VectorXd& xd) {
+      xd(0) = x(1);
+      xd(1) = osc.input(t) - osc.w * osc.w * x(0) - 2 * osc.z * osc.w * x(1);
+    };
+    for (const VectorXd& times : grids) {
+      CvodeSettings s;
+      s.rtol = 1e-10;
+      s.atol = 1e-12;
+      s.breakpoints = set;
+      const Eigen::Vector2d x0(0.1, -0.5);
+      CvodeResult r;
+      REQUIRE_NOTHROW(r = integrate(f, t0, x0, times, s));
+      double err = 0;
+      for (Eigen::Index k = 0; k < times.size(); ++k)
+        err = std::max(err, (r.x.col(k) - osc.exact(t0, x0, times(k))).cwiseAbs().maxCoeff());
+      // Breakpoints at or beyond the last output time are not needed.
+      const auto used = std::count_if(jumps.begin(), jumps.end(),
+                                      [&](double b) { return b < times(times.size() - 1); });
+      CAPTURE(cases, times.size(), times(0), err, r.stats.steps, r.stats.restarts);
+      CHECK(err < 2e-8);
+      CHECK(r.stats.restarts == used);
+      ++cases;
+    }
+  }
+  CHECK(cases == 80);
+}
+
+TEST_CASE("per-state absolute tolerances (CVodeSVtolerances)", "[sim][cvode]") {
+  // Two decoupled oscillators at amplitudes 1e-7 and 1e3 (a modal amplitude
+  // beside an angle in degrees): one scalar atol cannot suit both.
+  const double w1 = 5.0, w2 = 3.0;
+  const OdeRhs f = [=](double, const VectorXd& x, VectorXd& xd) {
+    xd(0) = x(1);
+    xd(1) = -w1 * w1 * x(0);
+    xd(2) = x(3);
+    xd(3) = -w2 * w2 * x(2);
+  };
+  const double a = 1e-7, b = 1e3;
+  VectorXd x0(4);
+  x0 << a, 0, b, 0;
+  const VectorXd times = VectorXd::LinSpaced(41, 0.25, 10.0);
+  auto rel_err_small = [&](const CvodeResult& r) {
+    double e = 0;
+    for (Eigen::Index k = 0; k < times.size(); ++k)
+      e = std::max(e, std::abs(r.x(0, k) - a * std::cos(w1 * times(k))) / a);
+    return e;
+  };
+  CvodeSettings scalar;
+  scalar.rtol = 1e-8;
+  scalar.atol = 1e-6;  // right for the large state, blind to the small one
+  CvodeSettings vec = scalar;
+  vec.atol_per_state = (VectorXd(4) << 1e-8 * a, 1e-8 * a * w1, 1e-6, 1e-6 * w2).finished();
+  const CvodeResult rs = integrate(f, 0.0, x0, times, scalar);
+  const CvodeResult rv = integrate(f, 0.0, x0, times, vec);
+  CAPTURE(rel_err_small(rs), rel_err_small(rv), rs.stats.steps, rv.stats.steps);
+  CHECK(rel_err_small(rv) < 1e-5);
+  CHECK(rel_err_small(rs) > 1e2 * rel_err_small(rv));
+
+  // Equal entries give the scalar run exactly.
+  CvodeSettings same = scalar;
+  same.atol_per_state = VectorXd::Constant(4, scalar.atol);
+  const CvodeResult re = integrate(f, 0.0, x0, times, same);
+  CHECK((re.x - rs.x).cwiseAbs().maxCoeff() == 0.0);
+  CHECK(re.stats.steps == rs.stats.steps);
+
+  same.atol_per_state = VectorXd::Constant(3, 1e-8);
+  CHECK_THROWS_WITH(integrate(f, 0.0, x0, times, same), Catch::Contains("atol_per_state"));
+  same.atol_per_state = (VectorXd(4) << 1e-8, -1.0, 1e-8, 1e-8).finished();
+  CHECK_THROWS_WITH(integrate(f, 0.0, x0, times, same),
+                    Catch::Contains("atol_per_state[1] must be > 0 (got -1)"));
+}
+
+TEST_CASE("a supplied Jacobian: same trajectory as difference quotients, fewer f calls",
+          "[sim][cvode]") {
+  // Van der Pol, μ = 5 (mildly stiff): J = [0 1; −1 − 2μ x y, μ (1 − x²)].
+  const double mu = 5.0;
+  const OdeRhs f = [=](double, const VectorXd& x, VectorXd& xd) {
+    xd(0) = x(1);
+    xd(1) = mu * (1 - x(0) * x(0)) * x(1) - x(0);
+  };
+  int jac_calls = 0;
+  const OdeJacobian jac = [&](double, const VectorXd& x, MatrixXd& J) {
+    ++jac_calls;
+    J << 0, 1, -1 - 2 * mu * x(0) * x(1), mu * (1 - x(0) * x(0));
+  };
+  const VectorXd times = VectorXd::LinSpaced(101, 0.1, 10.0);
+  const VectorXd x0 = (VectorXd(2) << 2.0, 0.0).finished();
+  CvodeSettings s;
+  s.rtol = 1e-10;
+  s.atol = 1e-12;
+  const CvodeResult exact = integrate(f, jac, 0.0, x0, times, s);
+  const int exact_calls = jac_calls;
+  s.jacobian = JacobianMode::finite_difference;
+  const CvodeResult fd = integrate(f, jac, 0.0, x0, times, s);
+  CAPTURE(exact.stats.steps, fd.stats.steps, exact.stats.rhs_evaluations,
+          fd.stats.rhs_evaluations, exact.stats.jacobian_evaluations);
+  CHECK(exact_calls == exact.stats.jacobian_evaluations);
+  CHECK(exact_calls > 0);
+  CHECK(jac_calls == exact_calls);  // finite_difference never calls jac
+  CHECK((exact.x - fd.x).cwiseAbs().maxCoeff() < 1e-7);
+  CHECK(exact.stats.rhs_evaluations < fd.stats.rhs_evaluations);
+  // A Jacobian that throws is rethrown like the right-hand side's errors.
+  const OdeJacobian bad = [](double, const VectorXd&, MatrixXd&) {
+    throw flexinv::DimensionError("jacobian failed");
+  };
+  s.jacobian = JacobianMode::exact;
+  CHECK_THROWS_AS(integrate(f, bad, 0.0, x0, times, s), flexinv::DimensionError);
 }

@@ -51,6 +51,17 @@ class FlexibleModel {
 
   /// Generalized acceleration q̈ = B⁻¹ (G u − c − D q̇ − K q).
   VectorXd acceleration(const VectorXd& q, const VectorXd& qdot, const VectorXd& u) const;
+
+  /// Exact derivatives of the inertial forces F(q, q̇) = B(q) q̈ + c(q, q̇) at
+  /// a given q̈: writes ∂F/∂q into dforces_dq and ∂c/∂q̇ into dbias_dqdot
+  /// (both dofs() × dofs()) and returns true; returns false (the default) if
+  /// the model has no exact derivatives, and callers fall back to finite
+  /// differences. Models with dual-number derivatives (LagrangianModel) do.
+  virtual bool force_derivatives(const VectorXd& q, const VectorXd& qdot, const VectorXd& qddot,
+                                 MatrixXd& dforces_dq, MatrixXd& dbias_dqdot) const {
+    (void)q, (void)qdot, (void)qddot, (void)dforces_dq, (void)dbias_dqdot;
+    return false;
+  }
 };
 
 inline VectorXd FlexibleModel::acceleration(const VectorXd& q, const VectorXd& qdot,

@@ -1,6 +1,7 @@
 #pragma once
 /// \file model/lumped.hpp
-/// A two-link planar arm with a rigid first link and a flexible forearm of n_e
+/// The two-link case only (TwoLinkLumpedArm; `LumpedArm` is kept as an alias):
+/// a two-link planar arm with a rigid first link and a flexible forearm of n_e
 /// assumed modes, given directly by its lumped coefficients (the form of the
 /// FLEXARM model of De Luca, Lanari, Lucibello, Panzieri & Ulivi, CDC 1990,
 /// restated by Gaz, Cristofaro, Palumbo & De Luca, CDC 2022). With
@@ -24,7 +25,7 @@
 namespace flexinv::model {
 
 /// Lumped coefficients of a two-link arm with a flexible forearm.
-struct LumpedArmParameters {
+struct TwoLinkLumpedArmParameters {
   double J1 = 0;               ///< b11 − b12 at θ2 = π/2, δ = 0 (kg m²)
   double J2 = 0;               ///< forearm inertia about joint 2, b22 (kg m²)
   double h3 = 0;               ///< coupling of the two rigid links, × cos θ2 (kg m²)
@@ -43,11 +44,13 @@ struct LumpedArmParameters {
   void validate() const;
 };
 
-/// The lumped two-link model. Invariant: parameters() passed validate().
-class LumpedArm : public detail::LagrangianModel<LumpedArm> {
+/// The lumped two-link model (exactly two joints; an N-link arm is
+/// model::Manipulator, built from beams). Invariant: parameters() passed
+/// validate().
+class TwoLinkLumpedArm : public detail::LagrangianModel<TwoLinkLumpedArm> {
  public:
   /// Validates `p` (throws on bad parameters).
-  explicit LumpedArm(LumpedArmParameters p) : p_(std::move(p)) {
+  explicit TwoLinkLumpedArm(TwoLinkLumpedArmParameters p) : p_(std::move(p)) {
     p_.validate();
     omega_ = p_.frequency_hz * (2.0 * std::numbers::pi);
   }
@@ -56,7 +59,7 @@ class LumpedArm : public detail::LagrangianModel<LumpedArm> {
   int deformations() const override { return p_.modes(); }
 
   /// The coefficients this model was built from.
-  const LumpedArmParameters& parameters() const { return p_; }
+  const TwoLinkLumpedArmParameters& parameters() const { return p_; }
   /// Modal angular frequencies ω_i = 2π f_i (rad/s).
   const VectorXd& omega() const { return omega_; }
 
@@ -81,6 +84,26 @@ class LumpedArm : public detail::LagrangianModel<LumpedArm> {
       b(2 + i, 2 + i) = S(1.0);
     }
     return b;
+  }
+
+  /// Kinetic energy T = ½ q̇ᵀ B(q) q̇ on any Scalar, written out from the
+  /// entries of B (file comment) without forming it; bias_t takes the
+  /// Euler–Lagrange forces from it.
+  template <class S>
+  S kinetic_energy_t(const Vector<S>& q, const Vector<S>& qd) const {
+    using std::cos, std::sin;
+    const S c2 = cos(q(1)), s2 = sin(q(1));
+    S hd = S(0.0), hdd = S(0.0), dd = S(0.0);
+    for (int i = 0; i < p_.modes(); ++i) {
+      if (p_.inertia_form == InertiaForm::full) hd += p_.h(i) * q(2 + i);
+      hdd += p_.h(i) * qd(2 + i);
+      dd += qd(2 + i) * qd(2 + i);
+    }
+    const S w1 = qd(0), w2 = qd(1);
+    const S b11 = p_.J1 + p_.J2 + 2.0 * p_.h3 * c2 - 2.0 * hd * s2;
+    const S b12 = p_.J2 + p_.h3 * c2 - hd * s2;
+    return 0.5 * (b11 * w1 * w1 + 2.0 * b12 * w1 * w2 + p_.J2 * w2 * w2 + dd) +
+           w1 * c2 * hdd;
   }
 
   MatrixXd stiffness() const override {
@@ -122,11 +145,15 @@ class LumpedArm : public detail::LagrangianModel<LumpedArm> {
   }
 
  private:
-  LumpedArmParameters p_;
+  TwoLinkLumpedArmParameters p_;
   VectorXd omega_;
 };
 
-inline void LumpedArmParameters::validate() const {
+/// Former names, kept as aliases: the lumped model is the two-link case.
+using LumpedArm = TwoLinkLumpedArm;
+using LumpedArmParameters = TwoLinkLumpedArmParameters;
+
+inline void TwoLinkLumpedArmParameters::validate() const {
   using flexinv::detail::message;
   flexinv::detail::require_positive("lumped arm J1", J1);
   flexinv::detail::require_positive("lumped arm J2", J2);

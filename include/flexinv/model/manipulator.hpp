@@ -12,7 +12,10 @@
 /// o_{i+1} = o_i + R(α_i) (ℓ_i, w_i(ℓ_i)). B(q) is the exact inertia of this
 /// kinematics (T = ½ ∫ γ |ṗ|² dx + hubs + payload), assembled from the link
 /// integrals ∫γ, ∫γx, ∫γx², ∫γφ, ∫γxφ, ∫γφφᵀ; K = blockdiag ∫EI φ''φ''ᵀ;
-/// c(q, q̇) from the Christoffel symbols of B (eq. (2)); y = θ + Φ_e δ with
+/// c(q, q̇) from the Euler–Lagrange equations of this kinematics (eq. (2)):
+/// by a Newton–Euler-like recursion over the links (recursive_forces_t, full
+/// B) or from the kinetic-energy recursion (kinetic_energy_t, B(θ, 0)), and
+/// equal to the Christoffel-symbol form of B (tested); y = θ + Φ_e δ with
 /// Φ_e = blockdiag φ_ij(ℓ_i)/ℓ_i (eqs. (3)–(4)); G = [I; 0].
 
 #include "flexinv/common.hpp"
@@ -243,6 +246,165 @@ class Manipulator : public detail::LagrangianModel<Manipulator> {
     b += jo.transpose() * jo * S(p_.payload_mass) + ja.transpose() * ja * S(p_.payload_inertia);
     return b;
   }
+
+  /// Kinetic energy T(q, q̇) = ½ q̇ᵀ B(q) q̇ on any Scalar, by a forward
+  /// recursion over the links in O(Σ modes²) operations (no matrix is
+  /// formed): link i's base velocity v = R(α_i)ᵀ ȯ_i, and
+  /// 2 T_i = m |v|² + α̇² (s2 + δᵀM_φδ) + δ̇ᵀM_φδ̇ + 2 α̇ (s1 v_y − v_x ∫γw) + 2 v_y ∫γẇ
+  /// + 2 α̇ ∫γxẇ, then ȯ_{i+1} = ȯ_i + R (−α̇ w(ℓ), α̇ ℓ + ẇ(ℓ)), α̇ += ẇ'(ℓ).
+  /// The Euler–Lagrange forces (bias_t) are taken from it.
+  template <class S>
+  S kinetic_energy_t(const Vector<S>& q, const Vector<S>& qd) const {
+    using std::cos, std::sin;
+    const bool deformed = p_.inertia_form == InertiaForm::full;
+    S t2 = S(0.0);  // 2 T
+    S alpha = S(0.0), alpha_dot = S(0.0), ox = S(0.0), oy = S(0.0);  // ȯ = (ox, oy)
+    for (int i = 0; i < joints(); ++i) {
+      const LinkData& l = links_[static_cast<std::size_t>(i)];
+      alpha += q(i);
+      alpha_dot += qd(i);
+      t2 += S(l.hub_mass) * (ox * ox + oy * oy) + S(l.hub_inertia) * alpha_dot * alpha_dot;
+      const S c = cos(alpha), s = sin(alpha);
+      const S vx = c * ox + s * oy, vy = c * oy - s * ox;
+      S vd = S(0.0), vdd = S(0.0), xvdd = S(0.0), wmw = S(0.0), wdmwd = S(0.0);
+      S wtip = S(0.0), wtip_dot = S(0.0), slope = S(0.0), slope_dot = S(0.0);
+      for (int j = 0; j < l.modes; ++j) {
+        const int a = l.offset + j;
+        const S dj = deformed ? q(a) : S(0.0);
+        const S ddj = qd(a);
+        vd += dj * l.v(j);
+        vdd += ddj * l.v(j);
+        xvdd += ddj * l.xv(j);
+        wtip += dj * l.tip(j);
+        wtip_dot += ddj * l.tip(j);
+        slope += dj * l.tip_slope(j);
+        slope_dot += ddj * l.tip_slope(j);
+        S mq = S(0.0), mqd = S(0.0);
+        for (int k = 0; k < l.modes; ++k) {
+          const int b = l.offset + k;
+          if (deformed) mq += l.mphi(j, k) * q(b);
+          mqd += l.mphi(j, k) * qd(b);
+        }
+        wmw += dj * mq;
+        wdmwd += ddj * mqd;
+      }
+      t2 += S(l.mass) * (vx * vx + vy * vy) + alpha_dot * alpha_dot * (S(l.s2) + wmw) + wdmwd +
+            2.0 * alpha_dot * (S(l.s1) * vy - vx * vd) + 2.0 * vy * vdd + 2.0 * alpha_dot * xvdd;
+      const S lx = -(alpha_dot * wtip), ly = alpha_dot * l.length + wtip_dot;
+      ox += c * lx - s * ly;
+      oy += s * lx + c * ly;
+      alpha += slope;
+      alpha_dot += slope_dot;
+    }
+    t2 += S(p_.payload_mass) * (ox * ox + oy * oy) + S(p_.payload_inertia) * alpha_dot * alpha_dot;
+    return 0.5 * t2;
+  }
+
+  /// B(q) q̈ + c(q, q̇) on any Scalar by a recursion over the links (the
+  /// virtual-work form of the Euler–Lagrange equations, F_j = Σ ∫ ∂p/∂q_j · p̈ dm
+  /// + Σ J α̈ ∂α/∂q_j, in the manner of Newton–Euler): a forward pass gives each
+  /// link's frame acceleration and, from the link integrals, its resultant force
+  /// f_i = ∫γ p̈ and moment m_i = ∫γ (p − o_i) × p̈ about its base and its modal
+  /// forces ∫γ R(0, φ_k) · p̈; a backward pass accumulates the forces and
+  /// moments beyond each joint. O(Σ modes²) operations, no matrix formed.
+  /// Only for InertiaForm::full (B(θ, 0) is not the inertia of any
+  /// kinematics, so the identity does not hold; forces_t then uses the energy).
+  template <class S>
+  Vector<S> recursive_forces_t(const Vector<S>& q, const Vector<S>& qd,
+                               const Vector<S>& qdd) const {
+    using std::cos, std::sin;
+    const int nl = joints();
+    struct Frame {
+      S ox, oy, c, s, fx, fy, m;  // base point, rotation, resultant force and moment about o_i
+      S tip_x, tip_y;             // o_{i+1} − o_i
+    };
+    std::vector<Frame> fr(static_cast<std::size_t>(nl));
+    Vector<S> f(dofs_);
+    S alpha = S(0.0), ad = S(0.0), add = S(0.0);
+    S ox = S(0.0), oy = S(0.0), ax = S(0.0), ay = S(0.0);
+    for (int i = 0; i < nl; ++i) {
+      const LinkData& l = links_[static_cast<std::size_t>(i)];
+      alpha += q(i);
+      ad += qd(i);
+      add += qdd(i);
+      const S c = cos(alpha), s = sin(alpha);
+      // modal sums of link i
+      S w0 = S(0.0), v1 = S(0.0), v2 = S(0.0), xv2 = S(0.0), dmd = S(0.0), dmdd = S(0.0);
+      S wt = S(0.0), wtd = S(0.0), wtdd = S(0.0), st = S(0.0), std_ = S(0.0), stdd = S(0.0);
+      // local base acceleration (Rᵀ ö)_y for the modal forces
+      const S aly = c * ay - s * ax;
+      for (int j = 0; j < l.modes; ++j) {
+        const int a = l.offset + j;
+        w0 += l.v(j) * q(a);
+        v1 += l.v(j) * qd(a);
+        v2 += l.v(j) * qdd(a);
+        xv2 += l.xv(j) * qdd(a);
+        wt += l.tip(j) * q(a);
+        wtd += l.tip(j) * qd(a);
+        wtdd += l.tip(j) * qdd(a);
+        st += l.tip_slope(j) * q(a);
+        std_ += l.tip_slope(j) * qd(a);
+        stdd += l.tip_slope(j) * qdd(a);
+        S mq = S(0.0), mqd = S(0.0), mqdd = S(0.0);
+        for (int k = 0; k < l.modes; ++k) {
+          const int b = l.offset + k;
+          mq += l.mphi(j, k) * q(b);
+          mqd += l.mphi(j, k) * qd(b);
+          mqdd += l.mphi(j, k) * qdd(b);
+        }
+        dmd += q(a) * mqd;
+        dmdd += q(a) * mq;  // δᵀ M δ
+        // own modal force ∫γ (0, φ_j) · (Rᵀö + a_loc): the tail part is added later
+        f(a) = aly * l.v(j) + add * l.xv(j) - ad * ad * mq + mqdd;
+      }
+      // ∫γ a_loc = α̈ (−W0, s1) − α̇² (s1, W0) + 2 α̇ (−V1, 0) + (0, V2), in the link frame
+      const S lx = -(add * w0) - ad * ad * l.s1 - 2.0 * ad * v1;
+      const S ly = add * l.s1 - ad * ad * w0 + v2;
+      Frame& F = fr[static_cast<std::size_t>(i)];
+      F.ox = ox;
+      F.oy = oy;
+      F.c = c;
+      F.s = s;
+      const S mtot = S(l.mass + l.hub_mass);
+      F.fx = mtot * ax + (c * lx - s * ly);
+      F.fy = mtot * ay + (s * lx + c * ly);
+      // m_i = (R (s1, W0)) × ö + α̈ (s2 + δᵀMδ) + 2 α̇ δᵀMδ̇ + xv·δ̈, plus the hub rotor
+      const S rx = c * l.s1 - s * w0, ry = s * l.s1 + c * w0;
+      F.m = rx * ay - ry * ax + add * (l.s2 + dmdd) + 2.0 * ad * dmd + xv2 + l.hub_inertia * add;
+      // advance to the tip: o_{i+1} = o_i + R (ℓ, w(ℓ))
+      const S tx = c * l.length - s * wt, ty = s * l.length + c * wt;
+      F.tip_x = tx;
+      F.tip_y = ty;
+      // local tip acceleration relative to o_i: α̈ (−wt, ℓ) − α̇² (ℓ, wt) + 2 α̇ (−ẇt, 0) + (0, ẅt)
+      const S bx = -(add * wt) - ad * ad * l.length - 2.0 * ad * wtd;
+      const S by = add * l.length - ad * ad * wt + wtdd;
+      ax += c * bx - s * by;
+      ay += s * bx + c * by;
+      ox += tx;
+      oy += ty;
+      alpha += st;
+      ad += std_;
+      add += stdd;
+    }
+    // payload at the tip, turning with the tip tangent
+    S Fx = S(p_.payload_mass) * ax, Fy = S(p_.payload_mass) * ay;
+    S M = S(p_.payload_inertia) * add;
+    for (int j = nl - 1; j >= 0; --j) {
+      const LinkData& l = links_[static_cast<std::size_t>(j)];
+      const Frame& F = fr[static_cast<std::size_t>(j)];
+      // tail (everything beyond link j) about o_{j+1} acts on link j's modes
+      const S fn = F.c * Fy - F.s * Fx;  // (R_j e2) · F
+      for (int k = 0; k < l.modes; ++k) f(l.offset + k) += l.tip(k) * fn + l.tip_slope(k) * M;
+      // shift the tail to o_j and add link j with its hub
+      M += F.tip_x * Fy - F.tip_y * Fx + F.m;
+      Fx += F.fx;
+      Fy += F.fy;
+      f(j) = M;
+    }
+    return f;
+  }
+  /// Whether recursive_forces_t applies (InertiaForm::full).
+  bool recursive_forces_apply() const { return p_.inertia_form == InertiaForm::full; }
 
   MatrixXd stiffness() const override {
     MatrixXd k = MatrixXd::Zero(dofs_, dofs_);

@@ -29,6 +29,15 @@ enum class Method {
 /// Name of a Method ("bdf", "adams").
 std::string to_string(Method m);
 
+/// Which Jacobian ∂f/∂x the Newton iteration uses.
+enum class JacobianMode {
+  exact,              ///< the caller's Jacobian when one is given (else difference quotients)
+  finite_difference,  ///< CVODE's dense difference quotients (one f call per state), always
+};
+
+/// Name of a JacobianMode ("exact", "finite_difference").
+std::string to_string(JacobianMode m);
+
 /// Settings of one CVODE integration. Every default is stated beside it.
 struct CvodeSettings {
   /// Integration method; default BDF (the closed loops with high PD gains and
@@ -36,8 +45,19 @@ struct CvodeSettings {
   Method method = Method::bdf;
   /// Relative tolerance, > 0; default 1e-8.
   double rtol = 1e-8;
-  /// Absolute tolerance (same for every state), > 0; default 1e-10.
+  /// Absolute tolerance (same for every state), > 0; default 1e-10. Used
+  /// when atol_per_state is empty.
   double atol = 1e-10;
+  /// Per-state absolute tolerances (CVodeSVtolerances), for states that mix
+  /// units (radians, modal amplitudes, their rates); empty (default) = `atol`
+  /// for every state, else one finite entry > 0 per state.
+  /// sim::state_tolerances() derives one from a model by a documented rule.
+  VectorXd atol_per_state;
+  /// Jacobian of the Newton iteration; default exact (used when the caller
+  /// or the model supplies one; sim::simulate does for models with
+  /// dual-number derivatives). finite_difference keeps CVODE's difference
+  /// quotients, for comparison.
+  JacobianMode jacobian = JacobianMode::exact;
   /// Maximum number of internal steps between two output times, > 0; default 100000.
   long max_steps = 100000;
   /// Initial step size; 0 (default) lets CVODE estimate it.
@@ -47,10 +67,13 @@ struct CvodeSettings {
   /// Maximum method order; 0 (default) keeps CVODE's (5 for BDF, 12 for Adams).
   int max_order = 0;
   /// Times at which the right-hand side may jump (a torque switched on, the
-  /// end of a piecewise input, ...), finite and non-decreasing; empty by
-  /// default. CVODE stops exactly at each one inside (t0, last output time)
-  /// (CVodeSetStopTime) and restarts there (CVodeReInit), so no step straddles
-  /// a discontinuity. Statistics are summed over the restarts.
+  /// end of a piecewise input, ...), finite, in any order; empty by default.
+  /// They are sorted and de-duplicated; those outside (t0, last output time)
+  /// are ignored. CVODE never steps past the next breakpoint (its stop time,
+  /// CVodeSetStopTime, is always the next one, so outputs before it are
+  /// interpolated as usual), stops exactly there and restarts (CVodeReInit),
+  /// so no step straddles a discontinuity, whatever the output grid.
+  /// Statistics are summed over the restarts.
   std::vector<double> breakpoints;
 
   /// Throws InvalidArgument naming the field unless every setting is valid.
@@ -61,7 +84,8 @@ struct CvodeSettings {
 struct CvodeStatistics {
   long steps = 0;                    ///< Internal steps taken (CVodeGetNumSteps).
   long rhs_evaluations = 0;          ///< Calls of f, including those for the Jacobian.
-  long jacobian_evaluations = 0;     ///< Dense difference-quotient Jacobians (CVodeGetNumJacEvals).
+  long jacobian_evaluations = 0;     ///< Jacobian evaluations, exact or difference-quotient (CVodeGetNumJacEvals).
+  long restarts = 0;                 ///< Restarts at breakpoints (CVodeReInit).
   long error_test_failures = 0;      ///< Local error test failures (CVodeGetNumErrTestFails).
   long nonlinear_iterations = 0;     ///< Newton iterations (CVodeGetNumNonlinSolvIters).
   long nonlinear_failures = 0;       ///< Newton convergence failures (CVodeGetNumNonlinSolvConvFails).
@@ -71,6 +95,10 @@ struct CvodeStatistics {
 
 /// Right-hand side f(t, x, xdot): writes ẋ into xdot (already sized like x).
 using OdeRhs = std::function<void(double t, const VectorXd& x, VectorXd& xdot)>;
+
+/// Jacobian J = ∂f/∂x at (t, x): writes into J (already sized states × states,
+/// zero-filled).
+using OdeJacobian = std::function<void(double t, const VectorXd& x, MatrixXd& J)>;
 
 /// Result of integrate(): the states at the requested times.
 struct CvodeResult {
@@ -86,6 +114,11 @@ struct CvodeResult {
 /// f throws.
 CvodeResult integrate(const OdeRhs& f, double t0, const VectorXd& x0, const VectorXd& times,
                       const CvodeSettings& settings = {});
+
+/// integrate() with the Jacobian ∂f/∂x supplied (used unless settings.jacobian
+/// is finite_difference; an empty `jac` means difference quotients).
+CvodeResult integrate(const OdeRhs& f, const OdeJacobian& jac, double t0, const VectorXd& x0,
+                      const VectorXd& times, const CvodeSettings& settings = {});
 
 namespace detail {
 /// Throws InvalidArgument unless `times` is non-empty, finite, strictly

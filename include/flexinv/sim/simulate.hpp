@@ -15,6 +15,12 @@
 ///     deformation dynamics are integrated, and the torque that realizes the
 ///     motion is solved for at every instant.
 /// Output at the requested times: q, q̇, y = Φ q and the input u used.
+///
+/// Jacobian: in open loop and PD loop the Newton iteration gets the exact
+/// Jacobian of the first-order system from model.force_derivatives() (dual
+/// numbers for the library's models) unless CvodeSettings::jacobian is
+/// finite_difference or the model has none; the prescribed-motion mode uses
+/// difference quotients.
 
 #include "flexinv/common.hpp"
 #include "flexinv/model/interface.hpp"
@@ -96,6 +102,21 @@ Trajectory simulate(const model::FlexibleModel& model, const JointMotion& motion
 
 /// The joints() × dofs() matrix H with θ = H q for the given measure.
 MatrixXd joint_measure_matrix(const model::FlexibleModel& model, JointMeasure measure);
+
+/// The exact Jacobian ∂f/∂x that simulate() gives CVODE for the PD loop, at
+/// (t, x = (q, q̇)): [0, I; −B⁻¹(∂(Bq̈ + c)/∂q + K + G F_P H), −B⁻¹(∂c/∂q̇ + D + G F_D H)]
+/// with q̈ the acceleration at (t, x). Throws NotApplicable if the model has no
+/// exact derivatives (model::FlexibleModel::force_derivatives).
+MatrixXd state_jacobian(const model::FlexibleModel& model, const PdLoop& loop, double t,
+                        const VectorXd& x);
+
+/// Per-state absolute tolerances for CvodeSettings::atol_per_state, by a
+/// scale rule: a joint angle and its rate get `atol` (rad, rad/s); a
+/// deformation δ_j gets atol / max_i |Φ_ij| (so that its error moves no tip
+/// angle y = Φ q by more than atol; atol if Φ does not reach it) and its rate
+/// that times ω_j = sqrt(K_jj / B_jj(q0)) when ω_j > 1 rad/s (an amplitude a at
+/// ω_j has rate a ω_j). Throws InvalidArgument unless atol > 0 and q0 fits.
+VectorXd state_tolerances(const model::FlexibleModel& model, double atol, const VectorXd& q0);
 
 /// Total mechanical energy ½ q̇ᵀ B(q) q̇ + ½ qᵀ K q (J) at one state.
 double mechanical_energy(const model::FlexibleModel& model, const VectorXd& q,

@@ -10,12 +10,24 @@
 /// differentiation: a model writes its inertia once, templated on the Scalar,
 /// and is evaluated here on dual numbers. Duals nest (Dual<Dual<double>>), so
 /// c itself can be differentiated again (linearization).
+///
+/// A model that also writes its kinetic energy T(q, q̇) as a Scalar template
+/// (`kinetic_energy_t`, O(dofs) operations for a chain) gets c from the
+/// Euler–Lagrange equations of T directly,
+///
+///     B q̈ + c = d/dt ∂T/∂q̇ − ∂T/∂q,
+///
+/// with d/dt ∂T/∂q̇_i the mixed coefficient of one nested-dual pass of T and
+/// ∂T/∂q_i one single-dual pass: 2 dofs passes of an O(dofs) function, so
+/// O(dofs²), where the Christoffel route costs dofs passes of B (O(links ×
+/// dofs²) each) plus an O(dofs³) contraction.
 
 #include "flexinv/common.hpp"
 #include "flexinv/error.hpp"
 #include "flexinv/model/interface.hpp"
 
 #include <cmath>
+#include <concepts>
 #include <type_traits>
 #include <vector>
 
@@ -101,6 +113,37 @@ Dual<T> operator/(U b, const Dual<T>& a) { return Dual<T>(T(b)) / a; }
 template <class T>
 const T& tangent(const Dual<T>& x) { return x.d; }
 
+}  // namespace detail
+}  // namespace flexinv::model
+
+namespace Eigen {
+/// Lets Eigen matrices hold flexinv's dual numbers.
+template <class T>
+struct NumTraits<flexinv::model::detail::Dual<T>> : NumTraits<T> {
+  using Real = flexinv::model::detail::Dual<T>;
+  using NonInteger = Real;
+  using Nested = Real;
+  using Literal = Real;
+  enum {
+    IsComplex = 0,
+    IsInteger = 0,
+    IsSigned = 1,
+    RequireInitialization = 1,
+    ReadCost = 2 * NumTraits<T>::ReadCost,
+    AddCost = 2 * NumTraits<T>::AddCost,
+    MulCost = 3 * NumTraits<T>::MulCost + NumTraits<T>::AddCost
+  };
+  static Real epsilon() { return Real(NumTraits<T>::epsilon()); }
+  static Real dummy_precision() { return Real(NumTraits<T>::dummy_precision()); }
+  static Real highest() { return Real(NumTraits<T>::highest()); }
+  static Real lowest() { return Real(NumTraits<T>::lowest()); }
+  static int digits10() { return NumTraits<T>::digits10(); }
+};
+}  // namespace Eigen
+
+namespace flexinv::model {
+namespace detail {
+
 /// ∂B/∂q_k for k = 0 … n−1 at q: one forward pass of `inertia` on duals per
 /// coordinate. `inertia` is a generic callable Vector<S> → Matrix<S>.
 template <class Scalar, class InertiaFn>
@@ -152,6 +195,53 @@ Vector<Scalar> christoffel_bias(const std::vector<Matrix<Scalar>>& partials,
   return c;
 }
 
+/// B(q) q̈ + c(q, q̇) = d/dt ∂T/∂q̇ − ∂T/∂q from the kinetic energy
+/// `kinetic(q, q̇)` (a generic callable on any Scalar): per coordinate i, one
+/// pass on Dual<Dual<Scalar>> seeded with (q + ε q̇, q̇ + ε q̈ + η e_i) gives
+/// d/dt ∂T/∂q̇_i as its εη coefficient, one pass on Dual<Scalar> seeded with
+/// q + ε e_i gives ∂T/∂q_i.
+template <class Scalar, class EnergyFn>
+Vector<Scalar> lagrangian_forces(const EnergyFn& kinetic, const Vector<Scalar>& q,
+                                 const Vector<Scalar>& qdot, const Vector<Scalar>& qddot) {
+  using D1 = Dual<Scalar>;
+  using D2 = Dual<D1>;
+  const Eigen::Index n = q.size();
+  const Scalar zero(0.0), one(1.0);
+  Vector<D2> qx(n), vx(n);
+  Vector<D1> qy(n), vy(n);
+  for (Eigen::Index j = 0; j < n; ++j) {
+    qx(j) = D2(D1(q(j), zero), D1(qdot(j), zero));
+    vx(j) = D2(D1(qdot(j), zero), D1(qddot(j), zero));
+    qy(j) = D1(q(j), zero);
+    vy(j) = D1(qdot(j), zero);
+  }
+  Vector<Scalar> f(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    vx(i).v.d = one;
+    const D2 t2 = kinetic(qx, vx);
+    vx(i).v.d = zero;
+    qy(i).d = one;
+    const D1 t1 = kinetic(qy, vy);
+    qy(i).d = zero;
+    f(i) = t2.d.d - t1.d;
+  }
+  return f;
+}
+
+/// Models with a templated kinetic energy `S kinetic_energy_t<S>(q, q̇)`.
+template <class M>
+concept HasKineticEnergy = requires(const M& m, const Vector<Dual<double>>& q) {
+  { m.kinetic_energy_t(q, q) } -> std::convertible_to<Dual<double>>;
+};
+
+/// Models with a recursive `Vector<S> recursive_forces_t<S>(q, q̇, q̈)` = B q̈ + c
+/// and `bool recursive_forces_apply()`.
+template <class M>
+concept HasRecursiveForces = requires(const M& m, const Vector<Dual<double>>& q) {
+  { m.recursive_forces_t(q, q, q) } -> std::convertible_to<Vector<Dual<double>>>;
+  { m.recursive_forces_apply() } -> std::convertible_to<bool>;
+};
+
 /// Base of the models that write their inertia once as a Scalar template
 /// `Matrix<S> Derived::inertia_t<S>(const Vector<S>& q) const` and get inertia(),
 /// bias() and the Christoffel matrix from it. Invariant: bias() is exactly the
@@ -170,10 +260,73 @@ class LagrangianModel : public FlexibleModel {
     check_q("qdot", qdot);
     return bias_t<double>(q, qdot);
   }
-  /// c(q, q̇) on any Scalar (e.g. duals, to differentiate c itself).
+  /// c(q, q̇) on any Scalar (e.g. duals, to differentiate c itself):
+  /// forces_t at q̈ = 0 when Derived has a recursion or a kinetic energy, else
+  /// the Christoffel symbols of B.
   template <class S>
   Vector<S> bias_t(const Vector<S>& q, const Vector<S>& qdot) const {
+    if constexpr (HasKineticEnergy<Derived> || HasRecursiveForces<Derived>)
+      return forces_t<S>(q, qdot, Vector<S>::Zero(q.size()));
+    else
+      return christoffel_bias_t<S>(q, qdot);
+  }
+  /// c(q, q̇) from the Christoffel symbols of B (whatever Derived provides).
+  template <class S>
+  Vector<S> christoffel_bias_t(const Vector<S>& q, const Vector<S>& qdot) const {
     return christoffel_bias<S>(inertia_partials_t<S>(q), qdot);
+  }
+  /// B(q) q̈ + c(q, q̇) on any Scalar: Derived's recursion when it has one and
+  /// it applies, else the Euler–Lagrange forces of Derived's kinetic energy,
+  /// else B q̈ + the Christoffel form.
+  template <class S>
+  Vector<S> forces_t(const Vector<S>& q, const Vector<S>& qdot, const Vector<S>& qddot) const {
+    if constexpr (HasRecursiveForces<Derived>)
+      if (self().recursive_forces_apply()) return self().recursive_forces_t(q, qdot, qddot);
+    if constexpr (HasKineticEnergy<Derived>)
+      return energy_forces_t<S>(q, qdot, qddot);
+    else
+      return self().template inertia_t<S>(q) * qddot + christoffel_bias_t<S>(q, qdot);
+  }
+  /// B(q) q̈ + c(q, q̇) from Derived's kinetic energy (lagrangian_forces).
+  template <class S>
+    requires HasKineticEnergy<Derived>
+  Vector<S> energy_forces_t(const Vector<S>& q, const Vector<S>& qdot,
+                            const Vector<S>& qddot) const {
+    return lagrangian_forces<S>(
+        [this](const auto& x, const auto& v) { return self().kinetic_energy_t(x, v); }, q, qdot,
+        qddot);
+  }
+  /// ∂(B q̈ + c)/∂q and ∂c/∂q̇ at (q, q̇) with q̈ held, by dual numbers (one
+  /// pass of forces_t per column); always available (returns true).
+  bool force_derivatives(const VectorXd& q, const VectorXd& qdot, const VectorXd& qddot,
+                         MatrixXd& dforces_dq, MatrixXd& dbias_dqdot) const override {
+    check_q("q", q);
+    check_q("qdot", qdot);
+    check_q("qddot", qddot);
+    using D = Dual<double>;
+    const Eigen::Index n = q.size();
+    dforces_dq.resize(n, n);
+    dbias_dqdot.resize(n, n);
+    Vector<D> qx(n), vx(n), ax(n), a0(n);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      qx(i) = D(q(i), 0.0);
+      vx(i) = D(qdot(i), 0.0);
+      ax(i) = D(qddot(i), 0.0);
+      a0(i) = D(0.0, 0.0);
+    }
+    for (Eigen::Index k = 0; k < n; ++k) {
+      qx(k).d = 1.0;
+      const Vector<D> fq = forces_t<D>(qx, vx, ax);
+      qx(k).d = 0.0;
+      vx(k).d = 1.0;
+      const Vector<D> fv = forces_t<D>(qx, vx, a0);  // B q̈ does not depend on q̇
+      vx(k).d = 0.0;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        dforces_dq(i, k) = fq(i).d;
+        dbias_dqdot(i, k) = fv(i).d;
+      }
+    }
+    return true;
   }
   /// ∂B/∂q_k, k = 0 … dofs()−1, by automatic differentiation.
   template <class S>
@@ -201,27 +354,3 @@ class LagrangianModel : public FlexibleModel {
 }  // namespace detail
 }  // namespace flexinv::model
 
-namespace Eigen {
-/// Lets Eigen matrices hold flexinv's dual numbers.
-template <class T>
-struct NumTraits<flexinv::model::detail::Dual<T>> : NumTraits<T> {
-  using Real = flexinv::model::detail::Dual<T>;
-  using NonInteger = Real;
-  using Nested = Real;
-  using Literal = Real;
-  enum {
-    IsComplex = 0,
-    IsInteger = 0,
-    IsSigned = 1,
-    RequireInitialization = 1,
-    ReadCost = 2 * NumTraits<T>::ReadCost,
-    AddCost = 2 * NumTraits<T>::AddCost,
-    MulCost = 3 * NumTraits<T>::MulCost + NumTraits<T>::AddCost
-  };
-  static Real epsilon() { return Real(NumTraits<T>::epsilon()); }
-  static Real dummy_precision() { return Real(NumTraits<T>::dummy_precision()); }
-  static Real highest() { return Real(NumTraits<T>::highest()); }
-  static Real lowest() { return Real(NumTraits<T>::lowest()); }
-  static int digits10() { return NumTraits<T>::digits10(); }
-};
-}  // namespace Eigen
