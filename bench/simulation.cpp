@@ -97,6 +97,7 @@ BENCHMARK(BM_FlexarmPdLoop)
     ->Args({0, 1})
     ->Args({0, 2})
     ->Args({1, 0})
+    ->Args({1, 3})
     ->Unit(benchmark::kMillisecond);
 
 // Beam-built arms (tests/sim/arms.hpp): the 3-link arm of issue #10 (1, 2, 1

@@ -10,6 +10,7 @@
 #include <nvector/nvector_serial.h>
 #include <sundials/sundials_context.h>
 #include <sunlinsol/sunlinsol_dense.h>
+#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 #include <sunmatrix/sunmatrix_dense.h>
 
 #include <algorithm>
@@ -28,6 +29,16 @@ std::string to_string(Method m) {
       return "bdf";
     case Method::adams:
       return "adams";
+  }
+  return "unknown";
+}
+
+std::string to_string(NonlinearSolver s) {
+  switch (s) {
+    case NonlinearSolver::newton:
+      return "newton";
+    case NonlinearSolver::fixed_point:
+      return "fixed_point";
   }
   return "unknown";
 }
@@ -65,6 +76,11 @@ void CvodeSettings::validate() const {
                            "CvodeSettings.jacobian must be JacobianMode::exact or "
                            "JacobianMode::finite_difference (got ",
                            static_cast<int>(jacobian), ")");
+  flexinv::detail::require(
+      nonlinear_solver == NonlinearSolver::newton || nonlinear_solver == NonlinearSolver::fixed_point,
+      "CvodeSettings.nonlinear_solver must be NonlinearSolver::newton or "
+      "NonlinearSolver::fixed_point (got ",
+      static_cast<int>(nonlinear_solver), ")");
   for (Eigen::Index i = 0; i < atol_per_state.size(); ++i)
     flexinv::detail::require(std::isfinite(atol_per_state(i)) && atol_per_state(i) > 0.0,
                              "CvodeSettings.atol_per_state[", i, "] must be > 0 (got ",
@@ -114,6 +130,12 @@ struct MatrixHolder {
   SUNMatrix m = nullptr;
   ~MatrixHolder() {
     if (m) SUNMatDestroy(m);
+  }
+};
+struct NonlinSolHolder {
+  SUNNonlinearSolver nls = nullptr;
+  ~NonlinSolHolder() {
+    if (nls) SUNNonlinSolFree(nls);
   }
 };
 struct LinSolHolder {
@@ -220,12 +242,14 @@ void check_null(const void* p, const char* function) {
 struct Counters {
   long steps = 0, nfe = 0, nfe_ls = 0, nje = 0, netf = 0, nni = 0, ncfn = 0;
 };
-Counters read_counters(void* mem, double t, const CallbackData& data) {
+Counters read_counters(void* mem, double t, const CallbackData& data, bool linear_solver) {
   Counters c;
   check(CVodeGetNumSteps(mem, &c.steps), "CVodeGetNumSteps", t, data);
   check(CVodeGetNumRhsEvals(mem, &c.nfe), "CVodeGetNumRhsEvals", t, data);
-  check(CVodeGetNumLinRhsEvals(mem, &c.nfe_ls), "CVodeGetNumLinRhsEvals", t, data);
-  check(CVodeGetNumJacEvals(mem, &c.nje), "CVodeGetNumJacEvals", t, data);
+  if (linear_solver) {  // the CVLS counters exist only with a linear solver
+    check(CVodeGetNumLinRhsEvals(mem, &c.nfe_ls), "CVodeGetNumLinRhsEvals", t, data);
+    check(CVodeGetNumJacEvals(mem, &c.nje), "CVodeGetNumJacEvals", t, data);
+  }
   check(CVodeGetNumErrTestFails(mem, &c.netf), "CVodeGetNumErrTestFails", t, data);
   check(CVodeGetNumNonlinSolvIters(mem, &c.nni), "CVodeGetNumNonlinSolvIters", t, data);
   check(CVodeGetNumNonlinSolvConvFails(mem, &c.ncfn), "CVodeGetNumNonlinSolvConvFails", t, data);
@@ -288,16 +312,24 @@ CvodeResult integrate(const OdeRhs& f, const OdeJacobian& jac, double t0, const 
   }
   check(CVodeSetUserData(cv.mem, &data), "CVodeSetUserData", t0, data);
 
+  const bool with_ls = settings.nonlinear_solver == NonlinearSolver::newton;
   MatrixHolder a;
-  a.m = SUNDenseMatrix(n, n, ctx.ctx);
-  check_null(a.m, "SUNDenseMatrix");
   LinSolHolder ls;
-  ls.ls = SUNLinSol_Dense(y.v, a.m, ctx.ctx);
-  check_null(ls.ls, "SUNLinSol_Dense");
-  check(CVodeSetLinearSolver(cv.mem, ls.ls, a.m), "CVodeSetLinearSolver", t0, data);
-  if (jac && settings.jacobian == JacobianMode::exact) {
-    data.jac = &jac;
-    check(CVodeSetJacFn(cv.mem, jac_callback), "CVodeSetJacFn", t0, data);
+  NonlinSolHolder nls;
+  if (settings.nonlinear_solver == NonlinearSolver::newton) {
+    a.m = SUNDenseMatrix(n, n, ctx.ctx);
+    check_null(a.m, "SUNDenseMatrix");
+    ls.ls = SUNLinSol_Dense(y.v, a.m, ctx.ctx);
+    check_null(ls.ls, "SUNLinSol_Dense");
+    check(CVodeSetLinearSolver(cv.mem, ls.ls, a.m), "CVodeSetLinearSolver", t0, data);
+    if (jac && settings.jacobian == JacobianMode::exact) {
+      data.jac = &jac;
+      check(CVodeSetJacFn(cv.mem, jac_callback), "CVodeSetJacFn", t0, data);
+    }
+  } else {
+    nls.nls = SUNNonlinSol_FixedPoint(y.v, 0, ctx.ctx);
+    check_null(nls.nls, "SUNNonlinSol_FixedPoint");
+    check(CVodeSetNonlinearSolver(cv.mem, nls.nls), "CVodeSetNonlinearSolver", t0, data);
   }
 
   check(CVodeSetMaxNumSteps(cv.mem, settings.max_steps), "CVodeSetMaxNumSteps", t0, data);
@@ -349,18 +381,18 @@ CvodeResult integrate(const OdeRhs& f, const OdeJacobian& jac, double t0, const 
     while (ib < bps.size() && bps[ib] <= tout) {
       const double b = bps[ib++];
       advance(b);
-      accumulate(stats, read_counters(cv.mem, b, data), base);
+      accumulate(stats, read_counters(cv.mem, b, data, with_ls), base);
       check(CVodeReInit(cv.mem, b, y.v), "CVodeReInit", b, data);
       ++stats.restarts;
       arm_stop(b);
-      base = read_counters(cv.mem, b, data);
+      base = read_counters(cv.mem, b, data, with_ls);
       started = false;
     }
     if (tout > t_now) advance(tout);
     result.x.col(k) = Eigen::Map<const VectorXd>(N_VGetArrayPointer_Serial(y.v), x0.size());
   }
   if (started) {
-    accumulate(stats, read_counters(cv.mem, t_now, data), base);
+    accumulate(stats, read_counters(cv.mem, t_now, data, with_ls), base);
     realtype h = 0;
     check(CVodeGetLastStep(cv.mem, &h), "CVodeGetLastStep", t_now, data);
     stats.last_step = static_cast<double>(h);

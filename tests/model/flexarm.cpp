@@ -281,9 +281,10 @@ TEST_CASE("Lumped arm: bad parameters throw clear errors") {
                   flexinv::ScenarioError);
 }
 
-TEST_CASE("FLEXARM: energy-route forces and their exact derivatives") {
-  // c from the Euler–Lagrange equations of the written-out kinetic energy
-  // (the default) against c from the Christoffel symbols of B; the exact
+TEST_CASE("FLEXARM: written-out, energy-route and Christoffel forces; exact derivatives") {
+  // B q̈ + c written out (the default), from the Euler–Lagrange equations of
+  // the kinetic energy by nested duals, and from the Christoffel symbols of B
+  // by dual numbers: three routes; the exact
   // derivatives of B q̈ + c against fourth-order central differences.
   const auto seed = ft::seed(31);
   CAPTURE(seed);
@@ -296,6 +297,11 @@ TEST_CASE("FLEXARM: energy-route forces and their exact derivatives") {
       CHECK(arm.kinetic_energy_t(q, v) == Approx(kinetic(arm, q, v)).epsilon(1e-14));
       const VectorXd c = arm.bias(q, v), c_chr = arm.christoffel_bias_t<double>(q, v);
       CHECK((c - c_chr).cwiseAbs().maxCoeff() < 1e-13 * (1.0 + c_chr.cwiseAbs().maxCoeff()));
+      // B q̈ + c written out, by the energy route, by B + the Christoffel form.
+      const VectorXd f = arm.forces_t<double>(q, v, a), f_chr = arm.inertia(q) * a + c_chr;
+      CHECK((f - f_chr).cwiseAbs().maxCoeff() < 1e-13 * (1.0 + f_chr.cwiseAbs().maxCoeff()));
+      const VectorXd f_en = arm.energy_forces_t<double>(q, v, a);
+      CHECK((f_en - f_chr).cwiseAbs().maxCoeff() < 1e-13 * (1.0 + f_chr.cwiseAbs().maxCoeff()));
       MatrixXd dfdq, dcdv;
       REQUIRE(arm.force_derivatives(q, v, a, dfdq, dcdv));
       const double h = 1e-3;

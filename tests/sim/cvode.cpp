@@ -421,3 +421,24 @@ TEST_CASE("a supplied Jacobian: same trajectory as difference quotients, fewer f
   s.jacobian = JacobianMode::exact;
   CHECK_THROWS_AS(integrate(f, bad, 0.0, x0, times, s), flexinv::DimensionError);
 }
+
+TEST_CASE("fixed-point iteration (no Jacobian, no linear solve) on a non-stiff problem",
+          "[sim][cvode]") {
+  const Oscillator osc;
+  const VectorXd times = VectorXd::LinSpaced(101, 0.0, 5.0);
+  CvodeSettings s;
+  s.method = Method::adams;
+  s.nonlinear_solver = NonlinearSolver::fixed_point;
+  s.rtol = 1e-10;
+  s.atol = 1e-12;
+  s.breakpoints = {2.5};
+  const CvodeResult r = integrate(osc.rhs(), 0.0, VectorXd::Unit(2, 0), times, s);
+  double err = 0;
+  for (Eigen::Index k = 0; k < times.size(); ++k)
+    err = std::max(err, std::abs(r.x(0, k) - osc.exact(times(k))));
+  CAPTURE(err, r.stats.steps, r.stats.rhs_evaluations);
+  CHECK(err < 300 * s.rtol);
+  CHECK(r.stats.jacobian_evaluations == 0);
+  CHECK(r.stats.restarts == 1);
+  CHECK(to_string(NonlinearSolver::fixed_point) == "fixed_point");
+}

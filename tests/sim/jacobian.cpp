@@ -8,6 +8,7 @@
 #include "flexinv/model/flexarm.hpp"
 #include "flexinv/sim/simulate.hpp"
 #include "sim/arms.hpp"
+#include "sim/models.hpp"
 #include "support/random.hpp"
 
 #include <catch2/catch.hpp>

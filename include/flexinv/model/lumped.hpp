@@ -12,8 +12,10 @@
 ///     K = diag(0, 0, ω_i²),  D = diag(0, 0, 2 ζ_i ω_i),
 ///     G = [1 0; 0 1; 0 φ_i'(0)],   y = (θ1, θ2 + Σ φ_i(ℓ2)/ℓ2 δ_i).
 ///
-/// c(q, q̇) is not typed in: it comes from the Christoffel symbols of B
-/// (detail/christoffel.hpp).
+/// c(q, q̇) comes from the Euler–Lagrange equations of T = ½ q̇ᵀ B q̇, written
+/// out once (recursive_forces_t) and checked against the Christoffel symbols
+/// of B by dual numbers (detail/christoffel.hpp) and against finite
+/// differences of T.
 
 #include "flexinv/common.hpp"
 #include "flexinv/error.hpp"
@@ -105,6 +107,41 @@ class TwoLinkLumpedArm : public detail::LagrangianModel<TwoLinkLumpedArm> {
     return 0.5 * (b11 * w1 * w1 + 2.0 * b12 * w1 * w2 + p_.J2 * w2 * w2 + dd) +
            w1 * c2 * hdd;
   }
+
+  /// B(q) q̈ + c(q, q̇) on any Scalar, written out from the Euler–Lagrange
+  /// equations of kinetic_energy_t (p = ∂T/∂q̇, F = ṗ − ∂T/∂q; about 60
+  /// operations). Checked against the energy route and the Christoffel form of
+  /// B in tests/model/flexarm.cpp; used by bias_t and the Jacobians.
+  template <class S>
+  Vector<S> recursive_forces_t(const Vector<S>& q, const Vector<S>& qd,
+                               const Vector<S>& qdd) const {
+    using std::cos, std::sin;
+    const bool full = p_.inertia_form == InertiaForm::full;
+    const S c2 = cos(q(1)), s2 = sin(q(1));
+    S hd = S(0.0), hv = S(0.0), ha = S(0.0);  // Σ h_i δ_i (full only), Σ h_i δ̇_i, Σ h_i δ̈_i
+    for (int i = 0; i < p_.modes(); ++i) {
+      if (full) hd += p_.h(i) * q(2 + i);
+      hv += p_.h(i) * qd(2 + i);
+      ha += p_.h(i) * qdd(2 + i);
+    }
+    const S hdot = full ? hv : S(0.0);  // d/dt of hd
+    const S w1 = qd(0), w2 = qd(1), a1 = qdd(0), a2 = qdd(1);
+    const S b11 = p_.J1 + p_.J2 + 2.0 * p_.h3 * c2 - 2.0 * hd * s2;
+    const S b12 = p_.J2 + p_.h3 * c2 - hd * s2;
+    // ∂b/∂θ2 and the total time derivatives of b11, b12
+    const S b11p = -2.0 * p_.h3 * s2 - 2.0 * hd * c2, b12p = -(p_.h3 * s2) - hd * c2;
+    const S b11d = b11p * w2 - 2.0 * hdot * s2, b12d = b12p * w2 - hdot * s2;
+    Vector<S> f(dofs());
+    f(0) = b11 * a1 + b12 * a2 + c2 * ha + b11d * w1 + b12d * w2 - s2 * w2 * hv;
+    const S dT_dtheta2 = 0.5 * b11p * w1 * w1 + b12p * w1 * w2 - w1 * s2 * hv;
+    f(1) = b12 * a1 + p_.J2 * a2 + b12d * w1 - dT_dtheta2;
+    const S dT_ddelta = full ? -(s2 * (w1 * w1 + w1 * w2)) : S(0.0);  // × h_i
+    for (int i = 0; i < p_.modes(); ++i)
+      f(2 + i) = qdd(2 + i) + p_.h(i) * (a1 * c2 - w1 * s2 * w2) - p_.h(i) * dT_ddelta;
+    return f;
+  }
+  /// Always applies (both inertia forms are written out).
+  bool recursive_forces_apply() const { return true; }
 
   MatrixXd stiffness() const override {
     MatrixXd k = MatrixXd::Zero(dofs(), dofs());

@@ -314,25 +314,28 @@ class Manipulator : public detail::LagrangianModel<Manipulator> {
                                const Vector<S>& qdd) const {
     using std::cos, std::sin;
     const int nl = joints();
+    // Everything in link frames (no absolute angle): frame i turns by
+    // β_i = w'_{i−1}(ℓ) + θ_i from the previous link's tip frame.
     struct Frame {
-      S ox, oy, c, s, fx, fy, m;  // base point, rotation, resultant force and moment about o_i
-      S tip_x, tip_y;             // o_{i+1} − o_i
+      S cb, sb;    // cos, sin β_i
+      S fx, fy, m;  // resultant force (link frame) and moment about o_i
+      S wt;        // w_i(ℓ_i)
     };
     std::vector<Frame> fr(static_cast<std::size_t>(nl));
     Vector<S> f(dofs_);
-    S alpha = S(0.0), ad = S(0.0), add = S(0.0);
-    S ox = S(0.0), oy = S(0.0), ax = S(0.0), ay = S(0.0);
+    S ad = S(0.0), add = S(0.0), st_prev = S(0.0);
+    S px = S(0.0), py = S(0.0);  // previous tip acceleration, previous link frame
     for (int i = 0; i < nl; ++i) {
       const LinkData& l = links_[static_cast<std::size_t>(i)];
-      alpha += q(i);
       ad += qd(i);
       add += qdd(i);
-      const S c = cos(alpha), s = sin(alpha);
-      // modal sums of link i
+      Frame& F = fr[static_cast<std::size_t>(i)];
+      const S beta = st_prev + q(i);
+      F.cb = cos(beta);
+      F.sb = sin(beta);
+      const S ax = F.cb * px + F.sb * py, ay = F.cb * py - F.sb * px;  // ö_i in frame i
       S w0 = S(0.0), v1 = S(0.0), v2 = S(0.0), xv2 = S(0.0), dmd = S(0.0), dmdd = S(0.0);
       S wt = S(0.0), wtd = S(0.0), wtdd = S(0.0), st = S(0.0), std_ = S(0.0), stdd = S(0.0);
-      // local base acceleration (Rᵀ ö)_y for the modal forces
-      const S aly = c * ay - s * ax;
       for (int j = 0; j < l.modes; ++j) {
         const int a = l.offset + j;
         w0 += l.v(j) * q(a);
@@ -352,54 +355,44 @@ class Manipulator : public detail::LagrangianModel<Manipulator> {
           mqd += l.mphi(j, k) * qd(b);
           mqdd += l.mphi(j, k) * qdd(b);
         }
-        dmd += q(a) * mqd;
-        dmdd += q(a) * mq;  // δᵀ M δ
-        // own modal force ∫γ (0, φ_j) · (Rᵀö + a_loc): the tail part is added later
-        f(a) = aly * l.v(j) + add * l.xv(j) - ad * ad * mq + mqdd;
+        dmd += q(a) * mqd;   // δᵀ M δ̇
+        dmdd += q(a) * mq;   // δᵀ M δ
+        // own modal force ∫γ (0, φ_j) · (ö_i + a_loc); the tail's part is added later
+        f(a) = ay * l.v(j) + add * l.xv(j) - ad * ad * mq + mqdd;
       }
-      // ∫γ a_loc = α̈ (−W0, s1) − α̇² (s1, W0) + 2 α̇ (−V1, 0) + (0, V2), in the link frame
+      // ∫γ a_loc = α̈ (−W0, s1) − α̇² (s1, W0) + 2 α̇ (−V1, 0) + (0, V2)
       const S lx = -(add * w0) - ad * ad * l.s1 - 2.0 * ad * v1;
       const S ly = add * l.s1 - ad * ad * w0 + v2;
-      Frame& F = fr[static_cast<std::size_t>(i)];
-      F.ox = ox;
-      F.oy = oy;
-      F.c = c;
-      F.s = s;
       const S mtot = S(l.mass + l.hub_mass);
-      F.fx = mtot * ax + (c * lx - s * ly);
-      F.fy = mtot * ay + (s * lx + c * ly);
-      // m_i = (R (s1, W0)) × ö + α̈ (s2 + δᵀMδ) + 2 α̇ δᵀMδ̇ + xv·δ̈, plus the hub rotor
-      const S rx = c * l.s1 - s * w0, ry = s * l.s1 + c * w0;
-      F.m = rx * ay - ry * ax + add * (l.s2 + dmdd) + 2.0 * ad * dmd + xv2 + l.hub_inertia * add;
-      // advance to the tip: o_{i+1} = o_i + R (ℓ, w(ℓ))
-      const S tx = c * l.length - s * wt, ty = s * l.length + c * wt;
-      F.tip_x = tx;
-      F.tip_y = ty;
-      // local tip acceleration relative to o_i: α̈ (−wt, ℓ) − α̇² (ℓ, wt) + 2 α̇ (−ẇt, 0) + (0, ẅt)
-      const S bx = -(add * wt) - ad * ad * l.length - 2.0 * ad * wtd;
-      const S by = add * l.length - ad * ad * wt + wtdd;
-      ax += c * bx - s * by;
-      ay += s * bx + c * by;
-      ox += tx;
-      oy += ty;
-      alpha += st;
+      F.fx = mtot * ax + lx;
+      F.fy = mtot * ay + ly;
+      // m_i = (s1, W0) × ö_i + α̈ (s2 + δᵀMδ) + 2 α̇ δᵀMδ̇ + xv·δ̈, plus the hub rotor
+      F.m = l.s1 * ay - w0 * ax + add * (l.s2 + dmdd) + 2.0 * ad * dmd + xv2 + l.hub_inertia * add;
+      F.wt = wt;
+      // tip acceleration in frame i: ö_i + α̈ (−wt, ℓ) − α̇² (ℓ, wt) + 2 α̇ (−ẇt, 0) + (0, ẅt)
+      px = ax - add * wt - ad * ad * l.length - 2.0 * ad * wtd;
+      py = ay + add * l.length - ad * ad * wt + wtdd;
+      st_prev = st;
       ad += std_;
       add += stdd;
     }
-    // payload at the tip, turning with the tip tangent
-    S Fx = S(p_.payload_mass) * ax, Fy = S(p_.payload_mass) * ay;
+    // payload at the tip (force in the last link's frame), turning with the tip tangent
+    S Fx = S(p_.payload_mass) * px, Fy = S(p_.payload_mass) * py;
     S M = S(p_.payload_inertia) * add;
     for (int j = nl - 1; j >= 0; --j) {
       const LinkData& l = links_[static_cast<std::size_t>(j)];
       const Frame& F = fr[static_cast<std::size_t>(j)];
-      // tail (everything beyond link j) about o_{j+1} acts on link j's modes
-      const S fn = F.c * Fy - F.s * Fx;  // (R_j e2) · F
-      for (int k = 0; k < l.modes; ++k) f(l.offset + k) += l.tip(k) * fn + l.tip_slope(k) * M;
-      // shift the tail to o_j and add link j with its hub
-      M += F.tip_x * Fy - F.tip_y * Fx + F.m;
+      // the tail (beyond link j, about o_{j+1}, in frame j) acts on link j's modes
+      for (int k = 0; k < l.modes; ++k) f(l.offset + k) += l.tip(k) * Fy + l.tip_slope(k) * M;
+      // shift the tail to o_j (tip vector (ℓ, wt) in frame j) and add link j with its hub
+      M += l.length * Fy - F.wt * Fx + F.m;
       Fx += F.fx;
       Fy += F.fy;
       f(j) = M;
+      // to the previous link's frame: rotate by β_j
+      const S gx = F.cb * Fx - F.sb * Fy, gy = F.sb * Fx + F.cb * Fy;
+      Fx = gx;
+      Fy = gy;
     }
     return f;
   }

@@ -35,6 +35,17 @@ enum class JacobianMode {
   finite_difference,  ///< CVODE's dense difference quotients (one f call per state), always
 };
 
+/// How CVODE solves the implicit equation of each step.
+enum class NonlinearSolver {
+  newton,       ///< Newton iteration with the dense direct linear solver (stiff-safe).
+  fixed_point,  ///< Functional iteration (SUNNonlinSol_FixedPoint): no Jacobian, no linear
+                ///< solve; cheaper steps for non-stiff problems (with Adams), may fail
+                ///< to converge on stiff ones (then SolverError).
+};
+
+/// Name of a NonlinearSolver ("newton", "fixed_point").
+std::string to_string(NonlinearSolver s);
+
 /// Name of a JacobianMode ("exact", "finite_difference").
 std::string to_string(JacobianMode m);
 
@@ -58,6 +69,9 @@ struct CvodeSettings {
   /// dual-number derivatives). finite_difference keeps CVODE's difference
   /// quotients, for comparison.
   JacobianMode jacobian = JacobianMode::exact;
+  /// Nonlinear solver of each step; default newton. fixed_point ignores the
+  /// Jacobian settings.
+  NonlinearSolver nonlinear_solver = NonlinearSolver::newton;
   /// Maximum number of internal steps between two output times, > 0; default 100000.
   long max_steps = 100000;
   /// Initial step size; 0 (default) lets CVODE estimate it.
