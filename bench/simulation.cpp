@@ -74,36 +74,6 @@ struct Setup {
   }
 };
 
-void BM_FlexarmPdLoop(benchmark::State& state) {
-  const Setup setup;
-  CvodeSettings s;
-  s.method = state.range(0) == 0 ? Method::bdf : Method::adams;
-  s.jacobian = state.range(1) == 0 ? JacobianMode::exact : JacobianMode::finite_difference;
-  s.rtol = 1e-8;
-  s.atol = 1e-10;
-  Trajectory tr;
-  for (auto _ : state) {
-    tr = simulate(setup.arm, setup.loop, setup.x0, setup.times, s);
-    benchmark::DoNotOptimize(tr.q.data());
-  }
-  state.SetLabel(to_string(s.method) + " " + to_string(s.jacobian) + " rtol 1e-8");
-  state.counters["steps"] = static_cast<double>(tr.stats.steps);
-  state.counters["rhs_calls"] = static_cast<double>(tr.stats.rhs_evaluations);
-  state.counters["jac_evals"] = static_cast<double>(tr.stats.jacobian_evaluations);
-  state.counters["tip_err_deg"] = setup.max_tip_error_deg(tr);
-}
-BENCHMARK(BM_FlexarmPdLoop)
-    ->Args({0, 0})
-    ->Args({0, 1})
-    ->Args({0, 2})
-    ->Args({1, 0})
-    ->Args({1, 3})
-    ->Unit(benchmark::kMillisecond);
-
-// Beam-built arms (tests/sim/arms.hpp): the 3-link arm of issue #10 (1, 2, 1
-// modes) through 0.25 / −0.2 / 0.15 rad in 2 s, and N all-flexible links of 2
-// modes each through 0.2 rad per joint; 3 s closed loop, PD gains 100 / 8,
-// BDF, rtol 1e-8, atol 1e-10.
 // The Christoffel-symbol path the library used before the kinetic-energy
 // recursion (c from dofs dual passes of B and an O(dofs³) contraction; no
 // exact Jacobian, so CVODE differences f): the "before" of docs/simulation.md.
@@ -126,6 +96,47 @@ class ChristoffelReference : public flexinv::model::FlexibleModel {
   const M& m_;
 };
 
+void BM_FlexarmPdLoop(benchmark::State& state) {
+  const Setup setup;
+  CvodeSettings s;
+  s.method = state.range(0) == 0 ? Method::bdf : Method::adams;
+  s.jacobian = state.range(1) == 0 ? JacobianMode::exact : JacobianMode::finite_difference;
+  if (state.range(1) == 3) s.nonlinear_solver = NonlinearSolver::fixed_point;
+  s.rtol = 1e-8;
+  s.atol = 1e-10;
+  // range(1) == 2: the model through the Christoffel route (the "before").
+  const ChristoffelReference<flexinv::model::LumpedArm> before(setup.arm);
+  const bool reference = state.range(1) == 2;
+  const flexinv::model::FlexibleModel& model =
+      reference ? static_cast<const flexinv::model::FlexibleModel&>(before) : setup.arm;
+  Trajectory tr;
+  for (auto _ : state) {
+    tr = simulate(model, setup.loop, setup.x0, setup.times, s);
+    benchmark::DoNotOptimize(tr.q.data());
+  }
+  state.SetLabel(to_string(s.method) + " " +
+                 (reference ? std::string("Christoffel reference (before)")
+                  : s.nonlinear_solver == NonlinearSolver::fixed_point
+                      ? std::string("fixed_point")
+                      : to_string(s.jacobian)) +
+                 " rtol 1e-8");
+  state.counters["steps"] = static_cast<double>(tr.stats.steps);
+  state.counters["rhs_calls"] = static_cast<double>(tr.stats.rhs_evaluations);
+  state.counters["jac_evals"] = static_cast<double>(tr.stats.jacobian_evaluations);
+  state.counters["tip_err_deg"] = setup.max_tip_error_deg(tr);
+}
+BENCHMARK(BM_FlexarmPdLoop)
+    ->Args({0, 0})
+    ->Args({0, 1})
+    ->Args({0, 2})
+    ->Args({1, 0})
+    ->Args({1, 3})
+    ->Unit(benchmark::kMillisecond);
+
+// Beam-built arms (tests/sim/arms.hpp): the 3-link arm of issue #10 (1, 2, 1
+// modes) through 0.25 / −0.2 / 0.15 rad in 2 s, and N all-flexible links of 2
+// modes each through 0.2 rad per joint; 3 s closed loop, PD gains 100 / 8,
+// BDF, rtol 1e-8, atol 1e-10.
 void run_arm(benchmark::State& state, const flexinv::model::Manipulator& arm,
              const VectorXd& stroke) {
   const simtest::ClosedLoopMove move(arm, stroke);

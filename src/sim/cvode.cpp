@@ -18,6 +18,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <exception>
+#include <limits>
 #include <memory>
 #include <string>
 
@@ -350,12 +351,19 @@ CvodeResult integrate(const OdeRhs& f, const OdeJacobian& jac, double t0, const 
   Counters base;            // counters at the last restart
   const double t_last = times(times.size() - 1);
   const double t_beyond = t_last + 1.0 + std::abs(t_last - t0);
+  // Two times closer than a few rounding units are the same time: CVODE
+  // refuses to integrate over such a gap (CV_TOO_CLOSE), and the state moves
+  // by |ẋ| × 1e-16 s across it.
+  auto same_time = [](double a, double b) {
+    return std::abs(a - b) <= 16.0 * std::numeric_limits<double>::epsilon() *
+                                  std::max(std::abs(a), std::abs(b));
+  };
   // Breakpoints strictly inside (t0, t_last), sorted, without duplicates.
   std::vector<double> bps;
   for (double b : settings.breakpoints)
-    if (b > t0 && b < t_last) bps.push_back(b);
+    if (b > t0 && b < t_last && !same_time(b, t0) && !same_time(b, t_last)) bps.push_back(b);
   std::sort(bps.begin(), bps.end());
-  bps.erase(std::unique(bps.begin(), bps.end()), bps.end());
+  bps.erase(std::unique(bps.begin(), bps.end(), same_time), bps.end());
   std::size_t ib = 0;  // next breakpoint
   // CVODE's stop time is always the next breakpoint: in CV_NORMAL mode it
   // steps beyond an output time and interpolates back, so a stop time set
@@ -378,9 +386,12 @@ CvodeResult integrate(const OdeRhs& f, const OdeJacobian& jac, double t0, const 
   for (Eigen::Index k = 0; k < times.size(); ++k) {
     const double tout = times(k);
     // Stop exactly at every breakpoint in (t_now, tout], then restart there.
-    while (ib < bps.size() && bps[ib] <= tout) {
+    while (ib < bps.size() && (bps[ib] <= tout || same_time(bps[ib], tout))) {
       const double b = bps[ib++];
-      advance(b);
+      if (same_time(b, t_now))
+        t_now = b;  // an output time just before b left the state there
+      else
+        advance(b);
       accumulate(stats, read_counters(cv.mem, b, data, with_ls), base);
       check(CVodeReInit(cv.mem, b, y.v), "CVodeReInit", b, data);
       ++stats.restarts;
@@ -388,7 +399,7 @@ CvodeResult integrate(const OdeRhs& f, const OdeJacobian& jac, double t0, const 
       base = read_counters(cv.mem, b, data, with_ls);
       started = false;
     }
-    if (tout > t_now) advance(tout);
+    if (tout > t_now && !same_time(tout, t_now)) advance(tout);
     result.x.col(k) = Eigen::Map<const VectorXd>(N_VGetArrayPointer_Serial(y.v), x0.size());
   }
   if (started) {

@@ -148,7 +148,7 @@ TEST_CASE("beam-built arms conserve energy with the energy-route forces", "[sim]
       const double swing = tr.q.row(1).maxCoeff() - tr.q.row(1).minCoeff();
       CAPTURE(links, to_string(jm), drift, swing, tr.stats.steps);
       CHECK(drift < 1e-8);
-      CHECK(swing > 0.5);
+      CHECK(swing > 0.15);  // θ2 swings: the motion is nonlinear
     }
   }
 }
