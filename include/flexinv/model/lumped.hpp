@@ -1,6 +1,7 @@
 #pragma once
 /// \file model/lumped.hpp
-/// A two-link planar arm with a rigid first link and a flexible forearm of n_e
+/// The two-link case only (TwoLinkLumpedArm; `LumpedArm` is kept as an alias):
+/// a two-link planar arm with a rigid first link and a flexible forearm of n_e
 /// assumed modes, given directly by its lumped coefficients (the form of the
 /// FLEXARM model of De Luca, Lanari, Lucibello, Panzieri & Ulivi, CDC 1990,
 /// restated by Gaz, Cristofaro, Palumbo & De Luca, CDC 2022). With
@@ -11,8 +12,10 @@
 ///     K = diag(0, 0, ω_i²),  D = diag(0, 0, 2 ζ_i ω_i),
 ///     G = [1 0; 0 1; 0 φ_i'(0)],   y = (θ1, θ2 + Σ φ_i(ℓ2)/ℓ2 δ_i).
 ///
-/// c(q, q̇) is not typed in: it comes from the Christoffel symbols of B
-/// (detail/christoffel.hpp).
+/// c(q, q̇) comes from the Euler–Lagrange equations of T = ½ q̇ᵀ B q̇, written
+/// out once (recursive_forces_t) and checked against the Christoffel symbols
+/// of B by dual numbers (detail/christoffel.hpp) and against finite
+/// differences of T.
 
 #include "flexinv/common.hpp"
 #include "flexinv/error.hpp"
@@ -24,7 +27,7 @@
 namespace flexinv::model {
 
 /// Lumped coefficients of a two-link arm with a flexible forearm.
-struct LumpedArmParameters {
+struct TwoLinkLumpedArmParameters {
   double J1 = 0;               ///< b11 − b12 at θ2 = π/2, δ = 0 (kg m²)
   double J2 = 0;               ///< forearm inertia about joint 2, b22 (kg m²)
   double h3 = 0;               ///< coupling of the two rigid links, × cos θ2 (kg m²)
@@ -43,11 +46,13 @@ struct LumpedArmParameters {
   void validate() const;
 };
 
-/// The lumped two-link model. Invariant: parameters() passed validate().
-class LumpedArm : public detail::LagrangianModel<LumpedArm> {
+/// The lumped two-link model (exactly two joints; an N-link arm is
+/// model::Manipulator, built from beams). Invariant: parameters() passed
+/// validate().
+class TwoLinkLumpedArm : public detail::LagrangianModel<TwoLinkLumpedArm> {
  public:
   /// Validates `p` (throws on bad parameters).
-  explicit LumpedArm(LumpedArmParameters p) : p_(std::move(p)) {
+  explicit TwoLinkLumpedArm(TwoLinkLumpedArmParameters p) : p_(std::move(p)) {
     p_.validate();
     omega_ = p_.frequency_hz * (2.0 * std::numbers::pi);
   }
@@ -56,7 +61,7 @@ class LumpedArm : public detail::LagrangianModel<LumpedArm> {
   int deformations() const override { return p_.modes(); }
 
   /// The coefficients this model was built from.
-  const LumpedArmParameters& parameters() const { return p_; }
+  const TwoLinkLumpedArmParameters& parameters() const { return p_; }
   /// Modal angular frequencies ω_i = 2π f_i (rad/s).
   const VectorXd& omega() const { return omega_; }
 
@@ -82,6 +87,61 @@ class LumpedArm : public detail::LagrangianModel<LumpedArm> {
     }
     return b;
   }
+
+  /// Kinetic energy T = ½ q̇ᵀ B(q) q̇ on any Scalar, written out from the
+  /// entries of B (file comment) without forming it; bias_t takes the
+  /// Euler–Lagrange forces from it.
+  template <class S>
+  S kinetic_energy_t(const Vector<S>& q, const Vector<S>& qd) const {
+    using std::cos, std::sin;
+    const S c2 = cos(q(1)), s2 = sin(q(1));
+    S hd = S(0.0), hdd = S(0.0), dd = S(0.0);
+    for (int i = 0; i < p_.modes(); ++i) {
+      if (p_.inertia_form == InertiaForm::full) hd += p_.h(i) * q(2 + i);
+      hdd += p_.h(i) * qd(2 + i);
+      dd += qd(2 + i) * qd(2 + i);
+    }
+    const S w1 = qd(0), w2 = qd(1);
+    const S b11 = p_.J1 + p_.J2 + 2.0 * p_.h3 * c2 - 2.0 * hd * s2;
+    const S b12 = p_.J2 + p_.h3 * c2 - hd * s2;
+    return 0.5 * (b11 * w1 * w1 + 2.0 * b12 * w1 * w2 + p_.J2 * w2 * w2 + dd) +
+           w1 * c2 * hdd;
+  }
+
+  /// B(q) q̈ + c(q, q̇) on any Scalar, written out from the Euler–Lagrange
+  /// equations of kinetic_energy_t (p = ∂T/∂q̇, F = ṗ − ∂T/∂q; about 60
+  /// operations). Checked against the energy route and the Christoffel form of
+  /// B in tests/model/flexarm.cpp; used by bias_t and the Jacobians.
+  template <class S>
+  Vector<S> recursive_forces_t(const Vector<S>& q, const Vector<S>& qd,
+                               const Vector<S>& qdd) const {
+    using std::cos, std::sin;
+    const bool full = p_.inertia_form == InertiaForm::full;
+    const S c2 = cos(q(1)), s2 = sin(q(1));
+    S hd = S(0.0), hv = S(0.0), ha = S(0.0);  // Σ h_i δ_i (full only), Σ h_i δ̇_i, Σ h_i δ̈_i
+    for (int i = 0; i < p_.modes(); ++i) {
+      if (full) hd += p_.h(i) * q(2 + i);
+      hv += p_.h(i) * qd(2 + i);
+      ha += p_.h(i) * qdd(2 + i);
+    }
+    const S hdot = full ? hv : S(0.0);  // d/dt of hd
+    const S w1 = qd(0), w2 = qd(1), a1 = qdd(0), a2 = qdd(1);
+    const S b11 = p_.J1 + p_.J2 + 2.0 * p_.h3 * c2 - 2.0 * hd * s2;
+    const S b12 = p_.J2 + p_.h3 * c2 - hd * s2;
+    // ∂b/∂θ2 and the total time derivatives of b11, b12
+    const S b11p = -2.0 * p_.h3 * s2 - 2.0 * hd * c2, b12p = -(p_.h3 * s2) - hd * c2;
+    const S b11d = b11p * w2 - 2.0 * hdot * s2, b12d = b12p * w2 - hdot * s2;
+    Vector<S> f(dofs());
+    f(0) = b11 * a1 + b12 * a2 + c2 * ha + b11d * w1 + b12d * w2 - s2 * w2 * hv;
+    const S dT_dtheta2 = 0.5 * b11p * w1 * w1 + b12p * w1 * w2 - w1 * s2 * hv;
+    f(1) = b12 * a1 + p_.J2 * a2 + b12d * w1 - dT_dtheta2;
+    const S dT_ddelta = full ? -(s2 * (w1 * w1 + w1 * w2)) : S(0.0);  // × h_i
+    for (int i = 0; i < p_.modes(); ++i)
+      f(2 + i) = qdd(2 + i) + p_.h(i) * (a1 * c2 - w1 * s2 * w2) - p_.h(i) * dT_ddelta;
+    return f;
+  }
+  /// Always applies (both inertia forms are written out).
+  bool recursive_forces_apply() const { return true; }
 
   MatrixXd stiffness() const override {
     MatrixXd k = MatrixXd::Zero(dofs(), dofs());
@@ -122,11 +182,15 @@ class LumpedArm : public detail::LagrangianModel<LumpedArm> {
   }
 
  private:
-  LumpedArmParameters p_;
+  TwoLinkLumpedArmParameters p_;
   VectorXd omega_;
 };
 
-inline void LumpedArmParameters::validate() const {
+/// Former names, kept as aliases: the lumped model is the two-link case.
+using LumpedArm = TwoLinkLumpedArm;
+using LumpedArmParameters = TwoLinkLumpedArmParameters;
+
+inline void TwoLinkLumpedArmParameters::validate() const {
   using flexinv::detail::message;
   flexinv::detail::require_positive("lumped arm J1", J1);
   flexinv::detail::require_positive("lumped arm J2", J2);
