@@ -15,6 +15,7 @@
 #include <cstdint>
 #include <cstdlib>
 #include <fstream>
+#include <string>
 #include <limits>
 
 using namespace flexinv;
@@ -82,6 +83,31 @@ void export_problem(const Problem& p, const opt::BoxLsqResult<double>& res) {
   put(extra, 3);
 }
 
+// With FLEXINV_EXPORT_QP=DIR, the CA problem at each l is written to DIR/ca_qp_<l>.bin
+// for bench/compare_qp.py: the QP min ½ fᵀ G f − gᵀ f, lo ≤ f ≤ hi with G = DᵀD,
+// g = Dᵀb (the same H, g and bounds every peer gets), and the C++ solution:
+//   8 bytes magic "FXQP1\0\0\0", int64 n, G (n*n float64, column-major), g (n),
+//   lo (n), hi (n), x_cpp (n), then [bᵀb, KKT residual of x_cpp, C++ status (0 = optimal)]
+void export_qp(const Problem& p, int ell) {
+  const char* dir = std::getenv("FLEXINV_EXPORT_QP");
+  if (dir == nullptr || *dir == 0) return;
+  const MatrixXd G = p.inv.gram(Approach::constrained);
+  const double btb = p.b.squaredNorm();
+  const auto res = opt::solve_box_lsq_normal<double>(G, p.g, btb, p.lo, p.hi, {}, {}, &p.D, &p.b);
+  std::ofstream f(std::string(dir) + "/ca_qp_" + std::to_string(ell) + ".bin", std::ios::binary);
+  const std::int64_t n = G.rows();
+  f.write("FXQP1\0\0\0", 8);
+  f.write(reinterpret_cast<const char*>(&n), 8);
+  auto put = [&](const double* x, std::int64_t k) { f.write(reinterpret_cast<const char*>(x), 8 * k); };
+  put(G.data(), n * n);
+  put(p.g.data(), n);
+  put(p.lo.data(), n);
+  put(p.hi.data(), n);
+  put(res.x.data(), n);
+  const double extra[3] = {btb, res.kkt_residual, double(static_cast<int>(res.status))};
+  put(extra, 3);
+}
+
 void BM_BuildDesign(benchmark::State& state) {
   const auto loop = paper_loop();
   const auto s = paper_settings(int(state.range(0)), int(state.range(1)));
@@ -111,20 +137,27 @@ void BM_BoxSolve(benchmark::State& state) {
     benchmark::DoNotOptimize(res.x.data());
   }
   state.counters["iterations"] = res.iterations;
+  state.counters["guess"] = res.guess_iterations;
   state.counters["kkt"] = res.kkt_residual;
   if (state.range(0) == 120 && state.range(1) == 3) export_problem(p, res);
 }
 
-// The same problem through the plain solver on all 2l unknowns.
-void BM_BoxSolvePlain(benchmark::State& state) {
+// The generic solver given H = G = DᵀD, g = Dᵀb and the bounds (what a QP
+// peer is given): factorization of G included, no refinement on D (the peers
+// see no D either). The reference points (no finite bound) are eliminated by
+// the solver itself.
+void BM_BoxSolveGeneric(benchmark::State& state) {
   const Problem p(int(state.range(0)), int(state.range(1)));
   const MatrixXd G = p.inv.gram(Approach::constrained);
+  if (state.range(1) == 3) export_qp(p, int(state.range(0)));
   opt::BoxLsqResult<double> res;
   for (auto _ : state) {
-    res = opt::solve_box_lsq_normal<double>(G, p.g, p.b.squaredNorm(), p.lo, p.hi, {}, {}, &p.D, &p.b);
+    res = opt::solve_box_lsq_normal<double>(G, p.g, p.b.squaredNorm(), p.lo, p.hi);
     benchmark::DoNotOptimize(res.x.data());
   }
   state.counters["iterations"] = res.iterations;
+  state.counters["guess"] = res.guess_iterations;
+  state.counters["kkt_rel"] = res.kkt_residual / res.kkt_scale;
 }
 
 void BM_BoxSolveWarm(benchmark::State& state) {
@@ -153,9 +186,9 @@ void BM_Pipeline(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(BM_BuildDesign)->Args({120, 3})->Args({120, 5})->Args({123, 3})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BuildDesign)->Args({120, 3})->Args({120, 5})->Args({123, 3})->Args({240, 3})->Args({480, 3})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BuildRhs)->Args({120, 3})->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_BoxSolve)->Args({120, 3})->Args({120, 5})->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_BoxSolvePlain)->Args({120, 3})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BoxSolve)->Args({120, 3})->Args({120, 5})->Args({240, 3})->Args({480, 3})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_BoxSolveGeneric)->Args({120, 3})->Args({240, 3})->Args({480, 3})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BoxSolveWarm)->Args({120, 3})->Unit(benchmark::kMillisecond);
-BENCHMARK(BM_Pipeline)->Args({120, 3})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Pipeline)->Args({120, 3})->Args({240, 3})->Args({480, 3})->Unit(benchmark::kMillisecond);

@@ -277,3 +277,335 @@ TEST_CASE("Schur-eliminated solver agrees with the plain one and with planted so
   CHECK_THROWS_AS(schur.solve(VectorXd(p.D.transpose() * p.b), 0.0, VectorXd::Constant(5, -1.0),
                               VectorXd::Constant(5, 1.0)), flexinv::InvalidArgument);
 }
+
+// ---------------------------------------------------------------------------
+// Statuses: each one produced by a problem built for it.
+
+namespace {
+// A problem where most unknowns sit at a bound: b = D f0 with f0 far outside the box.
+struct Boxed {
+  MatrixXd D;
+  VectorXd b, lo, hi;
+};
+Boxed far_outside(Rng& rng, int m, int n) {
+  Boxed p{random_matrix(rng, m, n), VectorXd(m), VectorXd::Constant(n, -1.0), VectorXd::Constant(n, 1.0)};
+  VectorXd f0(n);
+  for (int j = 0; j < n; ++j) f0(j) = uniform(rng, -6, 6);
+  p.b = p.D * f0;
+  return p;
+}
+
+// Max KKT violation of x recomputed from D (not from the solver's bookkeeping).
+double kkt_violation(const MatrixXd& D, const VectorXd& b, const VectorXd& lo, const VectorXd& hi, const VectorXd& x) {
+  const VectorXd w = D.transpose() * (b - D * x);
+  double viol = 0;
+  for (Eigen::Index j = 0; j < x.size(); ++j) {
+    if (lo(j) == hi(j)) continue;
+    if (x(j) > lo(j) && x(j) < hi(j)) viol = std::max(viol, std::abs(w(j)));
+    else if (x(j) == lo(j)) viol = std::max(viol, w(j));
+    else viol = std::max(viol, -w(j));
+  }
+  return viol;
+}
+}  // namespace
+
+TEST_CASE("status optimal carries a message; the dual active-set start leaves BVLS no change to make") {
+  Rng rng(flexinv::testing::seed() + 21);
+  const int count = flexinv::testing::count(20);
+  for (int rep = 0; rep < count; ++rep) {
+    const int n = 20 + 9 * rep, m = n + 10;
+    const Planted p = planted(rng, m, n);
+    CAPTURE(rep, n);
+    const auto res = solve_box_lsq<double>(p.D, p.b, p.lo, p.hi);
+    REQUIRE(res.status == BoxLsqStatus::optimal);
+    CHECK(std::string(flexinv::opt::to_string(res.status)) == "optimal");
+    CHECK(res.message.find("optimal") == 0);
+    CHECK(res.state == p.state);
+    CHECK((res.x - p.f).cwiseAbs().maxCoeff() <= 1e-9 * (1 + p.f.cwiseAbs().maxCoeff()));
+    CHECK(kkt_violation(p.D, p.b, p.lo, p.hi, res.x) <= 1e-9 * (1 + p.b.norm()));
+    CHECK(res.iterations == 0);  // the dual method found the planted active set; BVLS only certified it
+    CHECK(res.guess_iterations >= 1);
+  }
+}
+
+TEST_CASE("status max_iterations: the cap stops BVLS; a warm start from there finishes") {
+  Rng rng(flexinv::testing::seed() + 22);
+  const Boxed p = far_outside(rng, 60, 40);
+  flexinv::opt::BoxLsqSettings<double> s;
+  s.pdas_iterations = 0;  // BVLS alone, one change at a time
+  s.max_iterations = 3;
+  const auto capped = solve_box_lsq<double>(p.D, p.b, p.lo, p.hi, s);
+  CHECK(capped.status == BoxLsqStatus::max_iterations);
+  CHECK(capped.iterations >= 3);
+  CHECK(inside(capped.x, p.lo, p.hi));
+  CHECK(capped.kkt_residual > s.kkt_tolerance * capped.kkt_scale);
+  CHECK(capped.message.find("iteration cap") != std::string::npos);
+  flexinv::opt::BoxLsqWarmStart<double> warm;
+  warm.x = capped.x;
+  warm.state = capped.state;
+  const auto done = solve_box_lsq<double>(p.D, p.b, p.lo, p.hi, {}, warm);
+  const auto cold = solve_box_lsq<double>(p.D, p.b, p.lo, p.hi);
+  REQUIRE(done.status == BoxLsqStatus::optimal);
+  REQUIRE(cold.status == BoxLsqStatus::optimal);
+  CHECK((done.x - cold.x).cwiseAbs().maxCoeff() <= 1e-10);
+  CHECK(kkt_violation(p.D, p.b, p.lo, p.hi, done.x) <= 1e-9 * (1 + p.b.norm()));
+}
+
+TEST_CASE("status stuck_factorization: S passes the rank test, (S^-1)_BB does not") {
+  // D = Lᵀ with L unit lower triangular, -1/2 below the diagonal: every Cholesky
+  // pivot of S = DᵀD is >= 0.14 of its diagonal (n = 24), but S⁻¹ is graded so
+  // strongly (cond(S) = 2e9) that with rank_tolerance = 1e-6 its principal
+  // blocks over many bound unknowns fail the same test.
+  const int n = 24;
+  const MatrixXd L = MatrixXd::Identity(n, n) - 0.5 * MatrixXd::Ones(n, n).triangularView<Eigen::StrictlyLower>().toDenseMatrix();
+  const MatrixXd D = L.transpose();
+  const VectorXd lo = VectorXd::Constant(n, -1.0), hi = VectorXd::Constant(n, 1.0);
+  const VectorXd b = D * VectorXd::Constant(n, 5.0);  // every unknown wants to be above its upper bound
+  flexinv::opt::BoxLsqSettings<double> s;
+  s.rank_tolerance = 1e-6;
+  const auto res = solve_box_lsq<double>(D, b, lo, hi, s);
+  CHECK(res.status == BoxLsqStatus::stuck_factorization);
+  CHECK(inside(res.x, lo, hi));
+  CHECK(res.kkt_residual > s.kkt_tolerance * res.kkt_scale);
+  CHECK(res.message.find("stuck") == 0);
+  CHECK(res.message.find("rank_tolerance") != std::string::npos);
+  // the same problem with the default tolerance is solved: all unknowns at hi
+  // is the optimum (w = Dᵀ(b − D·1) = S·4·1 > 0 componentwise? checked below)
+  const auto ok = solve_box_lsq<double>(D, b, lo, hi);
+  CHECK(ok.status == BoxLsqStatus::optimal);
+  CHECK(kkt_violation(D, b, lo, hi, ok.x) <= 1e-9 * (1 + b.norm()));
+}
+
+TEST_CASE("status rank_deficient: dependent columns with allow_rank_deficient; the minimum is the reduced one") {
+  Rng rng(flexinv::testing::seed() + 23);
+  for (int rep = 0; rep < 10; ++rep) {
+    MatrixXd D = random_matrix(rng, 12, 4);
+    D.col(3) = 2.0 * D.col(1);  // f1 and f3 act only through y = f1 + 2 f3 in [-3, 3]
+    VectorXd b(12);
+    for (int i = 0; i < 12; ++i) b(i) = uniform(rng, -4, 4);
+    const VectorXd lo = VectorXd::Constant(4, -1.0), hi = VectorXd::Constant(4, 1.0);
+    flexinv::opt::BoxLsqSettings<double> s;
+    CHECK_THROWS_AS(solve_box_lsq<double>(D, b, lo, hi, s), flexinv::InvalidArgument);
+    s.allow_rank_deficient = true;
+    const auto res = solve_box_lsq<double>(D, b, lo, hi, s);
+    CHECK(res.status == BoxLsqStatus::rank_deficient);
+    CHECK(res.message.find("rank deficient") == 0);
+    REQUIRE(inside(res.x, lo, hi));
+    // brute force on the reduced problem in (f0, y, f2) with y in [-3, 3]
+    MatrixXd R(12, 3);
+    R << D.col(0), D.col(1), D.col(2);
+    const VectorXd rlo = (VectorXd(3) << -1, -3, -1).finished(), rhi = (VectorXd(3) << 1, 3, 1).finished();
+    double best = inf;
+    for (int c = 0; c < 27; ++c) {
+      VectorXd x(3);
+      std::vector<int> fr;
+      for (int j = 0, code = c; j < 3; ++j, code /= 3) {
+        if (code % 3 == 0) x(j) = rlo(j);
+        else if (code % 3 == 1) x(j) = rhi(j);
+        else fr.push_back(j);
+      }
+      VectorXd rhs = b;
+      for (int j = 0; j < 3; ++j)
+        if (std::find(fr.begin(), fr.end(), j) == fr.end()) rhs -= R.col(j) * x(j);
+      if (!fr.empty()) {
+        MatrixXd Rf(12, static_cast<long>(fr.size()));
+        for (size_t k = 0; k < fr.size(); ++k) Rf.col(static_cast<long>(k)) = R.col(fr[k]);
+        const VectorXd z = Rf.householderQr().solve(rhs);
+        for (size_t k = 0; k < fr.size(); ++k) x(fr[k]) = z(static_cast<long>(k));
+      }
+      if ((x.array() < rlo.array() - 1e-14).any() || (x.array() > rhi.array() + 1e-14).any()) continue;
+      best = std::min(best, (R * x - b).squaredNorm());
+    }
+    CAPTURE(rep, best, res.objective);
+    CHECK(res.objective <= best * (1 + 1e-9) + 1e-12);
+    CHECK(res.objective >= best * (1 - 1e-9) - 1e-12);
+  }
+}
+
+TEST_CASE("status cycling: degenerate bounds with the KKT tolerance below rounding") {
+  // Planted optimum where unknowns 0..3 sit at their lower bounds with zero
+  // multipliers: freeing one leaves it at its bound in exact arithmetic, so
+  // with kkt_tolerance far below rounding the rounding noise of the
+  // multipliers decides. Whenever a freed unknown is rebound at once the
+  // solver must say cycling, naming it; otherwise the noise left on the free
+  // unknowns makes it inaccurate. Never max_iterations, never optimal, and
+  // x is the optimum to rounding either way.
+  Rng rng(flexinv::testing::seed() + 24);
+  int cycling = 0;
+  const int reps = 60;
+  for (int rep = 0; rep < reps; ++rep) {
+    const int n = 8, m = 14;
+    const MatrixXd D = random_matrix(rng, m, n);
+    VectorXd f(n), w = VectorXd::Zero(n), lo = VectorXd::Constant(n, -1.0), hi = VectorXd::Constant(n, 1.0);
+    for (int j = 0; j < n; ++j) f(j) = uniform(rng, -0.5, 0.5);
+    for (int j = 0; j < 4; ++j) f(j) = lo(j);  // degenerate: bound, multiplier 0
+    f(4) = hi(4);
+    w(4) = 0.5;  // a strictly active bound too
+    const VectorXd b = D * (f + (D.transpose() * D).colPivHouseholderQr().solve(w));
+    flexinv::opt::BoxLsqSettings<double> s;
+    s.kkt_tolerance = 1e-300;
+    s.pdas_iterations = 0;
+    s.refinement_steps = 0;
+    const auto res = solve_box_lsq_normal<double>(MatrixXd(D.transpose() * D), VectorXd(D.transpose() * b),
+                                                  b.squaredNorm(), lo, hi, s);
+    CAPTURE(rep, flexinv::opt::to_string(res.status), res.message);
+    REQUIRE(inside(res.x, lo, hi));
+    CHECK((res.status == BoxLsqStatus::cycling || res.status == BoxLsqStatus::inaccurate));
+    CHECK((res.x - f).cwiseAbs().maxCoeff() <= 1e-9);  // still the optimum, to rounding
+    if (res.status == BoxLsqStatus::cycling) {
+      ++cycling;
+      CHECK(res.message.find("cycling: freeing unknown ") == 0);
+      const int j = std::stoi(res.message.substr(std::string("cycling: freeing unknown ").size()));
+      CHECK((j >= 0 && j < 4));  // one of the degenerate ones
+    }
+  }
+  WARN("cycling reported in " << cycling << " of " << reps << " degenerate problems");
+  CHECK(cycling >= 1);
+}
+
+TEST_CASE("status refinement_clipped and inaccurate: the residual operator disagrees with the normal equations") {
+  Rng rng(flexinv::testing::seed() + 25);
+  const int n = 10, m = 25;
+  const MatrixXd D = random_matrix(rng, m, n);
+  VectorXd f(n), lo = VectorXd::Constant(n, -1.0), hi = VectorXd::Constant(n, 1.0);
+  for (int j = 0; j < n; ++j) f(j) = uniform(rng, -0.5, 0.5);
+  f(4) = 0.999;  // free, just inside its upper bound
+  const VectorXd b = D * f;  // f is the unconstrained (and constrained) optimum
+  const MatrixXd G = D.transpose() * D;
+  const VectorXd g = D.transpose() * b;
+  // the operator describes b' = b + 0.01 D e_4: its free optimum has f_4 = 1.009 > hi
+  const VectorXd b2 = b + 0.01 * D.col(4);
+  const flexinv::opt::LsqResidual<double> op = [&](const VectorXd& x, VectorXd& h) {
+    const VectorXd r = b2 - D * x;
+    h = D.transpose() * r;
+    return r.squaredNorm();
+  };
+  const flexinv::opt::BoxLsqSchur<double> solver(G, std::vector<char>(n, 0));
+  const auto clipped = solver.solve(g, b.squaredNorm(), lo, hi, {}, {}, op);
+  CHECK(clipped.status == BoxLsqStatus::refinement_clipped);
+  CHECK(clipped.refinement_clipped == 1);
+  CHECK(clipped.x(4) == hi(4));
+  CHECK(inside(clipped.x, lo, hi));
+  CHECK(clipped.message.find("clipped") != std::string::npos);
+  // without refinement the point is the normal equations' optimum, which the operator rejects
+  flexinv::opt::BoxLsqSettings<double> s;
+  s.refinement_steps = 0;
+  const auto off = solver.solve(g, b.squaredNorm(), lo, hi, s, {}, op);
+  CHECK(off.status == BoxLsqStatus::inaccurate);
+  CHECK((off.x - f).cwiseAbs().maxCoeff() <= 1e-10);
+  CHECK(off.message.find("inaccurate") == 0);
+  // and with the matching operator: optimal, nothing clipped
+  const auto good = solver.solve(g, b.squaredNorm(), lo, hi, {}, {}, &D, &b);
+  CHECK(good.status == BoxLsqStatus::optimal);
+  CHECK(good.refinement_clipped == 0);
+}
+
+// ---------------------------------------------------------------------------
+// Preconditions (issue #14): every bad input a clear flexinv::Error naming it.
+
+namespace {
+template <class E, class F>
+void check_error(F&& f, const std::string& words) {
+  try {
+    f();
+    FAIL("no exception; expected one mentioning: " << words);
+  } catch (const E& e) {
+    CAPTURE(e.what());
+    CHECK(std::string(e.what()).find(words) != std::string::npos);
+  }
+}
+}  // namespace
+
+TEST_CASE("preconditions: empty problems, warm starts of the wrong size, asymmetric Gram, non-finite data, empty box") {
+  using flexinv::DimensionError;
+  using flexinv::InvalidArgument;
+  using flexinv::opt::BoxLsqSchur;
+  using flexinv::opt::solve_box_lsq_normal;
+  Rng rng(flexinv::testing::seed() + 26);
+  const MatrixXd D = random_matrix(rng, 10, 4);
+  const VectorXd b = VectorXd::Ones(10), lo = VectorXd::Constant(4, -1), hi = VectorXd::Constant(4, 1);
+  const MatrixXd G = D.transpose() * D;
+  const VectorXd g = D.transpose() * b;
+  const VectorXd none(0);
+  // zero unknowns
+  check_error<DimensionError>([&] { solve_box_lsq<double>(MatrixXd(10, 0), b, none, none); }, "no columns");
+  check_error<DimensionError>([&] { solve_box_lsq_normal<double>(MatrixXd(0, 0), none, 0.0, none, none); }, "no unknowns");
+  check_error<DimensionError>([&] { BoxLsqSchur<double>(MatrixXd(0, 0), {}); }, "no unknowns");
+  // warm starts of the wrong size
+  flexinv::opt::BoxLsqWarmStart<double> warm;
+  warm.x = VectorXd::Zero(3);
+  check_error<DimensionError>([&] { solve_box_lsq<double>(D, b, lo, hi, {}, warm); }, "warm start x has size 3, expected 4");
+  warm.x = VectorXd::Zero(4);
+  warm.state.assign(5, BoundState::free);
+  check_error<DimensionError>([&] { solve_box_lsq<double>(D, b, lo, hi, {}, warm); }, "warm start state has size 5, expected 4");
+  warm.state.clear();
+  warm.x(2) = std::nan("");
+  check_error<InvalidArgument>([&] { solve_box_lsq<double>(D, b, lo, hi, {}, warm); }, "warm start x");
+  // asymmetric Gram matrices: rejected beyond the documented tolerance, accepted at rounding level
+  MatrixXd Ga = G;
+  Ga(2, 1) += 1e-6 * std::sqrt(G(1, 1) * G(2, 2));
+  check_error<InvalidArgument>([&] { solve_box_lsq_normal<double>(Ga, g, b.squaredNorm(), lo, hi); }, "symmetric: |G(2,1)");
+  check_error<InvalidArgument>([&] { BoxLsqSchur<double>(Ga, std::vector<char>(4, 0)); }, "symmetric");
+  Ga = G;
+  Ga(2, 1) *= 1 + 1e-14;  // what a general product's rounding does
+  CHECK(solve_box_lsq_normal<double>(Ga, g, b.squaredNorm(), lo, hi).status == BoxLsqStatus::optimal);
+  // non-finite data
+  MatrixXd Dn = D;
+  Dn(3, 2) = inf;
+  check_error<InvalidArgument>([&] { solve_box_lsq<double>(Dn, b, lo, hi); }, "D must have finite entries");
+  VectorXd bn = b;
+  bn(7) = std::nan("");
+  check_error<InvalidArgument>([&] { solve_box_lsq<double>(D, bn, lo, hi); }, "b must have finite entries");
+  VectorXd gn = g;
+  gn(0) = -inf;
+  check_error<InvalidArgument>([&] { solve_box_lsq_normal<double>(G, gn, 1.0, lo, hi); }, "g (D^T b)");
+  MatrixXd Gn = G;
+  Gn(1, 1) = std::nan("");
+  check_error<InvalidArgument>([&] { solve_box_lsq_normal<double>(Gn, g, 1.0, lo, hi); }, "G (D^T D)");
+  check_error<InvalidArgument>([&] { solve_box_lsq_normal<double>(G, g, std::nan(""), lo, hi); }, "btb");
+  VectorXd lon = lo;
+  lon(2) = std::nan("");
+  check_error<InvalidArgument>([&] { solve_box_lsq<double>(D, b, lon, hi); }, "lo(2) is NaN");
+  VectorXd hin = hi;
+  hin(1) = -inf;
+  check_error<InvalidArgument>([&] { solve_box_lsq<double>(D, b, lo, hin); }, "hi(1) = -inf");
+  // lower > upper
+  VectorXd lo2 = lo;
+  lo2(3) = 1.5;
+  check_error<flexinv::Infeasible>([&] { solve_box_lsq<double>(D, b, lo2, hi); }, "lo(3) = 1.5 > hi(3) = 1");
+  // settings out of range
+  flexinv::opt::BoxLsqSettings<double> s;
+  s.kkt_tolerance = 0;
+  check_error<InvalidArgument>([&] { solve_box_lsq<double>(D, b, lo, hi, s); }, "kkt_tolerance");
+  s = {};
+  s.rank_tolerance = 2;
+  check_error<InvalidArgument>([&] { solve_box_lsq<double>(D, b, lo, hi, s); }, "rank_tolerance");
+  s = {};
+  s.max_iterations = -1;
+  check_error<InvalidArgument>([&] { solve_box_lsq<double>(D, b, lo, hi, s); }, "max_iterations");
+  s = {};
+  s.pdas_iterations = -2;
+  check_error<InvalidArgument>([&] { solve_box_lsq<double>(D, b, lo, hi, s); }, "pdas_iterations");
+}
+
+TEST_CASE("the dual active-set start on large planted problems with many active bounds agrees with BVLS alone") {
+  const auto seed = flexinv::testing::seed() + 27;
+  Rng rng(seed);
+  const int count = flexinv::testing::count(6);
+  for (int rep = 0; rep < count; ++rep) {
+    const int n = 60 + 40 * rep, m = n + 20;
+    const Planted p = planted(rng, m, n);
+    CAPTURE(seed, rep, n);
+    const auto fast = solve_box_lsq<double>(p.D, p.b, p.lo, p.hi);
+    flexinv::opt::BoxLsqSettings<double> s;
+    s.pdas_iterations = 0;
+    const auto slow = solve_box_lsq<double>(p.D, p.b, p.lo, p.hi, s);
+    REQUIRE(fast.status == BoxLsqStatus::optimal);
+    REQUIRE(slow.status == BoxLsqStatus::optimal);
+    CHECK(fast.state == p.state);
+    CHECK((fast.x - p.f).cwiseAbs().maxCoeff() <= 1e-9 * (1 + p.f.cwiseAbs().maxCoeff()));
+    CHECK((slow.x - p.f).cwiseAbs().maxCoeff() <= 1e-9 * (1 + p.f.cwiseAbs().maxCoeff()));
+    CHECK(fast.iterations == 0);
+    CHECK(slow.iterations >= 1);
+  }
+}

@@ -1,19 +1,20 @@
 #pragma once
 /// \file opt/box_lsq.hpp
 /// Box-constrained linear least squares  min ‖D f − b‖²  s.t.  lo ≤ f ≤ hi
-/// (Jetto, Orsini & Romagnoli, eqs. (11)–(13) and (35)), by a bounded-variable
-/// active-set method in the style of Stark & Parker's BVLS on the normal
-/// equations S = DᵀD, g = Dᵀb, in range-space form: with S⁻¹ formed once, the
-/// minimizer over the free unknowns for bound values β is x = S⁻¹g + S⁻¹E_B μ
-/// with (S⁻¹)_BB μ = β − (S⁻¹g)_B, and μ = (Sx − g)_B, the gradient on the
-/// bound unknowns, holds their multipliers. Each active-set change
-/// up/down-dates the Cholesky factor of the small block (S⁻¹)_BB,
-/// O(|B|² + n|B|), instead of a factor of the large free block. A
-/// primal-dual active-set guess starts it, and a final corrected semi-normal
-/// refinement step runs on D itself.
+/// (Jetto, Orsini & Romagnoli, eqs. (11)–(13) and (35)) on the normal
+/// equations S = DᵀD, g = Dᵀb, in range-space form (opt/detail/box_active_set.hpp):
+/// with S⁻¹ formed once, the minimizer over the free unknowns for bound values
+/// β is x = S⁻¹g + S⁻¹E_B μ with (S⁻¹)_BB μ = β − (S⁻¹g)_B, and μ, the
+/// gradient on the bound unknowns, holds their multipliers. A dual active-set
+/// method (Goldfarb & Idnani) finds the active set; a bounded-variable active-set method in the style of
+/// Stark & Parker's BVLS certifies or corrects it one change at a time; a
+/// corrected semi-normal refinement step runs on D itself. Unknowns with no
+/// finite bound are eliminated first by a Schur complement of DᵀD.
 
 #include "flexinv/common.hpp"
 #include "flexinv/error.hpp"
+#include "flexinv/opt/detail/box_active_set.hpp"
+#include "flexinv/opt/detail/range_cholesky.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -23,42 +24,69 @@
 #include <cmath>
 #include <cstdint>
 #include <functional>
-#include <string>
 #include <limits>
+#include <string>
 #include <vector>
 
 namespace flexinv::opt {
 
-/// How a box-constrained least-squares solve ended.
+/// How a box-constrained least-squares solve ended. Every status but optimal
+/// comes with a feasible x (inside the box), its KKT residual and a message.
 enum class BoxLsqStatus {
-  optimal,         ///< KKT conditions hold within Settings::kkt_tolerance
-  max_iterations,  ///< iteration cap reached; x is feasible, KKT residual reported
+  optimal,              ///< KKT conditions hold within Settings::kkt_tolerance
+  max_iterations,       ///< the active-set method reached its iteration cap (Settings::max_iterations)
+  stuck_factorization,  ///< a bound could not be added: (S⁻¹)_BB numerically singular (pivot below rank_tolerance)
+  rank_deficient,       ///< D is rank deficient (Settings::allow_rank_deficient): x is one minimizer, not unique
+  cycling,              ///< the active set repeats: freeing a wrong-sign bound rebinds it (multipliers at rounding level)
+  refinement_clipped,   ///< the refinement on D moved free unknowns out of the box; clipped, KKT fails there
+  inaccurate,           ///< the normal equations are satisfied but the KKT residual on D is not: D too ill-conditioned
 };
 
-/// Where each variable sits at the returned point.
-enum class BoundState : std::int8_t { lower = -1, free = 0, upper = 1 };
+/// The status as a word ("optimal", "max_iterations", ...), for summaries.
+inline const char* to_string(BoxLsqStatus s) {
+  switch (s) {
+    case BoxLsqStatus::optimal: return "optimal";
+    case BoxLsqStatus::max_iterations: return "max_iterations";
+    case BoxLsqStatus::stuck_factorization: return "stuck_factorization";
+    case BoxLsqStatus::rank_deficient: return "rank_deficient";
+    case BoxLsqStatus::cycling: return "cycling";
+    case BoxLsqStatus::refinement_clipped: return "refinement_clipped";
+    case BoxLsqStatus::inaccurate: return "inaccurate";
+  }
+  return "unknown";
+}
 
 /// Settings of solve_box_lsq; every default is documented beside it.
 template <class Scalar = double>
 struct BoxLsqSettings {
-  /// Cap on active-set changes (one variable freed or bound = one iteration);
-  /// 0 means 10 (n + 1).
+  /// Cap on single active-set changes of the certifying BVLS method (one
+  /// variable freed or bound = one iteration); 0 means 10 (n + 1).
   int max_iterations = 0;
   /// Optimality: projected-gradient KKT residual ≤ kkt_tolerance · scale with
-  /// scale = max(‖Dᵀb‖∞, max_j ‖D e_j‖² · ‖f‖∞, tiny).
+  /// scale = max(‖Dᵀb‖∞, max_j ‖D e_j‖² · ‖f‖∞, tiny). Must be finite and > 0.
   Scalar kkt_tolerance = Scalar(1e-10);
   /// D is called rank deficient when a Cholesky pivot of DᵀD falls below
-  /// rank_tolerance times its diagonal entry (about cond(D) > 1/sqrt(rank_tolerance)).
+  /// rank_tolerance times its diagonal entry (about cond(D) > 1/sqrt(rank_tolerance));
+  /// the same test on (S⁻¹)_BB stops the active-set methods (stuck_factorization).
+  /// In (0, 1).
   Scalar rank_tolerance = Scalar(1e-14);
   /// Steps of corrected semi-normal refinement on D for the final free block
-  /// (only when D itself is given); 1 restores QR-like accuracy.
+  /// (only when D itself is given); 1 restores QR-like accuracy. ≥ 0.
   int refinement_steps = 1;
-  /// Without a warm start, up to this many primal-dual active-set iterations
-  /// (Hintermüller, Ito & Kunisch's semismooth Newton step on the box) guess
-  /// the active set first; each costs one small Cholesky factorization of
-  /// (S⁻¹)_BB and changes many bounds at once. The active-set method then
-  /// starts from the guess and certifies (or corrects) it. 0 disables.
-  int pdas_iterations = 50;
+  /// Without a warm start, up to this many steps of the dual active-set
+  /// method (Goldfarb & Idnani; one bound added or dropped per step, about as
+  /// many steps as bounds active at the optimum, no cycling) find the active
+  /// set first; the BVLS method then starts from it and certifies (or
+  /// corrects) it. 0 disables (BVLS alone from the clipped unconstrained
+  /// solution). The method is finite: the cap only guards rounding loops. ≥ 0.
+  /// (The name is kept from the primal-dual active-set guess it replaces.)
+  int pdas_iterations = 100000;
+  /// What a rank-deficient D does in solve_box_lsq / solve_box_lsq_normal:
+  /// false (default) throws InvalidArgument; true solves with DᵀD + δ diag(DᵀD),
+  /// δ = 100 rank_tolerance, and returns status rank_deficient: x is one
+  /// minimizer within the KKT residual reported, the objective is the minimum,
+  /// x itself is not unique.
+  bool allow_rank_deficient = false;
 };
 
 /// Outcome of solve_box_lsq.
@@ -67,8 +95,10 @@ struct BoxLsqResult {
   Vector<Scalar> x;                 ///< the solution, always inside the box
   std::vector<BoundState> state;    ///< active set at x
   BoxLsqStatus status = BoxLsqStatus::optimal;
-  int iterations = 0;               ///< active-set changes made
-  int guess_iterations = 0;         ///< primal-dual iterations spent guessing the start (pdas_iterations)
+  std::string message;              ///< what happened, in words (which unknown, which figure, what to do)
+  int iterations = 0;               ///< single active-set changes of the certifying method (BVLS)
+  int guess_iterations = 0;         ///< dual active-set steps spent finding the active set (pdas_iterations)
+  int refinement_clipped = 0;       ///< unknowns the refinement on D pushed out of the box (clipped back)
   /// Max KKT violation in gradient units, w = Dᵀ(b − Dx): free |w_j|, at lower
   /// max(w_j, 0), at upper max(−w_j, 0) (projected gradient / complementarity).
   Scalar kkt_residual = 0;
@@ -78,6 +108,7 @@ struct BoxLsqResult {
 };
 
 /// Optional warm start: a point (projected onto the box) and/or an active set.
+/// Each is empty or has one entry per unknown (else DimensionError).
 template <class Scalar = double>
 struct BoxLsqWarmStart {
   Vector<Scalar> x;                ///< initial point (empty: unconstrained solution, clipped)
@@ -86,318 +117,44 @@ struct BoxLsqWarmStart {
 
 namespace detail {
 
-/// Cholesky factor L Lᵀ = G(F, F) of a principal block of G for an ordered
-/// index list F, up/down-dated when an index enters or leaves F (O(|F|²) each).
-/// The active-set method keeps it over G = S⁻¹ for the list of bound unknowns.
+/// Settings checked once, with the field named in the message.
 template <class Scalar>
-class FreeCholesky {
- public:
-  FreeCholesky(const Matrix<Scalar>& G, Scalar rank_tol) : G_(G), tol_(rank_tol), L_(G.rows(), G.rows()) {}
-
-  const std::vector<int>& free() const { return F_; }
-  int size() const { return static_cast<int>(F_.size()); }
-
-  /// Full factorization of G(F,F); false when a pivot is too small.
-  bool factor(const std::vector<int>& F) {
-    F_ = F;
-    const int k = size();
-    for (int c = 0; c < k; ++c)
-      for (int r = c; r < k; ++r) L_(r, c) = G_(F_[r], F_[c]);
-    auto block = L_.topLeftCorner(k, k);
-    Eigen::LLT<Eigen::Ref<Matrix<Scalar>>> llt(block);  // in place
-    if (llt.info() != Eigen::Success) return false;
-    for (int c = 0; c < k; ++c)
-      if (!(L_(c, c) * L_(c, c) > tol_ * G_(F_[c], F_[c]))) return false;
-    return true;
-  }
-
-  /// Appends variable j; false (and no change) when it would make the block singular.
-  bool add(int j) {
-    const int k = size();
-    Vector<Scalar> l(k);
-    for (int r = 0; r < k; ++r) l(r) = G_(F_[r], j);
-    if (k > 0) L_.topLeftCorner(k, k).template triangularView<Eigen::Lower>().solveInPlace(l);
-    const Scalar d2 = G_(j, j) - l.squaredNorm();
-    if (!(d2 > tol_ * G_(j, j))) return false;
-    L_.row(k).head(k) = l.transpose();
-    L_(k, k) = std::sqrt(d2);
-    F_.push_back(j);
-    return true;
-  }
-
-  /// Removes the variable at position p of F (rank-one update of the trailing block).
-  void remove(int p) {
-    const int k = size();
-    const int m = k - p - 1;  // trailing size
-    Vector<Scalar> x = L_.col(p).segment(p + 1, m);
-    // shift rows/cols p+1.. up/left by one
-    for (int c = 0; c < k - 1; ++c) {
-      const int src_c = c < p ? c : c + 1;
-      for (int r = std::max(c, p); r < k - 1; ++r) L_(r, c) = L_(r + 1, src_c);
-    }
-    // rank-one update of the trailing m×m block starting at (p, p)
-    for (int i = 0; i < m; ++i) {
-      const int a = p + i;
-      const Scalar Lii = L_(a, a);
-      const Scalar r = std::sqrt(Lii * Lii + x(i) * x(i));  // no overflow: |x(i)| <= sqrt(G_jj)
-      const Scalar c = r / Lii, s = x(i) / Lii;
-      L_(a, a) = r;
-      const int rest = m - i - 1;
-      if (rest > 0) {
-        auto col = L_.col(a).segment(a + 1, rest);
-        auto xs = x.segment(i + 1, rest);
-        col = (col + s * xs) / c;
-        xs = c * xs - s * col;
-      }
-    }
-    F_.erase(F_.begin() + p);
-  }
-
-  /// Solves G(F,F) z = rhs in place (rhs ordered like F).
-  void solve(Vector<Scalar>& rhs) const {
-    const int k = size();
-    if (k == 0) return;
-    L_.topLeftCorner(k, k).template triangularView<Eigen::Lower>().solveInPlace(rhs);
-    L_.topLeftCorner(k, k).transpose().template triangularView<Eigen::Upper>().solveInPlace(rhs);
-  }
-
- private:
-  const Matrix<Scalar>& G_;
-  Scalar tol_;
-  Matrix<Scalar> L_;
-  std::vector<int> F_;
-};
-
-template <class Scalar>
-void check_bounds(const Vector<Scalar>& lo, const Vector<Scalar>& hi, Eigen::Index n) {
-  ::flexinv::detail::require_size("lo", lo.size(), n, "one lower bound per unknown (use -inf for none)");
-  ::flexinv::detail::require_size("hi", hi.size(), n, "one upper bound per unknown (use +inf for none)");
-  for (Eigen::Index j = 0; j < n; ++j) {
-    ::flexinv::detail::require(!std::isnan(lo(j)) && !std::isnan(hi(j)), "bounds of unknown ", j, " are NaN");
-    ::flexinv::detail::require(lo(j) < std::numeric_limits<Scalar>::infinity() && hi(j) > -std::numeric_limits<Scalar>::infinity(),
-            "bounds of unknown ", j, " exclude every finite value (lo = ", lo(j), ", hi = ", hi(j), ")");
-    if (lo(j) > hi(j))
-      throw Infeasible(::flexinv::detail::message("lo > hi for unknown ", j, " (lo = ", lo(j), ", hi = ", hi(j),
-                               "): the box is empty; swap or widen the bounds"));
-  }
+void check_settings(const BoxLsqSettings<Scalar>& s) {
+  using ::flexinv::detail::require;
+  require(std::isfinite(s.kkt_tolerance) && s.kkt_tolerance > 0, "BoxLsqSettings::kkt_tolerance must be finite and > 0 (got ",
+          s.kkt_tolerance, ")");
+  require(s.rank_tolerance > 0 && s.rank_tolerance < 1, "BoxLsqSettings::rank_tolerance must be in (0, 1) (got ",
+          s.rank_tolerance, ")");
+  require(s.max_iterations >= 0, "BoxLsqSettings::max_iterations must be >= 0 (got ", s.max_iterations,
+          "); 0 means 10 (n + 1)");
+  require(s.refinement_steps >= 0, "BoxLsqSettings::refinement_steps must be >= 0 (got ", s.refinement_steps, ")");
+  require(s.pdas_iterations >= 0, "BoxLsqSettings::pdas_iterations must be >= 0 (got ", s.pdas_iterations,
+          "); 0 disables the dual active-set start");
 }
 
-
-/// Primal-dual active-set guess of the optimal bounds (see
-/// BoxLsqSettings::pdas_iterations): from the unconstrained solution, binds
-/// the unknowns outside the box, solves with them at their bounds, keeps bound
-/// those whose multiplier has the right sign and binds the free ones that left
-/// the box; stops when the set repeats. S is not an M-matrix here, so the
-/// iteration may cycle (it stops at the first set seen before): then st is the
-/// set with the fewest KKT violations seen.
-/// Returns whether the set converged (it is then optimal).
+/// Relative asymmetry a Gram matrix may show (rounding of DᵀD formed by a
+/// general product): |G_ij − G_ji| ≤ gram_symmetry_tolerance · sqrt(G_ii G_jj).
 template <class Scalar>
-bool pdas_guess(const Matrix<Scalar>& Sinv, const Matrix<Scalar>& S, const Vector<Scalar>& xu,
-                const Vector<Scalar>& lo, const Vector<Scalar>& hi, int iterations, std::vector<BoundState>& st,
-                int& used) {
-  using State = BoundState;
-  const Eigen::Index n = Sinv.rows();
-  st.assign(static_cast<size_t>(n), State::free);
-  for (Eigen::Index j = 0; j < n; ++j)
-    st[j] = (lo(j) == hi(j) || xu(j) <= lo(j)) ? State::lower : xu(j) >= hi(j) ? State::upper : State::free;
-  std::vector<int> B;
-  std::vector<State> best;
-  std::vector<std::vector<State>> seen;
-  int best_violations = static_cast<int>(n) + 1;
-  Matrix<Scalar> H;
-  Vector<Scalar> mu, z;
-  used = 0;
-  for (int it = 0; it < iterations; ++it) {
-    ++used;
-    B.clear();
-    for (int j = 0; j < n; ++j)
-      if (st[j] != State::free) B.push_back(j);
-    const int k = static_cast<int>(B.size());
-    H.resize(k, k);
-    mu.resize(k);
-    for (int c = 0; c < k; ++c) {
-      for (int r = 0; r < k; ++r) H(r, c) = Sinv(B[r], B[c]);
-      const int j = B[c];
-      mu(c) = (st[j] == State::lower ? lo(j) : hi(j)) - xu(j);
-    }
-    Eigen::LLT<Matrix<Scalar>> llt(H);
-    if (llt.info() != Eigen::Success) return false;
-    llt.solveInPlace(mu);
-    z = xu;
-    for (int c = 0; c < k; ++c) z.noalias() += mu(c) * Sinv.col(B[c]);
-    std::vector<State> next(st);
-    for (int c = 0; c < k; ++c) {  // bound: keep if the multiplier (gradient) has the right sign
-      const int j = B[c];
-      if (lo(j) == hi(j)) continue;
-      const Scalar trial = (st[j] == State::lower ? lo(j) : hi(j)) - mu(c) / S(j, j);
-      next[j] = trial < lo(j) ? State::lower : trial > hi(j) ? State::upper : State::free;
-    }
-    for (int j = 0; j < n; ++j)
-      if (st[j] == State::free) next[j] = z(j) < lo(j) ? State::lower : z(j) > hi(j) ? State::upper : State::free;
-    int violations = 0;  // KKT violations of the current set
-    for (int j = 0; j < n; ++j) violations += next[j] != st[j] ? 1 : 0;
-    if (violations == 0) return true;
-    if (violations < best_violations) {  // the set closest to optimal so far
-      best_violations = violations;
-      best = st;
-    }
-    seen.push_back(st);
-    if (std::find(seen.begin(), seen.end(), next) != seen.end()) break;  // a cycle: stop guessing
-    st.swap(next);
-  }
-  if (!best.empty()) st.swap(best);
-  return false;
+constexpr Scalar gram_symmetry_tolerance() {
+  return Scalar(1e-10);
 }
 
-/// The range-space active-set method on min ½xᵀSx − gᵀx, lo ≤ x ≤ hi, given
-/// Sinv = S⁻¹ and xu = S⁻¹g. chol (over Sinv) is left holding the factor of
-/// (S⁻¹)_BB for the final bound list. Returns the iterations (active-set
-/// changes). It stops when every multiplier has the right sign within
-/// kkt_tolerance · max(gscale, gdiag ‖x‖∞), or at the iteration cap, or when a
-/// bound cannot be added (the caller's KKT check reports either).
-/// Without a warm start it starts from pdas_guess (guess_iterations: its count).
+/// Throws InvalidArgument naming the first entry of G that breaks symmetry.
 template <class Scalar>
-int bvls_range_space(const Matrix<Scalar>& Sinv, const Matrix<Scalar>& S, const Vector<Scalar>& xu, const Vector<Scalar>& lo,
-                     const Vector<Scalar>& hi, const BoxLsqSettings<Scalar>& settings,
-                     const BoxLsqWarmStart<Scalar>& warm, Scalar gscale, Scalar gdiag, FreeCholesky<Scalar>& chol,
-                     Vector<Scalar>& x, std::vector<BoundState>& st, int& guess_iterations) {
-  using State = BoundState;
-  const Eigen::Index n = Sinv.rows();
-  const int max_it = settings.max_iterations > 0 ? settings.max_iterations : 10 * (static_cast<int>(n) + 1);
-  if (warm.x.size() == n) {
-    x = warm.x;
-    ::flexinv::detail::require_all_finite("warm start x", x);
-  } else {
-    ::flexinv::detail::require(warm.x.size() == 0, "warm start x has size ", warm.x.size(), ", expected ", n, " or 0");
-    x = xu;  // unconstrained solution (eq. (6))
-  }
-  x = x.cwiseMax(lo).cwiseMin(hi);
-  std::vector<State> guess;
-  const bool cold = warm.x.size() == 0 && warm.state.empty();
-  guess_iterations = 0;
-  if (cold && settings.pdas_iterations > 0)
-    pdas_guess(Sinv, S, xu, lo, hi, settings.pdas_iterations, guess, guess_iterations);
-  const std::vector<State>& start = cold ? guess : warm.state;
-  st.assign(static_cast<size_t>(n), State::free);
-  if (start.size() == static_cast<size_t>(n)) {
-    for (Eigen::Index j = 0; j < n; ++j) {
-      const State w = start[static_cast<size_t>(j)];
-      if (w == State::lower && std::isfinite(lo(j))) { x(j) = lo(j); st[j] = w; }
-      else if (w == State::upper && std::isfinite(hi(j))) { x(j) = hi(j); st[j] = w; }
-    }
-  } else {
-    for (Eigen::Index j = 0; j < n; ++j)
-      st[j] = (x(j) <= lo(j)) ? State::lower : (x(j) >= hi(j)) ? State::upper : State::free;
-  }
-  for (Eigen::Index j = 0; j < n; ++j)
-    if (lo(j) == hi(j)) st[j] = State::lower;  // fixed unknowns stay bound
-  std::vector<int> B;
-  for (int j = 0; j < n; ++j)
-    if (st[j] != State::free) B.push_back(j);
-  if (!chol.factor(B)) {  // (S⁻¹)_BB numerically singular: start from the fixed unknowns only
-    B.clear();
-    for (int j = 0; j < n; ++j) {
-      if (lo(j) == hi(j)) B.push_back(j);
-      else st[j] = State::free;
-    }
-    ::flexinv::detail::require(chol.factor(B), "D is rank deficient on the bound unknowns");
-  }
-
-  Vector<Scalar> mu, z(n);
-  // minimizer over the free unknowns for the current bound list and values
-  auto minimizer = [&]() {
-    const auto& bl = chol.free();
-    const int k = static_cast<int>(bl.size());
-    mu.resize(k);
-    for (int i = 0; i < k; ++i) mu(i) = x(bl[static_cast<size_t>(i)]) - xu(bl[static_cast<size_t>(i)]);
-    chol.solve(mu);
-    z = xu;
-    for (int i = 0; i < k; ++i) z.noalias() += mu(i) * Sinv.col(bl[static_cast<size_t>(i)]);
-  };
-  int it = 0;
-  bool stuck = false;
-  auto inner = [&]() {
-    while (true) {
-      minimizer();
-      Scalar alpha = 1;
-      int hit = -1;
-      for (int j = 0; j < n; ++j) {
-        if (st[j] != State::free) continue;
-        if (z(j) < lo(j) || z(j) > hi(j)) {
-          const Scalar bound = z(j) < lo(j) ? lo(j) : hi(j);
-          const Scalar a = (bound - x(j)) / (z(j) - x(j));
-          if (a < alpha) { alpha = std::max(a, Scalar(0)); hit = j; }
-        }
+void check_symmetric(const char* name, const Matrix<Scalar>& G) {
+  const Scalar tol = gram_symmetry_tolerance<Scalar>();
+  for (Eigen::Index c = 0; c < G.cols(); ++c)
+    for (Eigen::Index r = c + 1; r < G.rows(); ++r) {
+      const Scalar d = G(r, c) - G(c, r);
+      if (d * d <= tol * tol * std::abs(G(r, r) * G(c, c))) continue;
+      {
+        const Scalar s = std::sqrt(std::abs(G(r, r) * G(c, c)));
+        throw InvalidArgument(::flexinv::detail::message(
+            name, " must be symmetric: |G(", r, ",", c, ") - G(", c, ",", r, ")| = ", std::abs(d), " (G(", r, ",", c, ") = ",
+            G(r, c), ", G(", c, ",", r, ") = ", G(c, r), ") exceeds ", tol, " * sqrt(G(", r, ",", r, ") G(", c, ",", c,
+            ")) = ", tol * s, "; pass D^T D (symmetrize with (G + G^T)/2 if it was formed by a general product)"));
       }
-      if (hit < 0) {  // reached the free minimizer
-        for (int j = 0; j < n; ++j)
-          if (st[j] == State::free) x(j) = z(j);
-        return;
-      }
-      for (int j = 0; j < n; ++j) {
-        if (st[j] != State::free) continue;
-        x(j) += alpha * (z(j) - x(j));
-        // bind every free variable at (or, by rounding, beyond) its bounds
-        const bool at_lo = (j == hit && z(j) < lo(j)) || x(j) <= lo(j);
-        const bool at_hi = (j == hit && z(j) > hi(j)) || x(j) >= hi(j);
-        if (!(at_lo || at_hi)) continue;
-        x(j) = at_lo ? lo(j) : hi(j);
-        if (!chol.add(j)) {  // (S⁻¹)_BB would be singular: cannot bind j
-          stuck = true;
-          return;
-        }
-        st[static_cast<size_t>(j)] = at_lo ? State::lower : State::upper;
-        ++it;
-      }
-      if (it >= max_it) return;
     }
-  };
-
-  std::vector<char> blocked(static_cast<size_t>(n), 0);
-  inner();
-  while (!stuck && it < max_it) {
-    // multipliers of the bound unknowns: gradient_j = mu_j, w_j = -mu_j
-    const Scalar tol = settings.kkt_tolerance *
-                       std::max({gscale, gdiag * x.cwiseAbs().maxCoeff(), std::numeric_limits<Scalar>::min()});
-    const auto& bl = chol.free();
-    int p = -1;
-    Scalar best = tol;
-    for (size_t i = 0; i < bl.size(); ++i) {
-      const int j = bl[i];
-      if (lo(j) == hi(j) || blocked[static_cast<size_t>(j)]) continue;
-      const Scalar v = st[static_cast<size_t>(j)] == State::lower ? -mu(static_cast<Eigen::Index>(i))
-                                                                  : mu(static_cast<Eigen::Index>(i));
-      if (v > best) { best = v; p = static_cast<int>(i); }
-    }
-    if (p < 0) break;
-    const int t = bl[static_cast<size_t>(p)];
-    const State prev = st[static_cast<size_t>(t)];
-    const Scalar xt = x(t);
-    chol.remove(p);
-    st[static_cast<size_t>(t)] = State::free;
-    ++it;
-    inner();
-    if (st[static_cast<size_t>(t)] == prev && x(t) == xt) {
-      blocked[static_cast<size_t>(t)] = 1;  // freeing t made no progress: try the next one
-    } else {
-      std::fill(blocked.begin(), blocked.end(), 0);
-    }
-  }
-  return it;
-}
-
-/// Projects a step δ onto the free unknowns in range-space form: δ ← δ + S⁻¹E_B ν
-/// with (S⁻¹)_BB ν = −δ_B, so that δ_B = 0 and, for δ = S⁻¹h, δ_F = S_FF⁻¹ h_F.
-template <class Scalar>
-void project_to_free(const Matrix<Scalar>& Sinv, const FreeCholesky<Scalar>& chol, Vector<Scalar>& delta) {
-  const auto& bl = chol.free();
-  const int k = static_cast<int>(bl.size());
-  if (k == 0) return;
-  Vector<Scalar> nu(k);
-  for (int i = 0; i < k; ++i) nu(i) = -delta(bl[static_cast<size_t>(i)]);
-  chol.solve(nu);
-  for (int i = 0; i < k; ++i) delta.noalias() += nu(i) * Sinv.col(bl[static_cast<size_t>(i)]);
-  for (int j : bl) delta(j) = 0;
 }
 
 }  // namespace detail
@@ -411,26 +168,32 @@ using LsqResidual = std::function<Scalar(const Vector<Scalar>& x, Vector<Scalar>
 /// Box-constrained least squares from the normal equations G = DᵀD, in which
 /// some unknowns may never be bounded (here: the control points of the
 /// reference r_t): those are eliminated once by a Schur complement of G, so each
-/// solve runs the active-set method on the bounded unknowns only, then recovers
+/// solve runs the active-set methods on the bounded unknowns only, then recovers
 /// the others and refines the whole free block on D. Built once per D (the
 /// Schur complement S, its Cholesky factor and S⁻¹); solve() for any g = Dᵀb and
 /// any bounds on the bounded unknowns (set-point switching re-solves this way).
-/// With no always-free unknowns it is the plain solver (solve_box_lsq_normal).
 /// Invariant: G symmetric positive definite.
 template <class Scalar = double>
 class BoxLsqSchur {
  public:
   /// G = DᵀD and the unknowns that are always unbounded (always_free[j] != 0).
-  /// Throws InvalidArgument when G is singular (D rank deficient).
+  /// Throws DimensionError when G is empty or not square, InvalidArgument when
+  /// G has a non-finite entry, is not symmetric (within
+  /// detail::gram_symmetry_tolerance, 1e-10 relative) or is singular (D rank
+  /// deficient: a pivot below rank_tolerance, in (0, 1), times its diagonal).
   BoxLsqSchur(Matrix<Scalar> G, const std::vector<char>& always_free, Scalar rank_tolerance = Scalar(1e-14))
       : G_(std::move(G)), tol_(rank_tolerance) {
     const Eigen::Index n = G_.rows();
     ::flexinv::detail::require<DimensionError>(G_.cols() == n, "G must be square (got ", G_.rows(), "x", G_.cols(), ")");
+    ::flexinv::detail::require<DimensionError>(n > 0, "G is 0x0: the problem has no unknowns; pass D with at least one column");
     ::flexinv::detail::require_size("always_free", static_cast<long>(always_free.size()), n, "one flag per unknown");
+    ::flexinv::detail::require(rank_tolerance > 0 && rank_tolerance < 1, "rank_tolerance must be in (0, 1) (got ",
+                               rank_tolerance, ")");
     ::flexinv::detail::require_all_finite("G (D^T D)", G_);
+    detail::check_symmetric("G (D^T D)", G_);
     for (int j = 0; j < n; ++j) {
-      ::flexinv::detail::require(G_(j, j) > 0, "D is rank deficient: column ", j,
-                                 " is zero; remove that unknown or fix its bounds (lo = hi)");
+      ::flexinv::detail::require(G_(j, j) > 0, "D is rank deficient: column ", j, " is zero (G(", j, ",", j, ") = ",
+                                 G_(j, j), "); remove that unknown");
       (always_free[static_cast<size_t>(j)] ? U_ : B_).push_back(j);
     }
     const Eigen::Index nu = static_cast<Eigen::Index>(U_.size()), nb = static_cast<Eigen::Index>(B_.size());
@@ -442,18 +205,24 @@ class BoxLsqSchur {
       for (Eigen::Index r = 0; r < nu; ++r) Gub(r, c) = G_(U_[r], B_[c]);
     for (Eigen::Index c = 0; c < nb; ++c)
       for (Eigen::Index r = 0; r < nb; ++r) S_(r, c) = G_(B_[r], B_[c]);
-    auto pivots_ok = [&](const Matrix<Scalar>& L, const Matrix<Scalar>& A) {
+    auto first_bad_pivot = [&](const Matrix<Scalar>& L, const Matrix<Scalar>& A) -> Eigen::Index {
       for (Eigen::Index j = 0; j < L.rows(); ++j)
-        if (!(L(j, j) * L(j, j) > tol_ * A(j, j))) return false;
-      return true;
+        if (!(L(j, j) * L(j, j) > tol_ * A(j, j))) return j;
+      return -1;
     };
-    const std::string rank_message = ::flexinv::detail::message(
-        "D is rank deficient (a Cholesky pivot of D^T D is below rank_tolerance = ", tol_,
-        " of its diagonal): the least-squares solution is not unique; remove dependent columns or add regularization");
+    auto rank_error = [&](const std::vector<int>& idx, Eigen::Index j, const Matrix<Scalar>& L, const Matrix<Scalar>& A) {
+      const Scalar ratio = j >= 0 ? L(j, j) * L(j, j) / A(j, j) : Scalar(0);
+      return InvalidArgument(::flexinv::detail::message(
+          "D is rank deficient: the Cholesky pivot of D^T D at unknown ", j >= 0 ? idx[static_cast<size_t>(j)] : -1,
+          " is ", ratio, " of its diagonal, below rank_tolerance = ", tol_,
+          ": the least-squares solution is not unique; remove dependent columns, add regularization, or set "
+          "BoxLsqSettings::allow_rank_deficient"));
+    };
     if (nu > 0) {
       Eigen::LLT<Matrix<Scalar>> llt(Guu);
-      if (llt.info() == Eigen::Success) Luu_ = llt.matrixL();
-      if (llt.info() != Eigen::Success || !pivots_ok(Luu_, Guu)) throw InvalidArgument(rank_message);
+      if (llt.info() != Eigen::Success) throw rank_error(U_, -1, Guu, Guu);
+      Luu_ = llt.matrixL();
+      if (const auto j = first_bad_pivot(Luu_, Guu); j >= 0) throw rank_error(U_, j, Luu_, Guu);
       if (nb > 0) {  // (Eigen's triangular solve does not accept zero right-hand sides)
         Luu_.template triangularView<Eigen::Lower>().solveInPlace(Gub);  // W = L⁻¹ G_UB
         S_.template selfadjointView<Eigen::Lower>().rankUpdate(Gub.transpose(), Scalar(-1));  // S = G_BB − WᵀW
@@ -466,8 +235,9 @@ class BoxLsqSchur {
     }
     if (nb > 0) {
       Eigen::LLT<Matrix<Scalar>> llt(S_);
-      if (llt.info() == Eigen::Success) Ls_ = llt.matrixL();
-      if (llt.info() != Eigen::Success || !pivots_ok(Ls_, S_)) throw InvalidArgument(rank_message);
+      if (llt.info() != Eigen::Success) throw rank_error(B_, -1, S_, S_);
+      Ls_ = llt.matrixL();
+      if (const auto j = first_bad_pivot(Ls_, S_); j >= 0) throw rank_error(B_, j, Ls_, S_);
       // S⁻¹ = L⁻ᵀ L⁻¹
       Matrix<Scalar> Linv = Matrix<Scalar>::Identity(nb, nb);
       Ls_.template triangularView<Eigen::Lower>().solveInPlace(Linv);
@@ -490,8 +260,9 @@ class BoxLsqSchur {
                              const Matrix<Scalar>* D, const Vector<Scalar>* b) const {
     LsqResidual<Scalar> residual;
     if (D != nullptr && b != nullptr) {
-      ::flexinv::detail::require<DimensionError>(D->cols() == size() && b->size() == D->rows(),
-                                                 "D must have ", size(), " columns and b one entry per row of D");
+      ::flexinv::detail::require<DimensionError>(D->cols() == size() && b->size() == D->rows(), "D must have ", size(),
+                                                 " columns (got ", D->cols(), ") and b one entry per row of D (got ",
+                                                 b->size(), " for ", D->rows(), " rows)");
       residual = [D, b](const Vector<Scalar>& x, Vector<Scalar>& h) {
         const Vector<Scalar> r = *b - *D * x;
         h.noalias() = D->transpose() * r;
@@ -506,13 +277,21 @@ class BoxLsqSchur {
   BoxLsqResult<Scalar> solve(const Vector<Scalar>& g, Scalar btb, const Vector<Scalar>& lo, const Vector<Scalar>& hi,
                              const BoxLsqSettings<Scalar>& settings = {}, const BoxLsqWarmStart<Scalar>& warm = {},
                              const LsqResidual<Scalar>& residual = {}) const {
+    using ::flexinv::detail::message;
     const auto t0 = std::chrono::steady_clock::now();
     const Eigen::Index n = G_.rows(), nu = static_cast<Eigen::Index>(U_.size()),
                        nb = static_cast<Eigen::Index>(B_.size());
     ::flexinv::detail::require_size("g", g.size(), n, "g = D^T b has one entry per unknown");
     ::flexinv::detail::require_all_finite("g (D^T b)", g);
+    ::flexinv::detail::require(std::isfinite(btb) && btb >= 0, "btb = b^T b must be finite and >= 0 (got ", btb, ")");
     detail::check_bounds(lo, hi, n);
-    ::flexinv::detail::require(settings.kkt_tolerance > 0, "kkt_tolerance must be > 0 (got ", settings.kkt_tolerance, ")");
+    detail::check_settings(settings);
+    ::flexinv::detail::require<DimensionError>(warm.x.size() == 0 || warm.x.size() == n, "warm start x has size ",
+                                               warm.x.size(), ", expected ", n, " (one per unknown) or 0 (none)");
+    ::flexinv::detail::require<DimensionError>(warm.state.empty() || warm.state.size() == static_cast<size_t>(n),
+                                               "warm start state has size ", warm.state.size(), ", expected ", n,
+                                               " (one per unknown) or 0 (none)");
+    ::flexinv::detail::require_all_finite("warm start x", warm.x);
     for (int j : U_)
       ::flexinv::detail::require(std::isinf(lo(j)) && std::isinf(hi(j)), "unknown ", j,
                                  " was declared always free but has bounds [", lo(j), ", ", hi(j), "]");
@@ -540,21 +319,28 @@ class BoxLsqSchur {
     };
     Vector<Scalar> v;
     const Vector<Scalar> gt = reduce(gu, gb, v);
-    BoxLsqWarmStart<Scalar> wb;
-    if (warm.x.size() == n) {
-      wb.x.resize(nb);
-      for (Eigen::Index i = 0; i < nb; ++i) wb.x(i) = warm.x(B_[i]);
-    }
-    if (warm.state.size() == static_cast<size_t>(n))
-      for (Eigen::Index i = 0; i < nb; ++i) wb.state.push_back(warm.state[static_cast<size_t>(B_[i])]);
     detail::FreeCholesky<Scalar> chol(Sinv_, tol_);
     Vector<Scalar> xb(nb);
     std::vector<BoundState> stb;
-    int iterations = 0, guess_iterations = 0;
+    detail::ActiveSetOutcome guess, bvls;
+    bvls.converged = true;
     if (nb > 0) {
       const Scalar gscale = gt.cwiseAbs().maxCoeff(), gdiag = S_.diagonal().maxCoeff();
-      iterations = detail::bvls_range_space<Scalar>(Sinv_, S_, solve_S(gt), lob, hib, settings, wb, gscale, gdiag, chol,
-                                                    xb, stb, guess_iterations);
+      const Vector<Scalar> xu = solve_S(gt);
+      std::vector<BoundState> start;
+      if (warm.x.size() == n) {
+        for (Eigen::Index i = 0; i < nb; ++i) xb(i) = warm.x(B_[i]);
+      } else {
+        xb = xu;  // unconstrained solution (eq. (6)), clipped
+      }
+      if (!warm.state.empty()) {
+        for (Eigen::Index i = 0; i < nb; ++i) start.push_back(warm.state[static_cast<size_t>(B_[i])]);
+      } else if (warm.x.size() == 0 && settings.pdas_iterations > 0) {
+        guess = detail::dual_active_set<Scalar>(Sinv_, xu, lob, hib, settings.pdas_iterations, tol_, chol, start);
+      }
+      const int max_it = settings.max_iterations > 0 ? settings.max_iterations : 10 * (static_cast<int>(nb) + 1);
+      bvls = detail::bvls_range_space<Scalar>(Sinv_, xu, lob, hib, max_it, settings.kkt_tolerance, start, gscale, gdiag,
+                                              chol, xb, stb);
     }
     Vector<Scalar> x(n);
     for (Eigen::Index i = 0; i < nb; ++i) x(B_[i]) = xb(i);
@@ -569,13 +355,19 @@ class BoxLsqSchur {
       for (int step = 0; step < settings.refinement_steps; ++step) {
         residual(x, h);  // h = Dᵀ(b − D x)
         ::flexinv::detail::require_size("residual h", h.size(), n, "the residual operator must return D^T (b - D x)");
+        ::flexinv::detail::require_all_finite("residual h (D^T (b - D x))", h);
         Vector<Scalar> hu(nu), hb(nb), vu;
         for (Eigen::Index i = 0; i < nu; ++i) hu(i) = h(U_[i]);
         for (Eigen::Index i = 0; i < nb; ++i) hb(i) = h(B_[i]);
         const Vector<Scalar> ht = reduce(hu, hb, vu);
         Vector<Scalar> db = nb > 0 ? solve_S(ht) : Vector<Scalar>(0);
-        if (nb > 0) detail::project_to_free(Sinv_, chol, db);
-        for (Eigen::Index i = 0; i < nb; ++i) x(B_[i]) = std::min(std::max(x(B_[i]) + db(i), lob(i)), hib(i));
+        if (nb > 0 && !bvls.stuck) detail::project_to_free(Sinv_, chol, db);
+        for (Eigen::Index i = 0; i < nb; ++i) {
+          const Scalar moved = x(B_[i]) + db(i), kept = std::min(std::max(moved, lob(i)), hib(i));
+          if (kept != moved) ++res.refinement_clipped;
+          db(i) = kept - x(B_[i]);
+          x(B_[i]) = kept;
+        }
         if (nu > 0) {
           const Vector<Scalar> du = recover_u(vu, db);
           for (Eigen::Index i = 0; i < nu; ++i) x(U_[i]) += du(i);
@@ -589,18 +381,56 @@ class BoxLsqSchur {
     res.state.assign(static_cast<size_t>(n), BoundState::free);
     for (Eigen::Index i = 0; i < nb; ++i) res.state[static_cast<size_t>(B_[i])] = stb[static_cast<size_t>(i)];
     Scalar r = 0;
+    Eigen::Index worst = -1;
     for (Eigen::Index j = 0; j < n; ++j) {
       if (lo(j) == hi(j)) continue;
       const auto stj = res.state[static_cast<size_t>(j)];
-      r = std::max(r, stj == BoundState::free ? std::abs(h(j)) : stj == BoundState::lower ? std::max(h(j), Scalar(0))
-                                                                                          : std::max(-h(j), Scalar(0)));
+      const Scalar rj = stj == BoundState::free    ? std::abs(h(j))
+                        : stj == BoundState::lower ? std::max(h(j), Scalar(0))
+                                                   : std::max(-h(j), Scalar(0));
+      if (rj > r) { r = rj; worst = j; }
     }
     res.kkt_residual = r;
     res.kkt_scale = std::max({g.cwiseAbs().maxCoeff(), G_.diagonal().maxCoeff() * x.cwiseAbs().maxCoeff(),
                               std::numeric_limits<Scalar>::min()});
-    res.status = (r <= settings.kkt_tolerance * res.kkt_scale) ? BoxLsqStatus::optimal : BoxLsqStatus::max_iterations;
-    res.iterations = iterations;
-    res.guess_iterations = guess_iterations;
+    const Scalar limit = settings.kkt_tolerance * res.kkt_scale;
+    const std::string kkt = message("KKT residual ", r, " (worst at unknown ", worst, ") against ", limit,
+                                    " = kkt_tolerance * scale");
+    auto original = [&](int i) { return i >= 0 ? B_[static_cast<size_t>(i)] : -1; };
+    if (r <= limit) {
+      res.status = BoxLsqStatus::optimal;
+      res.message = message("optimal: ", kkt, "; ", guess.iterations, " dual active-set steps, ", bvls.iterations,
+                            " single changes",
+                            res.refinement_clipped > 0 ? message("; the refinement clipped ", res.refinement_clipped,
+                                                                 " unknowns at their bounds")
+                                                       : std::string());
+    } else if (bvls.stuck) {
+      res.status = BoxLsqStatus::stuck_factorization;
+      res.message = message("stuck: binding unknown ", original(bvls.stuck_unknown),
+                            " would make (S^-1)_BB singular (pivot ratio ", bvls.stuck_ratio, " below rank_tolerance ",
+                            tol_, "); ", kkt, "; D is nearly rank deficient: scale or drop dependent columns");
+    } else if (bvls.cycled) {
+      res.status = BoxLsqStatus::cycling;
+      res.message = message("cycling: freeing unknown ", original(bvls.cycled_unknown),
+                            " (wrong-sign multiplier) rebinds it or leads back to an earlier active set; ", kkt,
+                            "; the multipliers are at rounding level: raise kkt_tolerance");
+    } else if (bvls.capped) {
+      res.status = BoxLsqStatus::max_iterations;
+      res.message = message("iteration cap: ", bvls.iterations, " single changes (max_iterations = ",
+                            settings.max_iterations, ", 0 means 10 (n + 1)); ", kkt,
+                            "; raise max_iterations or warm-start from this result");
+    } else if (res.refinement_clipped > 0) {
+      res.status = BoxLsqStatus::refinement_clipped;
+      res.message = message("the refinement on D moved ", res.refinement_clipped,
+                            " free unknowns out of the box (clipped back); ", kkt,
+                            "; the normal equations and D disagree: check that g = D^T b and G = D^T D describe D");
+    } else {
+      res.status = BoxLsqStatus::inaccurate;
+      res.message = message("inaccurate: the active set is optimal on the normal equations but not on D; ", kkt,
+                            "; D is too ill-conditioned for the normal equations (raise refinement_steps)");
+    }
+    res.iterations = bvls.iterations;
+    res.guess_iterations = guess.iterations;
     res.x = std::move(x);
     res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return res;
@@ -613,10 +443,13 @@ class BoxLsqSchur {
 };
 
 /// Solves min ‖D f − b‖² s.t. lo ≤ f ≤ hi from the normal equations G = DᵀD,
-/// g = Dᵀb, btb = bᵀb. If D and b are passed too (may be null), the final free
-/// block is refined on D (corrected semi-normal equations) and the objective is
-/// evaluated from the residual. Throws InvalidArgument when D is rank deficient,
-/// Infeasible when lo > hi somewhere, DimensionError on sizes.
+/// g = Dᵀb, btb = bᵀb. Unknowns with no finite bound (lo = −inf, hi = +inf)
+/// are eliminated by a Schur complement (BoxLsqSchur). If D and b are passed
+/// too (may be null), the final free block is refined on D (corrected
+/// semi-normal equations) and the objective is evaluated from the residual.
+/// Throws InvalidArgument when D is rank deficient (unless
+/// settings.allow_rank_deficient), when G is not symmetric or data are not
+/// finite, Infeasible when lo > hi somewhere, DimensionError on sizes.
 template <class Scalar = double>
 BoxLsqResult<Scalar> solve_box_lsq_normal(const Matrix<Scalar>& G, const Vector<Scalar>& g, Scalar btb,
                                           const Vector<Scalar>& lo, const Vector<Scalar>& hi,
@@ -625,26 +458,51 @@ BoxLsqResult<Scalar> solve_box_lsq_normal(const Matrix<Scalar>& G, const Vector<
                                           const Matrix<Scalar>* D = nullptr,
                                           const Vector<Scalar>* b = nullptr) {
   const auto t0 = std::chrono::steady_clock::now();
-  ::flexinv::detail::require<DimensionError>(G.cols() == G.rows(), "G must be square (got ", G.rows(), "x", G.cols(), ")");
-  ::flexinv::detail::require_size("g", g.size(), G.rows(), "g = D^T b has one entry per unknown");
-  detail::check_bounds(lo, hi, G.rows());
-  const BoxLsqSchur<Scalar> solver(G, std::vector<char>(static_cast<size_t>(G.rows()), 0), settings.rank_tolerance);
-  auto res = solver.solve(g, btb, lo, hi, settings, warm, D, b);
+  const Eigen::Index n = G.rows();
+  ::flexinv::detail::require<DimensionError>(G.cols() == n, "G must be square (got ", G.rows(), "x", G.cols(), ")");
+  ::flexinv::detail::require<DimensionError>(n > 0, "G is 0x0: the problem has no unknowns; pass at least one");
+  ::flexinv::detail::require_size("g", g.size(), n, "g = D^T b has one entry per unknown");
+  detail::check_bounds(lo, hi, n);
+  detail::check_settings(settings);
+  std::vector<char> always_free(static_cast<size_t>(n), 0);
+  for (Eigen::Index j = 0; j < n; ++j) always_free[static_cast<size_t>(j)] = std::isinf(lo(j)) && std::isinf(hi(j));
+  BoxLsqResult<Scalar> res;
+  try {
+    const BoxLsqSchur<Scalar> solver(G, always_free, settings.rank_tolerance);
+    res = solver.solve(g, btb, lo, hi, settings, warm, D, b);
+  } catch (const DimensionError&) {
+    throw;
+  } catch (const InvalidArgument& e) {
+    if (!settings.allow_rank_deficient || std::string(e.what()).find("rank deficient") == std::string::npos) throw;
+    const Scalar delta = 100 * settings.rank_tolerance * G.diagonal().cwiseAbs().maxCoeff();
+    Matrix<Scalar> Gr = G;
+    Gr.diagonal().array() += delta;
+    const BoxLsqSchur<Scalar> solver(std::move(Gr), always_free, settings.rank_tolerance);
+    res = solver.solve(g, btb, lo, hi, settings, warm, D, b);
+    res.status = BoxLsqStatus::rank_deficient;
+    res.message = ::flexinv::detail::message("rank deficient: ", e.what(), "; solved with D^T D + ", delta,
+                                             " I instead: x is one minimizer, not unique (", res.message, ")");
+  }
   res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return res;
 }
 
 /// Solves min ‖D f − b‖² s.t. lo ≤ f ≤ hi (entries may be ±inf). Forms the
-/// normal equations, runs the active-set method and refines on D. Exact (to
+/// normal equations, runs the active-set methods and refines on D. Exact (to
 /// rounding) on the unconstrained problem, eq. (6) of Jetto, Orsini & Romagnoli.
+/// Errors as solve_box_lsq_normal; also InvalidArgument when D or b is not
+/// finite or D has fewer rows than columns (rank deficient, unless allowed).
 template <class Scalar = double>
 BoxLsqResult<Scalar> solve_box_lsq(const Matrix<Scalar>& D, const Vector<Scalar>& b, const Vector<Scalar>& lo,
                                    const Vector<Scalar>& hi, const BoxLsqSettings<Scalar>& settings = {},
                                    const BoxLsqWarmStart<Scalar>& warm = {}) {
   const auto t0 = std::chrono::steady_clock::now();
+  ::flexinv::detail::require<DimensionError>(D.cols() > 0, "D has no columns (", D.rows(), "x", D.cols(),
+                                             "): the problem has no unknowns; pass at least one");
   ::flexinv::detail::require_size("b", b.size(), D.rows(), "one entry per row of D");
-  ::flexinv::detail::require(D.rows() >= D.cols(), "D has fewer rows (", D.rows(), ") than unknowns (", D.cols(),
-                             "): it is rank deficient; add rows or remove unknowns");
+  ::flexinv::detail::require(settings.allow_rank_deficient || D.rows() >= D.cols(), "D has fewer rows (", D.rows(),
+                             ") than unknowns (", D.cols(),
+                             "): it is rank deficient; add rows, remove unknowns or set allow_rank_deficient");
   ::flexinv::detail::require_all_finite("D", D);
   ::flexinv::detail::require_all_finite("b", b);
   const Eigen::Index n = D.cols();
