@@ -78,8 +78,9 @@ def objective(G, g, btb, x):
 def snapped(lo, hi, x, rel=1e-9):
     """x with entries within rel * (1 + |bound|) of a bound put on it (interior-point answers)."""
     x = np.clip(x, lo, hi)
-    x = np.where(np.abs(x - lo) <= rel * (1 + np.abs(lo)), lo, x)
-    return np.where(np.abs(x - hi) <= rel * (1 + np.abs(hi)), hi, x)
+    with np.errstate(invalid="ignore"):
+        x = np.where(np.isfinite(lo) & (np.abs(x - lo) <= rel * (1 + np.abs(lo))), lo, x)
+        return np.where(np.isfinite(hi) & (np.abs(x - hi) <= rel * (1 + np.abs(hi))), hi, x)
 
 
 def finite_bounds(lo, hi, big=1e20):

@@ -1,8 +1,11 @@
-// Benchmarks of the seed problem of Jetto, Orsini & Romagnoli, section V (CA):
-// building D and DᵀD, building b and Dᵀb, the box-constrained solve alone
-// (cold and warm started), and the whole pipeline. With FLEXINV_EXPORT_LSQ=FILE
-// the CA problem (D, b, lo, hi) and the C++ solution are written to FILE for
-// bench/compare_scipy.py (format in that script).
+// Benchmarks of the seed problem of Jetto, Orsini & Romagnoli, section V (CA)
+// at l = 120, 240, 480 control points: building D and DᵀD, building b and Dᵀb,
+// the box-constrained solve alone (cold and warm started), the generic solver
+// given H = DᵀD (what a QP peer gets), and the whole pipeline. With
+// FLEXINV_EXPORT_LSQ=FILE the l = 120 CA problem (D, b, lo, hi) and the C++
+// solution are written to FILE for bench/compare_scipy.py; with
+// FLEXINV_EXPORT_QP=DIR the QP at each l for bench/compare_qp.py (formats in
+// those scripts).
 #include <benchmark/benchmark.h>
 
 #include "flexinv/inversion/pseudo.hpp"
