@@ -157,6 +157,44 @@ void check_symmetric(const char* name, const Matrix<Scalar>& G) {
     }
 }
 
+/// In-place inverse of the lower triangle of L (recursive blocks, ≈ n³/3
+/// flops, against n³ for a triangular solve with the identity).
+template <class Scalar>
+void invert_lower(Eigen::Ref<Matrix<Scalar>> L) {
+  const Eigen::Index n = L.rows();
+  if (n <= 48) {
+    Matrix<Scalar> I = Matrix<Scalar>::Identity(n, n);
+    L.template triangularView<Eigen::Lower>().solveInPlace(I);
+    L.template triangularView<Eigen::Lower>() = I;
+    return;
+  }
+  const Eigen::Index h = n / 2, r = n - h;
+  invert_lower<Scalar>(L.topLeftCorner(h, h));
+  invert_lower<Scalar>(L.bottomRightCorner(r, r));
+  // [A 0; B C]⁻¹ = [A⁻¹ 0; −C⁻¹ B A⁻¹  C⁻¹]
+  Matrix<Scalar> BA = L.bottomLeftCorner(r, h) * L.topLeftCorner(h, h).template triangularView<Eigen::Lower>();
+  L.bottomLeftCorner(r, h).noalias() = -(L.bottomRightCorner(r, r).template triangularView<Eigen::Lower>() * BA);
+}
+
+/// The lower triangle of X = Mᵀ M for lower-triangular M (recursive blocks,
+/// ≈ n³/3 flops, against n³ for a product that ignores the zeros).
+template <class Scalar>
+void lower_gram_of_lower(const Eigen::Ref<const Matrix<Scalar>>& M, Eigen::Ref<Matrix<Scalar>> X) {
+  const Eigen::Index n = M.rows();
+  if (n <= 48) {
+    const Matrix<Scalar> T = M.template triangularView<Eigen::Lower>();
+    X.template triangularView<Eigen::Lower>() = T.transpose() * T;
+    return;
+  }
+  const Eigen::Index h = n / 2, r = n - h;
+  // [A 0; B C]ᵀ[A 0; B C] = [AᵀA + BᵀB, BᵀC; CᵀB, CᵀC]
+  lower_gram_of_lower<Scalar>(M.topLeftCorner(h, h), X.topLeftCorner(h, h));
+  X.topLeftCorner(h, h).template selfadjointView<Eigen::Lower>().rankUpdate(M.bottomLeftCorner(r, h).transpose());
+  X.bottomLeftCorner(r, h).noalias() =
+      M.bottomRightCorner(r, r).template triangularView<Eigen::Lower>().transpose() * M.bottomLeftCorner(r, h);
+  lower_gram_of_lower<Scalar>(M.bottomRightCorner(r, r), X.bottomRightCorner(r, r));
+}
+
 }  // namespace detail
 
 /// The residual of a least-squares problem given as an operator: for x it sets
@@ -238,11 +276,11 @@ class BoxLsqSchur {
       if (llt.info() != Eigen::Success) throw rank_error(B_, -1, S_, S_);
       Ls_ = llt.matrixL();
       if (const auto j = first_bad_pivot(Ls_, S_); j >= 0) throw rank_error(B_, j, Ls_, S_);
-      // S⁻¹ = L⁻ᵀ L⁻¹
-      Matrix<Scalar> Linv = Matrix<Scalar>::Identity(nb, nb);
-      Ls_.template triangularView<Eigen::Lower>().solveInPlace(Linv);
+      // S⁻¹ = L⁻ᵀ L⁻¹, both steps by triangular blocks
+      Matrix<Scalar> Linv = Ls_;
+      detail::invert_lower<Scalar>(Linv);
       Sinv_.setZero(nb, nb);
-      Sinv_.template selfadjointView<Eigen::Lower>().rankUpdate(Linv.transpose());
+      detail::lower_gram_of_lower<Scalar>(Linv, Sinv_);
       Sinv_.template triangularView<Eigen::StrictlyUpper>() = Sinv_.transpose();
     }
   }
