@@ -254,7 +254,7 @@ int run(const std::string& scenario, std::string out_dir) {
   summary["ca"]["kkt_scale"] = ca.box.kkt_scale;
   summary["ca"]["iterations"] = ca.box.iterations;              // active-set changes
   summary["ca"]["guess_iterations"] = ca.box.guess_iterations;  // primal-dual first-guess iterations
-  summary["ca"]["status"] = ca.box.status == opt::BoxLsqStatus::optimal ? "optimal" : "max_iterations";
+  summary["ca"]["status"] = opt::to_string(ca.box.status);
   summary["ca"]["max_abs_u_samples"] = ca.max_abs_u;    // |u(t_k)| at the samples t_k = k t_s'
   summary["ca"]["u_violation_samples"] = ca.u_violation;  // how far u(t_k) leaves the bounds
   summary["ca"]["uhat_violation"] = ca.uhat_violation;

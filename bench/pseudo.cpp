@@ -41,6 +41,8 @@ inversion::PseudoSettings<double> paper_settings(int ell, int degree) {
   inversion::PseudoSettings<double> s;
   s.control_points = ell;
   s.degree = degree;
+  s.transient_time = 15;  // the paper's settings (now required: no defaults)
+  s.sample_step = 0.01;
   s.u_min = -4;
   s.u_max = 4;
   return s;
