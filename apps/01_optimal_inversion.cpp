@@ -13,9 +13,12 @@
 #include "flexinv/inversion/verify.hpp"
 #include "flexinv/io/csv.hpp"
 #include "flexinv/io/json.hpp"
+#include "flexinv/io/output.hpp"
 #include "flexinv/lti/transfer_function.hpp"
 #include "flexinv/model/single_link.hpp"
+#include "flexinv/version.hpp"
 
+#include "optimal_inversion_scenario.hpp"
 #include "scenario_main.hpp"
 
 #include <chrono>
@@ -23,6 +26,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -32,53 +36,45 @@ using io::Json;
 
 namespace {
 
-const char* kApp = "flexinv-optimal-inversion";
+namespace optimal_inversion = flexinv::apps::optimal_inversion;
+using optimal_inversion::kApp;
 
-/// A plant from {"zeros", "poles"}, {"num", "den" (descending coefficients)} or
-/// {"single_link": {physical parameters}}, then optionally one of "gain" |
-/// "dc_gain" | "theta_f".
-ZpkPlant<double> parse_plant(const Json& j, const std::string& where, double y1) {
-  if (!j.is_object()) throw ScenarioError(where + " must be an object");
+/// The plant of `p` ({"zeros", "poles"}, {"num", "den" (descending coefficients)}
+/// or {"single_link": {physical parameters}}, then optionally one of "gain" |
+/// "dc_gain" | "theta_f"); library errors are prefixed with the file and key.
+ZpkPlant<double> parse_plant(const optimal_inversion::PlantSpec& p, double y1) try {
   ZpkPlant<double> g;
-  if (j.contains("single_link")) {
+  if (p.single_link) {
     // the physical model of Piazzi & Visioli section II (eqs. (3)-(6)); G(0) = h
-    const Json& m = j.at("single_link");
-    const std::string w = where + ": single_link";
-    model::SingleLinkParameters p;
-    p.length = io::get<double>(m, "length", w);
-    p.linear_density = io::get<double>(m, "linear_density", w);
-    p.flexural_rigidity = io::get<double>(m, "flexural_rigidity", w);
-    p.payload_mass = io::get_or<double>(m, "payload_mass", 0.0, w);
-    p.modes = io::get_or<int>(m, "modes", 1, w);
-    if (m.contains("damping_ratios")) p.damping_ratios = io::get_vector(m, "damping_ratios", w);
-    if (m.contains("damping")) p.damping = io::get_vector(m, "damping", w);
-    const model::SingleLink link(p);
+    model::SingleLinkParameters sp;
+    sp.length = p.length;
+    sp.linear_density = p.linear_density;
+    sp.flexural_rigidity = p.flexural_rigidity;
+    sp.payload_mass = p.payload_mass;
+    sp.modes = p.modes;
+    sp.damping_ratios = p.damping_ratios;
+    sp.damping = p.damping;
+    const model::SingleLink link(sp);
     g = ZpkPlant<double>::with_dc_gain(link.zeros(), link.poles(), link.dc_gain());
-  } else if (j.contains("num") || j.contains("den")) {
-    const auto tf = lti::TransferFunction<double>::from_coefficients(io::get_vector(j, "num", where),
-                                                                     io::get_vector(j, "den", where));
+  } else if (p.coefficients) {
+    const auto tf = lti::TransferFunction<double>::from_coefficients(p.num, p.den);
     g.zeros = tf.zeros();
     g.poles = tf.poles();
     g.gain = tf.num().leading() / tf.den().leading();
   } else {
-    g.zeros = io::get_complex_vector(j, "zeros", where);
-    g.poles = io::get_complex_vector(j, "poles", where);
+    g.zeros = p.zeros;
+    g.poles = p.poles;
     g.gain = 1;
   }
-  const int given = int(j.contains("gain")) + int(j.contains("dc_gain")) + int(j.contains("theta_f"));
-  if (given > 1)
-    throw ScenarioError(where + ": give at most one of 'gain', 'dc_gain', 'theta_f'");
-  if (j.contains("gain")) g.gain = io::get<double>(j, "gain", where);
-  if (j.contains("dc_gain"))
-    g = ZpkPlant<double>::with_dc_gain(g.zeros, g.poles, io::get<double>(j, "dc_gain", where));
-  if (j.contains("theta_f")) {
-    const double thf = io::get<double>(j, "theta_f", where);
-    if (!(std::isfinite(thf) && thf != 0))
-      throw ScenarioError(detail::message(where, ": theta_f must be finite and nonzero (got ", thf, ")"));
-    g = ZpkPlant<double>::with_dc_gain(g.zeros, g.poles, y1 / thf);
-  }
+  if (p.gain) g.gain = *p.gain;
+  if (p.dc_gain) g = ZpkPlant<double>::with_dc_gain(g.zeros, g.poles, *p.dc_gain);
+  if (p.theta_f) g = ZpkPlant<double>::with_dc_gain(g.zeros, g.poles, y1 / *p.theta_f);
   g.validate();
   return g;
+} catch (const ScenarioError&) {
+  throw;
+} catch (const Error& e) {
+  throw ScenarioError(p.where + ": " + e.what());
 }
 
 bool stable(const ZpkPlant<double>& g) {
@@ -112,36 +108,28 @@ double solve_eps(F f, double target) {
 }
 
 int run(const std::string& scenario_path, std::string out_dir) {
-  const Json sc = io::read_json(scenario_path);
-  const std::string where = scenario_path;
+  // --- every setting read and validated, every plant built, the output folder checked: before any work
+  const optimal_inversion::Settings S = optimal_inversion::read(scenario_path);
   const std::string stem = std::filesystem::path(scenario_path).stem().string();
   if (out_dir.empty()) out_dir = "out/" + stem;
 
-  const double y1 = io::get<double>(sc, "y1", where);
-  const int order = io::get<int>(sc, "order", where);
-  const auto plant = parse_plant(io::get<Json>(sc, "plant", where), where + ": plant", y1);
-  const Json lj = io::get<Json>(sc, "limits", where);
-  inversion::HubLimits<double> lim;
-  lim.theta_min = io::get<double>(lj, "theta_min", where + ": limits");
-  lim.theta_max = io::get<double>(lj, "theta_max", where + ": limits");
-  lim.theta_dot_max = io::get<double>(lj, "theta_dot_max", where + ": limits");
-  lim.theta_ddot_max = io::get<double>(lj, "theta_ddot_max", where + ": limits");
-  lim.theta_dddot_max = io::get_or<double>(lj, "theta_dddot_max", INFINITY, where + ": limits");
-  const double eps0 = io::get<double>(sc, "eps0", where);
-  const double eps1 = io::get<double>(sc, "eps1", where);
-  inversion::MinTimeSettings<double> ms;
-  const Json sj = io::get_or<Json>(sc, "search", Json::object(), where);
-  ms.tau_initial = io::get_or<double>(sj, "tau_initial", ms.tau_initial, where + ": search");
-  ms.growth = io::get_or<double>(sj, "growth", ms.growth, where + ": search");
-  ms.tau_tolerance = io::get_or<double>(sj, "tau_tolerance", ms.tau_tolerance, where + ": search");
-  ms.tau_cap = io::get_or<double>(sj, "tau_cap", ms.tau_cap, where + ": search");
-  ms.scan_points = io::get_or<int>(sj, "scan_points", ms.scan_points, where + ": search");
-  const Json simj = io::get_or<Json>(sc, "simulation", Json::object(), where);
-  const double t_end_extra = io::get_or<double>(simj, "after_t_f", 3.0, where + ": simulation");
-  const int samples = io::get_or<int>(simj, "samples", 4001, where + ": simulation");
-  const double true_horizon = io::get_or<double>(simj, "true_horizon", 20.0, where + ": simulation");
-  const Json paper = io::get_or<Json>(sc, "paper", Json::object(), where);
+  const double y1 = S.y1;
+  const int order = S.order;
+  const auto plant = parse_plant(S.plant, y1);
+  const inversion::HubLimits<double> lim = S.limits;
+  const double eps0 = S.eps0;
+  const double eps1 = S.eps1;
+  const inversion::MinTimeSettings<double> ms = S.search;
+  const double t_end_extra = S.after_t_f;
+  const int samples = S.samples;
+  const double true_horizon = S.true_horizon;
+  const Json paper = S.paper;
   auto paper_value = [&](const char* key) { return paper.contains(key) ? paper.at(key) : Json(nullptr); };
+  std::optional<ZpkPlant<double>> true_plant;
+  if (S.true_plant) true_plant = parse_plant(*S.true_plant, y1);
+  std::vector<ZpkPlant<double>> variant_plants;
+  for (const auto& v : S.variants) variant_plants.push_back(parse_plant(v, y1));
+  io::OutputFolder out(out_dir);
 
   // --- design: expansion, τ* search, certified peaks, truncation
   const auto e = inversion::InverseExpansion<double>::from_plant(plant);
@@ -165,6 +153,8 @@ int run(const std::string& scenario_path, std::string out_dir) {
 
   Json summary;
   summary["app"] = kApp;
+  summary["flexinv_version"] = flexinv::version();
+  summary["schema"] = optimal_inversion::schema().version;
   summary["scenario"] = stem;
   summary["tau_star"] = r.tau_star;
   summary["tau_infeasible"] = r.tau_infeasible;
@@ -239,8 +229,8 @@ int run(const std::string& scenario_path, std::string out_dir) {
                          summary["peak_theta_dot"], nullptr, "rad/s"));
   headline.push_back(row("tip error on design plant (eps0, eps1 truncation)", design.tip_error, nullptr, "m"));
   headline.push_back(row("tip error on design plant (untruncated)", exact.tip_error, nullptr, "m"));
-  if (sc.contains("true_plant")) {
-    const auto gt = parse_plant(sc.at("true_plant"), where + ": true_plant", y1);
+  if (true_plant) {
+    const auto& gt = *true_plant;
     const VectorXd tgrid = inversion::uniform_grid(tr.t_s, std::max(t_end, true_horizon), samples * 4);
     const auto tc = inversion::simulate_tip(gt, inv, tr, tgrid);
     summary["residual_true"] = tc.residual;
@@ -252,11 +242,11 @@ int run(const std::string& scenario_path, std::string out_dir) {
     columns.push_back(tcg.y);
     header.push_back("y_true");
   }
-  if (sc.contains("true_plant_variants")) {
+  if (!S.variants.empty()) {
     Json variants = Json::array();
-    for (const auto& v : sc.at("true_plant_variants")) {
-      const std::string name = io::get<std::string>(v, "name", where + ": true_plant_variants");
-      const auto gv = parse_plant(v, where + ": true_plant_variants[" + name + "]", y1);
+    for (std::size_t vi = 0; vi < S.variants.size(); ++vi) {
+      const std::string& name = S.variants[vi].name;
+      const auto& gv = variant_plants[vi];
       const VectorXd tgrid = inversion::uniform_grid(tr.t_s, std::max(t_end, true_horizon), samples * 4);
       const auto vc = inversion::simulate_tip(gv, inv, tr, tgrid);
       const bool st = stable(gv);
@@ -273,9 +263,9 @@ int run(const std::string& scenario_path, std::string out_dir) {
     summary["true_plant_variants"] = variants;
   }
   summary["headline"] = headline;
-  io::make_dirs(out_dir);
-  io::write_json(out_dir + "/summary.json", summary);
-  io::write_csv(out_dir + "/trajectory.csv", header, columns);
+  io::write_json(out.path("summary.json"), summary);
+  io::write_csv(out.path("trajectory.csv"), header, columns);
+  out.commit();
 
   std::printf("%s: %s\n", kApp, stem.c_str());
   std::printf("  tau* = %.6f s (paper %s), active constraint: %s, search %.1f us (%ld checks)\n", r.tau_star,
@@ -297,5 +287,7 @@ int run(const std::string& scenario_path, std::string out_dir) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  return flexinv::apps::scenario_main(argc, argv, kApp, "Minimum-time exact stable inversion with transition polynomials (Piazzi & Visioli)", "scenarios/piazzi-visioli.json", run);
+  return flexinv::apps::scenario_main(argc, argv, kApp, "Minimum-time exact stable inversion with transition polynomials (Piazzi & Visioli)", "scenarios/piazzi-visioli.json",
+                                       flexinv::apps::optimal_inversion::schema(),
+                                       [](const std::string& f) { flexinv::apps::optimal_inversion::read(f); }, run);
 }

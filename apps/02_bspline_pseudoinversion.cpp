@@ -14,12 +14,15 @@
 #include "flexinv/inversion/setpoint.hpp"
 #include "flexinv/io/csv.hpp"
 #include "flexinv/io/json.hpp"
+#include "flexinv/io/output.hpp"
 #include "flexinv/lti/pole_placement.hpp"
 #include "flexinv/lti/realization.hpp"
 #include "flexinv/lti/transfer_function.hpp"
 #include "flexinv/traj/scurve.hpp"
 #include "flexinv/traj/transition.hpp"
+#include "flexinv/version.hpp"
 
+#include "bspline_pseudoinversion_scenario.hpp"
 #include "scenario_main.hpp"
 
 #include <algorithm>
@@ -39,35 +42,12 @@ using io::Json;
 
 namespace {
 
-const char* kApp = "flexinv-bspline-pseudoinversion";
+namespace bspline_pseudoinversion = flexinv::apps::bspline_pseudoinversion;
+using bspline_pseudoinversion::kApp;
 
-MatrixXd parse_matrix(const Json& j, const std::string& key, const std::string& where) {
-  if (!j.contains(key)) throw ScenarioError(where + ": key '" + key + "' is missing");
-  const Json& a = j.at(key);
-  if (!a.is_array() || a.empty() || !a[0].is_array())
-    throw ScenarioError(where + ": '" + key + "' must be an array of rows (arrays of numbers)");
-  MatrixXd m(static_cast<long>(a.size()), static_cast<long>(a[0].size()));
-  for (size_t r = 0; r < a.size(); ++r) {
-    if (!a[r].is_array() || a[r].size() != a[0].size())
-      throw ScenarioError(where + ": '" + key + "' row " + std::to_string(r) + " has a different length");
-    for (size_t c = 0; c < a[r].size(); ++c) {
-      if (!a[r][c].is_number()) throw ScenarioError(where + ": '" + key + "' entries must be numbers");
-      m(static_cast<long>(r), static_cast<long>(c)) = a[r][c].get<double>();
-    }
-  }
-  return m;
-}
-
-lti::StateSpace<double> parse_plant(const Json& j, const std::string& where) {
-  if (!j.is_object()) throw ScenarioError(where + " must be an object");
-  if (j.contains("num") || j.contains("den")) {
-    const auto tf = lti::TransferFunction<double>::from_coefficients(io::get_vector(j, "num", where),
-                                                                     io::get_vector(j, "den", where));
-    return lti::to_state_space(tf);
-  }
-  const MatrixXd A = parse_matrix(j, "A", where), B = parse_matrix(j, "B", where), C = parse_matrix(j, "C", where);
-  MatrixXd D = j.contains("D") ? parse_matrix(j, "D", where) : MatrixXd::Zero(C.rows(), B.cols());
-  return lti::StateSpace<double>(A, B, C, D);
+lti::StateSpace<double> parse_plant(const bspline_pseudoinversion::Settings& S) {
+  if (S.coefficients) return lti::to_state_space(lti::TransferFunction<double>::from_coefficients(S.num, S.den));
+  return lti::StateSpace<double>(S.A, S.B, S.C, S.D);
 }
 
 struct Desired {
@@ -76,26 +56,22 @@ struct Desired {
   std::string kind;
 };
 
-Desired parse_desired(const Json& j, const std::string& where) {
+Desired parse_desired(const bspline_pseudoinversion::DesiredSpec& j) {
   Desired d;
-  d.kind = io::get_or<std::string>(j, "type", "s_curve", where);
+  d.kind = j.kind;
   if (d.kind == "s_curve") {
-    const traj::SCurve<double> s(io::get<double>(j, "a", where), io::get<double>(j, "b", where),
-                                 io::get_or<double>(j, "y0", 0.0, where), io::get<double>(j, "y_final", where));
+    const traj::SCurve<double> s(j.a, j.b, j.y0, j.y_final);
     d.y = [s](double t) { return s(t); };
     d.t_s = s.b;
     d.y0 = s.y0;
     d.y_final = s.y_final;
-  } else if (d.kind == "transition_polynomial") {
-    const double y0 = io::get_or<double>(j, "y0", 0.0, where), y1 = io::get<double>(j, "y_final", where);
-    const traj::TransitionPolynomial<double> p(io::get<int>(j, "order", where), y1 - y0,
-                                               io::get<double>(j, "tau", where));
+  } else {
+    const double y0 = j.y0, y1 = j.y_final;
+    const traj::TransitionPolynomial<double> p(j.order, y1 - y0, j.tau);
     d.y = [p, y0](double t) { return y0 + p(t); };
     d.t_s = p.tau();
     d.y0 = y0;
     d.y_final = y1;
-  } else {
-    throw ScenarioError(where + ": 'type' must be \"s_curve\" or \"transition_polynomial\" (got \"" + d.kind + "\")");
   }
   return d;
 }
@@ -151,36 +127,35 @@ Json to_json(const Metrics& m, bool ca) {
 }
 
 int run(const std::string& scenario, std::string out_dir) {
-  const Json sc = io::read_json(scenario);
+  // --- every setting read and validated, the models built, the output folder checked: before any work
+  const bspline_pseudoinversion::Settings S = bspline_pseudoinversion::read(scenario);
   const std::string stem = std::filesystem::path(scenario).stem().string();
   if (out_dir.empty()) out_dir = "out/" + stem;
   const std::string where = scenario;
+  auto in_file = [&](const char* key, auto make) {
+    try {
+      return make();
+    } catch (const ScenarioError&) {
+      throw;
+    } catch (const Error& e) {
+      throw ScenarioError(where + ": " + key + ": " + e.what());
+    }
+  };
 
-  const auto plant = parse_plant(sc.at("plant"), where + ": plant");
-  const Json& ctrl = sc.at("controller");
-  const VectorXcd poles = io::get_complex_vector(ctrl, "poles", where + ": controller");
-  const auto servo = lti::servo_design(plant, poles);
+  const auto plant = in_file("plant", [&] { return parse_plant(S); });
+  const VectorXcd poles = S.poles;
+  const auto servo = in_file("controller.poles", [&] { return lti::servo_design(plant, poles); });
   const auto& loop = servo.closed_loop;
-  const Desired des = parse_desired(sc.at("desired"), where + ": desired");
+  const Desired des = in_file("desired", [&] { return parse_desired(S.desired); });
 
-  inversion::PseudoSettings<double> s;
-  const Json& sp = sc.at("spline");
-  s.control_points = io::get<int>(sp, "control_points", where + ": spline");
-  s.degree = io::get<int>(sp, "degree", where + ": spline");
-  s.transient_time = io::get<double>(sc, "transient_time", where);
-  s.sample_step = io::get<double>(sc, "sample_step", where);
-  s.q1 = io::get_or<double>(sc, "q1", 1.0, where);
-  s.q2 = io::get_or<double>(sc, "q2", 1.0, where);
-  const Json& bounds = sc.at("bounds");
-  s.u_min = io::get<double>(bounds, "u_min", where + ": bounds");
-  s.u_max = io::get<double>(bounds, "u_max", where + ": bounds");
-  const Json ev = sc.value("evaluation", Json::object());
-  const int fine = io::get_or<int>(ev, "fine_factor", 10, where + ": evaluation");
-  const double rms_end = io::get_or<double>(ev, "rms_until", 3.0, where + ": evaluation");
-  const double band = io::get_or<double>(ev, "settling_band", 0.02, where + ": evaluation");
-  const int repeats = std::max(1, io::get_or<int>(ev, "timing_repeats", 5, where + ": evaluation"));
-  const Json paper = sc.value("paper", Json::object());
+  const inversion::PseudoSettings<double> s = S.pseudo;
+  const int fine = S.fine;
+  const double rms_end = S.rms_end;
+  const double band = S.band;
+  const int repeats = S.repeats;
+  const Json paper = S.paper;
   auto paper_value = [&](const char* key) { return paper.contains(key) ? paper.at(key) : Json(nullptr); };
+  io::OutputFolder out(out_dir);
 
   const long nfine = std::lround(s.transient_time / s.sample_step) * fine;
   const VectorXd tf = VectorXd::LinSpaced(nfine + 1, 0.0, s.transient_time);
@@ -203,6 +178,8 @@ int run(const std::string& scenario, std::string out_dir) {
 
   Json summary;
   summary["app"] = kApp;
+  summary["flexinv_version"] = flexinv::version();
+  summary["schema"] = bspline_pseudoinversion::schema().version;
   summary["scenario"] = stem;
   summary["degree"] = s.degree;
   summary["control_points"] = s.control_points;
@@ -252,30 +229,28 @@ int run(const std::string& scenario, std::string out_dir) {
                 {"ca_solve_wall_time_s", c.solve_wall_time_s}};
   };
   Json studies = Json::array();
-  for (const auto& v : sc.value("degree_study", Json::array())) {
+  for (const int v : S.degree_study) {
     auto st = s;
-    st.degree = v.get<int>();
+    st.degree = v;
     studies.push_back(study(st));
   }
-  for (const auto& v : sc.value("q2_study", Json::array())) {
+  for (const double v : S.q2_study) {
     auto st = s;
-    st.q2 = v.get<double>();
+    st.q2 = v;
     studies.push_back(study(st));
   }
-  for (const auto& v : sc.value("control_points_study", Json::array())) {
+  for (const int v : S.control_points_study) {
     auto st = s;
-    st.control_points = v.get<int>();
+    st.control_points = v;
     studies.push_back(study(st));
   }
   summary["studies"] = studies;
 
   // Set-point switching (Remark 1).
   std::vector<double> sw_t, sw_y, sw_r, sw_u, sw_yd;
-  if (sc.contains("setpoints")) {
-    const Json& spj = sc.at("setpoints");
-    const VectorXd tv = io::get_vector(spj, "times", where + ": setpoints");
-    const VectorXd yv = io::get_vector(spj, "values", where + ": setpoints");
-    const std::vector<double> times(tv.data(), tv.data() + tv.size()), values(yv.data(), yv.data() + yv.size());
+  if (S.setpoint_times) {
+    const std::vector<double>& times = *S.setpoint_times;
+    const std::vector<double>& values = *S.setpoint_values;
     const auto segs = inversion::switch_setpoints(*inv, Approach::constrained, times, values, des.y0, des.t_s);
     Json js = Json::array();
     for (size_t h = 0; h < segs.size(); ++h) {
@@ -314,26 +289,26 @@ int run(const std::string& scenario, std::string out_dir) {
   headline.push_back(row("CA build (D, D^T D, b) wall time", build_s + rhs_s, nullptr, "s"));
   summary["headline"] = headline;
 
-  io::make_dirs(out_dir);
-  io::write_json(out_dir + "/summary.json", summary);
   {
     std::vector<VectorXd> cols;
     VectorXd yd(tf.size());
     for (long k = 0; k < tf.size(); ++k) yd(k) = des.y(tf(k));
     cols = {tf, yd, tr_ua.y, tr_ca.y, tr_ua.u, tr_ca.u, tr_ca.u_hat, tr_ua.r, tr_ca.r};
-    io::write_csv(out_dir + "/transient.csv", {"t", "y_d", "y_ua", "y_ca", "u_ua", "u_ca", "uhat_ca", "r_ua", "r_ca"},
+    io::write_csv(out.path("transient.csv"), {"t", "y_d", "y_ua", "y_ca", "u_ua", "u_ca", "uhat_ca", "r_ua", "r_ca"},
                   cols);
     // control points at their Greville abscissae t_i = mean of knots i+1..i+d
     const auto& kn = inv->basis().knots();
     const int ell = s.control_points, d = s.degree;
     VectorXd tg(ell);
     for (int i = 0; i < ell; ++i) tg(i) = d == 0 ? kn(i) : kn.segment(i + 1, d).mean();
-    io::write_csv(out_dir + "/control_points.csv", {"t", "c_r_ua", "c_r_ca", "c_u_ca"}, {tg, ua.c_r, ca.c_r, ca.c_u});
+    io::write_csv(out.path("control_points.csv"), {"t", "c_r_ua", "c_r_ca", "c_u_ca"}, {tg, ua.c_r, ca.c_r, ca.c_u});
     if (!sw_t.empty()) {
       auto v = [](const std::vector<double>& x) { return VectorXd(Eigen::Map<const VectorXd>(x.data(), long(x.size()))); };
-      io::write_csv(out_dir + "/setpoints.csv", {"t", "y_d", "y", "r", "u"}, {v(sw_t), v(sw_yd), v(sw_y), v(sw_r), v(sw_u)});
+      io::write_csv(out.path("setpoints.csv"), {"t", "y_d", "y", "r", "u"}, {v(sw_t), v(sw_yd), v(sw_y), v(sw_r), v(sw_u)});
     }
   }
+  io::write_json(out.path("summary.json"), summary);
+  out.commit();
 
   std::printf("%s: %s (l = %d, d = %d, t_t = %g s, t_s' = %g s, Q1 = %g, Q2 = %g, %g <= u <= %g)\n", kApp, stem.c_str(),
               s.control_points, s.degree, s.transient_time, s.sample_step, s.q1, s.q2, s.u_min, s.u_max);
@@ -353,5 +328,7 @@ int run(const std::string& scenario, std::string out_dir) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  return flexinv::apps::scenario_main(argc, argv, kApp, "B-spline pseudo-inversion under saturation constraints (Jetto, Orsini & Romagnoli)", "scenarios/jetto-orsini-romagnoli.json", run);
+  return flexinv::apps::scenario_main(argc, argv, kApp, "B-spline pseudo-inversion under saturation constraints (Jetto, Orsini & Romagnoli)", "scenarios/jetto-orsini-romagnoli.json",
+                                       bspline_pseudoinversion::schema(),
+                                       [](const std::string& f) { bspline_pseudoinversion::read(f); }, run);
 }

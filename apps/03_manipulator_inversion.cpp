@@ -14,10 +14,13 @@
 #include "flexinv/inversion/regulation.hpp"
 #include "flexinv/io/csv.hpp"
 #include "flexinv/io/json.hpp"
+#include "flexinv/io/output.hpp"
 #include "flexinv/model/flexarm.hpp"
 #include "flexinv/sim/simulate.hpp"
 #include "flexinv/traj/transition.hpp"
+#include "flexinv/version.hpp"
 
+#include "manipulator_inversion_scenario.hpp"
 #include "scenario_main.hpp"
 
 #include <cmath>
@@ -36,7 +39,8 @@ using io::Json;
 
 namespace {
 
-const char* kApp = "flexinv-manipulator-inversion";
+namespace manipulator_inversion = flexinv::apps::manipulator_inversion;
+using manipulator_inversion::kApp;
 constexpr double kDeg = 180.0 / std::numbers::pi;
 
 Json headline(const std::string& q, const Json& computed, const Json& paper, const std::string& unit) {
@@ -92,50 +96,45 @@ Run closed_loop(const model::FlexibleModel& m, const NominalTrajectory& nom, con
   return r;
 }
 
-MatrixXd diag_from(const Json& j, const std::string& key, const std::string& where, int n) {
-  const VectorXd v = io::get_vector(j, key, where);
-  flexinv::detail::require_size((where + "." + key).c_str(), v.size(), n);
+MatrixXd diag_from(const VectorXd& v, const std::string& key, int n) {
+  flexinv::detail::require_size(key.c_str(), v.size(), n);
   return v.asDiagonal();
 }
 
-int run(const std::string& scenario, std::string out) {
+int run(const std::string& scenario, std::string out_dir) {
   namespace fs = std::filesystem;
-  const Json sc = io::read_json(scenario);
+  // --- every setting read and validated, the models built, the output folder checked: before any work
+  const manipulator_inversion::Settings S = manipulator_inversion::read(scenario);
   const std::string stem = fs::path(scenario).stem().string();
-  if (out.empty()) out = "out/" + stem;
-  io::make_dirs(out);
+  if (out_dir.empty()) out_dir = "out/" + stem;
   const std::string where = scenario;
 
   // Model: an inline lumped object, or a file next to the scenario.
-  const Json jm = io::get<Json>(sc, "model", where);
-  model::LumpedArmParameters par;
-  if (jm.is_string()) {
-    par = model::load_lumped_model((fs::path(scenario).parent_path() / jm.get<std::string>()).string()).parameters();
-  } else {
-    par = model::lumped_parameters_from_json(jm, where + ": model");
-  }
-  const model::LumpedArm arm(par);
+  model::LumpedArmParameters par = model::lumped_parameters_from_json(S.model, S.model_where);
+  auto arm_or_error = [&](const model::LumpedArmParameters& p, const std::string& what) try {
+    return model::LumpedArm(p);
+  } catch (const Error& e) {
+    throw ScenarioError(what + ": " + e.what());
+  };
+  const model::LumpedArm arm = arm_or_error(par, S.model_where);
   const int n = arm.joints();
   DeformationDynamics dyn(arm);
 
   // Perturbed model: modal frequencies and h1, h2 scaled.
-  const Json jp = io::get_or<Json>(sc, "perturbation", Json::object(), where);
   model::LumpedArmParameters ppar = par;
-  const double fscale = io::get_or<double>(jp, "frequency_scale", 1.1, where + ": perturbation");
-  const double hscale = io::get_or<double>(jp, "h_scale", 1.1, where + ": perturbation");
+  const double fscale = S.fscale;
+  const double hscale = S.hscale;
   ppar.frequency_hz *= fscale;
   ppar.h *= hscale;
-  const model::LumpedArm perturbed(ppar);
+  const model::LumpedArm perturbed = arm_or_error(ppar, where + ": perturbation");
 
   // Tip path: 7th-order rest-to-rest polynomial per output (transition order 3).
-  const Json jpath = io::get<Json>(sc, "path", where);
-  const VectorXd y0 = io::get_vector(jpath, "start_deg", where + ": path") / kDeg;
-  const VectorXd y1 = io::get_vector(jpath, "end_deg", where + ": path") / kDeg;
+  const VectorXd y0 = S.start_deg / kDeg;
+  const VectorXd y1 = S.end_deg / kDeg;
   flexinv::detail::require_size("path.start_deg", y0.size(), n);
   flexinv::detail::require_size("path.end_deg", y1.size(), n);
-  const double T = io::get<double>(jpath, "T", where + ": path");
-  flexinv::detail::require_positive("path.T (s)", T);
-  const int order = io::get_or<int>(jpath, "transition_order", 3, where + ": path");
+  const double T = S.T;
+  const int order = S.order;
   std::vector<traj::TransitionPolynomial<double>> polys;
   for (int i = 0; i < n; ++i) polys.emplace_back(order, y1[i] - y0[i], T);
   const TipPath path = [polys, y0, n](double t) {
@@ -147,33 +146,28 @@ int run(const std::string& scenario, std::string out) {
     }
     return s;
   };
-  const double delta = io::get<double>(sc, "delta", where);
-  flexinv::detail::require_positive("delta (s, the window [-delta, T + delta])", delta);
+  const double delta = S.delta;
   const double t0 = -delta, t1 = T + delta;
 
-  const Json jf = io::get<Json>(sc, "feedback", where);
-  const MatrixXd fp = diag_from(jf, "F_P", where + ": feedback", n);
-  const MatrixXd fd = diag_from(jf, "F_D", where + ": feedback", n);
-  const std::string ms = io::get_or<std::string>(jf, "measure", "collocated", where + ": feedback");
-  flexinv::detail::require<ScenarioError>(ms == "collocated" || ms == "coordinates", where,
-                                 ": feedback.measure must be \"collocated\" or \"coordinates\" (got \"", ms, "\")");
-  const sim::JointMeasure measure = ms == "collocated" ? sim::JointMeasure::collocated : sim::JointMeasure::coordinates;
+  const MatrixXd fp = diag_from(S.F_P, "feedback.F_P", n);
+  const MatrixXd fd = diag_from(S.F_D, "feedback.F_D", n);
+  const sim::JointMeasure measure = S.measure == "collocated" ? sim::JointMeasure::collocated : sim::JointMeasure::coordinates;
 
-  const Json jsim = io::get_or<Json>(sc, "simulation", Json::object(), where);
   sim::CvodeSettings cs;
-  cs.rtol = io::get_or<double>(jsim, "rtol", 1e-9, where + ": simulation");
-  cs.atol = io::get_or<double>(jsim, "atol", 1e-11, where + ": simulation");
-  const double dt_out = io::get_or<double>(jsim, "output_step", 0.005, where + ": simulation");
-  flexinv::detail::require_positive("simulation.output_step (s)", dt_out);
+  cs.rtol = S.rtol;
+  cs.atol = S.atol;
+  const double dt_out = S.dt_out;
   const int n_out = static_cast<int>(std::round((t1 - t0) / dt_out)) + 1;
   const VectorXd times = VectorXd::LinSpaced(n_out, t0, t1);
   const int n_rest = static_cast<int>(std::round(t1 / dt_out)) + 1;
   const VectorXd times_rest = VectorXd::LinSpaced(n_rest, 0.0, t1);
+  io::OutputFolder out(out_dir);
 
-  const Json methods = io::get<Json>(sc, "methods", where);
-  const Json paper = io::get_or<Json>(sc, "paper", Json::object(), where);
+  const Json paper = S.paper;
   Json summary;
   summary["app"] = kApp;
+  summary["flexinv_version"] = flexinv::version();
+  summary["schema"] = manipulator_inversion::schema().version;
   summary["scenario"] = stem;
   summary["motion_time_s"] = T;
   summary["delta_s"] = delta;
@@ -185,17 +179,12 @@ int run(const std::string& scenario, std::string out) {
   long sim_steps = 0;
 
   for (const std::string name : {"regulation", "fft", "ilc"}) {
-    if (!methods.contains(name)) continue;
-    const Json js = methods.at(name);
-    const std::string w = where + ": methods." + name;
+    if ((name == "regulation" && !S.regulation) || (name == "fft" && !S.fft) || (name == "ilc" && !S.ilc)) continue;
     IterationReport rep;
     DeformationPath dpath;
     Json extra = Json::object();
     if (name == "regulation") {
-      RegulationSettings s;
-      s.degree = io::get_or<int>(js, "degree", s.degree, w);
-      s.tolerance = io::get_or<double>(js, "tolerance", s.tolerance, w);
-      s.max_iterations = io::get_or<int>(js, "max_iterations", s.max_iterations, w);
+      const RegulationSettings s = *S.regulation;
       const RegulationResult r = invert_regulation(dyn, path, T, s);
       rep = r;
       const RegulatedDeformation d = r.delta;
@@ -203,10 +192,7 @@ int run(const std::string& scenario, std::string out) {
       extra = Json{{"preload_jump", r.preload_jump}, {"discharge_jump", r.discharge_jump},
                    {"max_tip_deflection_rad", r.max_tip_deflection}};
     } else if (name == "fft") {
-      FftSettings s;
-      s.samples = io::get_or<int>(js, "samples", s.samples, w);
-      s.tolerance = io::get_or<double>(js, "tolerance", s.tolerance, w);
-      s.max_iterations = io::get_or<int>(js, "max_iterations", s.max_iterations, w);
+      const FftSettings s = *S.fft;
       const FftResult r = invert_fft(dyn, path, t0, t1, s);
       rep = r;
       const PeriodicSignal d = r.delta;
@@ -214,17 +200,7 @@ int run(const std::string& scenario, std::string out) {
       extra = Json{{"wrap_error", r.wrap_error}, {"wrap_relative", r.wrap_relative}, {"window_ok", r.window_ok},
                    {"max_tip_deflection_rad", r.max_tip_deflection}};
     } else {
-      IlcSettings s;
-      s.samples = io::get_or<int>(js, "samples", s.samples, w);
-      s.tolerance = io::get_or<double>(js, "tolerance", s.tolerance, w);
-      s.max_iterations = io::get_or<int>(js, "max_iterations", s.max_iterations, w);
-      s.gain_p = io::get_or<double>(js, "gain_p", s.gain_p, w);
-      s.gain_d = io::get_or<double>(js, "gain_d", s.gain_d, w);
-      const std::string filt = io::get_or<std::string>(js, "filter", "model_inverse", w);
-      flexinv::detail::require<ScenarioError>(filt == "model_inverse" || filt == "low_pass", w,
-                                     ": filter must be \"model_inverse\" or \"low_pass\" (got \"", filt, "\")");
-      s.filter = filt == "low_pass" ? LearningFilter::low_pass : LearningFilter::model_inverse;
-      s.cutoff = io::get_or<double>(js, "cutoff", s.cutoff, w);
+      const IlcSettings s = *S.ilc;
       const IlcResult r = invert_ilc(dyn, path, t0, t1, s);
       rep = r;
       const PeriodicSignal d = r.delta;
@@ -303,7 +279,7 @@ int run(const std::string& scenario, std::string out) {
     add("tip_deflection_deg", wtip_a.row(0).transpose() * kDeg);
     add("tip_deflection_rate_d", wtip.row(1).transpose());
     add("tip_deflection_rate", wtip_a.row(1).transpose());
-    io::write_csv(out + "/" + name + ".csv", header, cols);
+    io::write_csv(out.path(name + ".csv"), header, cols);
     // Same run from rest (no preaction), for the comparison figure.
     std::vector<VectorXd> rc{times_rest};
     std::vector<std::string> rh{"t"};
@@ -314,7 +290,7 @@ int run(const std::string& scenario, std::string out) {
       rh.push_back("e" + std::to_string(i + 1) + "_deg");
       rc.push_back(e);
     }
-    io::write_csv(out + "/" + name + "_from_rest.csv", rh, rc);
+    io::write_csv(out.path(name + "_from_rest.csv"), rh, rc);
 
     const Json pe = paper.contains("max_tracking_error_deg") ? paper.at("max_tracking_error_deg") : Json(nullptr);
     if (name == "ilc") {
@@ -350,13 +326,16 @@ int run(const std::string& scenario, std::string out) {
   summary["simulation_wall_time_s"] = sim_wall;
   summary["simulation_steps"] = sim_steps;
   summary["headline"] = headlines;
-  io::write_json(out + "/summary.json", summary);
-  std::cout << "wrote " << out << "/summary.json\n";
+  io::write_json(out.path("summary.json"), summary);
+  out.commit();
+  std::cout << "wrote " << out_dir << "/summary.json\n";
   return 0;
 }
 
 }  // namespace
 
 int main(int argc, char** argv) {
-  return flexinv::apps::scenario_main(argc, argv, kApp, "Stable inversion for flexible manipulators (De Luca, Panzieri & Ulivi), FLEXARM experiment", "scenarios/deluca-panzieri-ulivi.json", run);
+  return flexinv::apps::scenario_main(argc, argv, kApp, "Stable inversion for flexible manipulators (De Luca, Panzieri & Ulivi), FLEXARM experiment", "scenarios/deluca-panzieri-ulivi.json",
+                                       manipulator_inversion::schema(),
+                                       [](const std::string& f) { manipulator_inversion::read(f); }, run);
 }

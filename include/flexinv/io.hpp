@@ -4,3 +4,5 @@
 
 #include "flexinv/io/csv.hpp"
 #include "flexinv/io/json.hpp"
+#include "flexinv/io/output.hpp"
+#include "flexinv/io/schema.hpp"

@@ -24,7 +24,8 @@ void write_csv(const std::string& path, const std::vector<std::string>& header,
     for (std::size_t c = 0; c < columns.size(); ++c) out << (c ? "," : "") << columns[c][r];
     out << '\n';
   }
-  if (!out) throw ScenarioError(detail::message("writing '", path, "' failed"));
+  out.close();  // flushes: a full disk shows here
+  if (!out) throw ScenarioError(detail::message("writing '", path, "' failed (disk full or file too large?)"));
 }
 
 std::vector<VectorXd> read_csv(const std::string& path, std::vector<std::string>* header) {

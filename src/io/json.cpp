@@ -2,17 +2,149 @@
 
 #include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <set>
+#include <sstream>
 
 namespace flexinv::io {
 
-Json read_json(const std::string& path) {
-  std::ifstream in(path);
-  if (!in) throw ScenarioError(detail::message("cannot read scenario file '", path, "'"));
-  try {
-    return Json::parse(in, nullptr, true, /*ignore_comments=*/true);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw ScenarioError(detail::message(path, ": not valid JSON (", e.what(), ")"));
+namespace {
+
+/// Line and column (1-based) of byte `pos` in `text`.
+std::string line_column(const std::string& text, std::size_t pos) {
+  std::size_t line = 1, col = 1;
+  for (std::size_t i = 0; i < pos && i < text.size(); ++i) {
+    if (text[i] == '\n') {
+      ++line;
+      col = 1;
+    } else {
+      ++col;
+    }
   }
+  return detail::message("line ", line, ", column ", col);
+}
+
+/// Throws unless arrays/objects nest at most `max_depth` deep. A flat scan
+/// (strings and comments skipped) before parsing: a 200,000-deep array would
+/// otherwise parse fine and overflow the stack when copied or destroyed.
+void check_depth(const std::string& text, const std::string& where, int max_depth) {
+  int depth = 0;
+  const std::size_t n = text.size();
+  for (std::size_t i = 0; i < n; ++i) {
+    const char c = text[i];
+    if (c == '"') {
+      for (++i; i < n && text[i] != '"'; ++i)
+        if (text[i] == '\\') ++i;
+    } else if (c == '/' && i + 1 < n && text[i + 1] == '/') {
+      while (i < n && text[i] != '\n') ++i;
+    } else if (c == '/' && i + 1 < n && text[i + 1] == '*') {
+      for (i += 2; i + 1 < n && !(text[i] == '*' && text[i + 1] == '/'); ++i) {
+      }
+      ++i;
+    } else if (c == '[' || c == '{') {
+      if (++depth > max_depth)
+        throw ScenarioError(detail::message(where, ": ", line_column(text, i), ": arrays/objects nest deeper than ",
+                                            max_depth, " levels (the limit of a scenario file)"));
+    } else if (c == ']' || c == '}') {
+      --depth;
+    }
+  }
+}
+
+/// One open object or array while parsing: its path and, for objects, the keys seen.
+struct Frame {
+  bool object = false;
+  std::string path;
+  std::set<std::string> keys;
+  std::string last_key;
+  long index = 0;  // arrays: index of the next element
+};
+
+std::string child_path(const std::vector<Frame>& stack) {
+  if (stack.empty()) return "";
+  const Frame& f = stack.back();
+  if (f.object) return f.path.empty() ? f.last_key : f.path + "." + f.last_key;
+  return f.path + "[" + std::to_string(f.index) + "]";
+}
+
+}  // namespace
+
+Json parse_json(const std::string& text, const std::string& where, const ReadLimits& limits) {
+  if (text.size() > limits.max_bytes)
+    throw ScenarioError(detail::message(where, ": ", text.size(), " bytes, more than the limit of ", limits.max_bytes,
+                                        " bytes for a scenario file"));
+  check_depth(text, where, limits.max_depth);
+  std::vector<Frame> stack;
+  auto element_done = [&stack] {
+    if (!stack.empty() && !stack.back().object) ++stack.back().index;
+  };
+  const Json::parser_callback_t cb = [&](int, Json::parse_event_t event, Json& parsed) {
+    switch (event) {
+      case Json::parse_event_t::object_start:
+      case Json::parse_event_t::array_start: {
+        Frame f;
+        f.object = event == Json::parse_event_t::object_start;
+        f.path = child_path(stack);
+        stack.push_back(std::move(f));
+        break;
+      }
+      case Json::parse_event_t::key: {
+        Frame& f = stack.back();
+        f.last_key = parsed.get<std::string>();
+        if (!f.keys.insert(f.last_key).second)
+          throw ScenarioError(detail::message(where, ": key '", child_path(stack),
+                                              "' is given twice (JSON keeps only one; remove the other)"));
+        break;
+      }
+      case Json::parse_event_t::object_end:
+      case Json::parse_event_t::array_end:
+        stack.pop_back();
+        element_done();
+        break;
+      case Json::parse_event_t::value:
+        element_done();
+        break;
+    }
+    return true;
+  };
+  try {
+    return Json::parse(text, cb, true, /*ignore_comments=*/true);
+  } catch (const nlohmann::json::parse_error& e) {
+    throw ScenarioError(detail::message(where, ": not valid JSON (", e.what(), ")"));
+  } catch (const nlohmann::json::out_of_range& e) {
+    // 406: a literal such as 1e400 beyond the range of double
+    throw ScenarioError(detail::message(where, ": a number is outside the range of double (", e.what(),
+                                        "); numbers must be finite, below 1.8e308 in magnitude"));
+  } catch (const nlohmann::json::exception& e) {
+    throw ScenarioError(detail::message(where, ": cannot read (", e.what(), ")"));
+  }
+}
+
+Json read_json(const std::string& path, const ReadLimits& limits) {
+  namespace fs = std::filesystem;
+  std::error_code ec;
+  const auto st = fs::status(path, ec);
+  if (ec || !fs::exists(st))
+    throw ScenarioError(detail::message("cannot read scenario file '", path, "': no such file"));
+  if (fs::is_directory(st))
+    throw ScenarioError(detail::message("cannot read scenario file '", path, "': it is a folder, not a file"));
+  if (fs::is_regular_file(st)) {
+    const auto size = fs::file_size(path, ec);
+    if (!ec && size > limits.max_bytes)
+      throw ScenarioError(detail::message(path, ": ", size, " bytes, more than the limit of ", limits.max_bytes,
+                                          " bytes for a scenario file"));
+  }
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw ScenarioError(detail::message("cannot read scenario file '", path, "'"));
+  // read at most max_bytes + 1 (a FIFO or device has no size to check first)
+  std::string text;
+  char buf[65536];
+  while (in && text.size() <= limits.max_bytes) {
+    in.read(buf, sizeof buf);
+    text.append(buf, static_cast<std::size_t>(in.gcount()));
+  }
+  if (in.bad()) throw ScenarioError(detail::message("reading scenario file '", path, "' failed"));
+  return parse_json(text, path, limits);
 }
 
 void make_dirs(const std::string& dir) {
@@ -24,14 +156,32 @@ void make_dirs(const std::string& dir) {
 void write_json(const std::string& path, const Json& j) {
   const auto parent = std::filesystem::path(path).parent_path();
   if (!parent.empty()) make_dirs(parent.string());
-  std::ofstream out(path);
+  std::string text;
+  try {
+    text = j.dump(2) + '\n';
+  } catch (const nlohmann::json::exception& e) {  // e.g. invalid UTF-8 in a string
+    throw ScenarioError(detail::message("cannot serialize '", path, "' (", e.what(), ")"));
+  }
+  std::ofstream out(path, std::ios::binary);
   if (!out) throw ScenarioError(detail::message("cannot write '", path, "'"));
-  out << j.dump(2) << '\n';
+  out << text;
+  out.close();
+  if (!out) throw ScenarioError(detail::message("writing '", path, "' failed (disk full or file too large?)"));
 }
 
 VectorXd get_vector(const Json& j, const std::string& key, const std::string& where) {
-  const auto v = get<std::vector<double>>(j, key, where);
-  return Eigen::Map<const VectorXd>(v.data(), static_cast<Eigen::Index>(v.size()));
+  if (!j.is_object() || !j.contains(key))
+    throw ScenarioError(detail::message(where, ": key '", key, "' is missing"));
+  const Json& a = j.at(key);
+  if (!a.is_array())
+    throw ScenarioError(detail::message(where, ": key '", key, "' = ", a.dump(), " must be an array of numbers"));
+  VectorXd out(static_cast<Eigen::Index>(a.size()));
+  for (std::size_t i = 0; i < a.size(); ++i) {
+    if (!a[i].is_number())
+      throw ScenarioError(detail::message(where, ": ", key, "[", i, "] = ", a[i].dump(), " must be a number"));
+    out[static_cast<Eigen::Index>(i)] = a[i].get<double>();
+  }
+  return out;
 }
 
 VectorXcd get_complex_vector(const Json& j, const std::string& key, const std::string& where) {

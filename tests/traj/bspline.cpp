@@ -6,6 +6,7 @@
 #include "support/random.hpp"
 
 #include <cmath>
+#include <utility>
 
 using flexinv::VectorXd;
 using flexinv::traj::BSpline;
@@ -134,4 +135,56 @@ TEST_CASE("bad knot vectors are rejected with a clear error") {
   CHECK_THROWS_AS(BSplineBasis<double>(k2, 1), flexinv::InvalidArgument);
   const auto basis = BSplineBasis<double>::clamped_uniform(5, 2, 0.0, 1.0);
   CHECK_THROWS_AS(BSpline<double>(basis, flexinv::MatrixXd::Zero(1, 4)), flexinv::DimensionError);
+}
+
+TEST_CASE("every index and argument of the basis is range-checked (no out-of-bounds read)") {
+  using flexinv::InvalidArgument;
+  const int ell = 7, d = 3;
+  const auto basis = BSplineBasis<double>::clamped_uniform(ell, d, 0.0, 1.0);
+  const auto& k = basis.knots();
+  // support: valid ends are the knots i and i+d+1; one past either end throws
+  CHECK(basis.support(0) == std::make_pair(k(0), k(d + 1)));
+  CHECK(basis.support(ell - 1) == std::make_pair(k(ell - 1), k(ell + d)));
+  CHECK_THROWS_AS(basis.support(-1), InvalidArgument);
+  CHECK_THROWS_AS(basis.support(ell), InvalidArgument);
+  CHECK_THROWS_WITH(basis.support(ell), Catch::Contains("[0, 6]") && Catch::Contains("got 7"));
+  // continuity_at_knot: indices 0..ell+d
+  CHECK(basis.continuity_at_knot(ell + d) == -1);  // clamped right end
+  CHECK_THROWS_AS(basis.continuity_at_knot(-1), InvalidArgument);
+  CHECK_THROWS_AS(basis.continuity_at_knot(ell + d + 1), InvalidArgument);
+  // derivatives_on_span: only the nonempty spans d..ell-1
+  flexinv::MatrixXd ders;
+  for (int mu = d; mu < ell; ++mu) CHECK_NOTHROW(basis.derivatives_on_span(mu, k(mu), 1, ders));
+  CHECK_THROWS_AS(basis.derivatives_on_span(d - 1, 0.0, 0, ders), InvalidArgument);  // empty span at a clamped end
+  CHECK_THROWS_AS(basis.derivatives_on_span(ell, 1.0, 0, ders), InvalidArgument);
+  CHECK_THROWS_AS(basis.derivatives_on_span(-5, 0.0, 0, ders), InvalidArgument);
+  CHECK_THROWS_AS(basis.derivatives_on_span(d, 0.5, -1, ders), InvalidArgument);
+  CHECK_THROWS_AS(basis.derivatives_on_span(d, std::nan(""), 0, ders), InvalidArgument);
+  // span(NaN) used to return an index outside [d, ell-1]; values/operator() gave silent zeros
+  CHECK_THROWS_AS(basis.span(std::nan("")), InvalidArgument);
+  CHECK_THROWS_AS(basis.values(std::nan("")), InvalidArgument);
+  const auto spline = BSpline<double>::scalar(basis, VectorXd::Ones(ell));
+  CHECK_THROWS_AS(spline(std::nan("")), InvalidArgument);
+  // ±inf are ordinary arguments: clamped to the domain ends by span, zero outside for values
+  CHECK(basis.span(INFINITY) == ell - 1);
+  CHECK(basis.span(-INFINITY) == d);
+  CHECK(basis.values(INFINITY).isZero());
+  // the partition of unity still holds at the domain ends (a regression guard for the checks above)
+  CHECK(basis.values(0.0).sum() == Approx(1.0).epsilon(1e-15));
+  CHECK(basis.values(1.0).sum() == Approx(1.0).epsilon(1e-15));
+}
+
+TEST_CASE("clamped_uniform_knots refuses counts whose knot count overflows int") {
+  using flexinv::InvalidArgument;
+  using flexinv::traj::clamped_uniform_knots;
+  // ell + d + 1 with ell = INT_MAX was signed overflow (UBSan) before the check
+  CHECK_THROWS_AS(clamped_uniform_knots<double>(2147483647, 3, 0.0, 1.0), InvalidArgument);
+  CHECK_THROWS_WITH(clamped_uniform_knots<double>(2147483647, 3, 0.0, 1.0), Catch::Contains("2147483647"));
+  CHECK_THROWS_AS(clamped_uniform_knots<double>(10, 2147483647, 0.0, 1.0), InvalidArgument);
+  CHECK_THROWS_AS(clamped_uniform_knots<double>(10, -1, 0.0, 1.0), InvalidArgument);
+  CHECK_THROWS_AS(clamped_uniform_knots<double>(10, 3, 0.0, std::nan("")), InvalidArgument);
+  CHECK_THROWS_AS(clamped_uniform_knots<double>(10, 3, 1.0, 1.0), InvalidArgument);
+  CHECK_THROWS_AS(BSplineBasis<double>(VectorXd::LinSpaced(200, 0, 1), 99), InvalidArgument);  // degree > 64
+  // the largest accepted count still yields the right size (no allocation of ell here: count only)
+  CHECK(clamped_uniform_knots<double>(1000, 3, 0.0, 1.0).size() == 1004);
 }

@@ -10,7 +10,8 @@
 namespace flexinv::io {
 
 /// Writes `columns` (all the same length) under `header` to `path`, with 17
-/// significant digits. Throws ScenarioError if the file cannot be written,
+/// significant digits. Throws ScenarioError if the file cannot be opened or a
+/// write fails (the stream is checked after closing),
 /// DimensionError if the sizes disagree.
 void write_csv(const std::string& path, const std::vector<std::string>& header,
                const std::vector<VectorXd>& columns);

@@ -15,14 +15,23 @@
 
 namespace flexinv::traj {
 
+/// Largest degree accepted (Cox–de Boor on more is pointless in double precision).
+inline constexpr int kMaxBSplineDegree = 64;
+/// Largest knot vector accepted (ℓ + d + 1), far below the int limit.
+inline constexpr long long kMaxBSplineKnots = 100000000;
+
 /// Clamped knot vector on [t0, t1] for `control_points` control points and
 /// degree `degree`: d+1 knots at t0, d+1 at t1 and control_points-d-1 uniformly
 /// spaced interior knots (Jetto, Orsini & Romagnoli, section IV.A). Size ℓ+d+1.
 template <class Scalar = double>
 Vector<Scalar> clamped_uniform_knots(int control_points, int degree, Scalar t0, Scalar t1) {
-  detail::require(degree >= 0, "degree must be >= 0 (got ", degree, ")");
+  detail::require(degree >= 0 && degree <= kMaxBSplineDegree, "degree must be in [0, ", kMaxBSplineDegree,
+                  "] (got ", degree, ")");
   detail::require(control_points >= degree + 1, "control_points must be >= degree + 1 = ",
                   degree + 1, " (got ", control_points, "); use more control points or a lower degree");
+  // ℓ + d + 1 knots must be an int (and an Eigen size): refuse before it overflows
+  detail::require(static_cast<long long>(control_points) + degree + 1 <= kMaxBSplineKnots, "control_points = ",
+                  control_points, " with degree ", degree, " needs more than ", kMaxBSplineKnots, " knots");
   detail::require_finite("t0", t0);
   detail::require_finite("t1", t1);
   detail::require(t1 > t0, "t1 must be > t0 (got t0 = ", t0, ", t1 = ", t1, ")");
@@ -48,7 +57,9 @@ class BSplineBasis {
 
   /// From knots and degree; throws InvalidArgument when the invariant fails.
   BSplineBasis(Vector<Scalar> knots, int degree) : knots_(std::move(knots)), d_(degree) {
-    detail::require(d_ >= 0, "degree must be >= 0 (got ", d_, ")");
+    detail::require(d_ >= 0 && d_ <= kMaxBSplineDegree, "degree must be in [0, ", kMaxBSplineDegree, "] (got ", d_, ")");
+    detail::require(knots_.size() <= kMaxBSplineKnots, "knot vector of size ", knots_.size(),
+                    " is above the limit ", kMaxBSplineKnots);
     detail::require(knots_.size() >= 2 * d_ + 2, "knot vector of size ", knots_.size(),
                     " is too short for degree ", d_, ": needs at least 2*degree+2 = ", 2 * d_ + 2);
     detail::require_all_finite("knots", knots_);
@@ -79,7 +90,10 @@ class BSplineBasis {
 
   /// Index mu of the knot span holding t: knots[mu] <= t < knots[mu+1] with
   /// d <= mu <= ℓ-1 (t clamped to the domain; t = t_end gives the last nonempty span).
+  /// Throws InvalidArgument when t is NaN.
   int span(Scalar t) const {
+    using std::isnan;
+    detail::require(!isnan(t), "span: t must not be NaN");
     const int ell = size();
     if (t >= knots_(ell)) {
       int mu = ell - 1;
@@ -102,9 +116,17 @@ class BSplineBasis {
   /// (so t = knots[mu] gives right limits). Row k of `out` is the k-th
   /// derivative, column j belongs to B_{mu-d+j}. (Cox–de Boor with the
   /// derivative recursion, as in Piegl & Tiller's DersBasisFuns.)
+  /// Throws InvalidArgument unless d <= mu <= ℓ-1 with knots[mu] < knots[mu+1]
+  /// (a nonempty span), 0 <= order <= 64 and t finite.
   void derivatives_on_span(int mu, Scalar t, int order, Matrix<Scalar>& out) const {
     const int d = d_;
-    detail::require(order >= 0, "derivative order must be >= 0 (got ", order, ")");
+    detail::require(mu >= d && mu < size(), "derivatives_on_span: span index mu must be in [", d, ", ",
+                    size() - 1, "] (got ", mu, ")");
+    detail::require(knots_(mu) < knots_(mu + 1), "derivatives_on_span: span ", mu, " is empty (knots[", mu,
+                    "] = knots[", mu + 1, "] = ", knots_(mu), "); use span(t)");
+    detail::require(order >= 0 && order <= kMaxBSplineDegree, "derivative order must be in [0, ",
+                    kMaxBSplineDegree, "] (got ", order, ")");
+    detail::require_finite("derivatives_on_span: t", t);
     out.setZero(order + 1, d + 1);
     Matrix<Scalar> ndu(d + 1, d + 1);
     Vector<Scalar> left(d + 1), right(d + 1);
@@ -158,6 +180,8 @@ class BSplineBasis {
   /// All ℓ basis functions (or their derivative of order `order`) at t; zero
   /// outside the domain. Sums to 1 inside the domain for order 0 (partition of unity).
   Vector<Scalar> values(Scalar t, int order = 0) const {
+    using std::isnan;
+    detail::require(!isnan(t), "values: t must not be NaN");
     Vector<Scalar> v = Vector<Scalar>::Zero(size());
     if (!(t >= t_begin() && t <= t_end())) return v;
     const int mu = span(t);
@@ -188,12 +212,18 @@ class BSplineBasis {
     return c;
   }
 
-  /// Support [knots[i], knots[i+d+1]] of B_i.
-  std::pair<Scalar, Scalar> support(int i) const { return {knots_(i), knots_(i + d_ + 1)}; }
+  /// Support [knots[i], knots[i+d+1]] of B_i; InvalidArgument unless 0 <= i < ℓ.
+  std::pair<Scalar, Scalar> support(int i) const {
+    detail::require(i >= 0 && i < size(), "support: basis index must be in [0, ", size() - 1, "] (got ", i, ")");
+    return {knots_(i), knots_(i + d_ + 1)};
+  }
 
   /// Order of continuity of splines at the knot value of knots[j] (Jetto, Orsini
   /// & Romagnoli, Property 2): d - m for a knot of multiplicity m (-1: a jump).
+  /// InvalidArgument unless 0 <= j < ℓ+d+1.
   int continuity_at_knot(int j) const {
+    detail::require(j >= 0 && j < knots_.size(), "continuity_at_knot: knot index must be in [0, ",
+                    knots_.size() - 1, "] (got ", j, ")");
     const Scalar v = knots_(j);
     int m = 0;
     for (Eigen::Index i = 0; i < knots_.size(); ++i) m += (knots_(i) == v) ? 1 : 0;
@@ -235,6 +265,8 @@ class BSpline {
 
   /// s(t), or its derivative of order `order` (zero outside the domain).
   Vector<Scalar> operator()(Scalar t, int order = 0) const {
+    using std::isnan;
+    detail::require(!isnan(t), "BSpline: t must not be NaN");
     Vector<Scalar> v = Vector<Scalar>::Zero(dim());
     if (!(t >= basis_.t_begin() && t <= basis_.t_end())) return v;
     const int mu = basis_.span(t), d = basis_.degree();

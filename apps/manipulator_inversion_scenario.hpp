@@ -1,0 +1,200 @@
+#pragma once
+// The scenario file of flexinv-manipulator-inversion: its schema (one row per
+// key, printed into docs/scenario_schema.md) and its reader, which validates the
+// whole file (types, ranges, relations, work limits), and the model file it
+// names, before any work is done.
+
+#include "flexinv/inversion/fft.hpp"
+#include "flexinv/inversion/ilc.hpp"
+#include "flexinv/inversion/regulation.hpp"
+#include "flexinv/io/schema.hpp"
+
+#include <cmath>
+#include <filesystem>
+#include <optional>
+#include <string>
+
+namespace flexinv::apps::manipulator_inversion {
+
+using inversion::FftSettings;
+using inversion::IlcSettings;
+using inversion::LearningFilter;
+using inversion::RegulationSettings;
+
+inline constexpr const char* kApp = "flexinv-manipulator-inversion";
+/// Work limit: output samples of one closed-loop run, (T + 2 delta) / output_step.
+inline constexpr double kMaxOutputSamples = 100000;
+/// Joints of the lumped two-link model.
+inline constexpr long kJoints = 2;
+
+/// The keys of a lumped two-link model under `at` ("" for a model file, "model" inline).
+inline void add_model_keys(io::Schema& s, const std::string& at) {
+  using io::Key;
+  using T = io::KeyType;
+  const std::string p = at.empty() ? "" : at + ".";
+  s.add(Key(p + "model", T::string, "model kind (preset files)").one_of({"lumped_two_link"}));
+  s.add(Key(p + "description", T::text, "free text"));
+  s.add(Key(p + "comment", T::text, "free text"));
+  s.add(Key(p + "units", T::any, "free-form unit annotations (not read)"));
+  s.add(Key(p + "inertia_form", T::string, "full B(q) or B(theta, 0)").one_of({"full", "undeformed"}).def("full"));
+  s.add(Key(p + "J1", T::number, "b11 - b12 at theta2 = pi/2").req().above(0, 1e6).with_unit("kg m^2"));
+  s.add(Key(p + "J2", T::number, "forearm inertia about joint 2").req().above(0, 1e6).with_unit("kg m^2"));
+  s.add(Key(p + "h3", T::number, "coupling of the rigid links (x cos theta2)").req().in(-1e6, 1e6).with_unit("kg m^2"));
+  s.add(Key(p + "h", T::number_array, "coupling of joint 1 with each mode").req().in(-1e6, 1e6).items(1, 10));
+  s.add(Key(p + "frequency_hz", T::number_array, "mode frequencies, joints held").req().above(0, 1e4).items(1, 10).with_unit("Hz"));
+  s.add(Key(p + "damping_ratio", T::number_array, "modal damping ratios").req().in(0, 10).items(1, 10));
+  s.add(Key(p + "mode_slope_at_base", T::number_array, "phi_i'(0) per mode").req().in(-1e6, 1e6).items(1, 10).with_unit("rad per unit delta"));
+  s.add(Key(p + "mode_at_tip", T::number_array, "phi_i(l2) per mode").req().in(-1e6, 1e6).items(1, 10).with_unit("m per unit delta"));
+  s.add(Key(p + "l1", T::number, "first link length").req().above(0, 1e3).with_unit("m"));
+  s.add(Key(p + "l2", T::number, "forearm length").req().above(0, 1e3).with_unit("m"));
+  s.add(Key(p + "forearm_mass", T::number, "informative").in(0, 1e6).with_unit("kg"));
+}
+
+/// The schema of a model file named by "model" (version 1).
+inline const io::Schema& model_schema() {
+  static const io::Schema s = [] {
+    io::Schema s{"lumped_two_link model file", "1", {}};
+    add_model_keys(s, "");
+    return s;
+  }();
+  return s;
+}
+
+/// The scenario schema (version 1).
+inline const io::Schema& schema() {
+  static const io::Schema s = [] {
+    using io::Key;
+    using T = io::KeyType;
+    const RegulationSettings rs;
+    const FftSettings fs;
+    const IlcSettings is;
+    io::Schema s{kApp, "1", {}};
+    s.add(Key("app", T::string, "the app this file is for").one_of({kApp}));
+    s.add(Key("description", T::text, "free text"));
+    s.add(Key("comment", T::text, "free text"));
+    s.add(Key("units", T::any, "free-form unit annotations (not read)"));
+    s.add(Key("model", T::string_or_object, "lumped two-link model: a file next to the scenario, or inline (keys below)").req());
+    add_model_keys(s, "model");
+    s.add(Key("path", T::object, "tip path: rest-to-rest polynomials").req());
+    s.add(Key("path.start_deg", T::number_array, "initial tip angles, one per joint").req().in(-1e4, 1e4).items(kJoints, kJoints).with_unit("deg"));
+    s.add(Key("path.end_deg", T::number_array, "final tip angles, one per joint").req().in(-1e4, 1e4).items(kJoints, kJoints).with_unit("deg"));
+    s.add(Key("path.T", T::number, "motion time").req().above(0, 60).with_unit("s"));
+    s.add(Key("path.transition_order", T::integer, "transition order (3: 7th-order polynomial)").in(1, 10).def(3));
+    s.add(Key("delta", T::number, "window [-delta, T + delta] for preload and discharge").req().above(0, 30).with_unit("s"));
+    s.add(Key("feedback", T::object, "partial state feedback, eq. (20)").req());
+    s.add(Key("feedback.F_P", T::number_array, "proportional gains (diagonal)").req().in(0, 1e4).items(kJoints, kJoints).with_unit("N m/rad"));
+    s.add(Key("feedback.F_D", T::number_array, "derivative gains (diagonal)").req().in(0, 1e3).items(kJoints, kJoints).with_unit("N m s/rad"));
+    s.add(Key("feedback.measure", T::string, "joint measure fed back").one_of({"collocated", "coordinates"}).def("collocated"));
+    s.add(Key("methods", T::object, "deformation methods to run (at least one)").req());
+    s.add(Key("methods.regulation", T::object, "method 1, regulation (Chebyshev collocation)"));
+    s.add(Key("methods.regulation.degree", T::integer, "polynomial degree").in(2, 64).def(rs.degree));
+    s.add(Key("methods.regulation.tolerance", T::number, "largest coefficient change at stop").below(1, 1e-15).def(rs.tolerance));
+    s.add(Key("methods.regulation.max_iterations", T::integer, "iteration cap").in(1, 1000).def(rs.max_iterations));
+    s.add(Key("methods.fft", T::object, "method 2, iterative FFT"));
+    s.add(Key("methods.fft.samples", T::integer, "samples on the window, even").in(16, 65536).def(fs.samples));
+    s.add(Key("methods.fft.tolerance", T::number, "step size at stop").below(1, 1e-15).def(fs.tolerance).with_unit("rad"));
+    s.add(Key("methods.fft.max_iterations", T::integer, "iteration cap").in(1, 1000).def(fs.max_iterations));
+    s.add(Key("methods.ilc", T::object, "method 3, iterative learning"));
+    s.add(Key("methods.ilc.samples", T::integer, "samples on the window, even").in(16, 65536).def(is.samples));
+    s.add(Key("methods.ilc.tolerance", T::number, "eps_e of eq. (17)").in(1e-15, 1e3).def(is.tolerance).with_unit("N m"));
+    s.add(Key("methods.ilc.max_iterations", T::integer, "trial cap").in(1, 1000).def(is.max_iterations));
+    s.add(Key("methods.ilc.gain_p", T::number, "K_LP = gain_p K^-1").above(0, 2).def(is.gain_p));
+    s.add(Key("methods.ilc.gain_d", T::number, "K_LD = gain_d K^-1").in(0, 10).def(is.gain_d).with_unit("s"));
+    s.add(Key("methods.ilc.filter", T::string, "learning filter").one_of({"model_inverse", "low_pass"}).def("model_inverse"));
+    s.add(Key("methods.ilc.cutoff", T::number, "low_pass cutoff (0: smallest zero magnitude)").in(0, 1e6).def(is.cutoff).with_unit("rad/s"));
+    s.add(Key("perturbation", T::object, "perturbed model for the robustness run"));
+    s.add(Key("perturbation.frequency_scale", T::number, "modal frequencies scaled by").in(0.1, 10).def(1.1));
+    s.add(Key("perturbation.h_scale", T::number, "h1, h2 scaled by").in(0.1, 10).def(1.1));
+    s.add(Key("simulation", T::object, "CVODE runs of the nonlinear model"));
+    s.add(Key("simulation.rtol", T::number, "relative tolerance").in(1e-13, 1e-2).def(1e-9));
+    s.add(Key("simulation.atol", T::number, "absolute tolerance").in(1e-16, 1).def(1e-11));
+    s.add(Key("simulation.output_step", T::number, "output grid step; (T + 2 delta) / output_step <= 1e5").in(1e-4, 1).def(0.005).with_unit("s"));
+    s.add(Key("paper", T::object, "the paper's printed figures, for comparison rows"));
+    s.add(Key("paper.ilc_iterations", T::number, "printed value").in(0, 1e6));
+    s.add(Key("paper.max_tracking_error_deg", T::number_array, "printed value").in(0, 1e6).items(0, 10).with_unit("deg"));
+    s.add(Key("paper.comment", T::text, "free text"));
+    return s;
+  }();
+  return s;
+}
+
+/// Every setting of one run, validated.
+struct Settings {
+  io::Json model;          ///< the lumped model (validated; from the file when "model" names one)
+  std::string model_where;  ///< "file: model" or the model file, for messages
+  VectorXd start_deg, end_deg, F_P, F_D;
+  double T = 0, delta = 0, fscale = 0, hscale = 0, rtol = 0, atol = 0, dt_out = 0;
+  int order = 0;
+  std::string measure;
+  std::optional<RegulationSettings> regulation;
+  std::optional<FftSettings> fft;
+  std::optional<IlcSettings> ilc;
+  io::Json paper = io::Json::object();
+};
+
+/// Reads and validates `file` (and the model file it names); ScenarioError
+/// naming the file, key, value and range.
+inline Settings read(const std::string& file) {
+  const io::Scenario sc(file, schema());
+  Settings s;
+  const io::Json jm = sc.json("model");
+  if (jm.is_string()) {
+    const std::string name = jm.get<std::string>();
+    if (name.empty()) sc.fail("model", "an empty file name");
+    const std::string path = (std::filesystem::path(file).parent_path() / name).string();
+    const io::Scenario m(path, model_schema());  // the model file fits its own schema
+    s.model = m.root();
+    s.model_where = path;
+  } else {
+    s.model = jm;
+    s.model_where = file + ": model";
+  }
+  s.start_deg = sc.vector("path.start_deg");
+  s.end_deg = sc.vector("path.end_deg");
+  s.T = sc.number("path.T");
+  s.order = sc.integer("path.transition_order");
+  s.delta = sc.number("delta");
+  s.F_P = sc.vector("feedback.F_P");
+  s.F_D = sc.vector("feedback.F_D");
+  s.measure = sc.string("feedback.measure");
+  s.fscale = sc.number("perturbation.frequency_scale");
+  s.hscale = sc.number("perturbation.h_scale");
+  s.rtol = sc.number("simulation.rtol");
+  s.atol = sc.number("simulation.atol");
+  s.dt_out = sc.number("simulation.output_step");
+  if ((s.T + 2 * s.delta) / s.dt_out > kMaxOutputSamples)
+    sc.fail("simulation.output_step", "(path.T + 2 delta) / output_step is above the limit 1e5 samples");
+  if (!sc.has("methods.regulation") && !sc.has("methods.fft") && !sc.has("methods.ilc"))
+    sc.fail("methods", "names no method: give at least one of \"regulation\", \"fft\", \"ilc\"");
+  if (sc.has("methods.regulation")) {
+    RegulationSettings r;
+    r.degree = sc.integer("methods.regulation.degree");
+    r.tolerance = sc.number("methods.regulation.tolerance");
+    r.max_iterations = sc.integer("methods.regulation.max_iterations");
+    s.regulation = r;
+  }
+  if (sc.has("methods.fft")) {
+    FftSettings f;
+    f.samples = sc.integer("methods.fft.samples");
+    if (f.samples % 2) sc.fail("methods.fft.samples", "must be even");
+    f.tolerance = sc.number("methods.fft.tolerance");
+    f.max_iterations = sc.integer("methods.fft.max_iterations");
+    s.fft = f;
+  }
+  if (sc.has("methods.ilc")) {
+    IlcSettings i;
+    i.samples = sc.integer("methods.ilc.samples");
+    if (i.samples % 2) sc.fail("methods.ilc.samples", "must be even");
+    i.tolerance = sc.number("methods.ilc.tolerance");
+    i.max_iterations = sc.integer("methods.ilc.max_iterations");
+    i.gain_p = sc.number("methods.ilc.gain_p");
+    i.gain_d = sc.number("methods.ilc.gain_d");
+    i.filter = sc.string("methods.ilc.filter") == "low_pass" ? LearningFilter::low_pass : LearningFilter::model_inverse;
+    i.cutoff = sc.number("methods.ilc.cutoff");
+    s.ilc = i;
+  }
+  if (sc.has("paper")) s.paper = sc.json("paper");
+  return s;
+}
+
+}  // namespace flexinv::apps::manipulator_inversion
