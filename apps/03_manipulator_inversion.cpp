@@ -111,10 +111,12 @@ int run(const std::string& scenario, std::string out_dir) {
 
   // Model: an inline lumped object, or a file next to the scenario.
   model::LumpedArmParameters par = model::lumped_parameters_from_json(S.model, S.model_where);
-  auto arm_or_error = [&](const model::LumpedArmParameters& p, const std::string& what) try {
-    return model::LumpedArm(p);
-  } catch (const Error& e) {
-    throw ScenarioError(what + ": " + e.what());
+  auto arm_or_error = [&](const model::LumpedArmParameters& p, const std::string& what) {
+    try {
+      return model::LumpedArm(p);
+    } catch (const Error& e) {
+      throw ScenarioError(what + ": " + e.what());
+    }
   };
   const model::LumpedArm arm = arm_or_error(par, S.model_where);
   const int n = arm.joints();

@@ -86,10 +86,11 @@ TEST_CASE("a failed write is reported, never a silent truncated file") {
   REQUIRE_THROWS_WITH(io::write_json("/dev/full", io::Json{{"a", std::string(100000, 'x')}}), Contains("failed"));
   VectorXd t = VectorXd::LinSpaced(10000, 0.0, 1.0);
   REQUIRE_THROWS_WITH(io::write_csv("/dev/full", {"t"}, {t}), Contains("failed"));
-  REQUIRE_THROWS_AS(io::write_json("/nonexistent_dir_flexinv/a/b/summary.json", io::Json::object()), ScenarioError);
   // invalid UTF-8 cannot be serialized: an error, not a 0-byte file
   const auto dir = std::filesystem::temp_directory_path() / "flexinv_test_io_json";
   std::filesystem::create_directories(dir);
+  std::ofstream(dir / "a_file") << "x";  // a parent that is a file: the folder cannot be made (even as root)
+  REQUIRE_THROWS_AS(io::write_json((dir / "a_file" / "b" / "summary.json").string(), io::Json::object()), ScenarioError);
   const auto bad = (dir / "bad_utf8.json").string();
   std::filesystem::remove(bad);
   REQUIRE_THROWS_AS(io::write_json(bad, io::Json{{"a", std::string("\xff\xfe")}}), ScenarioError);
