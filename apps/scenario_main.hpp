@@ -5,7 +5,7 @@
 //   APP --check SCENARIO       validate the scenario only (exit 0 valid, 1 not)
 //   APP --schema               the scenario schema as Markdown (docs/scenario_schema.md)
 // Exit status: 0 success; 1 any error while reading or running (one line on
-// stderr, "APP: error: ..."); 2 a usage error (CLI11's message on stderr; CLI11
+// stderr, "APP: error: SCENARIO: ..."); 2 a usage error (CLI11's message on stderr; CLI11
 // alone would exit 106 and up).
 
 #include "flexinv/io/schema.hpp"
@@ -62,6 +62,7 @@ int scenario_main(int argc, char** argv, const char* name, const char* descripti
     return run(scenario, out);
   } catch (const std::exception& ex) {
     std::string msg = ex.what();
+    if (msg.find(scenario) == std::string::npos) msg = scenario + ": " + msg;  // every message names the file
     for (auto& c : msg)
       if (c == '\n') c = ' ';
     std::cerr << name << ": error: " << msg << "\n";

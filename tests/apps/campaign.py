@@ -48,23 +48,12 @@ APPS = {
     "manipulator": ("flexinv-manipulator-inversion", "deluca-panzieri-ulivi.json"),
 }
 
-# Cheaper bases keep the campaign within minutes on two shared cores; the
-# mutations are the same kinds as on the shipped scenarios.
 def base_scenario(app):
+    """The shipped scenario; the manipulator's model inline, so its keys are mutated too."""
     with open(os.path.join(ROOT, "scenarios", APPS[app][1])) as f:
         s = json.load(f)
-    if app == "bspline":
-        s["degree_study"] = []
-        s["q2_study"] = [100]
-        s["control_points_study"] = []
-        s["evaluation"]["timing_repeats"] = 1
     if app == "manipulator":
         s["model"] = json.load(open(os.path.join(ROOT, "scenarios", "flexarm.json")))
-        s["model"].pop("description", None)
-        s["methods"] = {"fft": {"samples": 256, "tolerance": 1e-10}}
-        s["simulation"]["output_step"] = 0.02
-        s["simulation"]["rtol"] = 1e-7
-        s["simulation"]["atol"] = 1e-9
     return s
 
 

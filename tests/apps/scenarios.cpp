@@ -137,7 +137,7 @@ TEST_CASE("a scenario for another app, a folder, a model file that breaks its sc
 TEST_CASE("docs/scenario_schema.md holds each app's schema table verbatim") {
   const std::string doc = slurp(kSource + "/docs/scenario_schema.md");
   for (const io::Schema* s : {&apps::optimal_inversion::schema(), &apps::bspline_pseudoinversion::schema(),
-                              &apps::manipulator_inversion::schema(), &apps::manipulator_inversion::model_schema()}) {
+                              &apps::manipulator_inversion::schema()}) {
     CAPTURE(s->app);
     CHECK(doc.find(io::schema_markdown(*s)) != std::string::npos);
   }
