@@ -63,7 +63,12 @@ def main():
         msg = r.stderr.decode().strip().replace(f, "FILE").replace("|", "\\|")
         if len(msg) > 230:
             msg = msg[:227] + "..."
-        change = c["issue"].replace("|", "\\|")
+        key = c.get("pointer", "")[1:].replace("/", ".")
+        op = c["op"]
+        what = {"set": lambda: f"{key} = {json.dumps(c.get('value'))}", "raw": lambda: f"{key} = {c.get('text')}",
+                "remove": lambda: f"no {key}", "rename": lambda: f"{key} renamed {c.get('to')}",
+                "duplicate": lambda: f"{key} given twice", "file": lambda: f"the file is {c.get('text')}"}[op]()
+        change = f"`{what}` ({c['issue']})".replace("|", "\\|")
         print(f"| {i} | {c['group']} | {c['app']} | {change} | {r.returncode}: `{msg}` |")
     shutil.rmtree(work)
 
