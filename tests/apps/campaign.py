@@ -253,7 +253,8 @@ def main():
     ap.add_argument("--seed", type=int, default=14)
     ap.add_argument("--json")
     args = ap.parse_args()
-    args.check_bin = args.check_bin or args.bin
+    args.bin = os.path.abspath(args.bin)
+    args.check_bin = os.path.abspath(args.check_bin or args.bin)
     args.work = tempfile.mkdtemp(prefix="flexinv-campaign-")
     args.bases = {a: base_scenario(a) for a in APPS}
     jobs = []
