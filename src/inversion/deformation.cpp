@@ -6,6 +6,7 @@
 #include <Eigen/Core>
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#include <Eigen/SVD>
 #pragma GCC diagnostic pop
 
 #include "flexinv/inversion/deformation.hpp"
@@ -13,8 +14,43 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
+#include <limits>
+#include <sstream>
 
 namespace flexinv::inversion {
+
+namespace {
+
+// Finite roots of det(M z² + C z + K) = 0 from the companion pencil
+// [0 I; −K −C] v = z [I 0; 0 M] v (QZ, so a singular M only drops infinite
+// roots), ordered by |Re z| ascending, then by |z|.
+std::vector<std::complex<double>> quadratic_zeros(const MatrixXd& m, const MatrixXd& c, const MatrixXd& k) {
+  const Eigen::Index ne = m.rows();
+  MatrixXd a = MatrixXd::Zero(2 * ne, 2 * ne), b = MatrixXd::Zero(2 * ne, 2 * ne);
+  a.topRightCorner(ne, ne).setIdentity();
+  a.bottomLeftCorner(ne, ne) = -k;
+  a.bottomRightCorner(ne, ne) = -c;
+  b.topLeftCorner(ne, ne).setIdentity();
+  b.bottomRightCorner(ne, ne) = m;
+  Eigen::GeneralizedEigenSolver<MatrixXd> ges(a, b, false);
+  std::vector<std::complex<double>> z;
+  if (ges.info() != Eigen::Success) return z;
+  const double scale = std::max({1.0, a.cwiseAbs().maxCoeff(), b.cwiseAbs().maxCoeff()});
+  for (Eigen::Index i = 0; i < 2 * ne; ++i) {
+    const std::complex<double> alpha = ges.alphas()(i);
+    const double beta = ges.betas()(i);
+    if (std::abs(beta) <= 1e-13 * scale || std::abs(alpha) > 1e13 * std::abs(beta)) continue;  // infinite
+    z.push_back(alpha / beta);
+  }
+  std::sort(z.begin(), z.end(), [](const auto& x, const auto& y) {
+    const double dx = std::abs(x.real()), dy = std::abs(y.real());
+    return dx != dy ? dx < dy : std::abs(x) < std::abs(y);
+  });
+  return z;
+}
+
+}  // namespace
 
 std::string to_string(StopReason reason) {
   switch (reason) {
@@ -52,19 +88,37 @@ DeformationDynamics::DeformationDynamics(const model::FlexibleModel& model) : mo
   input_map_ = model.input_map();
   detail::require_size("input_map().rows()", input_map_.rows(), n + ne);
   detail::require_size("input_map().cols()", input_map_.cols(), n);
+  detail::require_all_finite("input_map()", input_map_);
+  // Left null space of G from its full SVD: G = U Σ Vᵀ, A = U(:, N:)ᵀ.
+  Eigen::JacobiSVD<MatrixXd> svd(input_map_, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const VectorXd sv = svd.singularValues();
+  const double tol = std::max<double>(n + ne, 1) * std::numeric_limits<double>::epsilon() *
+                     (sv.size() > 0 ? sv(0) : 0.0);
+  int rank = 0;
+  for (Eigen::Index i = 0; i < sv.size(); ++i) rank += sv(i) > tol ? 1 : 0;
+  detail::require<NotApplicable>(rank == n, "the input map G has rank ", rank, " of ", n,
+                                 " (singular values ", sv.transpose(), "): some torque combination "
+                                 "moves nothing; remove the redundant input or fix model.input_map()");
+  const MatrixXd a_svd = svd.matrixU().rightCols(ne).transpose();
   Eigen::FullPivLU<MatrixXd> lu_g(input_map_.topRows(n));
-  detail::require<NotApplicable>(lu_g.isInvertible(),
-                                 "the joint block G_θ of the input map is singular (rank ", lu_g.rank(),
-                                 " of ", n, "): the torques do not act on every joint");
-  annihilator_.resize(ne, n + ne);
-  annihilator_.leftCols(n) = -input_map_.bottomRows(ne) * lu_g.inverse();
-  annihilator_.rightCols(ne).setIdentity();
-  input_theta_inv_ = lu_g.inverse();
+  input_theta_invertible_ = lu_g.isInvertible() && lu_g.rcond() > 1e-12;
+  if (input_theta_invertible_) {
+    // Same row space, normalized so that its deformation block is I: A = [−G_δ G_θ⁻¹, I].
+    annihilator_ = a_svd.rightCols(ne).fullPivLu().solve(a_svd);
+    annihilator_.rightCols(ne).setIdentity();
+    input_solve_ = lu_g.inverse();
+  } else {
+    annihilator_ = a_svd;
+    // u = V Σ⁻¹ U₁ᵀ F: the least-squares (exact when e = 0) solution of G u = F.
+    input_solve_ = svd.matrixV() * sv.head(n).cwiseInverse().asDiagonal() * svd.matrixU().leftCols(n).transpose();
+  }
 
   stiffness_ = model.stiffness();
   damping_ = model.damping();
   detail::require_size("stiffness().rows()", stiffness_.rows(), n + ne);
   detail::require_size("damping().rows()", damping_.rows(), n + ne);
+  a_stiffness_ = annihilator_ * stiffness_;
+  a_damping_ = annihilator_ * damping_;
 }
 
 VectorXd DeformationDynamics::joint_angles(const VectorXd& y, const VectorXd& delta) const {
@@ -100,8 +154,47 @@ VectorXd DeformationDynamics::residual(const TipSample& y, const DeformationSamp
   return annihilator_ * generalized_force(configuration(y, d));
 }
 
+MatrixXd DeformationDynamics::residuals(const TipGrid& tips, const MatrixXd& delta, const MatrixXd& delta_dot,
+                                        const MatrixXd& delta_ddot) const {
+  const int n = joints(), ne = deformations(), nq = n + ne;
+  const Eigen::Index cols = delta.cols();
+  detail::require_size("tips.y rows", tips.y.rows(), n);
+  detail::require_size("tips.y cols", tips.y.cols(), cols);
+  detail::require_size("tips.y_dot cols", tips.y_dot.cols(), cols);
+  detail::require_size("tips.y_ddot cols", tips.y_ddot.cols(), cols);
+  detail::require_size("delta rows", delta.rows(), ne);
+  detail::require_size("delta_dot cols", delta_dot.cols(), cols);
+  detail::require_size("delta_ddot cols", delta_ddot.cols(), cols);
+  MatrixXd q(nq, cols), qd(nq, cols), qdd(nq, cols);
+  q.topRows(n).noalias() = phi_theta_inv_ * (tips.y - phi_delta_ * delta);
+  qd.topRows(n).noalias() = phi_theta_inv_ * (tips.y_dot - phi_delta_ * delta_dot);
+  qdd.topRows(n).noalias() = phi_theta_inv_ * (tips.y_ddot - phi_delta_ * delta_ddot);
+  q.bottomRows(ne) = delta;
+  qd.bottomRows(ne) = delta_dot;
+  qdd.bottomRows(ne) = delta_ddot;
+  MatrixXd e(ne, cols);
+  e.noalias() = a_stiffness_ * q;
+  e.noalias() += a_damping_ * qd;
+  VectorXd qj(nq), qdj(nq), f(nq);
+  for (Eigen::Index j = 0; j < cols; ++j) {
+    qj = q.col(j);
+    qdj = qd.col(j);
+    f.noalias() = model_->inertia(qj) * qdd.col(j);
+    f += model_->bias(qj, qdj);
+    e.col(j).noalias() += annihilator_ * f;
+  }
+  return e;
+}
+
+double DeformationDynamics::max_tip_deflection(const MatrixXd& delta) const {
+  detail::require_size("delta rows", delta.rows(), deformations());
+  if (delta.cols() == 0) return 0.0;
+  return (phi_delta_ * delta).lpNorm<Eigen::Infinity>();
+}
+
 VectorXd DeformationDynamics::torque(const TipSample& y, const DeformationSample& d) const {
-  return input_theta_inv_ * generalized_force(configuration(y, d)).head(joints());
+  const VectorXd f = generalized_force(configuration(y, d));
+  return input_theta_invertible_ ? VectorXd(input_solve_ * f.head(joints())) : VectorXd(input_solve_ * f);
 }
 
 VectorXd DeformationDynamics::rest_deformation(const VectorXd& y) const {
@@ -130,22 +223,25 @@ LinearDeformation DeformationDynamics::linearize(const VectorXd& theta_bar) cons
   lin.mass = annihilator_ * model_->inertia(q) * s_delta_;
   lin.damping = annihilator_ * damping_ * s_delta_;
   lin.stiffness = annihilator_ * stiffness_ * s_delta_;
-  Eigen::FullPivLU<MatrixXd> lu(lin.stiffness);
-  if (lu.isInvertible()) {
-    const MatrixXd m = lu.solve(-lin.mass);
-    Eigen::EigenSolver<MatrixXd> es(m);
-    for (Eigen::Index i = 0; i < es.eigenvalues().size(); ++i) {
-      // μ = 1/z²: z = ±1/√μ.
-      const std::complex<double> mu = es.eigenvalues()[i];
-      if (std::abs(mu) == 0.0) continue;
-      const std::complex<double> z = 1.0 / std::sqrt(mu);
-      lin.zero_magnitudes.push_back(std::abs(z));
-      const double decay = std::abs(z.real());
-      lin.min_decay = lin.zero_magnitudes.size() == 1 ? decay : std::min(lin.min_decay, decay);
-    }
-    std::sort(lin.zero_magnitudes.begin(), lin.zero_magnitudes.end());
+  lin.zeros = quadratic_zeros(lin.mass, lin.damping, lin.stiffness);
+  for (const std::complex<double>& z : lin.zeros) lin.zero_magnitudes.push_back(std::abs(z));
+  std::sort(lin.zero_magnitudes.begin(), lin.zero_magnitudes.end());
+  if (!lin.zeros.empty()) {
+    lin.slowest_zero = lin.zeros.front();
+    lin.min_decay = std::abs(lin.slowest_zero.real());
   }
   return lin;
+}
+
+std::string describe_zero(std::complex<double> z) {
+  std::ostringstream os;
+  os << std::setprecision(4);
+  if (std::abs(z.imag()) <= 1e-9 * std::max(1.0, std::abs(z))) {
+    os << z.real() << " (real)";
+  } else {
+    os << z.real() << " ± " << std::abs(z.imag()) << "i (Re z/|z| = " << std::abs(z.real()) / std::abs(z) << ")";
+  }
+  return os.str();
 }
 
 }  // namespace flexinv::inversion

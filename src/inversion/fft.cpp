@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 namespace flexinv::inversion {
@@ -16,9 +17,15 @@ using Complex = std::complex<double>;
 using CMatrixXd = Matrix<Complex>;
 
 // One-sided DFT (k = 0..N/2−1) of every row of `samples`.
+// One FFT object per thread: it caches the twiddle factors of each size.
+Eigen::FFT<double>& fft_engine() {
+  thread_local Eigen::FFT<double> fft;
+  return fft;
+}
+
 CMatrixXd one_sided_dft(const MatrixXd& samples) {
   const Eigen::Index n = samples.cols();
-  Eigen::FFT<double> fft;
+  Eigen::FFT<double>& fft = fft_engine();
   CMatrixXd x(samples.rows(), n / 2);
   std::vector<double> in(static_cast<std::size_t>(n));
   std::vector<Complex> out;
@@ -32,7 +39,7 @@ CMatrixXd one_sided_dft(const MatrixXd& samples) {
 
 // Grid samples of the real signal with one-sided coefficients x (Nyquist 0).
 MatrixXd inverse_dft(const CMatrixXd& x, Eigen::Index n) {
-  Eigen::FFT<double> fft;
+  Eigen::FFT<double>& fft = fft_engine();
   MatrixXd samples(x.rows(), n);
   std::vector<Complex> in(static_cast<std::size_t>(n));
   std::vector<Complex> out;
@@ -151,18 +158,19 @@ DeformationSample PeriodicSignal::grid_sample(int j) const {
   return {values_[0].col(j), values_[1].col(j), values_[2].col(j)};
 }
 
-PeriodicSignal solve_periodic(const LinearDeformation& lin, const Window& window,
-                              const MatrixXd& forcing) {
+PeriodicOperator::PeriodicOperator(const LinearDeformation& lin, const Window& window) : window_(window) {
   window.validate();
-  const Eigen::Index ne = lin.stiffness.rows();
-  flexinv::detail::require_size("forcing.rows()", forcing.rows(), ne);
-  flexinv::detail::require_size("forcing.cols()", forcing.cols(), window.samples);
-  const CMatrixXd f = one_sided_dft(forcing);
-  CMatrixXd x(ne, f.cols());
+  ne_ = lin.stiffness.rows();
+  flexinv::detail::require_size("linearization.mass rows", lin.mass.rows(), ne_);
+  flexinv::detail::require_size("linearization.damping rows", lin.damping.rows(), ne_);
+  const int half = window.samples / 2;
+  inverse_.resize(static_cast<std::size_t>(half));
   const CMatrixXd m = lin.mass.cast<Complex>();
   const CMatrixXd d = lin.damping.cast<Complex>();
   const CMatrixXd k = lin.stiffness.cast<Complex>();
-  for (Eigen::Index j = 0; j < f.cols(); ++j) {
+  const double k_norm = lin.stiffness.operatorNorm();
+  peak_gain_ = 0.0;
+  for (int j = 0; j < half; ++j) {
     const double w = omega(window, j);
     const CMatrixXd h = k - (w * w) * m + Complex(0.0, w) * d;
     Eigen::PartialPivLU<CMatrixXd> lu(h);
@@ -171,9 +179,30 @@ PeriodicSignal solve_periodic(const LinearDeformation& lin, const Window& window
         rcond > 1e-13, "the deformation operator K̄ − ω² B̄ + iω D̄ is singular at ω = ", w,
         " rad/s (a resonance of the linearized deformation dynamics on the FFT grid); the "
         "frequency-domain method needs damping or a non-resonant tip output");
-    x.col(j) = lu.solve(f.col(j));
+    inverse_[static_cast<std::size_t>(j)] = lu.inverse();
+    const double g = inverse_[static_cast<std::size_t>(j)].operatorNorm() * k_norm;
+    if (g > peak_gain_) {
+      peak_gain_ = g;
+      peak_frequency_ = w;
+    }
   }
-  return PeriodicSignal::from_spectrum(window, x);
+}
+
+PeriodicSignal PeriodicOperator::solve(const MatrixXd& forcing) const {
+  flexinv::detail::require_size("forcing.rows()", forcing.rows(), ne_);
+  flexinv::detail::require_size("forcing.cols()", forcing.cols(), window_.samples);
+  CMatrixXd x = one_sided_dft(forcing);
+  Eigen::VectorXcd tmp(ne_);
+  for (Eigen::Index j = 0; j < x.cols(); ++j) {
+    tmp.noalias() = inverse_[static_cast<std::size_t>(j)] * x.col(j);
+    x.col(j) = tmp;
+  }
+  return PeriodicSignal::from_spectrum(window_, x);
+}
+
+PeriodicSignal solve_periodic(const LinearDeformation& lin, const Window& window,
+                              const MatrixXd& forcing) {
+  return PeriodicOperator(lin, window).solve(forcing);
 }
 
 void FftSettings::validate() const {
@@ -191,19 +220,40 @@ void FftSettings::validate() const {
 
 namespace detail {
 
-std::vector<TipSample> sample_path(const TipPath& path, const Window& window, int outputs) {
+TipGrid sample_path(const TipPath& path, const Window& window, int outputs) {
   flexinv::detail::require(static_cast<bool>(path), "tip path must be set (got an empty function)");
-  std::vector<TipSample> tips;
-  tips.reserve(static_cast<std::size_t>(window.samples));
+  TipGrid g{MatrixXd(outputs, window.samples), MatrixXd(outputs, window.samples), MatrixXd(outputs, window.samples)};
   for (int j = 0; j < window.samples; ++j) {
-    TipSample s = path(window.time(j));
+    const TipSample s = path(window.time(j));
     flexinv::detail::require_size("tip path y", s.y.size(), outputs);
+    flexinv::detail::require_size("tip path y_dot", s.y_dot.size(), outputs);
+    flexinv::detail::require_size("tip path y_ddot", s.y_ddot.size(), outputs);
     flexinv::detail::require_all_finite("tip path y", s.y);
     flexinv::detail::require_all_finite("tip path y_dot", s.y_dot);
     flexinv::detail::require_all_finite("tip path y_ddot", s.y_ddot);
-    tips.push_back(std::move(s));
+    g.y.col(j) = s.y;
+    g.y_dot.col(j) = s.y_dot;
+    g.y_ddot.col(j) = s.y_ddot;
   }
-  return tips;
+  return g;
+}
+
+InversionSetup setup_inversion(const DeformationDynamics& dyn, const TipPath& path, double t_begin,
+                               double t_end, int samples, const std::optional<VectorXd>& theta_bar,
+                               const std::string& field) {
+  InversionSetup s;
+  s.window = Window{t_begin, t_end, samples};
+  s.window.validate();
+  s.tips = sample_path(path, s.window, dyn.joints());
+  if (theta_bar) {
+    s.theta_bar = *theta_bar;
+  } else {
+    const VectorXd y_end = path(t_end).y;
+    s.theta_bar = dyn.joint_angles(y_end, dyn.rest_deformation(y_end));
+  }
+  flexinv::detail::require_size((field + ".theta_bar").c_str(), s.theta_bar.size(), dyn.joints());
+  s.linearization = dyn.linearize(s.theta_bar);
+  return s;
 }
 
 double wrap_error(const DeformationDynamics& dyn, const TipPath& path, const PeriodicSignal& delta,
@@ -211,20 +261,64 @@ double wrap_error(const DeformationDynamics& dyn, const TipPath& path, const Per
   const DeformationSample d0 = delta.grid_sample(0);
   const double e0 = (d0.delta - dyn.rest_deformation(path(delta.window().t_begin).y)).lpNorm<Eigen::Infinity>();
   const double e1 = (d0.delta - dyn.rest_deformation(path(delta.window().t_end).y)).lpNorm<Eigen::Infinity>();
-  // δ̇ in deformation units over the slowest zero's time constant (the two
-  // ends of a symmetric motion can cancel in δ at the join, never in both).
-  const double scale = lin.zero_magnitudes.empty() ? delta.window().period() / (2 * std::numbers::pi)
-                                                   : 1.0 / lin.zero_magnitudes.front();
+  // δ̇ in deformation units over the slowest zero's time scale 1/|z| (the
+  // tail ~ e^{−σ|t|} cos(ω t) has |δ̇| ≈ |z| |δ|; the two ends of a
+  // symmetric motion can cancel in δ at the join, never in both).
+  const double mag = lin.zeros.empty() ? 0.0 : std::abs(lin.slowest_zero);
+  const double scale = mag > 0 ? 1.0 / mag : delta.window().period() / (2 * std::numbers::pi);
   return std::max({e0, e1, scale * d0.delta_dot.lpNorm<Eigen::Infinity>()});
 }
 
-double max_residual(const DeformationDynamics& dyn, const std::vector<TipSample>& tips,
-                    const PeriodicSignal& delta) {
-  double r = 0.0;
-  for (int j = 0; j < static_cast<int>(tips.size()); ++j)
-    r = std::max(r, dyn.residual(tips[static_cast<std::size_t>(j)], delta.grid_sample(j))
-                        .lpNorm<Eigen::Infinity>());
-  return r;
+WindowVerdict window_verdict(const LinearDeformation& lin, const Window& window, double wrap_relative,
+                             double tolerance) {
+  WindowVerdict v;
+  v.ok = wrap_relative <= tolerance;
+  const double sigma = lin.min_decay;
+  v.required_side = sigma > 0 ? std::log(1.0 / tolerance) / sigma : std::numeric_limits<double>::infinity();
+  const double side_now = 0.5 * (window.period());  // an upper bound on each side's Δ
+  // A practical window is at most ten times the present one.
+  v.longer_delta_helps = v.required_side <= 10.0 * window.period();
+  if (v.ok) return v;
+  const std::string zero = lin.zeros.empty() ? std::string("(none)") : describe_zero(lin.slowest_zero);
+  if (v.longer_delta_helps) {
+    v.message = flexinv::detail::message(
+        "window too short: the wrap error is ", wrap_relative, " of the peak deformation (tolerance ", tolerance,
+        "); the slowest zero ", zero, " decays as e^{-", sigma, " |t|}, so Δ ≈ ", v.required_side,
+        " s on each side of the motion reaches the tolerance; lengthen the window to [−Δ, T + Δ] with that Δ");
+  } else {
+    v.message = flexinv::detail::message(
+        "window too short, and no practical window is long enough: the zero ", zero,
+        " is too close to the imaginary axis (|Re z| = ", sigma, " 1/s), so the stable-inversion tail needs Δ ≈ ",
+        v.required_side, " s on each side (more than 10 × the present window of ", window.period(),
+        " s, each side ≤ ", side_now, " s); the wrap error is ", wrap_relative,
+        " of the peak deformation. Raise the damping of the mode behind that zero, or accept the wrap error");
+  }
+  return v;
+}
+
+std::string growth_cause(const LinearDeformation& lin, const Window& window, const MatrixXd& growth) {
+  if (!growth.allFinite() || growth.cols() != window.samples) return {};
+  const CMatrixXd g = one_sided_dft(growth);
+  Eigen::Index kmax = 0;
+  double best = -1;
+  for (Eigen::Index k = 1; k < g.cols(); ++k) {
+    const double v = g.col(k).norm();
+    if (v > best) {
+      best = v;
+      kmax = k;
+    }
+  }
+  const double w = omega(window, kmax), dw = omega(window, 1);
+  for (const Complex& z : lin.zeros) {
+    const double ratio = std::abs(z.real()) / std::abs(z);
+    if (ratio >= 0.05 || std::abs(z.imag()) == 0.0) continue;
+    if (std::abs(w - std::abs(z.imag())) <= std::max(5 * std::abs(z.real()), 3 * dw))
+      return flexinv::detail::message(
+          "the growth is at ω ≈ ", w, " rad/s, next to the lightly damped zero pair ", describe_zero(z),
+          ": there the linearized deformation operator is nearly singular and amplifies the nonlinear part of "
+          "eq. (12) by ~1/(2|Re z||z|) instead of contracting it");
+  }
+  return {};
 }
 
 }  // namespace detail
@@ -233,18 +327,17 @@ FftResult invert_fft(const DeformationDynamics& dyn, const TipPath& path, double
                      double t_end, const FftSettings& settings) {
   const auto start = std::chrono::steady_clock::now();
   settings.validate();
-  const Window window{t_begin, t_end, settings.samples};
-  window.validate();
+  detail::InversionSetup setup =
+      detail::setup_inversion(dyn, path, t_begin, t_end, settings.samples, settings.theta_bar, "fft");
+  const Window& window = setup.window;
   const int ne = dyn.deformations();
   const int n = window.samples;
-  const std::vector<TipSample> tips = detail::sample_path(path, window, dyn.joints());
 
   FftResult res;
-  res.theta_bar = settings.theta_bar ? *settings.theta_bar
-                                     : dyn.joint_angles(path(t_end).y, dyn.rest_deformation(path(t_end).y));
-  flexinv::detail::require_size("fft.theta_bar", res.theta_bar.size(), dyn.joints());
-  res.linearization = dyn.linearize(res.theta_bar);
+  res.theta_bar = setup.theta_bar;
+  res.linearization = std::move(setup.linearization);
   const LinearDeformation& lin = res.linearization;
+  const PeriodicOperator op(lin, window);
 
   PeriodicSignal delta(window, MatrixXd::Zero(ne, n));
   MatrixXd forcing(ne, n);
@@ -254,33 +347,40 @@ FftResult invert_fft(const DeformationDynamics& dyn, const TipPath& path, double
                                          settings.max_iterations, " iterations");
   for (int it = 1; it <= settings.max_iterations; ++it) {
     // eq. (12): f^(k) = e(δ^(k)) − (B̄ δ̈^(k) + D̄ δ̇^(k) + K̄ δ^(k)).
-    for (int j = 0; j < n; ++j) {
-      const DeformationSample d = delta.grid_sample(j);
-      forcing.col(j) = -(dyn.residual(tips[static_cast<std::size_t>(j)], d) -
-                         (lin.mass * d.delta_ddot + lin.damping * d.delta_dot + lin.stiffness * d.delta));
-    }
-    PeriodicSignal next = solve_periodic(lin, window, forcing);  // eq. (13)
-    const double step = (next.samples() - delta.samples()).lpNorm<Eigen::Infinity>();
+    const MatrixXd& d0 = delta.samples();
+    const MatrixXd& d1 = delta.grid_derivative(1);
+    const MatrixXd& d2 = delta.grid_derivative(2);
+    forcing = -dyn.residuals(setup.tips, d0, d1, d2);
+    forcing.noalias() += lin.mass * d2;
+    forcing.noalias() += lin.damping * d1;
+    forcing.noalias() += lin.stiffness * d0;
+    PeriodicSignal next = op.solve(forcing);  // eq. (13)
+    const MatrixXd change = next.samples() - delta.samples();
+    const double step = change.allFinite() ? change.lpNorm<Eigen::Infinity>() : std::numeric_limits<double>::infinity();
     res.residual_history.push_back(step);
     res.iterations = it;
     if (it == 1) first_step = step;
-    double deflection = 0.0;
-    for (int j = 0; j < n; ++j)
-      deflection = std::max(deflection, dyn.tip_deflection(next.samples().col(j)).lpNorm<Eigen::Infinity>());
-    if (!std::isfinite(step) || step > settings.divergence_factor * first_step) {
+    const double deflection = next.samples().allFinite() ? dyn.max_tip_deflection(next.samples())
+                                                         : std::numeric_limits<double>::infinity();
+    const bool grew = !std::isfinite(step) || step > settings.divergence_factor * first_step;
+    if (grew || deflection > settings.max_tip_deflection) {
       res.stop_reason = StopReason::diverged;
-      res.message = flexinv::detail::message("step ‖δ^(k+1) − δ^(k)‖ = ", step, " at iteration ", it,
-                                             " grew beyond ", settings.divergence_factor,
-                                             " × the first step ", first_step);
-      break;
-    }
-    if (deflection > settings.max_tip_deflection) {
-      res.stop_reason = StopReason::diverged;
-      res.message = flexinv::detail::message(
-          "tip deflection ", deflection, " rad exceeds max_tip_deflection ", settings.max_tip_deflection,
-          " rad at iteration ", it, ": the path leaves the small-deformation model (Assumption 1); "
-          "slow the path down");
-      delta = std::move(next);
+      const std::string cause = detail::growth_cause(lin, window, change);
+      const std::string what =
+          grew ? flexinv::detail::message("step ‖δ^(k+1) − δ^(k)‖ = ", step, " at iteration ", it, " grew beyond ",
+                                          settings.divergence_factor, " × the first step ", first_step)
+               : flexinv::detail::message("tip deflection ", deflection, " rad exceeds max_tip_deflection ",
+                                          settings.max_tip_deflection, " rad at iteration ", it);
+      if (!cause.empty())
+        res.message = what + ": " + cause +
+                      "; the path excites that frequency too strongly for the fixed-point iteration: slow the "
+                      "path down or lower its amplitude, or raise the damping of that mode";
+      else if (grew)
+        res.message = what + ": the nonlinear part of eq. (12) is too large for the linearization at θ̄; slow "
+                             "the path down or lower its amplitude";
+      else
+        res.message = what + ": the path leaves the small-deformation model (Assumption 1); slow the path down";
+      if (!grew) delta = std::move(next);
       break;
     }
     delta = std::move(next);
@@ -291,20 +391,21 @@ FftResult invert_fft(const DeformationDynamics& dyn, const TipPath& path, double
     }
   }
   res.delta = delta;
-  if (res.stop_reason != StopReason::diverged || std::isfinite(delta.samples().sum())) {
-    res.final_residual = detail::max_residual(dyn, tips, delta);
+  if (delta.samples().allFinite()) {
+    res.final_residual =
+        dyn.residuals(setup.tips, delta.samples(), delta.grid_derivative(1), delta.grid_derivative(2))
+            .lpNorm<Eigen::Infinity>();
     res.wrap_error = detail::wrap_error(dyn, path, delta, lin);
     const double peak = delta.samples().lpNorm<Eigen::Infinity>();
     res.wrap_relative = peak > 0 ? res.wrap_error / peak : 0.0;
-    for (int j = 0; j < n; ++j)
-      res.max_tip_deflection =
-          std::max(res.max_tip_deflection, dyn.tip_deflection(delta.samples().col(j)).lpNorm<Eigen::Infinity>());
+    res.max_tip_deflection = dyn.max_tip_deflection(delta.samples());
   } else {
     res.final_residual = std::numeric_limits<double>::infinity();
     res.wrap_error = std::numeric_limits<double>::infinity();
     res.wrap_relative = std::numeric_limits<double>::infinity();
   }
-  res.window_ok = res.wrap_relative <= settings.wrap_tolerance;
+  res.window = detail::window_verdict(lin, window, res.wrap_relative, settings.wrap_tolerance);
+  res.window_ok = res.window.ok;
   res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return res;
 }

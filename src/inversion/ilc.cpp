@@ -1,5 +1,6 @@
 #include "flexinv/inversion/ilc.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
 #include <chrono>
@@ -17,42 +18,50 @@ using CMatrixXd = Matrix<Complex>;
 // Distance of sample m from the centre tap on the circular grid.
 int circular_offset(int m, int n) { return m <= n / 2 ? m : n - m; }
 
-// FIR taps (Ne² rows, entry (r, c) at row r + Ne c; N columns, tap m at
-// column m, negative offsets wrapped) of the learning filter, truncated.
-MatrixXd filter_taps(const IlcSettings& s, const LinearDeformation& lin, const Window& w, int& half_length) {
+double omega_k(const Window& w, int k) { return 2.0 * std::numbers::pi * k / w.period(); }
+
+// H(ω) = K̄ − ω² B̄ + iω D̄.
+CMatrixXd operator_at(const LinearDeformation& lin, double om) {
+  return lin.stiffness.cast<Complex>() - (om * om) * lin.mass.cast<Complex>() +
+         Complex(0.0, om) * lin.damping.cast<Complex>();
+}
+
+double gaussian(double om, double wc) { return std::exp(-0.5 * om * om / (wc * wc)); }
+
+// FIR spectrum (Ne² rows, entry (r, c) at row r + Ne c; N/2 one-sided
+// columns) of the learning filter, after truncating its taps.
+CMatrixXd filter_spectrum(const IlcSettings& s, const LinearDeformation& lin, const Window& w, double wc,
+                          int& half_length) {
   const int ne = static_cast<int>(lin.stiffness.rows());
   const int n = w.samples;
-  MatrixXd taps = MatrixXd::Zero(ne * ne, n);
+  CMatrixXd spec = CMatrixXd::Zero(ne * ne, n / 2);
   if (s.filter == LearningFilter::model_inverse) {
-    // Spectrum K̄ (K̄ − ω² B̄)⁻¹ at the grid frequencies (real: zero phase).
-    CMatrixXd spec(ne * ne, n / 2);
-    for (int k = 0; k < n / 2; ++k) {
-      const double om = 2.0 * std::numbers::pi * k / w.period();
-      Eigen::PartialPivLU<MatrixXd> lu((lin.stiffness - om * om * lin.mass).transpose());
+    // K̄ F(ω), F = (Hᴴ H + μ I)⁻¹ Hᴴ: the regularized inverse of the damped operator.
+    const double mu = std::pow(s.regularization * lin.stiffness.operatorNorm(), 2);
+    const CMatrixXd k = lin.stiffness.cast<Complex>();
+    for (int q = 0; q < n / 2; ++q) {
+      const CMatrixXd h = operator_at(lin, omega_k(w, q));
+      CMatrixXd normal = h.adjoint() * h;
+      normal.diagonal().array() += mu;
+      Eigen::PartialPivLU<CMatrixXd> lu(normal);
       flexinv::detail::require<NotApplicable>(
-          lu.rcond() > 1e-13, "the undamped deformation operator K̄ − ω² B̄ is singular at ω = ", om,
-          " rad/s: the model_inverse learning filter has no decaying kernel; use filter low_pass");
-      // (K̄ (K̄ − ω²B̄)⁻¹)ᵀ = (K̄ − ω²B̄)⁻ᵀ K̄ᵀ.
-      const MatrixXd h = lu.solve(lin.stiffness.transpose()).transpose();
+          lu.rcond() > 1e-15, "the deformation operator K̄ − ω² B̄ + iω D̄ is singular at ω = ", omega_k(w, q),
+          " rad/s and ilc.regularization is 0: the model_inverse filter does not exist; set "
+          "ilc.regularization > 0");
+      const CMatrixXd f = k * lu.solve(h.adjoint());
       for (int c = 0; c < ne; ++c)
-        for (int r = 0; r < ne; ++r) spec(r + ne * c, k) = Complex(h(r, c), 0.0);
+        for (int r = 0; r < ne; ++r) spec(r + ne * c, q) = f(r, c);
     }
-    taps = PeriodicSignal::from_spectrum(w, spec).samples();
   } else {
-    const double wc = s.cutoff > 0 ? s.cutoff
-                                   : (lin.zero_magnitudes.empty() ? 0.0 : lin.zero_magnitudes.front());
-    flexinv::detail::require<NotApplicable>(wc > 0, "ilc.cutoff is 0 and the linearization has no zero to "
-                                                    "take it from; set ilc.cutoff (rad/s)");
-    double sum = 0;
-    VectorXd g(n);
-    for (int m = 0; m < n; ++m) {
-      const double t = circular_offset(m, n) * w.step();
-      g[m] = std::exp(-0.5 * t * t * wc * wc);
-      sum += g[m];
+    for (int q = 0; q < n / 2; ++q) {
+      const double g = gaussian(omega_k(w, q), wc);
+      for (int i = 0; i < ne; ++i) spec(i + ne * i, q) = g;
     }
-    for (int i = 0; i < ne; ++i) taps.row(i + ne * i) = g.transpose() / sum;
   }
+  half_length = n / 2;
+  if (s.kernel_tolerance <= 0) return spec;
   // Truncate: keep the offsets whose taps reach kernel_tolerance of the peak.
+  MatrixXd taps = PeriodicSignal::from_spectrum(w, spec).samples();
   VectorXd mag(n);
   for (int m = 0; m < n; ++m) mag[m] = taps.col(m).lpNorm<Eigen::Infinity>();
   const double peak = mag.maxCoeff();
@@ -61,10 +70,78 @@ MatrixXd filter_taps(const IlcSettings& s, const LinearDeformation& lin, const W
     if (mag[m] >= s.kernel_tolerance * peak) half_length = std::max(half_length, circular_offset(m, n));
   for (int m = 0; m < n; ++m)
     if (circular_offset(m, n) > half_length) taps.col(m).setZero();
-  return taps;
+  return PeriodicSignal(w, taps).spectrum();
+}
+
+// W_q: the update δ_q −= W_q e_q at grid frequency q, (gain_p + iω gain_d) K̄⁻¹ FIR_q.
+std::vector<CMatrixXd> update_operators(const CMatrixXd& fir, const MatrixXd& k_inv, double gp, double gd,
+                                        const Window& w) {
+  const Eigen::Index ne = k_inv.rows();
+  std::vector<CMatrixXd> ops(static_cast<std::size_t>(fir.cols()));
+  CMatrixXd f(ne, ne);
+  const CMatrixXd ki = k_inv.cast<Complex>();
+  for (Eigen::Index q = 0; q < fir.cols(); ++q) {
+    for (Eigen::Index c = 0; c < ne; ++c)
+      for (Eigen::Index r = 0; r < ne; ++r) f(r, c) = fir(r + ne * c, q);
+    ops[static_cast<std::size_t>(q)] = Complex(gp, omega_k(w, static_cast<int>(q)) * gd) * (ki * f);
+  }
+  return ops;
+}
+
+// Worst linear contraction max |eig(I − W_q H_q)| over the frequencies where
+// the update acts (‖W_q K̄‖ >= 1e-3 gain_p), and where it occurs.
+void worst_contraction(const std::vector<CMatrixXd>& ops, const LinearDeformation& lin, const Window& w,
+                       double gp, double& worst, double& at) {
+  worst = 0.0;
+  at = 0.0;
+  const Eigen::Index ne = lin.stiffness.rows();
+  const CMatrixXd k = lin.stiffness.cast<Complex>();
+  for (std::size_t q = 0; q < ops.size(); ++q) {
+    if ((ops[q] * k).norm() < 1e-3 * std::max(gp, 1e-12)) continue;
+    const double om = omega_k(w, static_cast<int>(q));
+    const CMatrixXd m = CMatrixXd::Identity(ne, ne) - ops[q] * operator_at(lin, om);
+    Eigen::ComplexEigenSolver<CMatrixXd> es(m, false);
+    const double r = es.eigenvalues().cwiseAbs().maxCoeff();
+    if (r > worst) {
+      worst = r;
+      at = om;
+    }
+  }
 }
 
 }  // namespace
+
+std::string to_string(LearningFilter filter) {
+  return filter == LearningFilter::low_pass ? "low_pass" : "model_inverse";
+}
+
+LearningRule learning_rule(const LinearDeformation& lin, const Window& window, double cutoff) {
+  LearningRule rule;
+  if (cutoff > 0) {
+    rule.cutoff = cutoff;
+  } else {
+    flexinv::detail::require<NotApplicable>(!lin.zeros.empty(), "the linearization has no zero to take the "
+                                                                "low-pass cut-off from; set ilc.cutoff (rad/s)");
+    rule.cutoff = std::numeric_limits<double>::infinity();
+    for (const Complex& z : lin.zeros) {
+      const bool oscillatory = std::abs(z.imag()) > std::abs(z.real());
+      rule.cutoff = std::min(rule.cutoff, oscillatory ? std::abs(z) / 3.0 : std::abs(z));
+    }
+  }
+  Eigen::FullPivLU<MatrixXd> k_lu(lin.stiffness);
+  const MatrixXd k_inv = k_lu.inverse();
+  double peak = 0.0;
+  for (int q = 0; q < window.samples / 2; ++q) {
+    const double om = omega_k(window, q);
+    const double l = gaussian(om, rule.cutoff);
+    if (l < 1e-6) break;
+    const CMatrixXd m = k_inv.cast<Complex>() * operator_at(lin, om);
+    Eigen::ComplexEigenSolver<CMatrixXd> es(m, false);
+    peak = std::max(peak, l * es.eigenvalues().cwiseAbs().maxCoeff());
+  }
+  rule.gain_p = peak > 0 ? std::min(1.0, 1.0 / peak) : 1.0;
+  return rule;
+}
 
 void IlcSettings::validate() const {
   flexinv::detail::require(samples >= 16 && samples % 2 == 0, "ilc.samples must be even and >= 16 (got ",
@@ -74,13 +151,16 @@ void IlcSettings::validate() const {
   flexinv::detail::require(divergence_factor > 1.0, "ilc.divergence_factor must be > 1 (got ",
                            divergence_factor, ")");
   flexinv::detail::require_positive("ilc.max_tip_deflection", max_tip_deflection);
-  flexinv::detail::require_positive("ilc.gain_p (K_LP = gain_p K̄⁻¹)", gain_p);
+  flexinv::detail::require(std::isfinite(gain_p) && gain_p >= 0,
+                           "ilc.gain_p (K_LP = gain_p K̄⁻¹) must be >= 0 (got ", gain_p, "); 0 takes the rule");
   flexinv::detail::require(std::isfinite(gain_d) && gain_d >= 0,
                            "ilc.gain_d (K_LD = gain_d K̄⁻¹, s) must be >= 0 (got ", gain_d, ")");
   flexinv::detail::require(std::isfinite(cutoff) && cutoff >= 0, "ilc.cutoff must be >= 0 rad/s (got ",
                            cutoff, "); 0 takes the smallest zero magnitude");
   flexinv::detail::require(kernel_tolerance >= 0 && kernel_tolerance < 1,
                            "ilc.kernel_tolerance must be in [0, 1) (got ", kernel_tolerance, ")");
+  flexinv::detail::require(std::isfinite(regularization) && regularization >= 0,
+                           "ilc.regularization must be >= 0 (got ", regularization, ")");
   flexinv::detail::require_positive("ilc.wrap_tolerance", wrap_tolerance);
   if (theta_bar) flexinv::detail::require_all_finite("ilc.theta_bar", *theta_bar);
 }
@@ -89,17 +169,15 @@ IlcResult invert_ilc(const DeformationDynamics& dyn, const TipPath& path, double
                      const IlcSettings& settings) {
   const auto start = std::chrono::steady_clock::now();
   settings.validate();
-  const Window window{t_begin, t_end, settings.samples};
-  window.validate();
+  detail::InversionSetup setup =
+      detail::setup_inversion(dyn, path, t_begin, t_end, settings.samples, settings.theta_bar, "ilc");
+  const Window& window = setup.window;
   const int ne = dyn.deformations();
   const int n = window.samples;
-  const std::vector<TipSample> tips = detail::sample_path(path, window, dyn.joints());
 
   IlcResult res;
-  res.theta_bar = settings.theta_bar ? *settings.theta_bar
-                                     : dyn.joint_angles(path(t_end).y, dyn.rest_deformation(path(t_end).y));
-  flexinv::detail::require_size("ilc.theta_bar", res.theta_bar.size(), dyn.joints());
-  res.linearization = dyn.linearize(res.theta_bar);
+  res.theta_bar = setup.theta_bar;
+  res.linearization = std::move(setup.linearization);
   const LinearDeformation& lin = res.linearization;
   Eigen::FullPivLU<MatrixXd> k_lu(lin.stiffness);
   flexinv::detail::require<NotApplicable>(k_lu.isInvertible(),
@@ -107,75 +185,129 @@ IlcResult invert_ilc(const DeformationDynamics& dyn, const TipPath& path, double
                                           "is undefined; check model.stiffness()");
   const MatrixXd k_inv = k_lu.inverse();
 
-  // FIR frequency response, one-sided, Ne × Ne per grid frequency.
-  const MatrixXd taps = filter_taps(settings, lin, window, res.fir_half_length);
-  const CMatrixXd fir = PeriodicSignal(window, taps).spectrum();
+  res.filter = settings.filter;
+  res.gain_d = settings.gain_d;
+  if (settings.filter == LearningFilter::low_pass) {
+    const LearningRule rule = learning_rule(lin, window, settings.cutoff);
+    res.cutoff = rule.cutoff;
+    res.gain_p = settings.gain_p > 0 ? settings.gain_p : rule.gain_p;
+  } else {
+    res.gain_p = settings.gain_p > 0 ? settings.gain_p : 0.9;
+  }
+  const CMatrixXd fir = filter_spectrum(settings, lin, window, res.cutoff, res.fir_half_length);
+  const std::vector<CMatrixXd> ops = update_operators(fir, k_inv, res.gain_p, res.gain_d, window);
 
   PeriodicSignal delta(window, MatrixXd::Zero(ne, n));
   MatrixXd e(ne, n);
   double first = 0.0;
   res.stop_reason = StopReason::max_iterations;
-  res.message = flexinv::detail::message("max_t ‖e‖ did not reach ε_e = ", settings.tolerance, " N·m within ",
-                                         settings.max_iterations, " updates");
   for (int k = 0;; ++k) {
     // eq. (16): the deformation torque error of trial k.
-    for (int j = 0; j < n; ++j) e.col(j) = dyn.residual(tips[static_cast<std::size_t>(j)], delta.grid_sample(j));
+    e = dyn.residuals(setup.tips, delta.samples(), delta.grid_derivative(1), delta.grid_derivative(2));
     const double r = e.allFinite() ? e.lpNorm<Eigen::Infinity>() : std::numeric_limits<double>::infinity();
     res.residual_history.push_back(r);
     res.iterations = k;
     if (k == 0) first = r;
-    double deflection = 0.0;
-    for (int j = 0; j < n; ++j)
-      deflection = std::max(deflection, dyn.tip_deflection(delta.samples().col(j)).lpNorm<Eigen::Infinity>());
+    const double deflection = delta.samples().allFinite() ? dyn.max_tip_deflection(delta.samples())
+                                                          : std::numeric_limits<double>::infinity();
     if (r <= settings.tolerance) {  // eq. (17)
       res.stop_reason = StopReason::converged;
       res.message = flexinv::detail::message("max_t ‖e‖ = ", r, " N·m <= ε_e = ", settings.tolerance,
                                              " after ", k, " updates");
       break;
     }
-    if (!std::isfinite(r) || r > settings.divergence_factor * first) {
+    if (!std::isfinite(r) || r > settings.divergence_factor * first || deflection > settings.max_tip_deflection) {
       res.stop_reason = StopReason::diverged;
-      res.message = flexinv::detail::message("max_t ‖e‖ = ", r, " N·m after ", k, " updates grew beyond ",
-                                             settings.divergence_factor, " × its first value ", first,
-                                             "; lower ilc.gain_p / gain_d or use filter model_inverse");
-      break;
-    }
-    if (deflection > settings.max_tip_deflection) {
-      res.stop_reason = StopReason::diverged;
-      res.message = flexinv::detail::message(
-          "tip deflection ", deflection, " rad exceeds max_tip_deflection ", settings.max_tip_deflection,
-          " rad after ", k, " updates: the path leaves the small-deformation model (Assumption 1)");
+      res.message = std::isfinite(r) && r <= settings.divergence_factor * first
+                        ? flexinv::detail::message("tip deflection ", deflection, " rad exceeds max_tip_deflection ",
+                                                   settings.max_tip_deflection, " rad after ", k, " updates")
+                        : flexinv::detail::message("max_t ‖e‖ = ", r, " N·m after ", k, " updates grew beyond ",
+                                                   settings.divergence_factor, " × its first value ", first);
       break;
     }
     if (k == settings.max_iterations) break;
     // eq. (18) in the frequency domain of the grid: circular FIR filtering.
     const CMatrixXd espec = PeriodicSignal(window, e).spectrum();
     CMatrixXd dspec = delta.spectrum();
-    for (int q = 0; q < n / 2; ++q) {
-      CMatrixXd f(ne, ne);
-      for (int c = 0; c < ne; ++c)
-        for (int rr = 0; rr < ne; ++rr) f(rr, c) = fir(rr + ne * c, q);
-      const Eigen::VectorXcd ef = f * espec.col(q);
-      const double om = 2.0 * std::numbers::pi * q / window.period();
-      const Eigen::VectorXcd step =
-          settings.gain_p * (k_inv * ef) + settings.gain_d * Complex(0.0, om) * (k_inv * ef);
-      dspec.col(q) -= step;
-    }
+    for (int q = 0; q < n / 2; ++q) dspec.col(q).noalias() -= ops[static_cast<std::size_t>(q)] * espec.col(q);
     delta = PeriodicSignal::from_spectrum(window, dspec);
+  }
+
+  if (res.stop_reason != StopReason::converged) {
+    // Name the cause, and only suggest what would change the outcome.
+    worst_contraction(ops, lin, window, res.gain_p, res.worst_contraction, res.worst_frequency);
+    const std::string head = res.stop_reason == StopReason::diverged
+                                 ? res.message
+                                 : flexinv::detail::message("max_t ‖e‖ = ", res.residual_history.back(),
+                                                            " N·m did not reach ε_e = ", settings.tolerance,
+                                                            " N·m within ", settings.max_iterations, " updates");
+    std::string near_zero;
+    for (const Complex& z : lin.zeros)
+      if (std::abs(z.imag()) > std::abs(z.real()) &&
+          std::abs(res.worst_frequency - std::abs(z.imag())) <= std::max(0.5 * std::abs(z), 5 * std::abs(z.real()))) {
+        near_zero = describe_zero(z);
+        break;
+      }
+    std::string why;
+    if (res.worst_contraction > 1.0) {
+      why = flexinv::detail::message("the update does not contract at ω ≈ ", res.worst_frequency,
+                                     " rad/s (linear factor |1 − g L λ| = ", res.worst_contraction, ")");
+      if (!near_zero.empty()) why += ", next to the zero pair " + near_zero;
+      if (settings.filter == LearningFilter::low_pass)
+        why += "; use filter model_inverse, whose update contracts at every frequency";
+      else if (res.gain_p >= 1.5)
+        why += flexinv::detail::message("; gain_p = ", res.gain_p, " over-corrects: lower it below 1");
+      else
+        why += flexinv::detail::message("; raise ilc.regularization (now ", settings.regularization,
+                                        ") to cap the gain there");
+    } else if (res.stop_reason == StopReason::diverged) {
+      const std::string cause = detail::growth_cause(lin, window, delta.samples());
+      why = "the linear part contracts (factor <= " + flexinv::detail::message(res.worst_contraction) +
+            "), so the nonlinear mismatch drives the growth" + (cause.empty() ? std::string() : ": " + cause);
+      if (settings.filter == LearningFilter::model_inverse)
+        why += flexinv::detail::message("; raise ilc.regularization (now ", settings.regularization,
+                                        ") or lower gain_p (now ", res.gain_p, "), or slow the path down");
+      else
+        why += "; slow the path down";
+    } else {
+      // Cap reached while contracting: say how many trials the observed rate needs.
+      const auto& h = res.residual_history;
+      const int m = std::min<int>(5, static_cast<int>(h.size()) - 1);
+      const double rate = m > 0 && h[h.size() - 1 - static_cast<std::size_t>(m)] > 0
+                              ? std::pow(h.back() / h[h.size() - 1 - static_cast<std::size_t>(m)], 1.0 / m)
+                              : 1.0;
+      if (rate < 0.999) {
+        const double more = std::log(settings.tolerance / h.back()) / std::log(rate);
+        // A quarter more than the observed rate needs, against a rate that slows down.
+        why = flexinv::detail::message("the residual falls by a factor ", rate, " per trial; about ", std::ceil(more),
+                                       " more trials reach ε_e: raise max_iterations to ",
+                                       settings.max_iterations + static_cast<int>(std::ceil(1.25 * more)) + 2);
+      } else {
+        why = flexinv::detail::message("the residual stalls (factor ", rate, " per trial) with a linear worst "
+                                       "contraction of ", res.worst_contraction, " at ω ≈ ", res.worst_frequency,
+                                       " rad/s");
+        if (settings.filter == LearningFilter::low_pass)
+          why += flexinv::detail::message(": the error above the cut-off ω_c = ", res.cutoff,
+                                          " rad/s is not learned; use filter model_inverse");
+        else
+          why += flexinv::detail::message(": the regularization caps the learning there; lower "
+                                          "ilc.regularization (now ", settings.regularization, ")");
+      }
+    }
+    res.message = head + "; " + why;
   }
   res.delta = delta;
   res.final_residual = res.residual_history.back();
-  if (std::isfinite(res.final_residual)) {
+  if (std::isfinite(res.final_residual) && delta.samples().allFinite()) {
     res.wrap_error = detail::wrap_error(dyn, path, delta, lin);
     const double peak = delta.samples().lpNorm<Eigen::Infinity>();
     res.wrap_relative = peak > 0 ? res.wrap_error / peak : 0.0;
-    for (int j = 0; j < n; ++j)
-      res.max_tip_deflection =
-          std::max(res.max_tip_deflection, dyn.tip_deflection(delta.samples().col(j)).lpNorm<Eigen::Infinity>());
+    res.max_tip_deflection = dyn.max_tip_deflection(delta.samples());
   } else {
     res.wrap_error = res.wrap_relative = std::numeric_limits<double>::infinity();
   }
-  res.window_ok = res.wrap_relative <= settings.wrap_tolerance;
+  res.window = detail::window_verdict(lin, window, res.wrap_relative, settings.wrap_tolerance);
+  res.window_ok = res.window.ok;
   res.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return res;
 }

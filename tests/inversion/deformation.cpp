@@ -8,6 +8,8 @@
 #include "support/random.hpp"
 
 #include <Eigen/LU>
+#include <Eigen/SVD>
+#include <memory>
 #include <catch2/catch.hpp>
 
 using namespace flexinv;
@@ -26,7 +28,100 @@ std::pair<TipSample, DeformationSample> split(const model::FlexibleModel& m, con
   (void)n;
 }
 
+// The two-link arm with a passive elbow: torque 2 acts on the forearm's modes
+// only (a bending actuator), so the joint block G_θ = diag(1, 0) is singular
+// while G has rank 2.
+struct PassiveElbow : test::TwoLinkFlexibleForearm {
+  MatrixXd input_map() const override {
+    MatrixXd g = MatrixXd::Zero(4, 2);
+    g(0, 0) = 1.0;
+    g(2, 1) = 1.0;
+    g(3, 1) = -0.5;
+    return g;
+  }
+};
+
 }  // namespace
+
+TEST_CASE("an input map with a singular joint block: A from the SVD, checked by forward dynamics") {
+  const auto seed = testing::seed();
+  CAPTURE(seed);
+  testing::Rng rng(seed);
+  PassiveElbow m;
+  DeformationDynamics dyn(m);
+  const MatrixXd a = dyn.annihilator();
+  CHECK(a.rows() == 2);
+  CHECK((a * m.input_map()).cwiseAbs().maxCoeff() < 1e-14);
+  CHECK((a * a.transpose() - MatrixXd::Identity(2, 2)).cwiseAbs().maxCoeff() < 1e-14);  // orthonormal rows
+  for (int rep = 0; rep < testing::count(20); ++rep) {
+    VectorXd q(4), qd(4), u(2);
+    for (int i = 0; i < 4; ++i) {
+      q[i] = testing::uniform(rng, i < 2 ? -3.0 : -0.02, i < 2 ? 3.0 : 0.02);
+      qd[i] = testing::uniform(rng, -2.0, 2.0);
+    }
+    u << testing::uniform(rng, -5, 5), testing::uniform(rng, -5, 5);
+    const VectorXd qdd = m.acceleration(q, qd, u);
+    const auto [tip, def] = split(m, q, qd, qdd);
+    CAPTURE(rep, q.transpose(), qd.transpose(), u.transpose());
+    CHECK(dyn.residual(tip, def).lpNorm<Eigen::Infinity>() < 1e-11);
+    CHECK((dyn.torque(tip, def) - u).lpNorm<Eigen::Infinity>() < 1e-11);
+  }
+  // A rank-deficient input map is refused, naming the rank.
+  struct Redundant : test::TwoLinkFlexibleForearm {
+    MatrixXd input_map() const override {
+      MatrixXd g = MatrixXd::Zero(4, 2);
+      g(0, 0) = g(0, 1) = 1.0;
+      return g;
+    }
+  } bad;
+  CHECK_THROWS_AS(DeformationDynamics(bad), NotApplicable);
+  CHECK_THROWS_WITH(DeformationDynamics(bad), Catch::Contains("rank 1 of 2"));
+}
+
+TEST_CASE("the zeros are the invariant zeros of the linearized arm: the Rosenbrock pencil loses rank there") {
+  std::vector<std::unique_ptr<model::FlexibleModel>> models;
+  models.push_back(std::make_unique<test::TwoLinkFlexibleForearm>(1.0, 0.15));
+  models.push_back(std::make_unique<model::Manipulator>(test::three_link_parameters()));
+  models.push_back(std::make_unique<model::Manipulator>(test::four_link_parameters()));
+  for (const auto& mp : models) {
+    const model::FlexibleModel& m = *mp;
+    DeformationDynamics dyn(m);
+    const int n = m.joints(), nq = m.dofs();
+    const VectorXd theta_bar = VectorXd::LinSpaced(n, 0.3, -0.2);
+    const LinearDeformation lin = dyn.linearize(theta_bar);
+    CAPTURE(n, nq);
+    REQUIRE(static_cast<int>(lin.zeros.size()) == 2 * m.deformations());
+    // The linearization at rest, built from the model only: ẋ = [0 I; −B⁻¹K, −B⁻¹D] x + [0; B⁻¹G] u, y = [Φ 0] x.
+    VectorXd q0 = VectorXd::Zero(nq);
+    q0.head(n) = theta_bar;
+    const MatrixXd binv = m.inertia(q0).inverse();
+    MatrixXd a = MatrixXd::Zero(2 * nq, 2 * nq);
+    a.topRightCorner(nq, nq).setIdentity();
+    a.bottomLeftCorner(nq, nq) = -binv * m.stiffness();
+    a.bottomRightCorner(nq, nq) = -binv * m.damping();
+    for (const std::complex<double>& z : lin.zeros) {
+      Eigen::MatrixXcd p = Eigen::MatrixXcd::Zero(2 * nq + n, 2 * nq + n);
+      p.topLeftCorner(2 * nq, 2 * nq) = a.cast<std::complex<double>>() - z * Eigen::MatrixXcd::Identity(2 * nq, 2 * nq);
+      p.block(nq, 2 * nq, nq, n) = (binv * m.input_map()).cast<std::complex<double>>();
+      p.block(2 * nq, 0, n, nq) = m.output_map().cast<std::complex<double>>();
+      const Eigen::JacobiSVD<Eigen::MatrixXcd> svd(p);
+      const double smin = svd.singularValues().tail(1)(0), smax = svd.singularValues()(0);
+      CAPTURE(describe_zero(z), smin, smax);
+      CHECK(smin < 1e-10 * smax);
+      // and not at a point next to it
+      const std::complex<double> off = z + 0.05 * std::abs(z);
+      p.topLeftCorner(2 * nq, 2 * nq) = a.cast<std::complex<double>>() - off * Eigen::MatrixXcd::Identity(2 * nq, 2 * nq);
+      CHECK(Eigen::JacobiSVD<Eigen::MatrixXcd>(p).singularValues().tail(1)(0) > 1e-6 * smax);
+    }
+    // Ordered by |Re z|: min_decay and slowest_zero are the first.
+    for (std::size_t i = 1; i < lin.zeros.size(); ++i)
+      CHECK(std::abs(lin.zeros[i].real()) >= std::abs(lin.zeros[i - 1].real()));
+    CHECK(lin.min_decay == std::abs(lin.zeros.front().real()));
+    std::string list;
+    for (const auto& z : lin.zeros) list += describe_zero(z) + "; ";
+    WARN("zeros (" << n << " links, " << m.deformations() << " modes): " << list);
+  }
+}
 
 TEST_CASE("forward-dynamics motions satisfy eq. (5) and eq. (6) recovers their torque") {
   const auto seed = testing::seed();

@@ -291,3 +291,64 @@ TEST_CASE("FFT inversion of a linear single link agrees with the analytic invers
   CHECK(w2 > s2 / 3);
   CHECK(w2 < 3 * s2);
 }
+
+// ---------------------------------------------------------------------------
+// N-link arms from beams (model::Manipulator): 3 and 4 links, rigid and
+// flexible links mixed, 1–3 modes per flexible link; the four-link arm's
+// zeros are lightly damped (Re z/|z| < 0.02).
+
+TEST_CASE("FFT inversion on 3- and 4-link arms: open-loop CVODE reproduces the tip path to 1e-8 rad") {
+  for (const test::ArmCase& c : test::arm_cases()) {
+    CAPTURE(c.name);
+    const model::Manipulator arm(c.parameters);
+    const DeformationDynamics dyn(arm);
+    const double delta = 0.5;
+    const TipPath path = test::poly7_path(VectorXd::Zero(arm.joints()), c.y1, c.T);
+    const FftResult r = invert_fft(dyn, path, -delta, c.T + delta);
+    CAPTURE(r.message, r.iterations, r.final_residual, r.wrap_relative, r.window.message);
+    REQUIRE(r.stop_reason == StopReason::converged);
+    CHECK(r.final_residual < 1e-9);
+    const PeriodicSignal d = r.delta;
+    const NominalTrajectory nom(dyn, path, [d](double t) { return d.sample(t); });
+    const double err = test::open_loop_tip_error(arm, nom, -delta, c.T + delta);
+    CAPTURE(err);
+    CHECK(err < 1e-8);
+    WARN("fft " << c.name << ": iterations " << r.iterations << " residual " << r.final_residual
+                << " N m, open-loop tip error " << err << " rad, wrap " << r.wrap_relative << ", slowest zero "
+                << describe_zero(r.linearization.slowest_zero) << ", " << r.wall_time_s << " s");
+  }
+}
+
+TEST_CASE("the window check names the slowest zero and says whether a longer window helps") {
+  const std::vector<test::ArmCase> cases = test::arm_cases();
+  SECTION("a lightly damped zero pair: no practical window, the message names the zero") {
+    const model::Manipulator arm(cases[1].parameters);
+    const DeformationDynamics dyn(arm);
+    const TipPath path = test::poly7_path(VectorXd::Zero(4), cases[1].y1, 2.0);
+    FftSettings s;
+    s.samples = 1024;
+    const FftResult r = invert_fft(dyn, path, -0.5, 2.5, s);
+    REQUIRE(r.stop_reason == StopReason::converged);
+    const std::complex<double> z = r.linearization.slowest_zero;
+    CAPTURE(r.window.message, describe_zero(z));
+    CHECK(std::abs(z.real()) / std::abs(z) < 0.02);
+    CHECK_FALSE(r.window_ok);
+    CHECK_FALSE(r.window.longer_delta_helps);
+    CHECK_THAT(r.window.message, Catch::Contains("too close to the imaginary axis"));
+    CHECK_THAT(r.window.message, Catch::Contains(describe_zero(z)));
+  }
+  SECTION("a window merely too short: Δ from the slowest |Re z| is enough") {
+    test::TwoLinkFlexibleForearm m;
+    const DeformationDynamics dyn(m);
+    const FftResult r = invert_fft(dyn, seed_path(2.0), -0.05, 2.05);
+    CAPTURE(r.window.message);
+    CHECK_FALSE(r.window_ok);
+    CHECK(r.window.longer_delta_helps);
+    CHECK_THAT(r.window.message, Catch::Contains("lengthen the window"));
+    // The advised Δ does pass the check.
+    const double side = r.window.required_side;
+    const FftResult longer = invert_fft(dyn, seed_path(2.0), -side, 2.0 + side);
+    CAPTURE(side, longer.wrap_relative);
+    CHECK(longer.window_ok);
+  }
+}

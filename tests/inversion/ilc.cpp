@@ -7,6 +7,7 @@
 #include "flexinv/inversion/ilc.hpp"
 #include "flexinv/inversion/nominal.hpp"
 #include "flexinv/model/flexarm.hpp"
+#include "flexinv/model/manipulator.hpp"
 #include "flexinv/sim/simulate.hpp"
 #include "inversion/manipulator_models.hpp"
 
@@ -14,6 +15,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <string>
 
 using namespace flexinv;
 using namespace flexinv::inversion;
@@ -106,6 +108,8 @@ TEST_CASE("ILC reports divergence, the iteration cap, and bad settings") {
     CAPTURE(r.message);
     CHECK(r.stop_reason == StopReason::diverged);
     CHECK(r.residual_history.back() > r.residual_history.front());
+    // The hint is one that changes the outcome: gain_p = 0.9 converges.
+    CHECK_THAT(r.message, Catch::Contains("lower it below 1"));
   }
   SECTION("a low-pass filter with too high a gain: diverged") {
     IlcSettings s;
@@ -115,6 +119,8 @@ TEST_CASE("ILC reports divergence, the iteration cap, and bad settings") {
     const IlcResult r = invert_ilc(dyn, path, -0.5, 2.5, s);
     CAPTURE(r.message);
     CHECK(r.stop_reason == StopReason::diverged);
+    // The hint is a different filter (the default converges, first test case), never the one in use.
+    CHECK_THAT(r.message, Catch::Contains("use filter model_inverse"));
   }
   SECTION("iteration cap") {
     IlcSettings s;
@@ -124,6 +130,12 @@ TEST_CASE("ILC reports divergence, the iteration cap, and bad settings") {
     CHECK(r.iterations == 3);
     CHECK(r.residual_history.size() == 4);
     CHECK(r.final_residual > 1e-6);
+    // Contracting: the hint is a larger cap, and that cap converges.
+    CHECK_THAT(r.message, Catch::Contains("raise max_iterations to"));
+    const auto at = r.message.find("raise max_iterations to ");
+    IlcSettings more;
+    more.max_iterations = std::stoi(r.message.substr(at + 24));
+    CHECK(invert_ilc(dyn, path, -0.5, 2.5, more).stop_reason == StopReason::converged);
   }
   SECTION("a path far outside the small-deformation model: diverged, with the reason") {
     IlcSettings s;
@@ -139,5 +151,72 @@ TEST_CASE("ILC reports divergence, the iteration cap, and bad settings") {
     IlcSettings t;
     t.tolerance = 0;
     CHECK_THROWS_WITH(invert_ilc(dyn, path, -0.5, 2.5, t), Catch::Contains("tolerance"));
+  }
+}
+
+TEST_CASE("method 3 as published: the PD-like rule (18) with a zero-phase FIR low-pass converges on FLEXARM") {
+  const model::LumpedArm arm = model::flexarm();
+  DeformationDynamics dyn(arm);
+  const TipPath path = seed_path(2.0);
+  IlcSettings s;
+  s.filter = LearningFilter::low_pass;  // cut-off and gain_p by learning_rule()
+  s.max_iterations = 200;
+  const IlcResult r = invert_ilc(dyn, path, -0.5, 2.5, s);
+  CAPTURE(r.message, r.iterations, r.final_residual, r.cutoff, r.gain_p);
+  REQUIRE(r.stop_reason == StopReason::converged);
+  CHECK(r.final_residual <= 1e-6);
+  // The rule: ω_c from the zeros, gain_p from the largest L|λ| (see ilc.hpp).
+  const LearningRule rule = learning_rule(r.linearization, Window{-0.5, 2.5, s.samples});
+  CHECK(r.cutoff == rule.cutoff);
+  CHECK(r.gain_p == rule.gain_p);
+  // The residual decreases trial by trial (a contraction, not luck).
+  for (std::size_t k = 1; k < r.residual_history.size(); ++k) CHECK(r.residual_history[k] < r.residual_history[k - 1]);
+  // Same δ as the model-inverse update and the FFT method: both solve e = 0.
+  const FftResult f = invert_fft(dyn, path, -0.5, 2.5);
+  REQUIRE(f.stop_reason == StopReason::converged);
+  const double diff = max_difference(r.delta, f.delta);
+  CAPTURE(diff);
+  CHECK(diff < 1e-8);
+  // A PD-like rule with a small K_LD converges as well.
+  IlcSettings pd = s;
+  pd.gain_d = 0.2 / r.cutoff;
+  const IlcResult rd = invert_ilc(dyn, path, -0.5, 2.5, pd);
+  CAPTURE(rd.message);
+  CHECK(rd.stop_reason == StopReason::converged);
+  WARN("ilc low-pass (18) on FLEXARM: " << r.iterations << " trials (paper: about 30), omega_c " << r.cutoff
+                                        << " rad/s, gain_p " << r.gain_p << "; with gain_d " << pd.gain_d << " s: "
+                                        << rd.iterations << " trials; |delta - delta_fft| " << diff);
+}
+
+TEST_CASE("ILC on 3- and 4-link arms: both updates converge or name the cause; CVODE checks the result") {
+  for (const test::ArmCase& c : test::arm_cases()) {
+    CAPTURE(c.name);
+    const model::Manipulator arm(c.parameters);
+    const DeformationDynamics dyn(arm);
+    const double delta = 0.5;
+    const TipPath path = test::poly7_path(VectorXd::Zero(arm.joints()), c.y1, c.T);
+    IlcSettings s;
+    s.tolerance = 1e-10;
+    const IlcResult r = invert_ilc(dyn, path, -delta, c.T + delta, s);
+    CAPTURE(r.message, r.iterations, r.final_residual);
+    REQUIRE(r.stop_reason == StopReason::converged);
+    const PeriodicSignal d = r.delta;
+    const NominalTrajectory nom(dyn, path, [d](double t) { return d.sample(t); });
+    const double err = test::open_loop_tip_error(arm, nom, -delta, c.T + delta);
+    CAPTURE(err);
+    CHECK(err < 1e-8);
+    IlcSettings lp;
+    lp.filter = LearningFilter::low_pass;
+    lp.max_iterations = 300;
+    const IlcResult l = invert_ilc(dyn, path, -delta, c.T + delta, lp);
+    CAPTURE(l.message, l.iterations, l.final_residual, l.cutoff, l.gain_p);
+    if (l.stop_reason != StopReason::converged) {
+      // The stop reason names the cause and a change that alters the outcome.
+      CHECK_THAT(l.message, Catch::Contains("use filter model_inverse") || Catch::Contains("raise max_iterations"));
+    }
+    WARN("ilc " << c.name << ": model_inverse " << r.iterations << " trials, residual " << r.final_residual
+                << " N m, open-loop tip error " << err << " rad, " << r.wall_time_s << " s; low_pass "
+                << to_string(l.stop_reason) << " after " << l.iterations << " trials, residual " << l.final_residual
+                << " (" << l.message << ")");
   }
 }

@@ -4,6 +4,7 @@
 
 #include "flexinv/inversion/nominal.hpp"
 #include "flexinv/inversion/regulation.hpp"
+#include "flexinv/model/manipulator.hpp"
 #include "flexinv/sim/simulate.hpp"
 #include "inversion/manipulator_models.hpp"
 
@@ -90,4 +91,30 @@ TEST_CASE("regulation reports divergence and the iteration cap") {
   bad.degree = 1;
   CHECK_THROWS_WITH(invert_regulation(dyn, seed_path(2.0), 2.0, bad), Catch::Contains("degree"));
   CHECK_THROWS_AS(invert_regulation(dyn, seed_path(2.0), -1.0), InvalidArgument);
+}
+
+TEST_CASE("regulation on 3- and 4-link arms: preloaded open-loop CVODE follows the tip path on [0, T]") {
+  for (const test::ArmCase& c : test::arm_cases()) {
+    CAPTURE(c.name);
+    const model::Manipulator arm(c.parameters);
+    const DeformationDynamics dyn(arm);
+    const TipPath path = test::poly7_path(VectorXd::Zero(arm.joints()), c.y1, c.T);
+    RegulationSettings s;
+    s.degree = 40;
+    const RegulationResult r = invert_regulation(dyn, path, c.T, s);
+    CAPTURE(r.message, r.iterations, r.final_residual, r.preload_jump, r.discharge_jump);
+    REQUIRE(r.stop_reason == StopReason::converged);
+    CHECK(r.final_residual < 1e-8);
+    const RegulatedDeformation d = r.delta;
+    const NominalTrajectory nom(dyn, path, [d](double t) { return d.sample(t); });
+    // From the (hypothetically preloaded) state δ̂(0⁺) at t = 0, over the motion only:
+    // the method is causal and leaves a jump at T.
+    const double err = test::open_loop_tip_error(arm, nom, 0.0, c.T);
+    CAPTURE(err);
+    CHECK(err < 1e-8);
+    CHECK(r.preload_jump > 1e-6);
+    WARN("regulation " << c.name << ": iterations " << r.iterations << " residual " << r.final_residual
+                       << " N m, preloaded open-loop tip error on [0, T] " << err << " rad, preload jump "
+                       << r.preload_jump << ", " << r.wall_time_s << " s");
+  }
 }

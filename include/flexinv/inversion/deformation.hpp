@@ -7,11 +7,12 @@
 ///
 /// θ is eliminated through the output map (the generalization of eq. (7)):
 /// θ = Φ_θ⁻¹ (y − Φ_δ δ). The unactuated part of the equations of motion is
-/// A (B q̈ + c + D q̇ + K q) = 0 with A the annihilator of the input map,
-/// A G = 0. With G = [G_θ; G_δ] and G_θ invertible, A = [−G_δ G_θ⁻¹, I]:
-/// for the seed models (G = [I; 0]) this is A = [0, I] and A(...) is exactly
-/// the left-hand side of eq. (5); for lumped models whose input also reaches
-/// the deformation rows it is the combination that no torque can produce.
+/// A (B q̈ + c + D q̇ + K q) = 0 with A a basis of the left null space of the
+/// input map, A G = 0, taken from the SVD of G (any rank-N map). When the
+/// joint block G_θ is invertible the basis is normalized to A = [−G_δ G_θ⁻¹, I]
+/// (so that for the seed models, G = [I; 0], A = [0, I] and A(...) is exactly
+/// the left-hand side of eq. (5), in N·m); otherwise A is the orthonormal SVD
+/// basis (rows of unit norm, so e keeps generalized-force units).
 /// The residual e = A(...) is the "deformation torque error" of eq. (14)
 /// (with ÿ_d and δ̈ as in eq. (5): eq. (5) is what must hold).
 
@@ -19,6 +20,7 @@
 #include "flexinv/error.hpp"
 #include "flexinv/model/interface.hpp"
 
+#include <complex>
 #include <functional>
 #include <string>
 #include <vector>
@@ -45,6 +47,13 @@ struct DeformationSample {
 /// A deformation history t ↦ (δ, δ̇, δ̈), as computed by one of the methods.
 using DeformationPath = std::function<DeformationSample(double)>;
 
+/// A tip path sampled on a grid: outputs × samples, column j at sample j.
+struct TipGrid {
+  MatrixXd y;       ///< y_d (rad).
+  MatrixXd y_dot;   ///< ẏ_d (rad/s).
+  MatrixXd y_ddot;  ///< ÿ_d (rad/s²).
+};
+
 /// Generalized coordinates on the reference: q = (θ, δ), q̇, q̈.
 struct ConfigurationSample {
   VectorXd q;      ///< (θ, δ).
@@ -61,13 +70,30 @@ struct LinearDeformation {
   MatrixXd mass;       ///< B̄.
   MatrixXd damping;    ///< D̄.
   MatrixXd stiffness;  ///< K̄.
-  /// Magnitudes |z| of the zeros ±z of the undamped linearization (roots of
-  /// det(K̄ + B̄ z²) = 0), ascending: the zero dynamics whose unstable half
-  /// forces the preaction; the slowest sets how long the window must be.
+  /// The zeros z of the zero dynamics: the finite roots of the damped
+  /// quadratic eigenproblem det(B̄ z² + D̄ z + K̄) = 0, ordered by |Re z|
+  /// ascending (slowest decay first). The unstable ones force the preaction,
+  /// the stable ones the discharge; each tail decays as e^{−|Re z| |t|}.
+  std::vector<std::complex<double>> zeros;
+  /// |z| of those zeros, ascending.
   std::vector<double> zero_magnitudes;
-  /// Smallest |Re z| over those zeros (1/s): the preaction decays as
-  /// e^{min_decay · t} before 0; 0 if a zero lies on the imaginary axis.
+  /// Smallest |Re z| over the zeros (1/s): the slowest tail of the stable
+  /// inversion decays as e^{−min_decay |t|}; 0 if a zero lies on the imaginary axis.
   double min_decay = 0.0;
+  /// The zero with the smallest |Re z| (0 if there is none).
+  std::complex<double> slowest_zero{0.0, 0.0};
+};
+
+/// "−0.96 ± 61.1i (Re z/|z| = 0.016)" or "−25.3 (real)": a zero for messages.
+std::string describe_zero(std::complex<double> z);
+
+/// Verdict of the window check (detail::window_verdict): whether the window
+/// [−Δ, T + Δ] is long enough and, when it is not, why.
+struct WindowVerdict {
+  bool ok = false;              ///< Measured wrap error within the tolerance.
+  double required_side = 0.0;   ///< Δ (s) for e^{−min_decay Δ} <= wrap tolerance; ∞ if min_decay = 0.
+  bool longer_delta_helps = true;  ///< false: the slowest zero is too close to the imaginary axis.
+  std::string message;          ///< Empty when ok; otherwise names the slowest zero and what to do.
 };
 
 /// Why an iterative method stopped.
@@ -82,11 +108,13 @@ enum class StopReason {
 std::string to_string(StopReason reason);
 
 /// The deformation dynamics of one model. Invariant: the model outlives this
-/// object; outputs() == joints() == inputs(); Φ_θ and G_θ are invertible.
+/// object; outputs() == joints() == inputs(); Φ_θ is invertible and G has
+/// full column rank.
 class DeformationDynamics {
  public:
   /// Throws DimensionError if outputs() or inputs() differ from joints(),
-  /// NotApplicable if Φ_θ (θ cannot be eliminated, eq. (7)) or G_θ is singular.
+  /// NotApplicable if Φ_θ is singular (θ cannot be eliminated, eq. (7)) or G
+  /// is rank deficient (some torque combination acts on nothing).
   explicit DeformationDynamics(const model::FlexibleModel& model);
 
   /// The model the dynamics were built from.
@@ -96,7 +124,7 @@ class DeformationDynamics {
   /// Number of deformation coordinates N_e.
   int deformations() const { return model_->deformations(); }
 
-  /// The annihilator A of the input map, N_e × dofs, A G = 0.
+  /// The annihilator A of the input map, N_e × dofs, A G = 0, full row rank.
   const MatrixXd& annihilator() const { return annihilator_; }
   /// S_δ = ∂q/∂δ at fixed y, dofs × N_e.
   const MatrixXd& deformation_direction() const { return s_delta_; }
@@ -110,13 +138,20 @@ class DeformationDynamics {
   /// Deformation torque error e = A (B q̈ + c + D q̇ + K q) along (y, δ)
   /// (eqs. (5), (14)); zero on an admissible deformation history.
   VectorXd residual(const TipSample& y, const DeformationSample& d) const;
-  /// Nominal input u = G_θ⁻¹ (B q̈ + c + D q̇ + K q)_θ: the actuated rows
-  /// (eq. (6)); with e = 0 it satisfies G u = B q̈ + c + D q̇ + K q exactly.
+  /// e at every column j of a grid: residual(tips column j, δ columns j); the
+  /// linear terms A D q̇ + A K q are one matrix product over the grid.
+  MatrixXd residuals(const TipGrid& tips, const MatrixXd& delta, const MatrixXd& delta_dot,
+                     const MatrixXd& delta_ddot) const;
+  /// Nominal input u with G u = B q̈ + c + D q̇ + K q: the actuated rows
+  /// G_θ⁻¹ (...)_θ (eq. (6)) when G_θ is invertible, else the least-squares
+  /// solution by the SVD of G; with e = 0 both solve G u = (...) exactly.
   VectorXd torque(const TipSample& y, const DeformationSample& d) const;
   /// Static deformation at rest at tip position y: A K q = 0 with q̇ = q̈ = 0.
   VectorXd rest_deformation(const VectorXd& y) const;
   /// Tip deflection Φ_δ δ (rad): the quantity Assumption 1 keeps small.
   VectorXd tip_deflection(const VectorXd& delta) const;
+  /// max over the columns of ‖Φ_δ δ‖∞ (rad), δ given as N_e × samples.
+  double max_tip_deflection(const MatrixXd& delta) const;
 
   /// Linearization about the joint configuration theta_bar (eqs. (9)–(10)).
   LinearDeformation linearize(const VectorXd& theta_bar) const;
@@ -130,7 +165,10 @@ class DeformationDynamics {
   MatrixXd input_map_;      // G
   MatrixXd stiffness_;      // K
   MatrixXd damping_;        // D
-  MatrixXd input_theta_inv_;  // G_θ⁻¹
+  MatrixXd a_stiffness_;    // A K
+  MatrixXd a_damping_;      // A D
+  MatrixXd input_solve_;    // G_θ⁻¹ acting on the θ rows, or G⁺ on all rows
+  bool input_theta_invertible_ = true;
 };
 
 /// Common report of an iterative deformation solver.

@@ -74,6 +74,32 @@ class PeriodicSignal {
   MatrixXd values_[3];                     // δ, δ̇, δ̈ on the grid
 };
 
+/// The periodic operator H(ω_k) = K̄ − ω_k² B̄ + iω_k D̄ of a linearization on
+/// the grid frequencies of a window, factored once (its inverse at every
+/// ω_k), so that each solve is one FFT, N/2 small products and one inverse FFT.
+class PeriodicOperator {
+ public:
+  /// Factors H(ω_k), k = 0..N/2−1. Throws NotApplicable naming ω if H is
+  /// singular there (reciprocal condition <= 1e-13: a resonance on the grid).
+  PeriodicOperator(const LinearDeformation& lin, const Window& window);
+  /// The grid.
+  const Window& window() const { return window_; }
+  /// Periodic x̄ with B̄ x̄'' + D̄ x̄' + K̄ x̄ = forcing (channels × N).
+  PeriodicSignal solve(const MatrixXd& forcing) const;
+  /// max_k ‖H(ω_k)⁻¹‖₂ · ‖K̄‖₂: how much the inverse amplifies relative to
+  /// the static gain, largest near a lightly damped zero (1 for a stiff
+  /// operator), and the ω_k where it peaks.
+  double peak_gain() const { return peak_gain_; }
+  /// ω_k of peak_gain() (rad/s).
+  double peak_frequency() const { return peak_frequency_; }
+
+ private:
+  Window window_;
+  Eigen::Index ne_ = 0;
+  std::vector<Matrix<std::complex<double>>> inverse_;  // H(ω_k)⁻¹
+  double peak_gain_ = 1.0, peak_frequency_ = 0.0;
+};
+
 /// Periodic solution of mass x̄'' + damping x̄' + stiffness x̄ = forcing on
 /// the grid of `window`, exact for the trigonometric interpolant of the
 /// forcing (channels × N). Throws NotApplicable if the operator is singular
@@ -103,7 +129,9 @@ struct FftSettings {
   void validate() const;
 };
 
-/// Result of invert_fft().
+/// Result of invert_fft(). Stop messages name the cause: a tip deflection or
+/// a growing step that concentrates next to a lightly damped zero pair is
+/// reported as that zero pair, not as Assumption 1.
 struct FftResult : IterationReport {
   PeriodicSignal delta;            ///< δ_d on the window (δ, δ̇, δ̈ at any t).
   LinearDeformation linearization; ///< B̄, D̄, K̄ at θ̄ (eq. (10)).
@@ -115,6 +143,9 @@ struct FftResult : IterationReport {
   double wrap_relative = 0.0;
   /// wrap_relative <= FftSettings::wrap_tolerance: the window is long enough.
   bool window_ok = false;
+  /// The window check in full: required Δ from the slowest |Re z|, whether a
+  /// longer Δ helps, and a message naming the slowest zero when it fails.
+  WindowVerdict window;
   /// max_t ‖Φ_δ δ(t)‖∞ (rad).
   double max_tip_deflection = 0.0;
 };
@@ -126,16 +157,37 @@ FftResult invert_fft(const DeformationDynamics& dyn, const TipPath& path, double
                      double t_end, const FftSettings& settings = {});
 
 namespace detail {
+/// What invert_fft and invert_ilc share: the window, the sampled path, θ̄
+/// (default: θ at rest at y_d(t_end)) and the linearization at θ̄.
+struct InversionSetup {
+  Window window;
+  TipGrid tips;
+  VectorXd theta_bar;
+  LinearDeformation linearization;
+};
+/// Validates the window, samples the path, picks θ̄ and linearizes; `field`
+/// ("fft", "ilc") prefixes the names in error messages.
+InversionSetup setup_inversion(const DeformationDynamics& dyn, const TipPath& path, double t_begin,
+                               double t_end, int samples, const std::optional<VectorXd>& theta_bar,
+                               const std::string& field);
 /// What the periodic wrap leaves where the grid joins t_end to t_begin: the
-/// largest of ‖δ − δ_rest(y(end))‖∞ at both ends and ‖δ̇‖∞ / |z_min| (the
-/// slowest zero of `lin`); the bounded non-periodic solution has 0 at ±∞.
+/// largest of ‖δ − δ_rest(y(end))‖∞ at both ends and ‖δ̇‖∞ / |z| (the
+/// zero of `lin` with the smallest |Re z|); the bounded solution has 0 at ±∞.
 double wrap_error(const DeformationDynamics& dyn, const TipPath& path, const PeriodicSignal& delta,
                   const LinearDeformation& lin);
-/// max_t ‖e(t)‖∞ over the grid.
-double max_residual(const DeformationDynamics& dyn, const std::vector<TipSample>& tips,
-                    const PeriodicSignal& delta);
+/// The window check: ok when wrap_relative <= tolerance; otherwise the Δ at
+/// which e^{−min_decay Δ} reaches the tolerance, and whether that Δ is
+/// practical (<= 10 × the window) or the slowest zero is too close to the
+/// imaginary axis, in a message naming the zero.
+WindowVerdict window_verdict(const LinearDeformation& lin, const Window& window, double wrap_relative,
+                             double tolerance);
+/// Why an iteration grew: if the spectrum of `growth` (channels × N) peaks
+/// next to a lightly damped zero of `lin` (|Re z|/|z| < 0.05, within
+/// max(5 |Re z|, 3 grid spacings) of |Im z|), a sentence naming that zero;
+/// else empty.
+std::string growth_cause(const LinearDeformation& lin, const Window& window, const MatrixXd& growth);
 /// The tip path sampled on the window grid.
-std::vector<TipSample> sample_path(const TipPath& path, const Window& window, int outputs);
+TipGrid sample_path(const TipPath& path, const Window& window, int outputs);
 }  // namespace detail
 
 }  // namespace flexinv::inversion

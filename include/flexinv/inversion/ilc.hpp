@@ -5,24 +5,32 @@
 /// Each trial evaluates the deformation torque error e^(k) (eq. (16); with
 /// ÿ_d and δ̈ as in eq. (5), which is what must hold — eq. (14) as printed
 /// has ẏ_d and δ̇ there), stops when max_t ‖e^(k)‖∞ ≤ ε_e (eq. (17)), else
-/// filters it with a zero-phase FIR filter and applies the PD-like update
+/// filters it with an FIR filter and applies the update.
 ///
-///     δ^(k+1) = δ^(k) − K_LP e_f^(k) − K_LD ė_f^(k)                     (18)
+/// Filters (circular FIR filters on the grid, applied in its frequency domain;
+/// kernel_tolerance truncates the taps where they fall below a fraction of their peak):
+///  - low_pass: the method as published. A zero-phase Gaussian FIR low-pass
+///    L(ω) = e^{−ω²/(2ω_c²)} of the error and the PD-like rule
 ///
-/// with K_LP = gain_p K̄⁻¹ and K_LD = gain_d K̄⁻¹ (K̄ the deformation
-/// stiffness of the linearization at θ̄, which makes the gains
-/// dimensionless and the DC step exact for gain_p = 1).
+///        δ^(k+1) = δ^(k) − K_LP e_f^(k) − K_LD ė_f^(k),               (18)
 ///
-/// Filters (the taps are symmetric in time, hence zero phase, and are
-/// truncated where they fall below kernel_tolerance of their peak):
-///  - model_inverse (default): the non-causal impulse response of
-///    K̄ (K̄ − ω² B̄)⁻¹, the undamped linearized deformation dynamics at θ̄;
-///    with it the update is a relaxed Newton step and the error contracts at
-///    every frequency by about |1 − gain_p| plus the nonlinear and damping
-///    mismatch. Converges in a few tens of trials on FLEXARM.
-///  - low_pass: a Gaussian FIR e^{−ω²/(2ω_c²)}, the classical choice of
-///    Panzieri & Ulivi's learning controllers; it only learns below ω_c and
-///    needs gain_p · max_ω |1 − ω² λ(B̄K̄⁻¹)| e^{−ω²/2ω_c²} < 2 to converge.
+///    K_LP = gain_p K̄⁻¹, K_LD = gain_d K̄⁻¹ (K̄ the deformation stiffness at
+///    θ̄: dimensionless gains, exact DC step for gain_p = 1). With e ≈ H δ,
+///    H(ω) = K̄ − ω² B̄ + iω D̄, each frequency contracts by
+///    |1 − (gain_p + iω gain_d) L(ω) λ_i(ω)|, λ_i the eigenvalues of K̄⁻¹ H.
+///    The rule (learning_rule(), used when cutoff / gain_p are 0):
+///    ω_c = min over the zeros z of |z| (a real-dominated zero, |Re z| ≥
+///    |Im z|, where λ stays positive) or |z|/3 (an oscillatory zero, above
+///    which λ turns negative and learning would go the wrong way);
+///    gain_p = min(1, 1 / max_ω max_i L(ω) |λ_i(ω)|): the most amplified
+///    frequency is corrected at most once per trial; gain_d = 0 unless set
+///    (the D term only adds phase, which helps against a damping lag).
+///  - model_inverse (default, the fast option): the regularized inverse of
+///    the damped linearization, F(ω) = (Hᴴ H + μ I)⁻¹ Hᴴ with
+///    μ = (regularization ‖K̄‖₂)², δ^(k+1) = δ^(k) − gain_p F e^(k): a
+///    relaxed Newton step with the linear model where H is well conditioned,
+///    and a gain capped at 1/(2 regularization ‖K̄‖) near a lightly damped
+///    zero, where the plain inverse would amplify the nonlinear mismatch.
 ///
 /// Derivatives δ̇, δ̈ and ė_f are spectral on the periodic grid (the window
 /// must let δ return to rest at its ends, which wrap_error reports).
@@ -35,9 +43,12 @@ namespace flexinv::inversion {
 
 /// The zero-phase FIR filter of the learning update.
 enum class LearningFilter {
-  model_inverse,  ///< Truncated impulse response of K̄ (K̄ − ω² B̄)⁻¹ (default).
-  low_pass,       ///< Gaussian low-pass with cutoff ω_c.
+  model_inverse,  ///< Regularized inverse (Hᴴ H + μ I)⁻¹ Hᴴ of the damped linearization (default).
+  low_pass,       ///< Zero-phase Gaussian low-pass with cutoff ω_c and the PD rule (18).
 };
+
+/// "model_inverse" or "low_pass".
+std::string to_string(LearningFilter filter);
 
 /// Settings of the learning method (section 3.3).
 struct IlcSettings {
@@ -54,13 +65,17 @@ struct IlcSettings {
   double max_tip_deflection = 0.35;
   /// The learning filter; default model_inverse.
   LearningFilter filter = LearningFilter::model_inverse;
-  /// K_LP = gain_p K̄⁻¹ (dimensionless gain_p > 0); default 0.9.
-  double gain_p = 0.9;
+  /// K_LP = gain_p K̄⁻¹ (dimensionless, >= 0); 0 (default): by the rule of
+  /// the filter — 0.9 for model_inverse, learning_rule() for low_pass.
+  double gain_p = 0.0;
   /// K_LD = gain_d K̄⁻¹ (gain_d in s, >= 0); default 0: the D term adds phase,
   /// useful only to offset a phase lag of heavy damping.
   double gain_d = 0.0;
-  /// ω_c of the low_pass filter (rad/s); 0 (default) = the smallest zero magnitude.
+  /// ω_c of the low_pass filter (rad/s); 0 (default): learning_rule().
   double cutoff = 0.0;
+  /// ρ of the model_inverse regularization μ = (ρ ‖K̄‖₂)² (>= 0); default
+  /// 0.02: the update gain is capped at 25/‖K̄‖ (1/(2ρ) relative to the DC gain).
+  double regularization = 0.02;
   /// FIR taps are kept while ‖h_m‖ >= kernel_tolerance · max ‖h‖; default 0:
   /// every tap of the circular grid (an FIR of N taps). Truncation changes
   /// the contraction rate only, never the converged δ (which solves e = 0
@@ -83,16 +98,37 @@ struct IlcResult : IterationReport {
   LinearDeformation linearization; ///< K̄, B̄, D̄ at θ̄.
   VectorXd theta_bar;              ///< The θ̄ used.
   int fir_half_length = 0;         ///< FIR taps on each side of the centre tap.
+  LearningFilter filter = LearningFilter::model_inverse;  ///< The filter used.
+  double gain_p = 0.0;             ///< The gain_p used (after the rule).
+  double gain_d = 0.0;             ///< The gain_d used.
+  double cutoff = 0.0;             ///< ω_c used by low_pass (rad/s); 0 for model_inverse.
+  /// Largest linear contraction factor max_ω max_i |1 − g L λ_i| over the
+  /// frequencies the filter passes (L >= 1e-3); > 1 predicts divergence there.
+  double worst_contraction = 0.0;
+  /// The frequency of worst_contraction (rad/s).
+  double worst_frequency = 0.0;
   double wrap_error = 0.0;         ///< As FftResult::wrap_error.
   double wrap_relative = 0.0;      ///< wrap_error / max_t ‖δ‖∞.
   bool window_ok = false;          ///< wrap_relative <= wrap_tolerance.
   double max_tip_deflection = 0.0; ///< max_t ‖Φ_δ δ(t)‖∞ (rad).
+  WindowVerdict window;            ///< The window check in full (as FftResult::window).
 };
+
+/// The documented low_pass rule (see the file comment): ω_c from the zeros of
+/// `lin`, gain_p from the largest L(ω) |λ_i(ω)| on the grid of `window`.
+struct LearningRule {
+  double cutoff = 0.0;  ///< ω_c (rad/s).
+  double gain_p = 0.0;  ///< gain_p.
+};
+/// `cutoff` > 0 fixes ω_c and only gain_p follows the rule. Throws
+/// NotApplicable if ω_c must come from the zeros and `lin` has none.
+LearningRule learning_rule(const LinearDeformation& lin, const Window& window, double cutoff = 0.0);
 
 /// Method 3: δ_d on [t_begin, t_end) = [−Δ, T + Δ) by iterative learning,
 /// starting from δ^(0) ≡ 0. Throws InvalidArgument on bad settings,
-/// NotApplicable if the model_inverse filter does not exist (K̄ − ω² B̄
-/// singular at a grid frequency: a zero on the imaginary axis; use low_pass).
+/// NotApplicable if K̄ is singular (K_LP undefined). Stop messages name the
+/// cause (a frequency the rule cannot contract, a lightly damped zero) and
+/// only suggest what would change the outcome.
 IlcResult invert_ilc(const DeformationDynamics& dyn, const TipPath& path, double t_begin, double t_end,
                      const IlcSettings& settings = {});
 
