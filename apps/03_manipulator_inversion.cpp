@@ -1,7 +1,8 @@
 // flexinv-manipulator-inversion SCENARIO [--out DIR]
 //
 // Stable inversion for an N-link flexible manipulator (De Luca, Panzieri &
-// Ulivi, section 3) on the FLEXARM experiment of their section 4: the tip
+// Ulivi, section 3) on the FLEXARM experiment of their section 4, or on an
+// N-link arm from beams (scenarios/three-link.json): the tip
 // path (7th-order rest-to-rest polynomials), δ_d by regulation (method 1),
 // iterative FFT (method 2) and iterative learning (method 3), the nominal
 // torque of eq. (6), and CVODE runs of the nonlinear model under eq. (20)
@@ -15,12 +16,14 @@
 #include "flexinv/io/csv.hpp"
 #include "flexinv/io/json.hpp"
 #include "flexinv/model/flexarm.hpp"
+#include "flexinv/model/manipulator.hpp"
 #include "flexinv/sim/simulate.hpp"
 #include "flexinv/traj/transition.hpp"
 
 #include "scenario_main.hpp"
 
 #include <cmath>
+#include <complex>
 #include <filesystem>
 #include <iostream>
 #include <iterator>
@@ -92,6 +95,76 @@ Run closed_loop(const model::FlexibleModel& m, const NominalTrajectory& nom, con
   return r;
 }
 
+// The arm of a scenario, its perturbed copy and the deformation dynamics
+// (built from the concrete model type, so the Lagrangian fast path applies).
+struct Arm {
+  std::unique_ptr<model::FlexibleModel> nominal, perturbed;
+  std::unique_ptr<DeformationDynamics> dyn;
+  Json perturbation;
+};
+
+// An N-link arm from beams: {"type": "manipulator", "links": [{length, mass,
+// modes (0 = rigid), flexural_rigidity, damping_ratio, hub_inertia, hub_mass}],
+// payload_mass, payload_inertia}.
+model::ManipulatorParameters manipulator_from_json(const Json& j, const std::string& where) {
+  model::ManipulatorParameters p;
+  const Json links = io::get<Json>(j, "links", where);
+  flexinv::detail::require<ScenarioError>(links.is_array() && !links.empty(), where,
+                                          ": links must be a non-empty array of link objects");
+  for (std::size_t i = 0; i < links.size(); ++i) {
+    const std::string w = flexinv::detail::message(where, ": links[", i, "]");
+    const Json& jl = links[i];
+    model::LinkParameters l;
+    l.length = io::get<double>(jl, "length", w);
+    l.mass = io::get<double>(jl, "mass", w);
+    l.modes = io::get_or<int>(jl, "modes", 0, w);
+    l.flexible = l.modes > 0;
+    l.flexural_rigidity = io::get_or<double>(jl, "flexural_rigidity", 0.0, w);
+    if (l.flexible) l.damping_ratio = VectorXd::Constant(l.modes, io::get_or<double>(jl, "damping_ratio", 0.0, w));
+    l.hub_inertia = io::get_or<double>(jl, "hub_inertia", 0.0, w);
+    l.hub_mass = io::get_or<double>(jl, "hub_mass", 0.0, w);
+    p.links.push_back(l);
+  }
+  p.payload_mass = io::get_or<double>(j, "payload_mass", 0.0, where);
+  p.payload_inertia = io::get_or<double>(j, "payload_inertia", 0.0, where);
+  return p;
+}
+
+Arm load_arm(const Json& jm, const Json& jp, const std::filesystem::path& dir, const std::string& where) {
+  Arm a;
+  const std::string wp = where + ": perturbation";
+  if (jm.is_object() && jm.contains("type") && jm.at("type") == "manipulator") {
+    // Perturbed: every EI and the payload scaled (modal frequencies scale as √EI).
+    const model::ManipulatorParameters par = manipulator_from_json(jm, where + ": model");
+    model::ManipulatorParameters ppar = par;
+    const double ei = io::get_or<double>(jp, "flexural_rigidity_scale", 1.21, wp);
+    const double pm = io::get_or<double>(jp, "payload_scale", 1.1, wp);
+    for (model::LinkParameters& l : ppar.links) l.flexural_rigidity *= ei;
+    ppar.payload_mass *= pm;
+    auto nominal = std::make_unique<model::Manipulator>(par);
+    a.dyn = std::make_unique<DeformationDynamics>(*nominal);
+    a.nominal = std::move(nominal);
+    a.perturbed = std::make_unique<model::Manipulator>(ppar);
+    a.perturbation = Json{{"flexural_rigidity_scale", ei}, {"payload_scale", pm}};
+    return a;
+  }
+  const model::LumpedArmParameters par =
+      jm.is_string() ? model::load_lumped_model((dir / jm.get<std::string>()).string()).parameters()
+                     : model::lumped_parameters_from_json(jm, where + ": model");
+  // Perturbed: modal frequencies and h1, h2 scaled.
+  model::LumpedArmParameters ppar = par;
+  const double fscale = io::get_or<double>(jp, "frequency_scale", 1.1, wp);
+  const double hscale = io::get_or<double>(jp, "h_scale", 1.1, wp);
+  ppar.frequency_hz *= fscale;
+  ppar.h *= hscale;
+  auto nominal = std::make_unique<model::LumpedArm>(par);
+  a.dyn = std::make_unique<DeformationDynamics>(*nominal);
+  a.nominal = std::move(nominal);
+  a.perturbed = std::make_unique<model::LumpedArm>(ppar);
+  a.perturbation = Json{{"frequency_scale", fscale}, {"h_scale", hscale}};
+  return a;
+}
+
 MatrixXd diag_from(const Json& j, const std::string& key, const std::string& where, int n) {
   const VectorXd v = io::get_vector(j, key, where);
   flexinv::detail::require_size((where + "." + key).c_str(), v.size(), n);
@@ -106,26 +179,15 @@ int run(const std::string& scenario, std::string out) {
   io::make_dirs(out);
   const std::string where = scenario;
 
-  // Model: an inline lumped object, or a file next to the scenario.
+  // Model: an inline lumped object, a file next to the scenario, or an inline
+  // N-link arm from beams ("type": "manipulator").
   const Json jm = io::get<Json>(sc, "model", where);
-  model::LumpedArmParameters par;
-  if (jm.is_string()) {
-    par = model::load_lumped_model((fs::path(scenario).parent_path() / jm.get<std::string>()).string()).parameters();
-  } else {
-    par = model::lumped_parameters_from_json(jm, where + ": model");
-  }
-  const model::LumpedArm arm(par);
-  const int n = arm.joints();
-  DeformationDynamics dyn(arm);
-
-  // Perturbed model: modal frequencies and h1, h2 scaled.
   const Json jp = io::get_or<Json>(sc, "perturbation", Json::object(), where);
-  model::LumpedArmParameters ppar = par;
-  const double fscale = io::get_or<double>(jp, "frequency_scale", 1.1, where + ": perturbation");
-  const double hscale = io::get_or<double>(jp, "h_scale", 1.1, where + ": perturbation");
-  ppar.frequency_hz *= fscale;
-  ppar.h *= hscale;
-  const model::LumpedArm perturbed(ppar);
+  const Arm a = load_arm(jm, jp, fs::path(scenario).parent_path(), where);
+  const model::FlexibleModel& arm = *a.nominal;
+  const model::FlexibleModel& perturbed = *a.perturbed;
+  const DeformationDynamics& dyn = *a.dyn;
+  const int n = arm.joints();
 
   // Tip path: 7th-order rest-to-rest polynomial per output (transition order 3).
   const Json jpath = io::get<Json>(sc, "path", where);
@@ -177,7 +239,10 @@ int run(const std::string& scenario, std::string out) {
   summary["scenario"] = stem;
   summary["motion_time_s"] = T;
   summary["delta_s"] = delta;
-  summary["perturbation"] = Json{{"frequency_scale", fscale}, {"h_scale", hscale}};
+  summary["perturbation"] = a.perturbation;
+  summary["zeros"] = Json::array();
+  for (const std::complex<double>& z : dyn.linearize(dyn.joint_angles(path(t1).y, dyn.rest_deformation(path(t1).y))).zeros)
+    summary["zeros"].push_back(Json{{"re", z.real()}, {"im", z.imag()}, {"text", describe_zero(z)}});
   Json headlines = Json::array();
   Json jm_out = Json::object();
   double sim_wall = 0;
@@ -212,7 +277,7 @@ int run(const std::string& scenario, std::string out) {
       const PeriodicSignal d = r.delta;
       dpath = [d](double t) { return d.sample(t); };
       extra = Json{{"wrap_error", r.wrap_error}, {"wrap_relative", r.wrap_relative}, {"window_ok", r.window_ok},
-                   {"max_tip_deflection_rad", r.max_tip_deflection}};
+                   {"window_message", r.window.message}, {"max_tip_deflection_rad", r.max_tip_deflection}};
     } else {
       IlcSettings s;
       s.samples = io::get_or<int>(js, "samples", s.samples, w);
@@ -225,19 +290,19 @@ int run(const std::string& scenario, std::string out) {
                                      ": filter must be \"model_inverse\" or \"low_pass\" (got \"", filt, "\")");
       s.filter = filt == "low_pass" ? LearningFilter::low_pass : LearningFilter::model_inverse;
       s.cutoff = io::get_or<double>(js, "cutoff", s.cutoff, w);
+      s.regularization = io::get_or<double>(js, "regularization", s.regularization, w);
       const IlcResult r = invert_ilc(dyn, path, t0, t1, s);
       rep = r;
       const PeriodicSignal d = r.delta;
       dpath = [d](double t) { return d.sample(t); };
       extra = Json{{"wrap_error", r.wrap_error}, {"wrap_relative", r.wrap_relative}, {"window_ok", r.window_ok},
-                   {"max_tip_deflection_rad", r.max_tip_deflection}};
+                   {"window_message", r.window.message}, {"max_tip_deflection_rad", r.max_tip_deflection},
+                   {"filter", to_string(r.filter)}, {"gain_p_used", r.gain_p}, {"cutoff_used", r.cutoff}};
     }
     if (rep.stop_reason == StopReason::diverged)
       throw Error(flexinv::detail::message(name, " diverged: ", rep.message));
     if (extra.contains("window_ok") && !extra["window_ok"].get<bool>())
-      std::cerr << kApp << ": warning: " << name << ": the window [-delta, T + delta] is too short to preload and "
-                << "discharge (wrap error " << extra["wrap_relative"].get<double>()
-                << " of the peak deformation); increase delta\n";
+      std::cerr << kApp << ": warning: " << name << ": " << extra["window_message"].get<std::string>() << "\n";
 
     paths[name] = dpath;
     const NominalTrajectory nom(dyn, path, dpath);

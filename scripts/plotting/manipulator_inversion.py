@@ -47,14 +47,17 @@ def plot(out_dir: pathlib.Path, summary: dict) -> None:
     t = d["t"]
     rest_path = out_dir / f"{main}_from_rest.csv"
     r = _load(rest_path) if rest_path.exists() else None
+    # One output per joint: FLEXARM has 2, the N-link scenarios N.
+    n = sum(1 for k in d if k.startswith("y") and k.endswith("_d_deg"))
+    outs = [(i, f"C{i - 1}") for i in range(1, n + 1)]
 
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
-    for i, style in ((1, "C0"), (2, "C1")):
+    for i, style in outs:
         ax.plot(t, d[f"y{i}_d_deg"], style + "--", label=f"y{i} desired")
         ax.plot(t, d[f"y{i}_deg"], style, label=f"y{i} actual (nominal)", linewidth=1.0)
     _finish(fig, ax, out_dir, "fig2_outputs.png", f"Desired and actual outputs ({main})", "deg", summary)
 
-    fig, axs = plt.subplots(2, 1, figsize=(6.4, 5.6), sharex=True)
+    fig, axs = plt.subplots(n, 1, figsize=(6.4, 2.8 * n), sharex=True)
     for k, a in enumerate(axs):
         i = k + 1
         a.plot(t, d[f"e{i}_deg"], label="nominal, preloaded")
@@ -65,13 +68,13 @@ def plot(out_dir: pathlib.Path, summary: dict) -> None:
     _finish(fig, axs, out_dir, "fig3_errors.png", "Output tracking errors under eq. (20)", "e1 (deg)", summary)
 
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
-    for i, style in ((1, "C0"), (2, "C1")):
+    for i, style in outs:
         ax.plot(t, d[f"tau{i}_d"], style + "--", label=f"tau{i} nominal (eq. 6)")
         ax.plot(t, d[f"tau{i}"], style, linewidth=1.0, label=f"tau{i} applied")
     _finish(fig, ax, out_dir, "fig4_torques.png", "Joint torques", "N m", summary)
 
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
-    for i, style in ((1, "C0"), (2, "C1")):
+    for i, style in outs:
         ax.plot(t, d[f"theta{i}_dot_d"], style, label=f"theta{i} rate computed")
         ax.plot(t, d[f"theta{i}_dot"], style + "--", linewidth=1.0, label=f"theta{i} rate actual")
     ax.plot(t, d["tip_deflection_rate_d"], "C2", label="tip deflection rate computed")

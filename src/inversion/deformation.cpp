@@ -175,13 +175,19 @@ MatrixXd DeformationDynamics::residuals(const TipGrid& tips, const MatrixXd& del
   MatrixXd e(ne, cols);
   e.noalias() = a_stiffness_ * q;
   e.noalias() += a_damping_ * qd;
-  VectorXd qj(nq), qdj(nq), f(nq);
+  VectorXd qj(nq), qdj(nq), qddj(nq), f(nq), ej(ne);
   for (Eigen::Index j = 0; j < cols; ++j) {
     qj = q.col(j);
     qdj = qd.col(j);
-    f.noalias() = model_->inertia(qj) * qdd.col(j);
-    f += model_->bias(qj, qdj);
-    e.col(j).noalias() += annihilator_ * f;
+    if (unactuated_force_) {
+      qddj = qdd.col(j);
+      unactuated_force_(qj, qdj, qddj, annihilator_, ej);
+      e.col(j) += ej;
+    } else {
+      f.noalias() = model_->inertia(qj) * qdd.col(j);
+      f += model_->bias(qj, qdj);
+      e.col(j).noalias() += annihilator_ * f;
+    }
   }
   return e;
 }

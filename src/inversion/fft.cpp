@@ -1,6 +1,10 @@
 #include "flexinv/inversion/fft.hpp"
 
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
+#pragma GCC diagnostic pop
 #include <unsupported/Eigen/FFT>
 
 #include <algorithm>
@@ -18,20 +22,29 @@ using CMatrixXd = Matrix<Complex>;
 
 // One-sided DFT (k = 0..N/2−1) of every row of `samples`.
 // One FFT object per thread: it caches the twiddle factors of each size.
+// Real-input transforms on the half spectrum (kissfft's real-optimized
+// paths: one complex FFT of N/2 points when N is a multiple of 4).
 Eigen::FFT<double>& fft_engine() {
-  thread_local Eigen::FFT<double> fft;
+  thread_local Eigen::FFT<double> fft = [] {
+    Eigen::FFT<double> f;
+    f.SetFlag(Eigen::FFT<double>::HalfSpectrum);
+    return f;
+  }();
   return fft;
 }
 
+// One-sided DFT (k = 0..N/2−1) of every row of `samples`.
 CMatrixXd one_sided_dft(const MatrixXd& samples) {
   const Eigen::Index n = samples.cols();
   Eigen::FFT<double>& fft = fft_engine();
   CMatrixXd x(samples.rows(), n / 2);
-  std::vector<double> in(static_cast<std::size_t>(n));
-  std::vector<Complex> out;
+  thread_local std::vector<double> in;
+  thread_local std::vector<Complex> out;
+  in.resize(static_cast<std::size_t>(n));
+  out.resize(static_cast<std::size_t>(n / 2 + 1));
   for (Eigen::Index r = 0; r < samples.rows(); ++r) {
     for (Eigen::Index j = 0; j < n; ++j) in[static_cast<std::size_t>(j)] = samples(r, j);
-    fft.fwd(out, in);
+    fft.fwd(out.data(), in.data(), n);
     for (Eigen::Index k = 0; k < n / 2; ++k) x(r, k) = out[static_cast<std::size_t>(k)];
   }
   return x;
@@ -41,17 +54,16 @@ CMatrixXd one_sided_dft(const MatrixXd& samples) {
 MatrixXd inverse_dft(const CMatrixXd& x, Eigen::Index n) {
   Eigen::FFT<double>& fft = fft_engine();
   MatrixXd samples(x.rows(), n);
-  std::vector<Complex> in(static_cast<std::size_t>(n));
-  std::vector<Complex> out;
+  thread_local std::vector<Complex> in;
+  thread_local std::vector<double> out;
+  in.resize(static_cast<std::size_t>(n / 2 + 1));
+  out.resize(static_cast<std::size_t>(n));
   for (Eigen::Index r = 0; r < x.rows(); ++r) {
-    in.assign(static_cast<std::size_t>(n), Complex(0.0, 0.0));
     in[0] = Complex(x(r, 0).real(), 0.0);
-    for (Eigen::Index k = 1; k < n / 2; ++k) {
-      in[static_cast<std::size_t>(k)] = x(r, k);
-      in[static_cast<std::size_t>(n - k)] = std::conj(x(r, k));
-    }
-    fft.inv(out, in);
-    for (Eigen::Index j = 0; j < n; ++j) samples(r, j) = out[static_cast<std::size_t>(j)].real();
+    for (Eigen::Index k = 1; k < n / 2; ++k) in[static_cast<std::size_t>(k)] = x(r, k);
+    in[static_cast<std::size_t>(n / 2)] = Complex(0.0, 0.0);
+    fft.inv(out.data(), in.data(), n);
+    for (Eigen::Index j = 0; j < n; ++j) samples(r, j) = out[static_cast<std::size_t>(j)];
   }
   return samples;
 }
@@ -168,8 +180,6 @@ PeriodicOperator::PeriodicOperator(const LinearDeformation& lin, const Window& w
   const CMatrixXd m = lin.mass.cast<Complex>();
   const CMatrixXd d = lin.damping.cast<Complex>();
   const CMatrixXd k = lin.stiffness.cast<Complex>();
-  const double k_norm = lin.stiffness.operatorNorm();
-  peak_gain_ = 0.0;
   for (int j = 0; j < half; ++j) {
     const double w = omega(window, j);
     const CMatrixXd h = k - (w * w) * m + Complex(0.0, w) * d;
@@ -180,11 +190,6 @@ PeriodicOperator::PeriodicOperator(const LinearDeformation& lin, const Window& w
         " rad/s (a resonance of the linearized deformation dynamics on the FFT grid); the "
         "frequency-domain method needs damping or a non-resonant tip output");
     inverse_[static_cast<std::size_t>(j)] = lu.inverse();
-    const double g = inverse_[static_cast<std::size_t>(j)].operatorNorm() * k_norm;
-    if (g > peak_gain_) {
-      peak_gain_ = g;
-      peak_frequency_ = w;
-    }
   }
 }
 
@@ -341,6 +346,8 @@ FftResult invert_fft(const DeformationDynamics& dyn, const TipPath& path, double
 
   PeriodicSignal delta(window, MatrixXd::Zero(ne, n));
   MatrixXd forcing(ne, n);
+  MatrixXd e_delta;  // e(δ) of the current iterate (eq. (5))
+  bool have_residual = false;
   double first_step = 0.0;
   res.stop_reason = StopReason::max_iterations;
   res.message = flexinv::detail::message("no convergence to ε_δ = ", settings.tolerance, " within ",
@@ -350,7 +357,9 @@ FftResult invert_fft(const DeformationDynamics& dyn, const TipPath& path, double
     const MatrixXd& d0 = delta.samples();
     const MatrixXd& d1 = delta.grid_derivative(1);
     const MatrixXd& d2 = delta.grid_derivative(2);
-    forcing = -dyn.residuals(setup.tips, d0, d1, d2);
+    e_delta = dyn.residuals(setup.tips, d0, d1, d2);
+    have_residual = true;
+    forcing = -e_delta;
     forcing.noalias() += lin.mass * d2;
     forcing.noalias() += lin.damping * d1;
     forcing.noalias() += lin.stiffness * d0;
@@ -373,28 +382,30 @@ FftResult invert_fft(const DeformationDynamics& dyn, const TipPath& path, double
                                           settings.max_tip_deflection, " rad at iteration ", it);
       if (!cause.empty())
         res.message = what + ": " + cause +
-                      "; the path excites that frequency too strongly for the fixed-point iteration: slow the "
-                      "path down or lower its amplitude, or raise the damping of that mode";
+                      "; the fixed-point iteration of eq. (13) cannot contract there: lower the path's amplitude, "
+                      "or raise the damping of that mode";
       else if (grew)
-        res.message = what + ": the nonlinear part of eq. (12) is too large for the linearization at θ̄; slow "
-                             "the path down or lower its amplitude";
+        res.message = what + ": the nonlinear part of eq. (12) is too large for the linearization at θ̄; lower "
+                             "the path's amplitude or slow it down";
       else
         res.message = what + ": the path leaves the small-deformation model (Assumption 1); slow the path down";
       if (!grew) delta = std::move(next);
       break;
     }
-    delta = std::move(next);
     if (step <= settings.tolerance) {
+      // Return δ^(k), whose residual e_delta is known: it is within ε_δ of δ^(k+1).
       res.stop_reason = StopReason::converged;
       res.message = flexinv::detail::message("step ", step, " <= ε_δ = ", settings.tolerance);
       break;
     }
+    delta = std::move(next);
+    have_residual = false;
   }
   res.delta = delta;
   if (delta.samples().allFinite()) {
-    res.final_residual =
-        dyn.residuals(setup.tips, delta.samples(), delta.grid_derivative(1), delta.grid_derivative(2))
-            .lpNorm<Eigen::Infinity>();
+    if (!have_residual)
+      e_delta = dyn.residuals(setup.tips, delta.samples(), delta.grid_derivative(1), delta.grid_derivative(2));
+    res.final_residual = e_delta.lpNorm<Eigen::Infinity>();
     res.wrap_error = detail::wrap_error(dyn, path, delta, lin);
     const double peak = delta.samples().lpNorm<Eigen::Infinity>();
     res.wrap_relative = peak > 0 ? res.wrap_error / peak : 0.0;

@@ -26,7 +26,9 @@ CMatrixXd operator_at(const LinearDeformation& lin, double om) {
          Complex(0.0, om) * lin.damping.cast<Complex>();
 }
 
-double gaussian(double om, double wc) { return std::exp(-0.5 * om * om / (wc * wc)); }
+// The zero-phase low-pass: a first-order low-pass run forward and backward,
+// |1/(1 + iω/ω_c)|² = 1/(1 + ω²/ω_c²), taps (ω_c/2) e^{−ω_c |t|}.
+double low_pass_gain(double om, double wc) { return 1.0 / (1.0 + om * om / (wc * wc)); }
 
 // FIR spectrum (Ne² rows, entry (r, c) at row r + Ne c; N/2 one-sided
 // columns) of the learning filter, after truncating its taps.
@@ -54,7 +56,7 @@ CMatrixXd filter_spectrum(const IlcSettings& s, const LinearDeformation& lin, co
     }
   } else {
     for (int q = 0; q < n / 2; ++q) {
-      const double g = gaussian(omega_k(w, q), wc);
+      const double g = low_pass_gain(omega_k(w, q), wc);
       for (int i = 0; i < ne; ++i) spec(i + ne * i, q) = g;
     }
   }
@@ -123,18 +125,14 @@ LearningRule learning_rule(const LinearDeformation& lin, const Window& window, d
     flexinv::detail::require<NotApplicable>(!lin.zeros.empty(), "the linearization has no zero to take the "
                                                                 "low-pass cut-off from; set ilc.cutoff (rad/s)");
     rule.cutoff = std::numeric_limits<double>::infinity();
-    for (const Complex& z : lin.zeros) {
-      const bool oscillatory = std::abs(z.imag()) > std::abs(z.real());
-      rule.cutoff = std::min(rule.cutoff, oscillatory ? std::abs(z) / 3.0 : std::abs(z));
-    }
+    for (const Complex& z : lin.zeros) rule.cutoff = std::min(rule.cutoff, std::abs(z));
   }
   Eigen::FullPivLU<MatrixXd> k_lu(lin.stiffness);
   const MatrixXd k_inv = k_lu.inverse();
   double peak = 0.0;
   for (int q = 0; q < window.samples / 2; ++q) {
     const double om = omega_k(window, q);
-    const double l = gaussian(om, rule.cutoff);
-    if (l < 1e-6) break;
+    const double l = low_pass_gain(om, rule.cutoff);
     const CMatrixXd m = k_inv.cast<Complex>() * operator_at(lin, om);
     Eigen::ComplexEigenSolver<CMatrixXd> es(m, false);
     peak = std::max(peak, l * es.eigenvalues().cwiseAbs().maxCoeff());

@@ -18,9 +18,11 @@
 
 #include "flexinv/common.hpp"
 #include "flexinv/error.hpp"
+#include "flexinv/model/detail/christoffel.hpp"
 #include "flexinv/model/interface.hpp"
 
 #include <complex>
+#include <concepts>
 #include <functional>
 #include <string>
 #include <vector>
@@ -116,6 +118,39 @@ class DeformationDynamics {
   /// NotApplicable if Φ_θ is singular (θ cannot be eliminated, eq. (7)) or G
   /// is rank deficient (some torque combination acts on nothing).
   explicit DeformationDynamics(const model::FlexibleModel& model);
+  /// The same for a model that writes B(q) once as a Scalar template and
+  /// takes c(q, q̇) from its Christoffel symbols (LumpedArm, Manipulator):
+  /// residuals() then evaluates A (B q̈ + c) per sample with 1 + N_e
+  /// dual-number passes of B — one along q̇ gives B and Ḃ (so B q̈ + Ḃ q̇),
+  /// one along each row a_r of A gives q̇ᵀ ∂_{a_r}B q̇, the row's share of
+  /// ½ ∇(q̇ᵀ B q̇) — instead of B plus dofs() passes for the full ∂B/∂q.
+  template <class M>
+    requires std::derived_from<M, model::detail::LagrangianModel<M>>
+  explicit DeformationDynamics(const M& model)
+      : DeformationDynamics(static_cast<const model::FlexibleModel&>(model)) {
+    unactuated_force_ = [&model](const VectorXd& q, const VectorXd& qd, const VectorXd& qdd, const MatrixXd& a,
+                                 Eigen::Ref<VectorXd> out) {
+      using D = model::detail::Dual<double>;
+      const Eigen::Index n = q.size();
+      thread_local Vector<D> x;
+      thread_local VectorXd f;
+      x.resize(n);
+      f.setZero(n);  // B q̈ + Ḃ q̇
+      for (Eigen::Index i = 0; i < n; ++i) x(i) = D(q(i), qd(i));
+      const Matrix<D> b = model.inertia_t(x);
+      for (Eigen::Index j = 0; j < n; ++j)
+        for (Eigen::Index i = 0; i < n; ++i) f(i) += b(i, j).v * qdd(j) + b(i, j).d * qd(j);
+      out.noalias() = a * f;
+      for (Eigen::Index r = 0; r < a.rows(); ++r) {
+        for (Eigen::Index i = 0; i < n; ++i) x(i) = D(q(i), a(r, i));
+        const Matrix<D> br = model.inertia_t(x);
+        double g = 0.0;  // q̇ᵀ (∂B/∂a_r) q̇
+        for (Eigen::Index j = 0; j < n; ++j)
+          for (Eigen::Index i = 0; i < n; ++i) g += qd(i) * br(i, j).d * qd(j);
+        out(r) -= 0.5 * g;
+      }
+    };
+  }
 
   /// The model the dynamics were built from.
   const model::FlexibleModel& model() const { return *model_; }
@@ -167,6 +202,9 @@ class DeformationDynamics {
   MatrixXd damping_;        // D
   MatrixXd a_stiffness_;    // A K
   MatrixXd a_damping_;      // A D
+  // A (B q̈ + c) at one sample for Lagrangian models (empty: model_->inertia/bias).
+  std::function<void(const VectorXd&, const VectorXd&, const VectorXd&, const MatrixXd&, Eigen::Ref<VectorXd>)>
+      unactuated_force_;
   MatrixXd input_solve_;    // G_θ⁻¹ acting on the θ rows, or G⁺ on all rows
   bool input_theta_invertible_ = true;
 };

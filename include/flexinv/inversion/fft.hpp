@@ -5,7 +5,8 @@
 /// the deformation equation is split as B̄ δ̈ + D̄ δ̇ + K̄ δ + f = 0 (eq. (10))
 /// with B̄ the linearization at θ̄; each step solves the periodic problem
 /// B̄ δ̈ + D̄ δ̇ + K̄ δ = −f^(k) (eq. (13)) exactly on the sample grid by FFT,
-/// then re-evaluates f^(k+1) (eq. (12)), until max_t ‖δ^(k+1) − δ^(k)‖ ≤ ε_δ.
+/// then re-evaluates f^(k+1) (eq. (12)), until max_t ‖δ^(k+1) − δ^(k)‖ ≤ ε_δ;
+/// it then returns δ^(k), the iterate whose residual it has evaluated.
 ///
 /// The periodic solution equals the bounded (non-causal) one only if the
 /// window is long enough for the preload and discharge to die out at its
@@ -86,18 +87,11 @@ class PeriodicOperator {
   const Window& window() const { return window_; }
   /// Periodic x̄ with B̄ x̄'' + D̄ x̄' + K̄ x̄ = forcing (channels × N).
   PeriodicSignal solve(const MatrixXd& forcing) const;
-  /// max_k ‖H(ω_k)⁻¹‖₂ · ‖K̄‖₂: how much the inverse amplifies relative to
-  /// the static gain, largest near a lightly damped zero (1 for a stiff
-  /// operator), and the ω_k where it peaks.
-  double peak_gain() const { return peak_gain_; }
-  /// ω_k of peak_gain() (rad/s).
-  double peak_frequency() const { return peak_frequency_; }
 
  private:
   Window window_;
   Eigen::Index ne_ = 0;
   std::vector<Matrix<std::complex<double>>> inverse_;  // H(ω_k)⁻¹
-  double peak_gain_ = 1.0, peak_frequency_ = 0.0;
 };
 
 /// Periodic solution of mass x̄'' + damping x̄' + stiffness x̄ = forcing on

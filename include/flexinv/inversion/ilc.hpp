@@ -9,8 +9,9 @@
 ///
 /// Filters (circular FIR filters on the grid, applied in its frequency domain;
 /// kernel_tolerance truncates the taps where they fall below a fraction of their peak):
-///  - low_pass: the method as published. A zero-phase Gaussian FIR low-pass
-///    L(ω) = e^{−ω²/(2ω_c²)} of the error and the PD-like rule
+///  - low_pass: the method as published. A zero-phase FIR low-pass of the
+///    error — a first-order low-pass run forward and backward (filtfilt),
+///    L(ω) = 1/(1 + ω²/ω_c²), taps (ω_c/2) e^{−ω_c|t|} — and the PD-like rule
 ///
 ///        δ^(k+1) = δ^(k) − K_LP e_f^(k) − K_LD ė_f^(k),               (18)
 ///
@@ -18,13 +19,18 @@
 ///    θ̄: dimensionless gains, exact DC step for gain_p = 1). With e ≈ H δ,
 ///    H(ω) = K̄ − ω² B̄ + iω D̄, each frequency contracts by
 ///    |1 − (gain_p + iω gain_d) L(ω) λ_i(ω)|, λ_i the eigenvalues of K̄⁻¹ H.
+///    Above the zeros λ_i ≈ −ω² μ_i (μ_i the eigenvalues of K̄⁻¹B̄) grows as
+///    ω², and L falls as ω_c²/ω², so L λ_i tends to −ω_c² μ_i: the update
+///    keeps learning at every frequency, which ε_e = 1e-6 N·m needs (the
+///    error of a 7th-order path falls only as ω⁻², far past any mode).
 ///    The rule (learning_rule(), used when cutoff / gain_p are 0):
-///    ω_c = min over the zeros z of |z| (a real-dominated zero, |Re z| ≥
-///    |Im z|, where λ stays positive) or |z|/3 (an oscillatory zero, above
-///    which λ turns negative and learning would go the wrong way);
-///    gain_p = min(1, 1 / max_ω max_i L(ω) |λ_i(ω)|): the most amplified
-///    frequency is corrected at most once per trial; gain_d = 0 unless set
-///    (the D term only adds phase, which helps against a damping lag).
+///    ω_c = min |z| over the zeros; gain_p = min(1, 1 / max_ω max_i L |λ_i|),
+///    so the most amplified frequency is corrected at most once per trial;
+///    gain_d = 0 unless set (the D term only adds phase, which helps against
+///    a damping lag). It converges when every λ_i stays in the right half
+///    plane: real-dominated zero pairs ±z (non-minimum phase, μ_i < 0). An
+///    oscillatory zero pair (|Im z| > |Re z|, μ_i > 0) turns λ_i negative above
+///    |z|; no positive filter contracts there, and the stop message says so.
 ///  - model_inverse (default, the fast option): the regularized inverse of
 ///    the damped linearization, F(ω) = (Hᴴ H + μ I)⁻¹ Hᴴ with
 ///    μ = (regularization ‖K̄‖₂)², δ^(k+1) = δ^(k) − gain_p F e^(k): a
@@ -44,7 +50,7 @@ namespace flexinv::inversion {
 /// The zero-phase FIR filter of the learning update.
 enum class LearningFilter {
   model_inverse,  ///< Regularized inverse (Hᴴ H + μ I)⁻¹ Hᴴ of the damped linearization (default).
-  low_pass,       ///< Zero-phase Gaussian low-pass with cutoff ω_c and the PD rule (18).
+  low_pass,       ///< Zero-phase first-order low-pass (forward–backward) with cut-off ω_c and the PD rule (18).
 };
 
 /// "model_inverse" or "low_pass".
@@ -75,7 +81,7 @@ struct IlcSettings {
   double cutoff = 0.0;
   /// ρ of the model_inverse regularization μ = (ρ ‖K̄‖₂)² (>= 0); default
   /// 0.02: the update gain is capped at 25/‖K̄‖ (1/(2ρ) relative to the DC gain).
-  double regularization = 0.02;
+  double regularization = 1e-4;
   /// FIR taps are kept while ‖h_m‖ >= kernel_tolerance · max ‖h‖; default 0:
   /// every tap of the circular grid (an FIR of N taps). Truncation changes
   /// the contraction rate only, never the converged δ (which solves e = 0
