@@ -284,12 +284,16 @@ IlcResult invert_ilc(const DeformationDynamics& dyn, const TipPath& path, double
         why = flexinv::detail::message("the residual stalls (factor ", rate, " per trial) with a linear worst "
                                        "contraction of ", res.worst_contraction, " at ω ≈ ", res.worst_frequency,
                                        " rad/s");
-        if (settings.filter == LearningFilter::low_pass)
+        if (settings.filter == LearningFilter::low_pass && res.worst_contraction >= 0.9)
           why += flexinv::detail::message(": the error above the cut-off ω_c = ", res.cutoff,
                                           " rad/s is not learned; use filter model_inverse");
-        else
+        else if (res.worst_contraction >= 0.9)
           why += flexinv::detail::message(": the regularization caps the learning there; lower "
                                           "ilc.regularization (now ", settings.regularization, ")");
+        else
+          why += flexinv::detail::message(": every frequency contracts, so this is the residual floor of the ",
+                                          settings.samples, "-sample grid (aliasing of the interpolant); raise "
+                                          "ilc.samples or ilc.tolerance");
       }
     }
     res.message = head + "; " + why;

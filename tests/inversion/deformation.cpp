@@ -91,27 +91,32 @@ TEST_CASE("the zeros are the invariant zeros of the linearized arm: the Rosenbro
     const LinearDeformation lin = dyn.linearize(theta_bar);
     CAPTURE(n, nq);
     REQUIRE(static_cast<int>(lin.zeros.size()) == 2 * m.deformations());
-    // The linearization at rest, built from the model only: ẋ = [0 I; −B⁻¹K, −B⁻¹D] x + [0; B⁻¹G] u, y = [Φ 0] x.
+    // The system matrix of the model itself at rest, [B z² + D z + K, −G; Φ, 0]
+    // (second-order Rosenbrock pencil), loses rank exactly at the invariant
+    // zeros. Rows and columns are equilibrated (rank is invariant under
+    // diagonal scaling) so that σ_min/σ_max is meaningful.
     VectorXd q0 = VectorXd::Zero(nq);
     q0.head(n) = theta_bar;
-    const MatrixXd binv = m.inertia(q0).inverse();
-    MatrixXd a = MatrixXd::Zero(2 * nq, 2 * nq);
-    a.topRightCorner(nq, nq).setIdentity();
-    a.bottomLeftCorner(nq, nq) = -binv * m.stiffness();
-    a.bottomRightCorner(nq, nq) = -binv * m.damping();
-    for (const std::complex<double>& z : lin.zeros) {
-      Eigen::MatrixXcd p = Eigen::MatrixXcd::Zero(2 * nq + n, 2 * nq + n);
-      p.topLeftCorner(2 * nq, 2 * nq) = a.cast<std::complex<double>>() - z * Eigen::MatrixXcd::Identity(2 * nq, 2 * nq);
-      p.block(nq, 2 * nq, nq, n) = (binv * m.input_map()).cast<std::complex<double>>();
-      p.block(2 * nq, 0, n, nq) = m.output_map().cast<std::complex<double>>();
+    const MatrixXd bm = m.inertia(q0), dm = m.damping(), km = m.stiffness(), g = m.input_map(), phi = m.output_map();
+    auto relative_smin = [&](std::complex<double> s) {
+      Eigen::MatrixXcd p = Eigen::MatrixXcd::Zero(nq + n, nq + n);
+      p.topLeftCorner(nq, nq) = (s * s) * bm.cast<std::complex<double>>() + s * dm.cast<std::complex<double>>() +
+                                km.cast<std::complex<double>>();
+      p.topRightCorner(nq, n) = -g.cast<std::complex<double>>();
+      p.bottomLeftCorner(n, nq) = phi.cast<std::complex<double>>();
+      for (int pass = 0; pass < 4; ++pass) {
+        for (Eigen::Index i = 0; i < p.rows(); ++i) p.row(i) /= p.row(i).cwiseAbs().maxCoeff();
+        for (Eigen::Index j = 0; j < p.cols(); ++j) p.col(j) /= p.col(j).cwiseAbs().maxCoeff();
+      }
       const Eigen::JacobiSVD<Eigen::MatrixXcd> svd(p);
-      const double smin = svd.singularValues().tail(1)(0), smax = svd.singularValues()(0);
-      CAPTURE(describe_zero(z), smin, smax);
-      CHECK(smin < 1e-10 * smax);
-      // and not at a point next to it
-      const std::complex<double> off = z + 0.05 * std::abs(z);
-      p.topLeftCorner(2 * nq, 2 * nq) = a.cast<std::complex<double>>() - off * Eigen::MatrixXcd::Identity(2 * nq, 2 * nq);
-      CHECK(Eigen::JacobiSVD<Eigen::MatrixXcd>(p).singularValues().tail(1)(0) > 1e-6 * smax);
+      return svd.singularValues().tail(1)(0) / svd.singularValues()(0);
+    };
+    for (const std::complex<double>& z : lin.zeros) {
+      const double at = relative_smin(z), off = relative_smin(z * 1.05);
+      CAPTURE(describe_zero(z), at, off);
+      CHECK(at < 1e-10);
+      CHECK(off > 1e4 * at);
+      CHECK(off > 1e-6);
     }
     // Ordered by |Re z|: min_decay and slowest_zero are the first.
     for (std::size_t i = 1; i < lin.zeros.size(); ++i)

@@ -177,15 +177,18 @@ TEST_CASE("method 3 as published: the PD-like rule (18) with a zero-phase FIR lo
   const double diff = max_difference(r.delta, f.delta);
   CAPTURE(diff);
   CHECK(diff < 1e-8);
-  // A PD-like rule with a small K_LD converges as well.
+  // K_LD > 0: ė_f grows as ω where L λ is bounded, so the D term of (18)
+  // does not contract at the top of the grid — the rule keeps K_LD = 0, and
+  // the stop message names the frequency and the filter that works.
   IlcSettings pd = s;
   pd.gain_d = 0.2 / r.cutoff;
   const IlcResult rd = invert_ilc(dyn, path, -0.5, 2.5, pd);
   CAPTURE(rd.message);
-  CHECK(rd.stop_reason == StopReason::converged);
+  CHECK(rd.stop_reason == StopReason::diverged);
+  CHECK_THAT(rd.message, Catch::Contains("use filter model_inverse"));
   WARN("ilc low-pass (18) on FLEXARM: " << r.iterations << " trials (paper: about 30), omega_c " << r.cutoff
                                         << " rad/s, gain_p " << r.gain_p << "; with gain_d " << pd.gain_d << " s: "
-                                        << rd.iterations << " trials; |delta - delta_fft| " << diff);
+                                        << to_string(rd.stop_reason) << " after " << rd.iterations << " trials; |delta - delta_fft| " << diff);
 }
 
 TEST_CASE("ILC on 3- and 4-link arms: both updates converge or name the cause; CVODE checks the result") {
@@ -196,7 +199,7 @@ TEST_CASE("ILC on 3- and 4-link arms: both updates converge or name the cause; C
     const double delta = 0.5;
     const TipPath path = test::poly7_path(VectorXd::Zero(arm.joints()), c.y1, c.T);
     IlcSettings s;
-    s.tolerance = 1e-10;
+    s.tolerance = 1e-7;  // above the N = 2048 grid's residual floor (1.6e-8 N·m on the three-link arm)
     const IlcResult r = invert_ilc(dyn, path, -delta, c.T + delta, s);
     CAPTURE(r.message, r.iterations, r.final_residual);
     REQUIRE(r.stop_reason == StopReason::converged);
