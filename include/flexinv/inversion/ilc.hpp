@@ -80,14 +80,14 @@ struct IlcSettings {
   /// ω_c of the low_pass filter (rad/s); 0 (default): learning_rule().
   double cutoff = 0.0;
   /// ρ of the model_inverse regularization μ = (ρ ‖K̄‖₂)² (>= 0); default
-  /// 0.02: the update gain is capped at 25/‖K̄‖ (1/(2ρ) relative to the DC gain).
+  /// 1e-4: the update gain is capped at 5000/‖K̄‖ (1/(2ρ) relative to the DC
+  /// gain), which matters only next to a zero on or very near the imaginary axis.
   double regularization = 1e-4;
   /// FIR taps are kept while ‖h_m‖ >= kernel_tolerance · max ‖h‖; default 0:
   /// every tap of the circular grid (an FIR of N taps). Truncation changes
   /// the contraction rate only, never the converged δ (which solves e = 0
-  /// whatever the filter); but the model_inverse taps have a kink at t = 0
-  /// whose aliasing leaves a floor of about 1e-5 of the peak, and cutting
-  /// above it stops the learning of the highest frequencies.
+  /// whatever the filter); cutting taps that carry the highest frequencies
+  /// stops their learning.
   double kernel_tolerance = 0.0;
   /// θ̄ for K̄, B̄; default: the final configuration at rest at y_d(T+Δ).
   std::optional<VectorXd> theta_bar;
