@@ -242,6 +242,7 @@ LinearDeformation DeformationDynamics::linearize(const VectorXd& theta_bar) cons
 std::string describe_zero(std::complex<double> z) {
   std::ostringstream os;
   os << std::setprecision(4);
+  if (z.real() == 0.0) z = {0.0, z.imag()};  // no "-0"
   if (std::abs(z.imag()) <= 1e-9 * std::max(1.0, std::abs(z))) {
     os << z.real() << " (real)";
   } else {

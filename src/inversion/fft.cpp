@@ -290,6 +290,11 @@ WindowVerdict window_verdict(const LinearDeformation& lin, const Window& window,
         "window too short: the wrap error is ", wrap_relative, " of the peak deformation (tolerance ", tolerance,
         "); the slowest zero ", zero, " decays as e^{-", sigma, " |t|}, so Δ ≈ ", v.required_side,
         " s on each side of the motion reaches the tolerance; lengthen the window to [−Δ, T + Δ] with that Δ");
+  } else if (sigma == 0.0) {
+    v.message = flexinv::detail::message(
+        "window too short, and no window is long enough: the zero ", zero,
+        " lies on the imaginary axis, so the stable-inversion tail never decays; the wrap error is ", wrap_relative,
+        " of the peak deformation. Add damping to the mode behind that zero");
   } else {
     v.message = flexinv::detail::message(
         "window too short, and no practical window is long enough: the zero ", zero,
