@@ -1,7 +1,8 @@
 // flexinv-manipulator-inversion SCENARIO [--out DIR]
 //
 // Stable inversion for an N-link flexible manipulator (De Luca, Panzieri &
-// Ulivi, section 3) on the FLEXARM experiment of their section 4: the tip
+// Ulivi, section 3) on the FLEXARM experiment of their section 4, or on an
+// N-link arm from beams (scenarios/three-link.json): the tip
 // path (7th-order rest-to-rest polynomials), δ_d by regulation (method 1),
 // iterative FFT (method 2) and iterative learning (method 3), the nominal
 // torque of eq. (6), and CVODE runs of the nonlinear model under eq. (20)
@@ -16,6 +17,7 @@
 #include "flexinv/io/json.hpp"
 #include "flexinv/io/output.hpp"
 #include "flexinv/model/flexarm.hpp"
+#include "flexinv/model/manipulator.hpp"
 #include "flexinv/sim/simulate.hpp"
 #include "flexinv/traj/transition.hpp"
 #include "flexinv/version.hpp"
@@ -24,6 +26,7 @@
 #include "scenario_main.hpp"
 
 #include <cmath>
+#include <complex>
 #include <filesystem>
 #include <iostream>
 #include <iterator>
@@ -96,6 +99,75 @@ Run closed_loop(const model::FlexibleModel& m, const NominalTrajectory& nom, con
   return r;
 }
 
+// The arm of a scenario, its perturbed copy and the deformation dynamics
+// (built from the concrete model type, so the Lagrangian fast path applies).
+struct Arm {
+  std::unique_ptr<model::FlexibleModel> nominal, perturbed;
+  std::unique_ptr<DeformationDynamics> dyn;
+  Json perturbation;
+};
+
+// An N-link arm from beams (validated by the scenario schema): {"type":
+// "manipulator", "links": [{length, mass, modes (0 = rigid), flexural_rigidity,
+// damping_ratio, hub_inertia, hub_mass}], payload_mass, payload_inertia}.
+model::ManipulatorParameters manipulator_from_json(const Json& j) {
+  model::ManipulatorParameters p;
+  for (const Json& jl : j.at("links")) {
+    model::LinkParameters l;
+    l.length = jl.at("length").get<double>();
+    l.mass = jl.at("mass").get<double>();
+    l.modes = jl.value("modes", 0);
+    l.flexible = l.modes > 0;
+    l.flexural_rigidity = jl.value("flexural_rigidity", 0.0);
+    if (l.flexible) l.damping_ratio = VectorXd::Constant(l.modes, jl.value("damping_ratio", 0.0));
+    l.hub_inertia = jl.value("hub_inertia", 0.0);
+    l.hub_mass = jl.value("hub_mass", 0.0);
+    p.links.push_back(l);
+  }
+  p.payload_mass = j.value("payload_mass", 0.0);
+  p.payload_inertia = j.value("payload_inertia", 0.0);
+  return p;
+}
+
+// The models of the validated settings; a model the library refuses becomes a
+// ScenarioError naming where it came from.
+Arm load_arm(const manipulator_inversion::Settings& S, const std::string& where) {
+  auto built = [](const std::string& what, auto make) {
+    try {
+      return make();
+    } catch (const ScenarioError&) {
+      throw;
+    } catch (const Error& e) {
+      throw ScenarioError(what + ": " + e.what());
+    }
+  };
+  Arm a;
+  if (S.manipulator) {
+    // Perturbed: every EI and the payload scaled (modal frequencies scale as √EI).
+    const model::ManipulatorParameters par = manipulator_from_json(S.model);
+    model::ManipulatorParameters ppar = par;
+    for (model::LinkParameters& l : ppar.links) l.flexural_rigidity *= S.ei_scale;
+    ppar.payload_mass *= S.payload_scale;
+    auto nominal = built(S.model_where, [&] { return std::make_unique<model::Manipulator>(par); });
+    a.dyn = built(S.model_where, [&] { return std::make_unique<DeformationDynamics>(*nominal); });
+    a.nominal = std::move(nominal);
+    a.perturbed = built(where + ": perturbation", [&] { return std::make_unique<model::Manipulator>(ppar); });
+    a.perturbation = Json{{"flexural_rigidity_scale", S.ei_scale}, {"payload_scale", S.payload_scale}};
+    return a;
+  }
+  const model::LumpedArmParameters par = model::lumped_parameters_from_json(S.model, S.model_where);
+  // Perturbed: modal frequencies and h1, h2 scaled.
+  model::LumpedArmParameters ppar = par;
+  ppar.frequency_hz *= S.fscale;
+  ppar.h *= S.hscale;
+  auto nominal = built(S.model_where, [&] { return std::make_unique<model::LumpedArm>(par); });
+  a.dyn = built(S.model_where, [&] { return std::make_unique<DeformationDynamics>(*nominal); });
+  a.nominal = std::move(nominal);
+  a.perturbed = built(where + ": perturbation", [&] { return std::make_unique<model::LumpedArm>(ppar); });
+  a.perturbation = Json{{"frequency_scale", S.fscale}, {"h_scale", S.hscale}};
+  return a;
+}
+
 MatrixXd diag_from(const VectorXd& v, const std::string& key, int n) {
   flexinv::detail::require_size(key.c_str(), v.size(), n);
   return v.asDiagonal();
@@ -109,26 +181,13 @@ int run(const std::string& scenario, std::string out_dir) {
   if (out_dir.empty()) out_dir = "out/" + stem;
   const std::string where = scenario;
 
-  // Model: an inline lumped object, or a file next to the scenario.
-  model::LumpedArmParameters par = model::lumped_parameters_from_json(S.model, S.model_where);
-  auto arm_or_error = [&](const model::LumpedArmParameters& p, const std::string& what) {
-    try {
-      return model::LumpedArm(p);
-    } catch (const Error& e) {
-      throw ScenarioError(what + ": " + e.what());
-    }
-  };
-  const model::LumpedArm arm = arm_or_error(par, S.model_where);
+  // Model: an inline lumped object, a file next to the scenario, or an inline
+  // N-link arm from beams ("type": "manipulator").
+  const Arm a = load_arm(S, where);
+  const model::FlexibleModel& arm = *a.nominal;
+  const model::FlexibleModel& perturbed = *a.perturbed;
+  const DeformationDynamics& dyn = *a.dyn;
   const int n = arm.joints();
-  DeformationDynamics dyn(arm);
-
-  // Perturbed model: modal frequencies and h1, h2 scaled.
-  model::LumpedArmParameters ppar = par;
-  const double fscale = S.fscale;
-  const double hscale = S.hscale;
-  ppar.frequency_hz *= fscale;
-  ppar.h *= hscale;
-  const model::LumpedArm perturbed = arm_or_error(ppar, where + ": perturbation");
 
   // Tip path: 7th-order rest-to-rest polynomial per output (transition order 3).
   const VectorXd y0 = S.start_deg / kDeg;
@@ -173,7 +232,10 @@ int run(const std::string& scenario, std::string out_dir) {
   summary["scenario"] = stem;
   summary["motion_time_s"] = T;
   summary["delta_s"] = delta;
-  summary["perturbation"] = Json{{"frequency_scale", fscale}, {"h_scale", hscale}};
+  summary["perturbation"] = a.perturbation;
+  summary["zeros"] = Json::array();
+  for (const std::complex<double>& z : dyn.linearize(dyn.joint_angles(path(t1).y, dyn.rest_deformation(path(t1).y))).zeros)
+    summary["zeros"].push_back(Json{{"re", z.real()}, {"im", z.imag()}, {"text", describe_zero(z)}});
   Json headlines = Json::array();
   Json jm_out = Json::object();
   double sim_wall = 0;
@@ -200,7 +262,7 @@ int run(const std::string& scenario, std::string out_dir) {
       const PeriodicSignal d = r.delta;
       dpath = [d](double t) { return d.sample(t); };
       extra = Json{{"wrap_error", r.wrap_error}, {"wrap_relative", r.wrap_relative}, {"window_ok", r.window_ok},
-                   {"max_tip_deflection_rad", r.max_tip_deflection}};
+                   {"window_message", r.window.message}, {"max_tip_deflection_rad", r.max_tip_deflection}};
     } else {
       const IlcSettings s = *S.ilc;
       const IlcResult r = invert_ilc(dyn, path, t0, t1, s);
@@ -208,14 +270,13 @@ int run(const std::string& scenario, std::string out_dir) {
       const PeriodicSignal d = r.delta;
       dpath = [d](double t) { return d.sample(t); };
       extra = Json{{"wrap_error", r.wrap_error}, {"wrap_relative", r.wrap_relative}, {"window_ok", r.window_ok},
-                   {"max_tip_deflection_rad", r.max_tip_deflection}};
+                   {"window_message", r.window.message}, {"max_tip_deflection_rad", r.max_tip_deflection},
+                   {"filter", to_string(r.filter)}, {"gain_p_used", r.gain_p}, {"cutoff_used", r.cutoff}};
     }
     if (rep.stop_reason == StopReason::diverged)
       throw Error(flexinv::detail::message(name, " diverged: ", rep.message));
     if (extra.contains("window_ok") && !extra["window_ok"].get<bool>())
-      std::cerr << kApp << ": warning: " << name << ": the window [-delta, T + delta] is too short to preload and "
-                << "discharge (wrap error " << extra["wrap_relative"].get<double>()
-                << " of the peak deformation); increase delta\n";
+      std::cerr << kApp << ": warning: " << name << ": " << extra["window_message"].get<std::string>() << "\n";
 
     paths[name] = dpath;
     const NominalTrajectory nom(dyn, path, dpath);
