@@ -199,8 +199,9 @@ inline Settings read(const std::string& file) {
   for (const char* k : {"path.start_deg", "path.end_deg", "feedback.F_P", "feedback.F_D"})
     if (sc.vector(k).size() != s.joints)
       sc.fail(k, flexinv::detail::message("has ", sc.vector(k).size(), " entries; the arm has ", s.joints, " joints"));
-  for (const char* k : s.manipulator ? std::initializer_list<const char*>{"perturbation.frequency_scale", "perturbation.h_scale"}
-                                     : std::initializer_list<const char*>{"perturbation.flexural_rigidity_scale", "perturbation.payload_scale"})
+  static const char* lumped_perturbation[] = {"perturbation.frequency_scale", "perturbation.h_scale"};
+  static const char* arm_perturbation[] = {"perturbation.flexural_rigidity_scale", "perturbation.payload_scale"};
+  for (const char* k : s.manipulator ? lumped_perturbation : arm_perturbation)
     if (sc.has(k))
       sc.fail(k, s.manipulator ? "applies to the lumped model; an arm of type manipulator takes flexural_rigidity_scale and payload_scale"
                                : "applies to an arm of type manipulator; the lumped model takes frequency_scale and h_scale");
