@@ -32,7 +32,5 @@ add_test(NAME consumer_find_package
     -DCONFIG=$<CONFIG>
     -DSHARED=${BUILD_SHARED_LIBS}
     -DLIBDIR=${CMAKE_INSTALL_LIBDIR}
-    -DCXX=${CMAKE_CXX_COMPILER}
-    "-DCXXFLAGS=${CMAKE_CXX_FLAGS}"
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 set_tests_properties(consumer_find_package PROPERTIES TIMEOUT 600)

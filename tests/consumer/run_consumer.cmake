@@ -32,7 +32,6 @@ endif()
 # The same program built with pkg-config alone (no CMake package): the
 # flags and libraries flexinv.pc gives, static or shared as installed.
 find_program(PKG_CONFIG pkg-config REQUIRED)
-find_program(CXX_COMPILER NAMES ${CXX} c++ g++ REQUIRED)
 set(ENV{PKG_CONFIG_PATH} ${prefix}/${LIBDIR}/pkgconfig)
 set(pc_args --cflags --libs)
 if(NOT SHARED)
@@ -44,8 +43,8 @@ if(rc)
   message(FATAL_ERROR "pkg-config --cflags --libs flexinv failed (${rc})")
 endif()
 separate_arguments(pc_flags UNIX_COMMAND "${pc_flags}")
-separate_arguments(extra_flags UNIX_COMMAND "${CXXFLAGS}")  # e.g. the asan preset's -fsanitize
-execute_process(COMMAND ${CXX_COMPILER} ${extra_flags} ${SOURCE_DIR}/tests/consumer/main.cpp ${pc_flags}
+separate_arguments(extra_flags UNIX_COMMAND "${built_CMAKE_CXX_FLAGS} ${built_CMAKE_EXE_LINKER_FLAGS}")
+execute_process(COMMAND ${built_CMAKE_CXX_COMPILER} ${extra_flags} ${SOURCE_DIR}/tests/consumer/main.cpp ${pc_flags}
                         -Wl,-rpath,${prefix}/${LIBDIR} -o ${WORK_DIR}/flexinv_consumer_pc
                 RESULT_VARIABLE rc)
 if(rc)
