@@ -49,10 +49,22 @@ struct Outcome {
   std::string out, err;
 };
 
+/// This process's scratch folder: ctest runs the test cases as parallel
+/// processes, so each gets its own (a shared one let one case read another's
+/// stderr).
+fs::path scratch() {
+  static const fs::path d = [] {
+    fs::path p = fs::temp_directory_path() / ("flexinv_test_apps_run-" + std::to_string(::getpid()));
+    fs::create_directories(p);
+    return p;
+  }();
+  return d;
+}
+
 /// Runs `args` (args[0] an app name) with an optional file-size limit (bytes;
 /// SIGXFSZ ignored so a write fails with EFBIG instead of killing the app).
 Outcome run(std::vector<std::string> args, long file_size_limit = -1, int timeout_s = 120) {
-  const fs::path dir = fs::temp_directory_path() / "flexinv_test_apps_run";
+  const fs::path dir = scratch();
   fs::create_directories(dir);
   const std::string o = (dir / "stdout").string(), e = (dir / "stderr").string();
   args[0] = app(args[0]).string();
@@ -97,7 +109,7 @@ std::map<std::string, std::string> snapshot(const fs::path& d) {
 }
 
 fs::path previous_run(const std::string& name) {
-  const fs::path d = fs::temp_directory_path() / "flexinv_test_apps_run" / name;
+  const fs::path d = scratch() / name;
   fs::remove_all(d);
   fs::create_directories(d);
   std::ofstream(d / "summary.json") << "{\"previous\": true}\n";
@@ -107,7 +119,7 @@ fs::path previous_run(const std::string& name) {
 }
 
 fs::path scenario(const std::string& name, const Json& s) {
-  const fs::path d = fs::temp_directory_path() / "flexinv_test_apps_run" / "scenarios";
+  const fs::path d = scratch() / "scenarios";
   fs::create_directories(d);
   fs::copy_file(kSource + "/scenarios/flexarm.json", d / "flexarm.json", fs::copy_options::overwrite_existing);
   std::ofstream(d / name) << s.dump(1);
@@ -176,7 +188,7 @@ TEST_CASE("an error before or during the work leaves the previous run's files an
   }
   // a folder that would be created is not left behind; a file in the way fails before computing
   {
-    const fs::path root = fs::temp_directory_path() / "flexinv_test_apps_run" / "new_folder";
+    const fs::path root = scratch() / "new_folder";
     fs::remove_all(root);
     Json s = shipped("piazzi-visioli.json");
     s["order"] = 99;
@@ -207,7 +219,7 @@ TEST_CASE("inputs that crashed or hung the apps now end in one error line") {
   s["methods"] = "@@";
   std::string text = s.dump();
   text.replace(text.find("\"@@\""), 4, std::string(200000, '[') + std::string(200000, ']'));
-  const fs::path p = fs::temp_directory_path() / "flexinv_test_apps_run" / "deep.json";
+  const fs::path p = scratch() / "deep.json";
   std::ofstream(p) << text;
   const Outcome r = run({"flexinv-manipulator-inversion", p.string(), "--out", previous_run("deep").string()}, -1, 60);
   CHECK(r.status == 1);
