@@ -13,6 +13,8 @@
 #include <iterator>
 #include <string>
 
+#include <unistd.h>
+
 using namespace flexinv;
 using io::Json;
 namespace fs = std::filesystem;
@@ -74,7 +76,8 @@ std::string mutated(const Json& c) {
 }
 
 std::string scratch_dir() {
-  const auto d = fs::temp_directory_path() / "flexinv_test_apps_scenarios";
+  // one folder per process: ctest runs the cases in parallel
+  const auto d = fs::temp_directory_path() / ("flexinv_test_apps_scenarios-" + std::to_string(::getpid()));
   fs::create_directories(d);
   // the manipulator scenario names its model file next to it
   fs::copy_file(kSource + "/scenarios/flexarm.json", d / "flexarm.json", fs::copy_options::overwrite_existing);
