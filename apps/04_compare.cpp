@@ -2,7 +2,9 @@
 //
 // One plant, one rest-to-rest tip move, one set of hub limits, run through
 // every method that applies (unshaped, the input shapers on the rigid
-// time-optimal profile, Piazzi & Visioli's minimum-time exact inversion) and
+// time-optimal profile, Piazzi & Visioli's minimum-time exact inversion, and
+// for a closed loop with an input bound Jetto, Orsini & Romagnoli's
+// constrained pseudo-inversion) and
 // measured the same way on the true plant; robustness curves and a seeded
 // Monte Carlo sweep. --shard i/N runs the runs k with k mod N = i (0 <= i < N);
 // --merge joins the shards' output folders exactly. Writes DIR/summary.json
@@ -13,6 +15,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <exception>
@@ -69,13 +72,20 @@ int run(const std::string& path, std::string out, const std::string& shard_arg, 
   compare::write_outputs(c, has_sweep ? &sweep : nullptr, kApp, out);
 
   std::printf("%s: %s (true plant; settle band %.3g of the move)\n", kApp, sc.name.c_str(), sc.settle_band);
-  std::printf("  %-16s %10s %10s %12s %12s %9s %9s %7s\n", "method", "start s", "settle s", "resid true",
-              "resid design", "|v| max", "|a| max", "limits");
-  for (const auto& m : c.methods)
-    std::printf("  %-16s %10.4f %10.4f %12.3e %12.3e %9.4f %9.4f %7s\n", m.command.name.c_str(),
+  const auto& un = sc.units;
+  const std::string v_unit = "[" + un.command + "/s]", a_unit = "[" + un.command + "/s2]", u_unit = "[" + un.input + "]";
+  std::printf("  %-16s %10s %10s %12s %12s %11s %12s %10s %7s\n", "method", "start [s]", "settle [s]",
+              "resid true", "resid dsgn", ("|v| " + v_unit).c_str(), ("|a| " + a_unit).c_str(),
+              ("|u| " + u_unit).c_str(), "limits");
+  std::printf("  %-16s %10s %10s %12s %12s %11s %12s %10s %7s\n", "", "", "", "[1]", "[1]", "", "", "", "");
+  for (const auto& m : c.methods) {
+    const auto& pk = m.command.peaks;
+    const double uin = std::isnan(m.command.input_peak) ? std::max(pk.max_input, -pk.min_input) : m.command.input_peak;
+    std::printf("  %-16s %10.4f %10.4f %12.3e %12.3e %11.4f %12.4f %10.4f %7s\n", m.command.name.c_str(),
                 m.on_true.move_start, m.on_true.settle_time, m.on_true.residual_vibration,
-                m.on_design.residual_vibration, m.command.peaks.velocity, m.command.peaks.acceleration,
+                m.on_design.residual_vibration, pk.velocity, pk.acceleration, uin,
                 m.command.limits_respected ? "ok" : "VIOLATED");
+  }
   for (const auto& n : c.notes) std::printf("  note: %s\n", n.c_str());
   if (has_sweep && !merge.empty())
     std::printf("  sweep: %ld of %ld runs merged from %zu shard folders\n", long(sweep.runs.size()), sweep.total_runs,

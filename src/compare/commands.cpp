@@ -6,6 +6,7 @@
 #include "flexinv/inversion/extrema.hpp"
 #include "flexinv/inversion/verify.hpp"
 #include "flexinv/traj/rest_to_rest.hpp"
+#include "flexinv/traj/scurve.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -216,6 +217,107 @@ Command exact_inversion_command(const inversion::ZpkPlant<double>& design, doubl
     info->active_constraint = r.active_constraint;
     info->input_bound = bound;
   }
+  return c;
+}
+
+ResponsePeak input_peak(const InputBound& b, const lti::PiecewisePolynomial<double>& r) {
+  detail::require(b.to_input != nullptr, "input_peak: the bound has no plant (to_input is null)");
+  return response_peak(*b.to_input, r, b.step, b.tail);
+}
+
+Command input_bounded_command(const std::string& name, const shaping::ImpulseSequence<double>* shaper, double r_f,
+                              const HubLimits& shape, const InputBound& bound, double rel_tol) {
+  detail::require(bound.to_input != nullptr, "input_bounded_command: the bound has no plant (to_input is null)");
+  detail::require_positive("input_bounded_command: bound", bound.bound);
+  detail::require(rel_tol > 0 && rel_tol < 0.1, "input_bounded_command: rel_tol must be in (0, 0.1) (got ", rel_tol, ")");
+  if (shaper) shaper->validate("input_bounded_command: shaper");
+  auto build = [&](double sigma) {
+    const auto p = traj::rest_to_rest(r_f, rigid_limits(shape, {sigma, sigma * sigma, sigma * sigma * sigma})).position;
+    return shaper ? shaping::apply(*shaper, p) : p;
+  };
+  auto peak = [&](double sigma) { return input_peak(bound, build(sigma)).value; };
+  detail::require_positive("input_bounded_command: min_duration", bound.min_duration);
+  // the rigid move's duration is T(1)/σ: σ_max makes it min_duration
+  const double smax = traj::rest_to_rest(r_f, rigid_limits(shape, {1, 1, 1})).duration / bound.min_duration;
+  double lo = std::min(1.0, smax), hi = lo;
+  bool capped = false;
+  if (peak(lo) <= bound.bound) {
+    for (int i = 0; i < 80 && peak(hi) <= bound.bound; ++i) {
+      lo = hi;
+      if (hi >= smax) {
+        capped = true;
+        break;
+      }
+      hi = std::min(2 * hi, smax);
+    }
+  } else {
+    for (int i = 0; i < 80 && peak(lo) > bound.bound; ++i) hi = lo, lo /= 2;
+  }
+  detail::require<NotApplicable>(peak(lo) <= bound.bound, "input_bounded_command: no time scale down to ", lo,
+                                 " keeps |u| <= ", bound.bound, " (the steady input exceeds the bound?)");
+  for (int it = 0; !capped && it < 200 && hi / lo - 1 > rel_tol; ++it) {
+    const double mid = std::sqrt(lo * hi);
+    (peak(mid) <= bound.bound ? lo : hi) = mid;
+  }
+  Command c;
+  c.name = name;
+  c.u = build(lo);
+  c.peaks = command_peaks(c.u);
+  const ResponsePeak pk = input_peak(bound, c.u);
+  c.input_peak = pk.value;
+  c.input_peak_time = pk.time;
+  c.limits_respected = pk.value <= bound.bound * (1 + 1e-9);
+  c.duration = c.u.breakpoints().back() - c.u.breakpoints().front();
+  c.rigid_scale = {lo};
+  c.time_optimality = detail::message(
+      shaper ? "shaper convolved with the rigid " : "the rigid ",
+      shape.has_jerk() ? "jerk-limited" : "bang-coast-bang",
+      " rest-to-rest reference of the scenario's shape, time-scaled by the largest speed factor (rigid_limit_scale, "
+      "bisection to ", rel_tol, " relative) whose plant input keeps |u| <= ", bound.bound,
+      " (sampled every ", bound.step, " s, peak refined)",
+      capped ? detail::message("; even the shortest rigid move considered (", bound.min_duration,
+                               " s, a step in the limit) keeps |u| inside, so it is the one used")
+             : std::string());
+  return c;
+}
+
+Command pseudo_inversion_command(const lti::StateSpace<double>& loop, inversion::PseudoSettings<double> st, double a,
+                                 double b, double y1, const InputBound& bound, int rounds, PseudoInfo* info) {
+  detail::require(bound.to_input != nullptr, "pseudo_inversion_command: the bound has no plant (to_input is null)");
+  detail::require_positive("pseudo_inversion_command: bound", bound.bound);
+  const traj::SCurve<double> sc(a, b, 0.0, y1);
+  const std::function<double(double)> yd = [sc](double t) { return sc(t); };
+  st.effort_bound = inversion::EffortBound::samples;
+  double db = bound.bound;
+  Command c;
+  c.name = "pseudo_inversion";
+  PseudoInfo in;
+  for (int k = 0;; ++k) {
+    st.u_min = -db;
+    st.u_max = db;
+    const inversion::PseudoInverter<double> inv(loop, st);
+    const auto sol = inv.solve(inversion::Approach::constrained, yd, y1, b);
+    c.u = sol.reference();
+    const ResponsePeak pk = input_peak(bound, c.u);
+    c.input_peak = pk.value;
+    c.input_peak_time = pk.time;
+    in.design_bound = db;
+    in.rounds = k;
+    in.max_abs_u_samples = sol.max_abs_u;
+    in.tracking_cost = sol.tracking_cost;
+    in.solver_status = sol.ineq.status == opt::LinearIneqStatus::optimal ? std::string("optimal") : sol.ineq.message;
+    if (pk.value <= bound.bound * (1 + 1e-9) || k >= rounds) break;
+    db *= bound.bound / pk.value * (1 - 1e-7);
+  }
+  c.peaks = command_peaks(c.u);
+  c.limits_respected = c.input_peak <= bound.bound * (1 + 1e-9);
+  c.duration = c.u.breakpoints().back() - c.u.breakpoints().front();
+  c.time_optimality = detail::message(
+      "Jetto, Orsini & Romagnoli's constrained approach (CA): the reference whose tip response is the least-squares "
+      "closest to the desired S-curve on [", a, ", ", b, "] s (faster than the bound allows) with |u(t_k)| <= ",
+      in.design_bound, " at every sample (EffortBound::samples; the bound ", bound.bound, " tightened in ", in.rounds,
+      " rounds so the sampled continuous-time |u| stays inside it); a least-squares fit, not a minimum-time search");
+  if (info) *info = in;
   return c;
 }
 

@@ -144,6 +144,41 @@ VectorXd modal_response(const ModalPlant& g, const lti::PiecewisePolynomial<doub
   return y;
 }
 
+ResponsePeak response_peak(const ModalPlant& g, const lti::PiecewisePolynomial<double>& u, double step,
+                           double tail) {
+  check_command(u);
+  detail::require(std::isfinite(step) && step > 0, "response_peak: step must be > 0 (got ", step, ")");
+  detail::require(std::isfinite(tail) && tail >= 0, "response_peak: tail must be >= 0 (got ", tail, ")");
+  const double t0 = u.breakpoint(0), t1 = u.breakpoint(u.pieces() - 1) + tail;
+  const Eigen::Index n = std::max<Eigen::Index>(2, Eigen::Index(std::ceil((t1 - t0) / step)) + 1);
+  const VectorXd ts = VectorXd::LinSpaced(n, t0, t1);
+  const VectorXd y = modal_response(g, u, ts);
+  ResponsePeak r;
+  r.samples = long(n);
+  Eigen::Index i = 0;
+  r.value = y.cwiseAbs().maxCoeff(&i);
+  r.time = ts[i];
+  double a = ts[std::max<Eigen::Index>(0, i - 1)], b = ts[std::min(n - 1, i + 1)];
+  auto f = [&](double t) {
+    VectorXd one(1);
+    one[0] = t;
+    ++r.samples;
+    return std::abs(modal_response(g, u, one)[0]);
+  };
+  const double gr = 0.6180339887498949;
+  for (int it = 0; it < 50 && b - a > 1e-12 * std::max(1.0, std::abs(b)); ++it) {
+    const double c1 = b - gr * (b - a), c2 = a + gr * (b - a);
+    if (f(c1) > f(c2)) b = c2;
+    else a = c1;
+  }
+  const double tm = (a + b) / 2, vm = f(tm);
+  if (vm > r.value) {
+    r.value = vm;
+    r.time = tm;
+  }
+  return r;
+}
+
 Measurement measure(const ModalPlant& g, const lti::PiecewisePolynomial<double>& u, double move,
                     const MeasureSettings& st) {
   check_command(u);

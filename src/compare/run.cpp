@@ -7,6 +7,8 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
+#include <optional>
 
 namespace flexinv::compare {
 
@@ -47,21 +49,57 @@ Comparison run_comparison(const CompareScenario& sc) {
   }
   // commands
   std::vector<Command> cmds;
-  cmds.push_back(rigid_command(theta_f, sc.limits));
+  const auto& cl = sc.closed_loop;
+  std::optional<ModalPlant> to_input;
+  InputBound ib;
+  if (cl.enabled) {
+    to_input.emplace(cl.to_input);
+    ib.to_input = &*to_input;
+    ib.bound = cl.input_bound;
+    ib.step = cl.peak_step;
+    ib.min_duration = cl.min_duration;
+    double slow = std::numeric_limits<double>::infinity();
+    for (Eigen::Index i = 0; i < cl.to_input.poles.size(); ++i) slow = std::min(slow, -std::real(cl.to_input.poles[i]));
+    ib.tail = cl.peak_tail > 0 ? cl.peak_tail : 8 / slow;
+  }
+  auto with_input = [&](Command cmd) {  // the plant input's peak of a command that was not built on it
+    if (cl.enabled && std::isnan(cmd.input_peak)) {
+      const ResponsePeak pk = input_peak(ib, cmd.u);
+      cmd.input_peak = pk.value;
+      cmd.input_peak_time = pk.time;
+      cmd.limits_respected = cmd.limits_respected && pk.value <= ib.bound * (1 + 1e-9);
+    }
+    return cmd;
+  };
+  cmds.push_back(cl.enabled ? input_bounded_command("unshaped", nullptr, theta_f, sc.limits, ib)
+                            : rigid_command(theta_f, sc.limits));
   for (const auto& s : c.shapers) {
     if (s.design.status == shaping::DesignResult<double>::Status::Failed) {
       c.notes.push_back(detail::message(shaping::name(s.type), ": not run (the design failed)"));
       continue;
     }
-    cmds.push_back(shaped_command(shaping::name(s.type), s.design.shaper, theta_f, sc.limits, sc.shaped));
+    cmds.push_back(cl.enabled ? input_bounded_command(shaping::name(s.type), &s.design.shaper, theta_f, sc.limits, ib)
+                              : shaped_command(shaping::name(s.type), s.design.shaper, theta_f, sc.limits, sc.shaped));
   }
   if (sc.exact_inversion) {
     try {
-      cmds.push_back(exact_inversion_command(sc.design, sc.y1, sc.limits, sc.inversion, &c.inversion));
+      cmds.push_back(with_input(exact_inversion_command(sc.design, sc.y1, sc.limits, sc.inversion, &c.inversion)));
       c.has_inversion = true;
+      if (cl.enabled)
+        c.notes.push_back("exact_inversion: tau* is minimal under closed_loop.reference_shape, not under the input "
+                          "bound; limits_respected checks |u| <= input_bound afterwards");
     } catch (const NotApplicable& e) {
       c.notes.push_back(std::string("exact_inversion: not applicable: ") + e.what());
     }
+  }
+  if (sc.pseudo.enabled) {
+    const auto& ps = sc.pseudo;
+    cmds.push_back(pseudo_inversion_command(cl.loop, ps.settings, ps.desired_a, ps.desired_b, sc.y1, ib,
+                                            ps.tighten_rounds, &c.pseudo));
+    c.has_pseudo = true;
+    if (!cmds.back().limits_respected)
+      c.notes.push_back(detail::message("pseudo_inversion: |u| peaks at ", cmds.back().input_peak, " > ", ib.bound,
+                                        " after ", c.pseudo.rounds, " tightening rounds"));
   }
   // robustness grids
   const auto& rb = sc.robustness;
@@ -71,8 +109,8 @@ Comparison run_comparison(const CompareScenario& sc) {
     c.damping_scales.push_back(rb.damping_min * std::pow(rb.damping_max / rb.damping_min, double(i) / (rb.damping_points - 1)));
   const ModalPlant gd(sc.design), gt(sc.true_plant);
   std::vector<ModalPlant> gf, gz;
-  for (double k : c.frequency_scales) gf.emplace_back(perturbed(sc.true_plant, k, 1));
-  for (double k : c.damping_scales) gz.emplace_back(perturbed(sc.true_plant, 1, k));
+  for (double k : c.frequency_scales) gf.emplace_back(perturbed(sc.true_plant, k, 1, rb.overdamped));
+  for (double k : c.damping_scales) gz.emplace_back(perturbed(sc.true_plant, 1, k, rb.overdamped));
   for (auto& cmd : cmds) {
     MethodReport m;
     m.on_design = measure(gd, cmd.u, sc.y1, sc.measure);
@@ -88,13 +126,13 @@ Comparison run_comparison(const CompareScenario& sc) {
     auto curve = [&](const inversion::ZpkPlant<double>& base) {
       return [&, base](double k) {
         if (k < rb.frequency_min) return 1e300;
-        return measure(ModalPlant(perturbed(base, k, 1)), cmd.u, sc.y1, sc.measure).residual_vibration;
+        return measure(ModalPlant(perturbed(base, k, 1, rb.overdamped)), cmd.u, sc.y1, sc.measure).residual_vibration;
       };
     };
     m.frequency_insensitivity = shaping::insensitivity_of<double>(curve(sc.true_plant), is);
     for (double k : c.frequency_scales)
       m.design_frequency_residual.push_back(
-          measure(ModalPlant(perturbed(sc.design, k, 1)), cmd.u, sc.y1, sc.measure).residual_vibration);
+          measure(ModalPlant(perturbed(sc.design, k, 1, rb.overdamped)), cmd.u, sc.y1, sc.measure).residual_vibration);
     m.design_frequency_insensitivity = shaping::insensitivity_of<double>(curve(sc.design), is);
     m.command = std::move(cmd);
     c.methods.push_back(std::move(m));
@@ -155,7 +193,8 @@ Json summary_json(const Comparison& c, const SweepData* sweep, const std::string
     e["peak_velocity"] = cm.peaks.velocity;
     e["peak_acceleration"] = cm.peaks.acceleration;
     if (sc.limits.has_jerk()) e["peak_jerk"] = cm.peaks.jerk;
-    e["peak_input"] = std::max(cm.peaks.max_input, -cm.peaks.min_input);
+    e["peak_input"] = std::isnan(cm.input_peak) ? std::max(cm.peaks.max_input, -cm.peaks.min_input) : cm.input_peak;
+    if (!std::isnan(cm.input_peak_time)) e["peak_input_time_s"] = cm.input_peak_time;
     e["min_input"] = cm.peaks.min_input;
     e["max_input"] = cm.peaks.max_input;
     e["limits_respected"] = cm.limits_respected;
@@ -182,6 +221,23 @@ Json summary_json(const Comparison& c, const SweepData* sweep, const std::string
                                 {"t_f", c.inversion.t_f}, {"theta_f", c.inversion.theta_f},
                                 {"active_constraint", c.inversion.active_constraint},
                                 {"hermite_input_bound", c.inversion.input_bound}};
+  if (c.has_pseudo)
+    j["pseudo_inversion"] = Json{{"design_bound", c.pseudo.design_bound}, {"tightening_rounds", c.pseudo.rounds},
+                                 {"max_abs_u_samples", c.pseudo.max_abs_u_samples},
+                                 {"tracking_cost", c.pseudo.tracking_cost}, {"solver_status", c.pseudo.solver_status},
+                                 {"desired_s_curve", {sc.pseudo.desired_a, sc.pseudo.desired_b}}};
+  if (sc.closed_loop.enabled) {
+    Json ev = Json::array();
+    for (Eigen::Index i = 0; i < sc.design.poles.size(); ++i)
+      ev.push_back(Json::array({std::real(sc.design.poles[i]), std::imag(sc.design.poles[i])}));
+    j["closed_loop"] = Json{{"input_bound", sc.closed_loop.input_bound},
+                            {"eigenvalues", ev},
+                            {"peak_step_s", sc.closed_loop.peak_step}};
+  }
+  j["units"] = Json{{"command", sc.units.command}, {"output", sc.units.output}, {"input", sc.units.input},
+                    {"settle_time_s", "s"}, {"residual_vibration", "1 (relative to the move)"},
+                    {"peak_velocity", sc.units.command + "/s"}, {"peak_acceleration", sc.units.command + "/s^2"},
+                    {"peak_input", sc.units.input}};
   j["notes"] = c.notes;
   j["robustness_tolerance"] = sc.robustness.tolerance;
   j["wall_time_s"] = c.wall_time_s;
@@ -234,7 +290,11 @@ void write_outputs(const Comparison& c, const SweepData* sweep, const std::strin
   const Eigen::Index n = 4001;
   const VectorXd grid = VectorXd::LinSpaced(n, t0, t1);
   const ModalPlant gd(c.scenario.design), gt(c.scenario.true_plant);
-  std::vector<std::string> header{"t"};
+  const auto& un = c.scenario.units;
+  const auto brk = [](const std::string& u) { return " [" + u + "]"; };
+  std::optional<ModalPlant> gu;
+  if (c.scenario.closed_loop.enabled) gu.emplace(c.scenario.closed_loop.to_input);
+  std::vector<std::string> header{"t [s]"};
   std::vector<VectorXd> cols{grid};
   for (const auto& m : c.methods) {
     const auto& u = m.command.u;
@@ -255,39 +315,43 @@ void write_outputs(const Comparison& c, const SweepData* sweep, const std::strin
       for (std::size_t i = 0; i < idx.size(); ++i) y[idx[i]] = ys[Eigen::Index(i)];
       return y;
     };
-    header.push_back("u_" + m.command.name);
+    header.push_back("u_" + m.command.name + brk(un.command));
     cols.push_back(uu);
-    header.push_back("u_dot_" + m.command.name);
+    header.push_back("u_dot_" + m.command.name + brk(un.command + "/s"));
     cols.push_back(vv);
-    header.push_back("y_true_" + m.command.name);
+    header.push_back("y_true_" + m.command.name + brk(un.output));
     cols.push_back(resp(gt));
-    header.push_back("y_design_" + m.command.name);
+    header.push_back("y_design_" + m.command.name + brk(un.output));
     cols.push_back(resp(gd));
+    if (gu) {  // the plant input u = W_ru r of a closed loop
+      header.push_back("input_" + m.command.name + brk(un.input));
+      cols.push_back(resp(*gu));
+    }
   }
   io::write_csv(dir + "/responses.csv", header, cols);
   {
-    std::vector<std::string> h{"frequency_scale"};
+    std::vector<std::string> h{"frequency_scale [1]"};
     std::vector<VectorXd> cc{Eigen::Map<const VectorXd>(c.frequency_scales.data(), Eigen::Index(c.frequency_scales.size()))};
     for (const auto& m : c.methods) {
-      h.push_back(m.command.name);
+      h.push_back(m.command.name + " [1]");
       cc.push_back(Eigen::Map<const VectorXd>(m.frequency_residual.data(), Eigen::Index(m.frequency_residual.size())));
     }
     io::write_csv(dir + "/robustness_frequency.csv", h, cc);
   }
   {
-    std::vector<std::string> h{"frequency_scale"};
+    std::vector<std::string> h{"frequency_scale [1]"};
     std::vector<VectorXd> cc{Eigen::Map<const VectorXd>(c.frequency_scales.data(), Eigen::Index(c.frequency_scales.size()))};
     for (const auto& m : c.methods) {
-      h.push_back(m.command.name);
+      h.push_back(m.command.name + " [1]");
       cc.push_back(Eigen::Map<const VectorXd>(m.design_frequency_residual.data(), Eigen::Index(m.design_frequency_residual.size())));
     }
     io::write_csv(dir + "/robustness_frequency_design.csv", h, cc);
   }
   {
-    std::vector<std::string> h{"damping_scale"};
+    std::vector<std::string> h{"damping_scale [1]"};
     std::vector<VectorXd> cc{Eigen::Map<const VectorXd>(c.damping_scales.data(), Eigen::Index(c.damping_scales.size()))};
     for (const auto& m : c.methods) {
-      h.push_back(m.command.name);
+      h.push_back(m.command.name + " [1]");
       cc.push_back(Eigen::Map<const VectorXd>(m.damping_residual.data(), Eigen::Index(m.damping_residual.size())));
     }
     io::write_csv(dir + "/robustness_damping.csv", h, cc);

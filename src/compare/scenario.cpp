@@ -2,7 +2,12 @@
 
 #include "flexinv/compare/scenario.hpp"
 
+#include "flexinv/lti/balance.hpp"
+#include "flexinv/lti/pole_placement.hpp"
+#include "flexinv/lti/realization.hpp"
 #include "flexinv/lti/transfer_function.hpp"
+
+#include <Eigen/Eigenvalues>
 
 #include <cmath>
 #include <filesystem>
@@ -141,7 +146,7 @@ inversion::ZpkPlant<double> parse_plant(const Json& j, const std::string& where,
   return g;
 }
 
-inversion::ZpkPlant<double> perturbed(const inversion::ZpkPlant<double>& g, double kf, double kd) {
+inversion::ZpkPlant<double> perturbed(const inversion::ZpkPlant<double>& g, double kf, double kd, Overdamped ov) {
   detail::require_positive("perturbed: frequency scale", kf);
   detail::require_positive("perturbed: damping scale", kd);
   const double g0 = g.dc_gain();
@@ -150,18 +155,54 @@ inversion::ZpkPlant<double> perturbed(const inversion::ZpkPlant<double>& g, doub
     std::complex<double> q = p[i] * kf;
     if (std::imag(q) != 0) {
       const double w = std::abs(q), zeta = -std::real(q) / w * kd;
-      detail::require(zeta < 1, "perturbed: damping scale ", kd, " makes the pole pair ", p[i],
-                      " overdamped (zeta = ", zeta, "); use a smaller damping scale");
-      q = std::complex<double>(-zeta * w, std::copysign(w * std::sqrt(1 - zeta * zeta), std::imag(q)));
+      if (ov == Overdamped::split && zeta > 1) {  // the upper member takes the slow root, the lower one the fast
+        const double r = std::sqrt(zeta * zeta - 1);
+        q = std::complex<double>(-w * (std::imag(q) > 0 ? zeta - r : zeta + r), 0.0);
+      } else {
+        detail::require(zeta < 1, "perturbed: damping scale ", kd, " makes the pole pair ", p[i],
+                        " overdamped (zeta = ", zeta, "); use a smaller damping scale",
+                        ov == Overdamped::error ? " or robustness.overdamped = \"split\"" : "");
+        q = std::complex<double>(-zeta * w, std::copysign(w * std::sqrt(1 - zeta * zeta), std::imag(q)));
+      }
     }
     p[i] = q;
   }
   return inversion::ZpkPlant<double>::with_dc_gain(z, p, g0);
 }
 
+inversion::ZpkPlant<double> close_loop(ClosedLoopSpec& cl) {
+  const auto& g = cl.open_loop;
+  g.validate();
+  // balanced first (an exact similarity by powers of two): the companion realization of
+  // Jetto, Orsini & Romagnoli's (36) has entries up to 9e7 (as apps/02_bspline_pseudoinversion.cpp)
+  const auto raw = lti::to_state_space(lti::TransferFunction<double>::from_zpk(g.zeros, g.poles, g.gain));
+  MatrixXd a = raw.A;
+  const VectorXd dsc = lti::balance(a);
+  const lti::StateSpace<double> plant(a, dsc.cwiseInverse().asDiagonal() * raw.B, raw.C * dsc.asDiagonal(), raw.D);
+  const auto servo = lti::servo_design(plant, cl.poles);
+  cl.loop = servo.closed_loop;
+  MatrixXd acl = cl.loop.A;
+  lti::balance(acl);  // eigenvalues of the balanced matrix (similar): accurate to rounding
+  const CVector<double> p = Eigen::EigenSolver<MatrixXd>(acl, false).eigenvalues();
+  // gains matched to the state space at s0 (away from every pole): W(s0) = C (s0 I − A)⁻¹ B
+  const std::complex<double> s0(0.37, 1.3);
+  const Eigen::MatrixXcd res = (s0 * Eigen::MatrixXcd::Identity(acl.rows(), acl.cols()) - cl.loop.A.cast<std::complex<double>>())
+                                   .partialPivLu()
+                                   .solve(cl.loop.B.cast<std::complex<double>>());
+  const Eigen::MatrixXcd w = cl.loop.C.cast<std::complex<double>>() * res;
+  auto with_value = [&](const CVector<double>& z, std::complex<double> ws0) {
+    inversion::ZpkPlant<double> h{z, p, 1.0};
+    h.gain = std::real(ws0 / h(s0));
+    h.validate();
+    return h;
+  };
+  cl.to_input = with_value(g.poles, w(1, 0));
+  return with_value(g.zeros, w(0, 0));
+}
+
 CompareScenario parse_scenario(const Json& j, const std::string& where) {
   check_keys(j, where, {"app", "description", "plant", "true_plant", "y1", "limits", "settle_band", "shaping",
-                        "exact_inversion", "robustness", "sweep", "measure"});
+                        "exact_inversion", "robustness", "sweep", "measure", "closed_loop", "pseudo_inversion", "units"});
   CompareScenario s;
   if (j.contains("app") && io::get<std::string>(j, "app", where) != "flexinv-compare")
     throw ScenarioError(detail::message(where, ": app is '", j.at("app").get<std::string>(),
@@ -169,9 +210,87 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
   s.description = io::get_or<std::string>(j, "description", "", where);
   s.y1 = number(j, "y1", where);
   if (s.y1 == 0) throw ScenarioError(where + ": y1 must be nonzero (got 0): nothing to move");
-  s.design = parse_plant(io::get<Json>(j, "plant", where), where + ": plant", s.y1);
-  s.true_plant = j.contains("true_plant") ? parse_plant(j.at("true_plant"), where + ": true_plant", s.y1) : s.design;
-  {
+  if (j.contains("closed_loop")) {
+    const std::string w = where + ": closed_loop";
+    const Json& cj = j.at("closed_loop");
+    check_keys(cj, w, {"controller", "input_bound", "reference_shape", "peak_step", "peak_tail", "min_duration"});
+    for (const char* k : {"limits", "true_plant"})
+      if (j.contains(k))
+        throw ScenarioError(detail::message(where, ": '", k, "' does not apply with closed_loop (the limit is ",
+                                            "closed_loop.input_bound on |u|, the reference's shape is ",
+                                            "closed_loop.reference_shape; the true plant is the design loop); remove it"));
+    auto& cl = s.closed_loop;
+    cl.enabled = true;
+    cl.open_loop = parse_plant(io::get<Json>(j, "plant", where), where + ": plant", s.y1);
+    {
+      const std::string wc = w + ": controller";
+      const Json& c = io::get<Json>(cj, "controller", w);
+      check_keys(c, wc, {"type", "poles"});
+      const std::string type = io::get<std::string>(c, "type", wc);
+      if (type != "state_feedback_with_integrator")
+        throw ScenarioError(detail::message(wc, ": type is '", type, "'; expected \"state_feedback_with_integrator\""));
+      cl.poles = io::get_complex_vector(c, "poles", wc);
+    }
+    cl.input_bound = positive(cj, "input_bound", 0, w);
+    if (!cj.contains("input_bound")) throw ScenarioError(w + ": input_bound is required (|u| <= input_bound)");
+    cl.peak_step = positive(cj, "peak_step", cl.peak_step, w);
+    cl.peak_tail = number_or(cj, "peak_tail", 0, w);
+    cl.min_duration = positive(cj, "min_duration", cl.min_duration, w);
+    if (cl.peak_tail < 0) throw ScenarioError(detail::message(w, ": peak_tail must be >= 0 (got ", cl.peak_tail, ")"));
+    try {
+      s.design = close_loop(cl);
+    } catch (const Error& e) {
+      throw ScenarioError(w + ": controller: " + e.what());
+    }
+    s.true_plant = s.design;
+    const std::string ws = w + ": reference_shape";
+    const Json& rs = io::get<Json>(cj, "reference_shape", w);
+    check_keys(rs, ws, {"velocity", "acceleration", "jerk"});
+    if (!rs.contains("velocity") || !rs.contains("acceleration"))
+      throw ScenarioError(ws + ": velocity and acceleration are required (the rigid reference's shape before its time scaling)");
+    s.limits.theta_min = -1e300;
+    s.limits.theta_max = 1e300;
+    s.limits.theta_dot_max = positive(rs, "velocity", 1, ws);
+    s.limits.theta_ddot_max = positive(rs, "acceleration", 1, ws);
+    s.limits.theta_dddot_max = rs.contains("jerk") ? positive(rs, "jerk", 1, ws) : std::numeric_limits<double>::infinity();
+  } else {
+    s.design = parse_plant(io::get<Json>(j, "plant", where), where + ": plant", s.y1);
+    s.true_plant = j.contains("true_plant") ? parse_plant(j.at("true_plant"), where + ": true_plant", s.y1) : s.design;
+  }
+  if (j.contains("pseudo_inversion")) {
+    const std::string w = where + ": pseudo_inversion";
+    const Json& pj = j.at("pseudo_inversion");
+    check_keys(pj, w, {"enabled", "control_points", "degree", "transient_time", "sample_step", "q1", "q2", "desired",
+                       "tighten_rounds"});
+    auto& ps = s.pseudo;
+    ps.enabled = boolean_or(pj, "enabled", true, w);
+    if (ps.enabled && !s.closed_loop.enabled)
+      throw ScenarioError(w + ": the pseudo-inversion needs a closed_loop block (it shapes the loop's reference)");
+    auto& st = ps.settings;
+    for (const char* k : {"control_points", "transient_time", "sample_step"})
+      if (!pj.contains(k)) throw ScenarioError(detail::message(w, ": ", k, " is required"));
+    st.control_points = int(integer_or(pj, "control_points", 0, 4, w));
+    st.degree = int(integer_or(pj, "degree", st.degree, 1, w));
+    st.transient_time = positive(pj, "transient_time", 1, w);
+    st.sample_step = positive(pj, "sample_step", 1, w);
+    st.q1 = positive(pj, "q1", st.q1, w);
+    st.q2 = positive(pj, "q2", st.q2, w);
+    st.effort_bound = inversion::EffortBound::samples;
+    st.u_min = -s.closed_loop.input_bound;
+    st.u_max = s.closed_loop.input_bound;
+    ps.tighten_rounds = int(integer_or(pj, "tighten_rounds", ps.tighten_rounds, 0, w));
+    const std::string wd = w + ": desired";
+    const Json& d = io::get<Json>(pj, "desired", w);
+    check_keys(d, wd, {"type", "a", "b"});
+    const std::string type = io::get<std::string>(d, "type", wd);
+    if (type != "s_curve") throw ScenarioError(detail::message(wd, ": type is '", type, "'; expected \"s_curve\""));
+    ps.desired_a = number_or(d, "a", 0, wd);
+    ps.desired_b = number(d, "b", wd);
+    if (!(ps.desired_a >= 0 && ps.desired_b > ps.desired_a && ps.desired_b < st.transient_time))
+      throw ScenarioError(detail::message(wd, ": need 0 <= a < b < transient_time (got a ", ps.desired_a, ", b ",
+                                          ps.desired_b, ", transient_time ", st.transient_time, ")"));
+  }
+  if (!s.closed_loop.enabled) {
     const std::string w = where + ": limits";
     const Json& l = io::get<Json>(j, "limits", where);
     check_keys(l, w, {"theta_min", "theta_max", "theta_dot_max", "theta_ddot_max", "theta_dddot_max"});
@@ -264,7 +383,7 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
   const Json rb = io::get_or<Json>(j, "robustness", Json::object(), where);
   {
     const std::string w = where + ": robustness";
-    check_keys(rb, w, {"frequency_scale", "damping_scale", "tolerance"});
+    check_keys(rb, w, {"frequency_scale", "damping_scale", "tolerance", "overdamped"});
     auto grid = [&](const char* key, double& lo, double& hi, int& n) {
       if (!rb.contains(key)) return;
       const std::string wg = w + ": " + key;
@@ -279,6 +398,10 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
     grid("frequency_scale", r.frequency_min, r.frequency_max, r.frequency_points);
     grid("damping_scale", r.damping_min, r.damping_max, r.damping_points);
     r.tolerance = positive(rb, "tolerance", 0.05, w);
+    const std::string ov = io::get_or<std::string>(rb, "overdamped", "error", w);
+    if (ov != "error" && ov != "split")
+      throw ScenarioError(detail::message(w, ": overdamped is '", ov, "'; expected \"error\" or \"split\""));
+    r.overdamped = ov == "split" ? Overdamped::split : Overdamped::error;
   }
 
   const Json sw = io::get_or<Json>(j, "sweep", Json::object(), where);
@@ -291,6 +414,15 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
       s.sweep.frequency_scale = parse_distribution(sw.at("frequency_scale"), w + ": frequency_scale");
     if (sw.contains("damping_scale"))
       s.sweep.damping_scale = parse_distribution(sw.at("damping_scale"), w + ": damping_scale");
+  }
+
+  const Json un = io::get_or<Json>(j, "units", Json::object(), where);
+  {
+    const std::string w = where + ": units";
+    check_keys(un, w, {"command", "output", "input"});
+    s.units.command = io::get_or<std::string>(un, "command", s.units.command, w);
+    s.units.output = io::get_or<std::string>(un, "output", s.units.output, w);
+    s.units.input = io::get_or<std::string>(un, "input", s.closed_loop.enabled ? s.units.input : s.units.command, w);
   }
 
   const Json me = io::get_or<Json>(j, "measure", Json::object(), where);

@@ -62,7 +62,7 @@ SweepData run_sweep(const CompareScenario& sc, const std::vector<Command>& comma
     r.settle_time.assign(commands.size(), nan);
     r.residual_vibration.assign(commands.size(), nan);
     try {
-      const ModalPlant g(perturbed(sc.true_plant, r.frequency_scale, r.damping_scale));
+      const ModalPlant g(perturbed(sc.true_plant, r.frequency_scale, r.damping_scale, sc.robustness.overdamped));
       for (std::size_t m = 0; m < commands.size(); ++m) {
         const Measurement ms = measure(g, commands[m].u, sc.y1, sc.measure);
         r.settle_time[m] = ms.settle_time;
@@ -137,8 +137,8 @@ Percentiles percentiles(std::vector<double> v) {
 void write_sweep_csv(const std::string& path, const SweepData& d) {
   std::ofstream f(path);
   if (!f) throw ScenarioError("write_sweep_csv: cannot write " + path);
-  f << "run,frequency_scale,damping_scale";
-  for (const auto& m : d.methods) f << "," << m << "_settle_time_s," << m << "_residual_vibration";
+  f << "run [1],frequency_scale [1],damping_scale [1]";
+  for (const auto& m : d.methods) f << "," << m << "_settle_time [s]," << m << "_residual_vibration [1]";
   f << "\n";
   char buf[64];
   auto num = [&](double v) {
@@ -171,7 +171,16 @@ SweepData read_sweep_csv(const std::string& path, std::uint64_t seed, long total
     std::string cell;
     int col = 0;
     while (std::getline(ss, cell, ',')) {
-      if (col >= 3 && (col - 3) % 2 == 0) d.methods.push_back(cell.substr(0, cell.size() - std::string("_settle_time_s").size()));
+      if (col >= 3 && (col - 3) % 2 == 0) {
+        // "<method>_settle_time [s]" (and the older unitless "<method>_settle_time_s")
+        std::string name = cell.substr(0, cell.find(" ["));
+        for (const std::string suffix : {"_settle_time_s", "_settle_time"})
+          if (name.size() > suffix.size() && name.compare(name.size() - suffix.size(), suffix.size(), suffix) == 0) {
+            name.resize(name.size() - suffix.size());
+            break;
+          }
+        d.methods.push_back(name);
+      }
       ++col;
     }
     detail::require<ScenarioError>(col >= 3 && (col - 3) % 2 == 0, path, ": not a sweep_runs.csv header: ", line);

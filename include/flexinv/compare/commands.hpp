@@ -9,10 +9,14 @@
 
 #include "flexinv/common.hpp"
 #include "flexinv/inversion/analytic.hpp"
+#include "flexinv/compare/modal_response.hpp"
 #include "flexinv/inversion/min_time.hpp"
+#include "flexinv/inversion/pseudo.hpp"
+#include "flexinv/lti/state_space.hpp"
 #include "flexinv/lti/piecewise.hpp"
 #include "flexinv/shaping/impulses.hpp"
 
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -45,7 +49,54 @@ struct Command {
   std::string time_optimality;       ///< how the move was made the fastest its construction allows
   double duration = 0;               ///< command length: last breakpoint − first (s)
   std::vector<double> rigid_scale;   ///< shaped: factors on (v, a[, j]) of the rigid profile used
+  /// Closed loop (the command is a reference r): max |u| of the plant input
+  /// u = W_ru r, sampled (InputBound::step); NaN when the command is the input itself.
+  double input_peak = std::numeric_limits<double>::quiet_NaN();
+  double input_peak_time = std::numeric_limits<double>::quiet_NaN();  ///< where that peak is (s)
 };
+
+/// The input bound of a closed-loop comparison: the plant input u = W_ru r of
+/// a reference r must keep |u| ≤ bound.
+struct InputBound {
+  const ModalPlant* to_input = nullptr;  ///< W_ru (not owned; required)
+  double bound = 0;                      ///< |u| ≤ bound (> 0)
+  double step = 1e-3;                    ///< sampling step of |u|'s peak (s)
+  double tail = 0;                       ///< sampled this long after the reference ends (s)
+  /// The shortest rigid reference considered (s): when even that one keeps
+  /// |u| ≤ bound (a step is the limit), it is the time-optimal one.
+  double min_duration = 1e-2;
+};
+
+/// The peak of |W_ru r| (response_peak with the bound's step and tail).
+ResponsePeak input_peak(const InputBound& b, const lti::PiecewisePolynomial<double>& r);
+
+/// The rigid rest-to-rest reference from 0 to r_f with the shape `shape`
+/// (velocity, acceleration[, jerk] limits), convolved with `shaper` when it is
+/// not null, time-scaled by the largest speed factor σ (limits σv, σ²a, σ³j)
+/// whose command keeps max |u| ≤ bound, σ at most the one that makes the rigid
+/// move last bound.min_duration: found by doubling/halving then bisection on
+/// log σ to rel_tol (it takes the peak as increasing in σ).
+Command input_bounded_command(const std::string& name, const shaping::ImpulseSequence<double>* shaper,
+                              double r_f, const HubLimits& shape, const InputBound& bound,
+                              double rel_tol = 1e-9);
+
+/// What the pseudo-inversion found besides its command.
+struct PseudoInfo {
+  double design_bound = 0;     ///< the bound given to the solver after tightening (|u(t_k)| ≤ it)
+  int rounds = 0;              ///< tightening rounds used
+  double max_abs_u_samples = 0;  ///< max_k |u(t_k)| at the solver's samples
+  double tracking_cost = 0;    ///< Σ Q1 e1(t_k)² t_s' of the final solve
+  std::string solver_status;   ///< the inequality solver's status name
+};
+
+/// Jetto, Orsini & Romagnoli's constrained pseudo-inversion (CA, with u(t_k)
+/// bounded at every sample: EffortBound::samples) of `loop` (r → (y, u)) for
+/// the S-curve y_d on [a, b] from 0 to y1: the reference r_t, then r̃. The
+/// solver's bound starts at bound.bound and is scaled by bound/peak for up to
+/// `rounds` rounds until the sampled continuous-time peak of u is ≤ the bound.
+Command pseudo_inversion_command(const lti::StateSpace<double>& loop, inversion::PseudoSettings<double> settings,
+                                 double a, double b, double y1, const InputBound& bound, int rounds,
+                                 PseudoInfo* info = nullptr);
 
 /// Unshaped: the rigid time-optimal rest-to-rest profile from 0 to theta_f.
 Command rigid_command(double theta_f, const HubLimits& lim);

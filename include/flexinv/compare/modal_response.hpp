@@ -48,6 +48,21 @@ class ModalPlant {
 VectorXd modal_response(const ModalPlant& plant, const lti::PiecewisePolynomial<double>& u,
                         const VectorXd& times);
 
+/// The largest |y| of a response and where it is.
+struct ResponsePeak {
+  double value = 0;  ///< max |y| (sampled, then refined around the largest sample)
+  double time = 0;   ///< where (s)
+  long samples = 0;  ///< samples evaluated
+};
+
+/// max |y(t)| of `plant` under u (from rest at u's first breakpoint) for t from
+/// that breakpoint to the last one + `tail`, sampled with `step` and refined by
+/// golden section between the largest sample's neighbours (a peak narrower
+/// than the step can be missed: the step is the caller's resolution).
+/// InvalidArgument for step ≤ 0 or tail < 0.
+ResponsePeak response_peak(const ModalPlant& plant, const lti::PiecewisePolynomial<double>& u, double step,
+                           double tail);
+
 /// Settings of measure().
 struct MeasureSettings {
   double settle_band = 0.02;  ///< settled: |y − y_final| ≤ settle_band·|move| from then on; default 0.02

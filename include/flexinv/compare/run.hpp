@@ -48,6 +48,8 @@ struct Comparison {
   std::vector<double> frequency_scales, damping_scales;  ///< the robustness grids
   bool has_inversion = false;
   ExactInversionInfo inversion;  ///< when has_inversion
+  bool has_pseudo = false;
+  PseudoInfo pseudo;             ///< when has_pseudo
   std::vector<std::string> notes;  ///< methods skipped and why, fallbacks used
   double wall_time_s = 0;
 };

@@ -9,7 +9,9 @@
 #include "flexinv/compare/commands.hpp"
 #include "flexinv/compare/modal_response.hpp"
 #include "flexinv/inversion/analytic.hpp"
+#include "flexinv/inversion/pseudo.hpp"
 #include "flexinv/io/json.hpp"
+#include "flexinv/lti/state_space.hpp"
 #include "flexinv/shaping/design.hpp"
 
 #include <cstdint>
@@ -37,6 +39,12 @@ struct SweepSpec {
   Distribution damping_scale;    ///< scales ζ of every complex pole pair (ω kept)
 };
 
+/// What perturbed() does with a pole pair whose scaled damping ratio reaches 1.
+enum class Overdamped {
+  error,  ///< throw InvalidArgument (default)
+  split,  ///< ζ > 1: two real poles −ω(ζ ± √(ζ² − 1)) (same ω); ζ = 1 exactly still throws
+};
+
 /// The robustness grids (true plant scaled, every method re-measured).
 struct RobustnessSpec {
   double frequency_min = 0.5, frequency_max = 1.5;  ///< frequency scale range; default 0.5…1.5
@@ -44,6 +52,47 @@ struct RobustnessSpec {
   double damping_min = 0.5, damping_max = 2.0;      ///< damping scale range; default ×0.5…×2
   int damping_points = 31;                           ///< log spaced; default 31
   double tolerance = 0.05;  ///< residual vibration counted as "insensitive"; default 5 %
+  /// A pole pair the damping scale (robustness and sweep) takes to ζ ≥ 1: an
+  /// error (default) or split into two real poles ("overdamped": "split").
+  Overdamped overdamped = Overdamped::error;
+};
+
+/// A closed loop of Jetto, Orsini & Romagnoli (section II: state feedback and
+/// an error integrator placed on the n + 1 poles) around an open-loop plant
+/// u → y. With it the comparison's command is the reference r of the loop,
+/// the design and true plants are W_ry, and the plant input u = W_ru r is
+/// what the input bound limits.
+struct ClosedLoopSpec {
+  bool enabled = false;                  ///< true: the scenario has a "closed_loop" block
+  inversion::ZpkPlant<double> open_loop;  ///< the plant u → y (Jetto, Orsini & Romagnoli (36))
+  CVector<double> poles;                 ///< the placed closed-loop poles (n + 1)
+  lti::StateSpace<double> loop;          ///< r → (y, u) on the balanced plant realization (lti::servo_design)
+  inversion::ZpkPlant<double> to_input;  ///< W_ru: zeros the open-loop poles, poles the loop's eigenvalues
+  double input_bound = 0;                ///< |u| ≤ input_bound (required, > 0)
+  double peak_step = 1e-3;               ///< sampling step of the input's peak (s); default 1e-3
+  /// How long after the command ends u is still sampled for its peak (s);
+  /// 0 (default): 8 time constants of the slowest closed-loop pole.
+  double peak_tail = 0;
+  /// The shortest rigid reference the time scaling considers (s); default 0.01.
+  double min_duration = 1e-2;
+};
+
+/// Jetto, Orsini & Romagnoli's constrained (CA) B-spline pseudo-inversion of
+/// the closed loop, tracking an S-curve transient of the tip under |u| ≤ bound.
+struct PseudoSpec {
+  bool enabled = false;                    ///< true: the scenario has a "pseudo_inversion" block
+  inversion::PseudoSettings<double> settings;  ///< ℓ, d, t_t, t_s', q1, q2 (bounds from closed_loop.input_bound)
+  double desired_a = 0, desired_b = 0.3;   ///< the desired S-curve y_d on [a, b] (s); default 0…0.3 (section V)
+  /// Rounds that tighten the bound so the sampled continuous-time peak of u
+  /// (closed_loop.peak_step) stays inside it; default 8.
+  int tighten_rounds = 8;
+};
+
+/// Units of the signals, written into every CSV header and headline row.
+struct SignalUnits {
+  std::string command = "rad";  ///< the command (hub angle θ, or a loop's reference r); default rad
+  std::string output = "m";     ///< the tip output y; default m
+  std::string input = "rad";    ///< the plant input (the command itself without a closed loop); default rad
 };
 
 /// A parsed comparison scenario.
@@ -65,7 +114,10 @@ struct CompareScenario {
   RobustnessSpec robustness{};
   SweepSpec sweep{};
   MeasureSettings measure{};
-  /// The hub target θ_f = y1 / G_design(0).
+  ClosedLoopSpec closed_loop{};  ///< enabled: the command is a reference into a closed loop
+  PseudoSpec pseudo{};           ///< enabled: run the constrained pseudo-inversion (closed loop only)
+  SignalUnits units{};           ///< units of command, output and input
+  /// The hub target θ_f = y1 / G_design(0) (with a closed loop: the reference's final value).
   double theta_f() const { return y1 / design.dc_gain(); }
 };
 
@@ -79,9 +131,17 @@ CompareScenario parse_scenario(const io::Json& j, const std::string& where);
 /// "gain" | "dc_gain" | "theta_f" (with y1: G(0) = y1/θ_f).
 inversion::ZpkPlant<double> parse_plant(const io::Json& j, const std::string& where, double y1);
 
+/// The servo loop of Jetto, Orsini & Romagnoli around cl.open_loop with the
+/// placed cl.poles (lti::servo_design on the balanced companion realization):
+/// fills cl.loop and cl.to_input (W_ru) and returns W_ry, both as zeros, the
+/// loop's eigenvalues and a gain matched to the state space. Throws
+/// InvalidArgument when the poles cannot be placed.
+inversion::ZpkPlant<double> close_loop(ClosedLoopSpec& cl);
+
 /// g with every zero and pole scaled by k_f (G(s/k_f)) and the damping ratio
 /// of every complex pole pair scaled by k_d (natural frequency kept), DC gain
-/// kept. Throws InvalidArgument for k ≤ 0 or a scaled ζ ≥ 1.
-inversion::ZpkPlant<double> perturbed(const inversion::ZpkPlant<double>& g, double k_f, double k_d);
+/// kept. Throws InvalidArgument for k ≤ 0 or (Overdamped::error) a scaled ζ ≥ 1.
+inversion::ZpkPlant<double> perturbed(const inversion::ZpkPlant<double>& g, double k_f, double k_d,
+                                      Overdamped overdamped = Overdamped::error);
 
 }  // namespace flexinv::compare
