@@ -16,8 +16,9 @@ import numpy as np
 
 
 def _load(path: pathlib.Path):
+    """Header names without their " [unit]" suffix, and the data."""
     with path.open() as f:
-        header = f.readline().strip().split(",")
+        header = [h.split(" [")[0] for h in f.readline().strip().split(",")]
     data = np.genfromtxt(path, delimiter=",", skip_header=1, ndmin=2)
     return header, data
 
@@ -36,7 +37,12 @@ def _responses(out_dir, summary):
     t = col["t"]
     y1 = summary["y1"]
     band = summary["settle_band"] * abs(y1)
-    fig, (ax, bx) = plt.subplots(2, 1, figsize=(8, 7), sharex=True, gridspec_kw={"height_ratios": [3, 2]})
+    units = summary.get("units", {"command": "rad", "output": "m", "input": "rad"})
+    closed = "closed_loop" in summary
+    rows = 3 if closed else 2
+    fig, axes = plt.subplots(rows, 1, figsize=(8, 9 if closed else 7), sharex=True,
+                             gridspec_kw={"height_ratios": [3, 2, 2][:rows]})
+    ax, bx = axes[0], axes[1]
     ax.axhspan(y1 - band, y1 + band, color="0.9", label=f"settle band ±{summary['settle_band']:g}")
     for i, m in enumerate(_methods(summary)):
         s = summary["methods"][m]
@@ -44,12 +50,26 @@ def _responses(out_dir, summary):
         label = f"{m} (settles {st:.2f} s)" if isinstance(st, (int, float)) else f"{m} (not settled)"
         ax.plot(t, col[f"y_true_{m}"], _style(i), linewidth=1.2, label=label)
         bx.plot(t, col[f"u_{m}"], _style(i), linewidth=1.0, label=m)
-    ax.set_ylabel("tip y on the true plant (m)")
+        if closed:
+            axes[2].plot(t, col[f"input_{m}"], _style(i), linewidth=1.0, label=m)
+    ax.set_ylabel(f"tip y on the true plant ({units['output']})")
     ax.set_title(f"{summary['scenario']}: every method on the true plant", fontsize=10)
     ax.grid(True, alpha=0.3)
     ax.legend(fontsize=7, ncol=2)
-    bx.set_xlabel("t (s)")
-    bx.set_ylabel("command (hub angle, rad)")
+    axes[-1].set_xlabel("t (s)")
+    if closed:
+        bx.set_ylabel(f"reference r ({units['command']})")
+        ub = summary["closed_loop"]["input_bound"]
+        for v in (ub, -ub):
+            axes[2].axhline(v, color="grey", linestyle=":", linewidth=1.0)
+        axes[2].set_ylabel(f"plant input u ({units['input']})")
+        axes[2].grid(True, alpha=0.3)
+        t_end = max(summary["methods"][m]["move_start_s"] + (summary["methods"][m]["settle_time_s"]
+                    if isinstance(summary["methods"][m]["settle_time_s"], (int, float)) else 0)
+                    for m in _methods(summary))
+        ax.set_xlim(t[0], min(t[-1], 1.15 * t_end + 0.5))
+    else:
+        bx.set_ylabel(f"command (hub angle, {units['command']})")
     bx.grid(True, alpha=0.3)
     fig.tight_layout()
     fig.savefig(out_dir / "responses.png", dpi=120)
@@ -95,7 +115,8 @@ def _sweep(out_dir, summary):
     header, data = _load(path)
     methods = _methods(summary)
     fig, (ax, bx) = plt.subplots(1, 2, figsize=(11, 4.4))
-    st = [data[:, header.index(f"{m}_settle_time_s")] for m in methods]
+    st_name = "{}_settle_time" if f"{methods[0]}_settle_time" in header else "{}_settle_time_s"
+    st = [data[:, header.index(st_name.format(m))] for m in methods]
     rv = [100 * data[:, header.index(f"{m}_residual_vibration")] for m in methods]
     st = [s[np.isfinite(s)] for s in st]
     rv = [r[np.isfinite(r)] for r in rv]

@@ -319,8 +319,18 @@ Measurement measure(const ModalPlant& g, const lti::PiecewisePolynomial<double>&
     return r;
   }
   // inside the band for all t >= command_end: scan the command backwards
-  double dcmd = std::numeric_limits<double>::infinity();
-  for (std::size_t m = 0; m < nm; ++m) dcmd = std::min(dcmd, kTwoPi / (60 * std::abs(g.poles()[m])));
+  // step: 1/60 of the period of the fastest mode that can move y by 1e-3 of the band (its
+  // contribution |w r x| at some breakpoint); a mode below that cannot take y across the band
+  double dcmd = std::numeric_limits<double>::infinity(), dslow = 0;
+  for (std::size_t m = 0; m < nm; ++m) {
+    const double dm = kTwoPi / (60 * std::abs(g.poles()[m]));
+    dslow = std::max(dslow, dm);
+    double contrib = 0;
+    for (Eigen::Index k = first; k < K; ++k)
+      contrib = std::max(contrib, g.weights()[m] * std::abs(g.residues()[m] * states[std::size_t(k)][m]));
+    if (contrib > 1e-3 * band) dcmd = std::min(dcmd, dm);
+  }
+  if (!std::isfinite(dcmd)) dcmd = dslow;
   if (st.max_step > 0) dcmd = std::min(dcmd, st.max_step);
   std::vector<C> x;
   for (Eigen::Index k = K - 2; k >= first; --k) {

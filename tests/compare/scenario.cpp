@@ -84,3 +84,46 @@ TEST_CASE("perturbed scales frequencies and damping ratios, keeps the DC gain") 
   CHECK(std::abs(h(s * 0.7) - sc.true_plant(s)) < 1e-12 * std::abs(sc.true_plant(s)));
   CHECK_THROWS_WITH(perturbed(sc.design, 1.0, 3.0), Catch::Contains("overdamped"));
 }
+
+TEST_CASE("Overdamped::split turns a pair taken past zeta = 1 into two real poles of the same omega") {
+  const auto sc = read_scenario(kFile);
+  const auto m0 = shaping::Mode<double>::from_pole(sc.design.poles[0]);  // zeta 0.362
+  const double kd = 3.0, zeta = kd * m0.zeta;
+  REQUIRE(zeta > 1);
+  const auto g = perturbed(sc.design, 1.2, kd, Overdamped::split);
+  REQUIRE(g.poles.size() == 2);
+  const double w = 1.2 * m0.omega;
+  CHECK(std::imag(g.poles[0]) == 0);
+  CHECK(std::imag(g.poles[1]) == 0);
+  // the pair's characteristic polynomial s² + 2ζω s + ω² from the two roots
+  CHECK(std::real(g.poles[0] * g.poles[1]) == Approx(w * w).epsilon(1e-12));
+  CHECK(-std::real(g.poles[0] + g.poles[1]) == Approx(2 * zeta * w).epsilon(1e-12));
+  CHECK(g.dc_gain() == Approx(sc.design.dc_gain()).epsilon(1e-12));
+  CHECK_THROWS_WITH(perturbed(sc.design, 1.0, 3.0, Overdamped::error), Catch::Contains("overdamped"));
+}
+
+TEST_CASE("a closed_loop scenario: strict keys, the servo loop's channels match its state space") {
+  const auto sc = read_scenario(FLEXINV_SOURCE_DIR "/scenarios/compare-jetto.json");
+  REQUIRE(sc.closed_loop.enabled);
+  // W_ry and W_ru as zeros/poles/gain against C (sI − A)⁻¹ B of the loop at a few s
+  const auto& L = sc.closed_loop.loop;
+  for (const std::complex<double> s : {std::complex<double>(0.1, 0.0), {-2.0, 7.0}, {1.0, 45.0}, {0.0, 130.0}}) {
+    CAPTURE(s);
+    const Eigen::MatrixXcd w = L.C.cast<std::complex<double>>() *
+                               (s * Eigen::MatrixXcd::Identity(L.states(), L.states()) - L.A.cast<std::complex<double>>())
+                                   .partialPivLu()
+                                   .solve(L.B.cast<std::complex<double>>());
+    CHECK(std::abs(sc.design(s) - w(0, 0)) <= 1e-8 * std::abs(w(0, 0)));
+    CHECK(std::abs(sc.closed_loop.to_input(s) - w(1, 0)) <= 1e-8 * std::abs(w(1, 0)));
+  }
+  CHECK(std::abs(sc.design.dc_gain() - 1) < 1e-9);  // the error integrator: W_ry(0) = 1
+  io::Json j = io::read_json(FLEXINV_SOURCE_DIR "/scenarios/compare-jetto.json");
+  j["closed_loop"]["input_bund"] = 4;
+  CHECK_THROWS_WITH(parse_scenario(j, "f.json"), Catch::Contains("unknown key 'input_bund'"));
+  j = io::read_json(FLEXINV_SOURCE_DIR "/scenarios/compare-jetto.json");
+  j["limits"] = io::Json::object();
+  CHECK_THROWS_WITH(parse_scenario(j, "f.json"), Catch::Contains("does not apply with closed_loop"));
+  j = io::read_json(FLEXINV_SOURCE_DIR "/scenarios/compare-jetto.json");
+  j.erase("closed_loop");
+  CHECK_THROWS_WITH(parse_scenario(j, "f.json"), Catch::Contains("needs a closed_loop"));
+}

@@ -89,7 +89,9 @@ struct Measurement {
 /// change, y1). Throws NotApplicable for an unstable plant (no bounded
 /// residual), InvalidArgument for a command whose last piece is not constant.
 /// The residual peak is sampled (step ≤ max_step) and refined by parabolic
-/// interpolation; the settle time is the last band crossing, bisected to 1e-9 s.
+/// interpolation; the settle time is the last band crossing, bisected to 1e-9 s
+/// (inside the command, sampled at 1/60 of the period of the fastest mode whose
+/// contribution |w r x| at a breakpoint reaches 1e-3 of the band).
 Measurement measure(const ModalPlant& plant, const lti::PiecewisePolynomial<double>& u, double move,
                     const MeasureSettings& settings = {});
 
