@@ -251,10 +251,12 @@ Command input_bounded_command(const std::string& name, const shaping::ImpulseSeq
       hi = std::min(2 * hi, smax);
     }
   } else {
-    for (int i = 0; i < 80 && peak(lo) > bound.bound; ++i) hi = lo, lo /= 2;
+    // at most 10 halvings (a move 1024 times slower): the peak's sampling cost grows with the duration
+    for (int i = 0; i < 10 && peak(lo) > bound.bound; ++i) hi = lo, lo /= 2;
   }
-  detail::require<NotApplicable>(peak(lo) <= bound.bound, "input_bounded_command: no time scale down to ", lo,
-                                 " keeps |u| <= ", bound.bound, " (the steady input exceeds the bound?)");
+  detail::require<NotApplicable>(peak(lo) <= bound.bound, "input_bounded_command: even the reference slowed to ",
+                                 lo, " of its shape's speed needs |u| = ", peak(lo), " > ", bound.bound,
+                                 "; is the steady input above the bound? raise input_bound or slow reference_shape");
   for (int it = 0; !capped && it < 200 && hi / lo - 1 > rel_tol; ++it) {
     const double mid = std::sqrt(lo * hi);
     (peak(mid) <= bound.bound ? lo : hi) = mid;

@@ -75,7 +75,8 @@ ResponsePeak input_peak(const InputBound& b, const lti::PiecewisePolynomial<doub
 /// not null, time-scaled by the largest speed factor σ (limits σv, σ²a, σ³j)
 /// whose command keeps max |u| ≤ bound, σ at most the one that makes the rigid
 /// move last bound.min_duration: found by doubling/halving then bisection on
-/// log σ to rel_tol (it takes the peak as increasing in σ).
+/// log σ to rel_tol (it takes the peak as increasing in σ). Throws
+/// NotApplicable when even σ = 2⁻¹⁰ (from min(1, σ_max)) exceeds the bound.
 Command input_bounded_command(const std::string& name, const shaping::ImpulseSequence<double>* shaper,
                               double r_f, const HubLimits& shape, const InputBound& bound,
                               double rel_tol = 1e-9);
