@@ -2,6 +2,8 @@
 // inside the hub limits by dense sampling of its derivatives (not by
 // command_peaks), raised rigid limits never slower than the plain shaped
 // profile, and the exact inversion's τ* feasible under the same limits.
+// input_bounded_command on random input channels: the input simulated by
+// matrix exponentials stays inside the bound and 0.1 % faster breaks it.
 #include <catch2/catch.hpp>
 
 #include "flexinv/compare/commands.hpp"
@@ -120,4 +122,69 @@ TEST_CASE("exact inversion command: minimum time feasible under the same limits,
   const auto s = sample(c.u);
   CHECK(s.v <= 1.0 + 1e-3);  // the Hermite interpolant stays within its error bound of θ_a
   CHECK(c.u.breakpoint(0) == Approx(info.t_s));
+}
+
+#include "flexinv/lti/forced_response.hpp"
+#include "flexinv/lti/realization.hpp"
+#include "flexinv/lti/transfer_function.hpp"
+#include "flexinv/traj/rest_to_rest.hpp"
+
+#include <limits>
+
+TEST_CASE("input_bounded_command: the fastest time scale whose input stays inside the bound, by simulation") {
+  const auto sd = flexinv::testing::seed();
+  CAPTURE(sd);
+  flexinv::testing::Rng rng(sd);
+  const int n = flexinv::testing::count(6);
+  for (int k = 0; k < n; ++k) {
+    CAPTURE(k);
+    // a random stable input channel r -> u of relative degree 1 with u(∞) = 0 (a zero at s = 0, as
+    // W_ru of a loop around a rigid-body plant): a lightly damped pair, a real pole, two zeros
+    const double w = flexinv::testing::uniform(rng, 2, 20), z = flexinv::testing::uniform(rng, 0.02, 0.3);
+    const double pr = -flexinv::testing::uniform(rng, 0.5, 5), zr = -flexinv::testing::uniform(rng, 0.2, 8);
+    CVector<double> zeros(2), poles(3);
+    zeros << std::complex<double>(0, 0), std::complex<double>(zr, 0);
+    poles << std::complex<double>(-z * w, w * std::sqrt(1 - z * z)), std::complex<double>(-z * w, -w * std::sqrt(1 - z * z)),
+        std::complex<double>(pr, 0);
+    const inversion::ZpkPlant<double> gu{zeros, poles, flexinv::testing::uniform(rng, 0.5, 3) * w * w};
+    const ModalPlant mu(gu);
+    HubLimits shape;
+    shape.theta_min = -1e300;
+    shape.theta_max = 1e300;
+    shape.theta_dot_max = 1;
+    shape.theta_ddot_max = flexinv::testing::uniform(rng, 2, 20);
+    const double rf = flexinv::testing::uniform(rng, 0.3, 2);
+    // the independent path: the channel's companion realization by matrix exponentials
+    lti::ForcedResponder<double> fr(lti::to_state_space(lti::TransferFunction<double>::from_zpk(zeros, poles, gu.gain)));
+    auto sim_peak = [&](const lti::PiecewisePolynomial<double>& r) {
+      const double t0 = r.breakpoint(0), t1 = r.breakpoint(r.pieces() - 1) + 8 / std::min(z * w, -pr);
+      const VectorXd ts = VectorXd::LinSpaced(Eigen::Index((t1 - t0) / 2e-4) + 1, t0, t1);
+      return fr(r, VectorXd::Zero(3), t0, ts).y.row(0).cwiseAbs().maxCoeff();
+    };
+    InputBound b;
+    b.to_input = &mu;
+    b.step = 1e-3;
+    b.tail = 8 / std::min(z * w, -pr);
+    b.min_duration = 1e-2;
+    // a bound that is active: half the peak of the reference at its shape's own speed
+    const auto r1 = traj::rest_to_rest(rf, traj::RestToRestLimits<double>{1.0, shape.theta_ddot_max,
+                                                                         std::numeric_limits<double>::infinity()});
+    b.bound = 0.5 * sim_peak(r1.position);
+    const auto zv = shaping::zv(shaping::Mode<double>{w, z});
+    for (const shaping::ImpulseSequence<double>* sh : {static_cast<const shaping::ImpulseSequence<double>*>(nullptr), &zv}) {
+      CAPTURE(sh != nullptr);
+      const Command c = input_bounded_command("c", sh, rf, shape, b);
+      REQUIRE(c.rigid_scale.size() == 1);
+      const double sigma = c.rigid_scale[0];
+      if (!sh) CHECK(sigma < 1);  // the bound (half its own peak at sigma = 1) made it slower than its shape
+      CHECK(c.limits_respected);
+      const double p = sim_peak(c.u);
+      CHECK(p <= b.bound * (1 + 1e-5));
+      CHECK(std::abs(p - c.input_peak) <= 1e-5 * b.bound);
+      // 0.1 % faster breaks the bound: the time scale is the fastest (to the sampling's resolution)
+      const auto faster = traj::rest_to_rest(rf, traj::RestToRestLimits<double>{1.001 * sigma, shape.theta_ddot_max * 1.001 * 1.001 * sigma * sigma,
+                                                                              std::numeric_limits<double>::infinity()});
+      CHECK(sim_peak(sh ? shaping::apply(*sh, faster.position) : faster.position) > b.bound);
+    }
+  }
 }
