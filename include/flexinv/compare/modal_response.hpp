@@ -48,6 +48,21 @@ class ModalPlant {
 VectorXd modal_response(const ModalPlant& plant, const lti::PiecewisePolynomial<double>& u,
                         const VectorXd& times);
 
+/// The largest |y| of a response and where it is.
+struct ResponsePeak {
+  double value = 0;  ///< max |y| (sampled, then refined around the largest sample)
+  double time = 0;   ///< where (s)
+  long samples = 0;  ///< samples evaluated
+};
+
+/// max |y(t)| of `plant` under u (from rest at u's first breakpoint) for t from
+/// that breakpoint to the last one + `tail`, sampled with `step` and refined by
+/// golden section between the largest sample's neighbours (a peak narrower
+/// than the step can be missed: the step is the caller's resolution).
+/// InvalidArgument for step ≤ 0 or tail < 0.
+ResponsePeak response_peak(const ModalPlant& plant, const lti::PiecewisePolynomial<double>& u, double step,
+                           double tail);
+
 /// Settings of measure().
 struct MeasureSettings {
   double settle_band = 0.02;  ///< settled: |y − y_final| ≤ settle_band·|move| from then on; default 0.02
@@ -74,7 +89,9 @@ struct Measurement {
 /// change, y1). Throws NotApplicable for an unstable plant (no bounded
 /// residual), InvalidArgument for a command whose last piece is not constant.
 /// The residual peak is sampled (step ≤ max_step) and refined by parabolic
-/// interpolation; the settle time is the last band crossing, bisected to 1e-9 s.
+/// interpolation; the settle time is the last band crossing, bisected to 1e-9 s
+/// (inside the command, sampled at 1/60 of the period of the fastest mode whose
+/// contribution |w r x| at a breakpoint reaches 1e-3 of the band).
 Measurement measure(const ModalPlant& plant, const lti::PiecewisePolynomial<double>& u, double move,
                     const MeasureSettings& settings = {});
 
