@@ -118,37 +118,21 @@ class DeformationDynamics {
   /// NotApplicable if Φ_θ is singular (θ cannot be eliminated, eq. (7)) or G
   /// is rank deficient (some torque combination acts on nothing).
   explicit DeformationDynamics(const model::FlexibleModel& model);
-  /// The same for a model that writes B(q) once as a Scalar template and
-  /// takes c(q, q̇) from its Christoffel symbols (LumpedArm, Manipulator):
-  /// residuals() then evaluates A (B q̈ + c) per sample with 1 + N_e
-  /// dual-number passes of B — one along q̇ gives B and Ḃ (so B q̈ + Ḃ q̇),
-  /// one along each row a_r of A gives q̇ᵀ ∂_{a_r}B q̇, the row's share of
-  /// ½ ∇(q̇ᵀ B q̇) — instead of B plus dofs() passes for the full ∂B/∂q.
+  /// The same for a model that writes its dynamics once as a Scalar template
+  /// (LumpedArm, Manipulator): residuals() then evaluates A (B q̈ + c) per
+  /// sample from the model's forces_t<double> — its link recursion
+  /// (recursive_forces_t, O(Σ modes²) operations, no matrix formed) when it
+  /// applies, else the Euler–Lagrange forces of its kinetic energy — instead
+  /// of forming B and differentiating it. The dual-number Christoffel route
+  /// (1 + N_e passes of inertia_t) is kept as a test oracle
+  /// (tests/inversion/deformation.cpp).
   template <class M>
     requires std::derived_from<M, model::detail::LagrangianModel<M>>
   explicit DeformationDynamics(const M& model)
       : DeformationDynamics(static_cast<const model::FlexibleModel&>(model)) {
     unactuated_force_ = [&model](const VectorXd& q, const VectorXd& qd, const VectorXd& qdd, const MatrixXd& a,
                                  Eigen::Ref<VectorXd> out) {
-      using D = model::detail::Dual<double>;
-      const Eigen::Index n = q.size();
-      thread_local Vector<D> x;
-      thread_local VectorXd f;
-      x.resize(n);
-      f.setZero(n);  // B q̈ + Ḃ q̇
-      for (Eigen::Index i = 0; i < n; ++i) x(i) = D(q(i), qd(i));
-      const Matrix<D> b = model.inertia_t(x);
-      for (Eigen::Index j = 0; j < n; ++j)
-        for (Eigen::Index i = 0; i < n; ++i) f(i) += b(i, j).v * qdd(j) + b(i, j).d * qd(j);
-      out.noalias() = a * f;
-      for (Eigen::Index r = 0; r < a.rows(); ++r) {
-        for (Eigen::Index i = 0; i < n; ++i) x(i) = D(q(i), a(r, i));
-        const Matrix<D> br = model.inertia_t(x);
-        double g = 0.0;  // q̇ᵀ (∂B/∂a_r) q̇
-        for (Eigen::Index j = 0; j < n; ++j)
-          for (Eigen::Index i = 0; i < n; ++i) g += qd(i) * br(i, j).d * qd(j);
-        out(r) -= 0.5 * g;
-      }
+      out.noalias() = a * model.template forces_t<double>(q, qd, qdd);
     };
   }
 
