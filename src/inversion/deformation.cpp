@@ -165,29 +165,29 @@ MatrixXd DeformationDynamics::residuals(const TipGrid& tips, const MatrixXd& del
   detail::require_size("delta rows", delta.rows(), ne);
   detail::require_size("delta_dot cols", delta_dot.cols(), cols);
   detail::require_size("delta_ddot cols", delta_ddot.cols(), cols);
+  // Coefficient-based products throughout: the factors are N × N or N_e × dofs
+  // against thousands of columns, too thin for GEMM's packing to pay off.
   MatrixXd q(nq, cols), qd(nq, cols), qdd(nq, cols);
-  q.topRows(n).noalias() = phi_theta_inv_ * (tips.y - phi_delta_ * delta);
-  qd.topRows(n).noalias() = phi_theta_inv_ * (tips.y_dot - phi_delta_ * delta_dot);
-  qdd.topRows(n).noalias() = phi_theta_inv_ * (tips.y_ddot - phi_delta_ * delta_ddot);
+  q.topRows(n).noalias() = phi_theta_inv_.lazyProduct(tips.y - phi_delta_.lazyProduct(delta));
+  qd.topRows(n).noalias() = phi_theta_inv_.lazyProduct(tips.y_dot - phi_delta_.lazyProduct(delta_dot));
+  qdd.topRows(n).noalias() = phi_theta_inv_.lazyProduct(tips.y_ddot - phi_delta_.lazyProduct(delta_ddot));
   q.bottomRows(ne) = delta;
   qd.bottomRows(ne) = delta_dot;
   qdd.bottomRows(ne) = delta_ddot;
   MatrixXd e(ne, cols);
-  e.noalias() = a_stiffness_ * q;
-  e.noalias() += a_damping_ * qd;
-  VectorXd qj(nq), qdj(nq), qddj(nq), f(nq), ej(ne);
+  e.noalias() = a_stiffness_.lazyProduct(q);
+  e.noalias() += a_damping_.lazyProduct(qd);
+  if (unactuated_forces_) {
+    unactuated_forces_(q, qd, qdd, annihilator_, e);
+    return e;
+  }
+  VectorXd qj(nq), qdj(nq), f(nq);
   for (Eigen::Index j = 0; j < cols; ++j) {
     qj = q.col(j);
     qdj = qd.col(j);
-    if (unactuated_force_) {
-      qddj = qdd.col(j);
-      unactuated_force_(qj, qdj, qddj, annihilator_, ej);
-      e.col(j) += ej;
-    } else {
-      f.noalias() = model_->inertia(qj) * qdd.col(j);
-      f += model_->bias(qj, qdj);
-      e.col(j).noalias() += annihilator_ * f;
-    }
+    f.noalias() = model_->inertia(qj) * qdd.col(j);
+    f += model_->bias(qj, qdj);
+    e.col(j).noalias() += annihilator_ * f;
   }
   return e;
 }
@@ -195,7 +195,7 @@ MatrixXd DeformationDynamics::residuals(const TipGrid& tips, const MatrixXd& del
 double DeformationDynamics::max_tip_deflection(const MatrixXd& delta) const {
   detail::require_size("delta rows", delta.rows(), deformations());
   if (delta.cols() == 0) return 0.0;
-  return (phi_delta_ * delta).lpNorm<Eigen::Infinity>();
+  return phi_delta_.lazyProduct(delta).lpNorm<Eigen::Infinity>();
 }
 
 VectorXd DeformationDynamics::torque(const TipSample& y, const DeformationSample& d) const {

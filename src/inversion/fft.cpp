@@ -43,6 +43,10 @@ CMatrixXd one_sided_dft(const MatrixXd& samples) {
   in.resize(static_cast<std::size_t>(n));
   out.resize(static_cast<std::size_t>(n / 2 + 1));
   for (Eigen::Index r = 0; r < samples.rows(); ++r) {
+    if (samples.row(r).isZero(0.0)) {  // e.g. the zero first iterate: no transform needed
+      x.row(r).setZero();
+      continue;
+    }
     for (Eigen::Index j = 0; j < n; ++j) in[static_cast<std::size_t>(j)] = samples(r, j);
     fft.fwd(out.data(), in.data(), n);
     for (Eigen::Index k = 0; k < n / 2; ++k) x(r, k) = out[static_cast<std::size_t>(k)];
@@ -50,8 +54,10 @@ CMatrixXd one_sided_dft(const MatrixXd& samples) {
   return x;
 }
 
-// Grid samples of the real signal with one-sided coefficients x (Nyquist 0).
-MatrixXd inverse_dft(const CMatrixXd& x, Eigen::Index n) {
+// Grid samples of the order-th derivative of the real signal with one-sided
+// coefficients x (Nyquist 0): the inverse DFT of (iω_k)^order X_k, the factor
+// applied while filling the FFT input (no scaled copy of x is formed).
+MatrixXd inverse_dft(const CMatrixXd& x, Eigen::Index n, int order = 0, double w1 = 0.0) {
   Eigen::FFT<double>& fft = fft_engine();
   MatrixXd samples(x.rows(), n);
   thread_local std::vector<Complex> in;
@@ -59,8 +65,27 @@ MatrixXd inverse_dft(const CMatrixXd& x, Eigen::Index n) {
   in.resize(static_cast<std::size_t>(n / 2 + 1));
   out.resize(static_cast<std::size_t>(n));
   for (Eigen::Index r = 0; r < x.rows(); ++r) {
-    in[0] = Complex(x(r, 0).real(), 0.0);
-    for (Eigen::Index k = 1; k < n / 2; ++k) in[static_cast<std::size_t>(k)] = x(r, k);
+    if (x.row(r).isZero(0.0)) {  // no transform for an all-zero spectrum
+      samples.row(r).setZero();
+      continue;
+    }
+    // k = 0: ω = 0, so only the mean of the signal itself survives.
+    in[0] = order == 0 ? Complex(x(r, 0).real(), 0.0) : Complex(0.0, 0.0);
+    if (order == 0) {
+      for (Eigen::Index k = 1; k < n / 2; ++k) in[static_cast<std::size_t>(k)] = x(r, k);
+    } else if (order == 1) {
+      for (Eigen::Index k = 1; k < n / 2; ++k) {
+        const Complex v = x(r, k);
+        const double wk = w1 * double(k);
+        in[static_cast<std::size_t>(k)] = Complex(-wk * v.imag(), wk * v.real());  // iω X
+      }
+    } else {
+      for (Eigen::Index k = 1; k < n / 2; ++k) {
+        const Complex v = x(r, k);
+        const double wk = w1 * double(k);
+        in[static_cast<std::size_t>(k)] = Complex(-(wk * (wk * v.real())), -(wk * (wk * v.imag())));  // (iω)² X
+      }
+    }
     in[static_cast<std::size_t>(n / 2)] = Complex(0.0, 0.0);
     fft.inv(out.data(), in.data(), n);
     for (Eigen::Index j = 0; j < n; ++j) samples(r, j) = out[static_cast<std::size_t>(j)];
@@ -69,6 +94,42 @@ MatrixXd inverse_dft(const CMatrixXd& x, Eigen::Index n) {
 }
 
 double omega(const Window& w, Eigen::Index k) { return 2.0 * std::numbers::pi * double(k) / w.period(); }
+
+// inv = h⁻¹ by Gauss–Jordan elimination with partial pivoting (the pivot of
+// largest |·|², so no hypot per candidate), in place on the workspace `a`
+// (a copy of h); returns false when a pivot is exactly zero. For the small
+// N_e × N_e operators of one frequency, where a general LU's blocking and
+// allocations cost more than the arithmetic.
+template <class Out>
+bool gauss_jordan_inverse(CMatrixXd& a, Out&& inv) {
+  const Eigen::Index m = a.rows();
+  inv.setIdentity();
+  for (Eigen::Index k = 0; k < m; ++k) {
+    Eigen::Index p = k;
+    double best = std::norm(a(k, k));
+    for (Eigen::Index i = k + 1; i < m; ++i)
+      if (const double v = std::norm(a(i, k)); v > best) {
+        best = v;
+        p = i;
+      }
+    if (best == 0.0) return false;
+    if (p != k) {
+      a.row(p).swap(a.row(k));
+      inv.row(p).swap(inv.row(k));
+    }
+    const Complex piv = 1.0 / a(k, k);
+    a.row(k) *= piv;
+    inv.row(k) *= piv;
+    for (Eigen::Index i = 0; i < m; ++i) {
+      if (i == k) continue;
+      const Complex f = a(i, k);
+      if (f == Complex(0.0, 0.0)) continue;
+      a.row(i) -= f * a.row(k);
+      inv.row(i) -= f * inv.row(k);
+    }
+  }
+  return true;
+}
 
 }  // namespace
 
@@ -103,12 +164,19 @@ PeriodicSignal PeriodicSignal::from_spectrum(const Window& window, const CMatrix
 
 void PeriodicSignal::fill_grid_values() {
   const Eigen::Index n = window_.samples;
-  CMatrixXd d = spectrum_;
-  for (int order = 0; order < 3; ++order) {
-    if (order > 0)
-      for (Eigen::Index k = 0; k < d.cols(); ++k) d.col(k) *= Complex(0.0, omega(window_, k));
-    values_[order] = inverse_dft(d, n);
-  }
+  for (int order = 0; order < 3; ++order) values_[order] = inverse_dft(spectrum_, n, order, omega(window_, 1));
+}
+
+Matrix<Complex> PeriodicSignal::spectrum_of(const Window& window, const MatrixXd& samples) {
+  window.validate();
+  flexinv::detail::require_size("samples.cols()", samples.cols(), window.samples);
+  return one_sided_dft(samples);
+}
+
+MatrixXd PeriodicSignal::samples_of(const Window& window, const Matrix<Complex>& x) {
+  window.validate();
+  flexinv::detail::require_size("spectrum.cols()", x.cols(), window.samples / 2);
+  return inverse_dft(x, window.samples);
 }
 
 const MatrixXd& PeriodicSignal::grid_derivative(int order) const {
@@ -176,20 +244,26 @@ PeriodicOperator::PeriodicOperator(const LinearDeformation& lin, const Window& w
   flexinv::detail::require_size("linearization.mass rows", lin.mass.rows(), ne_);
   flexinv::detail::require_size("linearization.damping rows", lin.damping.rows(), ne_);
   const int half = window.samples / 2;
-  inverse_.resize(static_cast<std::size_t>(half));
-  const CMatrixXd m = lin.mass.cast<Complex>();
-  const CMatrixXd d = lin.damping.cast<Complex>();
-  const CMatrixXd k = lin.stiffness.cast<Complex>();
+  inverse_.resize(ne_, ne_ * half);
+  // One workspace for every frequency (no allocation per ω_k).
+  CMatrixXd h(ne_, ne_), work(ne_, ne_);
   for (int j = 0; j < half; ++j) {
     const double w = omega(window, j);
-    const CMatrixXd h = k - (w * w) * m + Complex(0.0, w) * d;
-    Eigen::PartialPivLU<CMatrixXd> lu(h);
-    const double rcond = lu.rcond();
+    for (Eigen::Index c = 0; c < ne_; ++c)
+      for (Eigen::Index r = 0; r < ne_; ++r)
+        h(r, c) = Complex(lin.stiffness(r, c) - w * w * lin.mass(r, c), w * lin.damping(r, c));
+    auto inv = inverse_.middleCols(j * ne_, ne_);
+    work = h;
+    const bool regular = gauss_jordan_inverse(work, inv);
+    // The exact reciprocal 1-norm condition 1/(‖H‖₁ ‖H⁻¹‖₁) from the inverse
+    // just formed (never above an LU estimate of it, so never less strict).
+    const double norm_h = h.cwiseAbs().colwise().sum().maxCoeff();
+    const double norm_inv = regular ? inv.cwiseAbs().colwise().sum().maxCoeff() : 0.0;
+    const double rcond = std::isfinite(norm_inv) && norm_inv > 0 ? 1.0 / (norm_h * norm_inv) : 0.0;
     flexinv::detail::require<NotApplicable>(
         rcond > 1e-13, "the deformation operator K̄ − ω² B̄ + iω D̄ is singular at ω = ", w,
         " rad/s (a resonance of the linearized deformation dynamics on the FFT grid); the "
         "frequency-domain method needs damping or a non-resonant tip output");
-    inverse_[static_cast<std::size_t>(j)] = lu.inverse();
   }
 }
 
@@ -199,7 +273,7 @@ PeriodicSignal PeriodicOperator::solve(const MatrixXd& forcing) const {
   CMatrixXd x = one_sided_dft(forcing);
   Eigen::VectorXcd tmp(ne_);
   for (Eigen::Index j = 0; j < x.cols(); ++j) {
-    tmp.noalias() = inverse_[static_cast<std::size_t>(j)] * x.col(j);
+    tmp.noalias() = inverse_.middleCols(j * ne_, ne_).lazyProduct(x.col(j));
     x.col(j) = tmp;
   }
   return PeriodicSignal::from_spectrum(window_, x);
@@ -364,10 +438,11 @@ FftResult invert_fft(const DeformationDynamics& dyn, const TipPath& path, double
     const MatrixXd& d2 = delta.grid_derivative(2);
     e_delta = dyn.residuals(setup.tips, d0, d1, d2);
     have_residual = true;
+    // Coefficient-based products: N_e × N_e times N_e × N is far too thin for GEMM's packing.
     forcing = -e_delta;
-    forcing.noalias() += lin.mass * d2;
-    forcing.noalias() += lin.damping * d1;
-    forcing.noalias() += lin.stiffness * d0;
+    forcing.noalias() += lin.mass.lazyProduct(d2);
+    forcing.noalias() += lin.damping.lazyProduct(d1);
+    forcing.noalias() += lin.stiffness.lazyProduct(d0);
     PeriodicSignal next = op.solve(forcing);  // eq. (13)
     const MatrixXd change = next.samples() - delta.samples();
     const double step = change.allFinite() ? change.lpNorm<Eigen::Infinity>() : std::numeric_limits<double>::infinity();

@@ -63,7 +63,7 @@ CMatrixXd filter_spectrum(const IlcSettings& s, const LinearDeformation& lin, co
   half_length = n / 2;
   if (s.kernel_tolerance <= 0) return spec;
   // Truncate: keep the offsets whose taps reach kernel_tolerance of the peak.
-  MatrixXd taps = PeriodicSignal::from_spectrum(w, spec).samples();
+  MatrixXd taps = PeriodicSignal::samples_of(w, spec);
   VectorXd mag(n);
   for (int m = 0; m < n; ++m) mag[m] = taps.col(m).lpNorm<Eigen::Infinity>();
   const double peak = mag.maxCoeff();
@@ -72,7 +72,7 @@ CMatrixXd filter_spectrum(const IlcSettings& s, const LinearDeformation& lin, co
     if (mag[m] >= s.kernel_tolerance * peak) half_length = std::max(half_length, circular_offset(m, n));
   for (int m = 0; m < n; ++m)
     if (circular_offset(m, n) > half_length) taps.col(m).setZero();
-  return PeriodicSignal(w, taps).spectrum();
+  return PeriodicSignal::spectrum_of(w, taps);
 }
 
 // W_q: the update δ_q −= W_q e_q at grid frequency q, (gain_p + iω gain_d) K̄⁻¹ FIR_q.
@@ -225,9 +225,10 @@ IlcResult invert_ilc(const DeformationDynamics& dyn, const TipPath& path, double
     }
     if (k == settings.max_iterations) break;
     // eq. (18) in the frequency domain of the grid: circular FIR filtering.
-    const CMatrixXd espec = PeriodicSignal(window, e).spectrum();
+    const CMatrixXd espec = PeriodicSignal::spectrum_of(window, e);
     CMatrixXd dspec = delta.spectrum();
-    for (int q = 0; q < n / 2; ++q) dspec.col(q).noalias() -= ops[static_cast<std::size_t>(q)] * espec.col(q);
+    for (int q = 0; q < n / 2; ++q)
+      dspec.col(q).noalias() -= ops[static_cast<std::size_t>(q)].lazyProduct(espec.col(q));
     delta = PeriodicSignal::from_spectrum(window, dspec);
   }
 

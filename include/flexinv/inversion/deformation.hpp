@@ -130,9 +130,30 @@ class DeformationDynamics {
     requires std::derived_from<M, model::detail::LagrangianModel<M>>
   explicit DeformationDynamics(const M& model)
       : DeformationDynamics(static_cast<const model::FlexibleModel&>(model)) {
-    unactuated_force_ = [&model](const VectorXd& q, const VectorXd& qd, const VectorXd& qdd, const MatrixXd& a,
-                                 Eigen::Ref<VectorXd> out) {
-      out.noalias() = a * model.template forces_t<double>(q, qd, qdd);
+    unactuated_forces_ = [&model](const MatrixXd& q, const MatrixXd& qd, const MatrixXd& qdd, const MatrixXd& a,
+                                  MatrixXd& e) {
+      // Workspaces reused across calls: no allocation per sample (the
+      // model's forces_into writes in place when it has one).
+      thread_local VectorXd qj, qdj, qddj, f;
+      const Eigen::Index n = q.rows();
+      qj.resize(n);
+      qdj.resize(n);
+      qddj.resize(n);
+      f.resize(n);
+      for (Eigen::Index j = 0; j < q.cols(); ++j) {
+        qj = q.col(j);
+        qdj = qd.col(j);
+        qddj = qdd.col(j);
+        if constexpr (requires { model.recursive_forces_into(qj, qdj, qddj, f); }) {
+          if (model.recursive_forces_apply())
+            model.recursive_forces_into(qj, qdj, qddj, f);
+          else
+            f = model.template forces_t<double>(qj, qdj, qddj);
+        } else {
+          f = model.template forces_t<double>(qj, qdj, qddj);
+        }
+        e.col(j).noalias() += a.lazyProduct(f);
+      }
     };
   }
 
@@ -186,9 +207,9 @@ class DeformationDynamics {
   MatrixXd damping_;        // D
   MatrixXd a_stiffness_;    // A K
   MatrixXd a_damping_;      // A D
-  // A (B q̈ + c) at one sample for Lagrangian models (empty: model_->inertia/bias).
-  std::function<void(const VectorXd&, const VectorXd&, const VectorXd&, const MatrixXd&, Eigen::Ref<VectorXd>)>
-      unactuated_force_;
+  // e += A (B q̈ + c) at every grid column for Lagrangian models (empty: model_->inertia/bias).
+  std::function<void(const MatrixXd&, const MatrixXd&, const MatrixXd&, const MatrixXd&, MatrixXd&)>
+      unactuated_forces_;
   MatrixXd input_solve_;    // G_θ⁻¹ acting on the θ rows, or G⁺ on all rows
   bool input_theta_invertible_ = true;
 };

@@ -50,6 +50,12 @@ class PeriodicSignal {
   PeriodicSignal(const Window& window, const MatrixXd& samples);
   /// From one-sided DFT coefficients X_k, k = 0..N/2−1 (channels × N/2).
   static PeriodicSignal from_spectrum(const Window& window, const Matrix<std::complex<double>>& x);
+  /// One-sided DFT coefficients of grid samples (channels × N), without
+  /// forming the derivative grids: PeriodicSignal(window, samples).spectrum().
+  static Matrix<std::complex<double>> spectrum_of(const Window& window, const MatrixXd& samples);
+  /// Grid values of the signal with one-sided coefficients x, without the
+  /// derivative grids: from_spectrum(window, x).samples().
+  static MatrixXd samples_of(const Window& window, const Matrix<std::complex<double>>& x);
 
   /// The grid.
   const Window& window() const { return window_; }
@@ -91,7 +97,7 @@ class PeriodicOperator {
  private:
   Window window_;
   Eigen::Index ne_ = 0;
-  std::vector<Matrix<std::complex<double>>> inverse_;  // H(ω_k)⁻¹
+  Matrix<std::complex<double>> inverse_;  // H(ω_k)⁻¹ in columns k N_e … (k + 1) N_e − 1
 };
 
 /// Periodic solution of mass x̄'' + damping x̄' + stiffness x̄ = forcing on

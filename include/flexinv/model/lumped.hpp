@@ -115,6 +115,15 @@ class TwoLinkLumpedArm : public detail::LagrangianModel<TwoLinkLumpedArm> {
   template <class S>
   Vector<S> recursive_forces_t(const Vector<S>& q, const Vector<S>& qd,
                                const Vector<S>& qdd) const {
+    Vector<S> f(dofs());
+    recursive_forces_into(q, qd, qdd, f);
+    return f;
+  }
+  /// recursive_forces_t written into f (resized to dofs(); no allocation
+  /// once f has that size).
+  template <class S>
+  void recursive_forces_into(const Vector<S>& q, const Vector<S>& qd, const Vector<S>& qdd,
+                             Vector<S>& f) const {
     using std::cos, std::sin;
     const bool full = p_.inertia_form == InertiaForm::full;
     const S c2 = cos(q(1)), s2 = sin(q(1));
@@ -131,14 +140,13 @@ class TwoLinkLumpedArm : public detail::LagrangianModel<TwoLinkLumpedArm> {
     // ∂b/∂θ2 and the total time derivatives of b11, b12
     const S b11p = -2.0 * p_.h3 * s2 - 2.0 * hd * c2, b12p = -(p_.h3 * s2) - hd * c2;
     const S b11d = b11p * w2 - 2.0 * hdot * s2, b12d = b12p * w2 - hdot * s2;
-    Vector<S> f(dofs());
+    f.resize(dofs());
     f(0) = b11 * a1 + b12 * a2 + c2 * ha + b11d * w1 + b12d * w2 - s2 * w2 * hv;
     const S dT_dtheta2 = 0.5 * b11p * w1 * w1 + b12p * w1 * w2 - w1 * s2 * hv;
     f(1) = b12 * a1 + p_.J2 * a2 + b12d * w1 - dT_dtheta2;
     const S dT_ddelta = full ? -(s2 * (w1 * w1 + w1 * w2)) : S(0.0);  // × h_i
     for (int i = 0; i < p_.modes(); ++i)
       f(2 + i) = qdd(2 + i) + p_.h(i) * (a1 * c2 - w1 * s2 * w2) - p_.h(i) * dT_ddelta;
-    return f;
   }
   /// Always applies (both inertia forms are written out).
   bool recursive_forces_apply() const { return true; }

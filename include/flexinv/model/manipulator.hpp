@@ -312,6 +312,15 @@ class Manipulator : public detail::LagrangianModel<Manipulator> {
   template <class S>
   Vector<S> recursive_forces_t(const Vector<S>& q, const Vector<S>& qd,
                                const Vector<S>& qdd) const {
+    Vector<S> f(dofs_);
+    recursive_forces_into(q, qd, qdd, f);
+    return f;
+  }
+  /// recursive_forces_t written into f (resized to dofs(); no allocation
+  /// once f has that size).
+  template <class S>
+  void recursive_forces_into(const Vector<S>& q, const Vector<S>& qd, const Vector<S>& qdd,
+                             Vector<S>& f) const {
     using std::cos, std::sin;
     const int nl = joints();
     // Everything in link frames (no absolute angle): frame i turns by
@@ -321,8 +330,9 @@ class Manipulator : public detail::LagrangianModel<Manipulator> {
       S fx, fy, m;  // resultant force (link frame) and moment about o_i
       S wt;        // w_i(ℓ_i)
     };
-    std::vector<Frame> fr(static_cast<std::size_t>(nl));
-    Vector<S> f(dofs_);
+    thread_local std::vector<Frame> fr;  // reused: no allocation per call once grown
+    fr.resize(static_cast<std::size_t>(nl));
+    f.resize(dofs_);
     S ad = S(0.0), add = S(0.0), st_prev = S(0.0);
     S px = S(0.0), py = S(0.0);  // previous tip acceleration, previous link frame
     for (int i = 0; i < nl; ++i) {
@@ -394,7 +404,6 @@ class Manipulator : public detail::LagrangianModel<Manipulator> {
       Fx = gx;
       Fy = gy;
     }
-    return f;
   }
   /// Whether recursive_forces_t applies (InertiaForm::full).
   bool recursive_forces_apply() const { return p_.inertia_form == InertiaForm::full; }
