@@ -4,6 +4,7 @@
 // recovers the torque that produced it.
 
 #include "flexinv/inversion/deformation.hpp"
+#include "flexinv/model/flexarm.hpp"
 #include "inversion/manipulator_models.hpp"
 #include "support/random.hpp"
 
@@ -264,4 +265,90 @@ TEST_CASE("eq. (19)/(20) commands equal tau_d on the reference and are linear in
   // θ_d from eq. (7) and the residual of a non-admissible δ are reported, not hidden.
   CHECK((nom.reference(t).q.head(2) - dyn.joint_angles(tip(t).y, def(t).delta)).norm() < 1e-15);
   CHECK(nom.residual(t).norm() > 1e-3);
+}
+
+namespace {
+
+// Oracle for the grid residuals: A (B q̈ + c + D q̇ + K q) per column with B
+// formed by inertia_t<double> and c from the Christoffel symbols of B (∂B/∂q by
+// dual numbers, christoffel_bias_t) — a different route from the link
+// recursion (recursive_forces_into) that DeformationDynamics uses for these models.
+template <class M>
+MatrixXd christoffel_residuals(const M& m, const DeformationDynamics& dyn, const TipGrid& tips,
+                               const MatrixXd& d0, const MatrixXd& d1, const MatrixXd& d2) {
+  MatrixXd e(m.deformations(), d0.cols());
+  for (Eigen::Index j = 0; j < d0.cols(); ++j) {
+    const ConfigurationSample c = dyn.configuration(TipSample{tips.y.col(j), tips.y_dot.col(j), tips.y_ddot.col(j)},
+                                                    DeformationSample{d0.col(j), d1.col(j), d2.col(j)});
+    const VectorXd f = m.template inertia_t<double>(c.q) * c.qddot + m.template christoffel_bias_t<double>(c.q, c.qdot) +
+                       m.damping() * c.qdot + m.stiffness() * c.q;
+    e.col(j) = dyn.annihilator() * f;
+  }
+  return e;
+}
+
+template <class M>
+void check_grid_residuals(const M& m, testing::Rng& rng, double& worst) {
+  const DeformationDynamics dyn(m);
+  const int n = m.joints(), ne = m.deformations(), cols = 40;
+  TipGrid tips{MatrixXd(n, cols), MatrixXd(n, cols), MatrixXd(n, cols)};
+  MatrixXd d0(ne, cols), d1(ne, cols), d2(ne, cols);
+  for (int j = 0; j < cols; ++j) {
+    for (int i = 0; i < n; ++i) {
+      tips.y(i, j) = testing::uniform(rng, -1.5, 1.5);
+      tips.y_dot(i, j) = testing::uniform(rng, -2.0, 2.0);
+      tips.y_ddot(i, j) = testing::uniform(rng, -10.0, 10.0);
+    }
+    for (int i = 0; i < ne; ++i) {
+      d0(i, j) = testing::uniform(rng, -0.05, 0.05);
+      d1(i, j) = testing::uniform(rng, -1.0, 1.0);
+      d2(i, j) = testing::uniform(rng, -20.0, 20.0);
+    }
+  }
+  const MatrixXd fast = dyn.residuals(tips, d0, d1, d2);
+  const MatrixXd oracle = christoffel_residuals(m, dyn, tips, d0, d1, d2);
+  const double scale = std::max(1.0, oracle.lpNorm<Eigen::Infinity>());
+  const double err = (fast - oracle).lpNorm<Eigen::Infinity>() / scale;
+  worst = std::max(worst, err);
+  CHECK(err < 1e-12);
+}
+
+}  // namespace
+
+TEST_CASE("grid residuals from the link recursion equal the dual-number Christoffel form of B") {
+  const std::uint64_t s = testing::seed();
+  CAPTURE(s);
+  testing::Rng rng(s);
+  double worst = 0.0;
+  // the three- and four-link arms of the N-link tests, in both inertia forms
+  for (const test::ArmCase& a : test::arm_cases())
+    for (const model::InertiaForm form : {model::InertiaForm::full, model::InertiaForm::undeformed}) {
+      model::ManipulatorParameters p = a.parameters;
+      p.inertia_form = form;
+      check_grid_residuals(model::Manipulator(p), rng, worst);
+    }
+  // a randomized family: 2–4 links, each rigid or with 1–3 modes
+  for (int c = 0; c < testing::count(6); ++c) {
+    model::ManipulatorParameters p;
+    const int links = 2 + static_cast<int>(rng() % 3);
+    for (int i = 0; i < links; ++i) {
+      const int modes = static_cast<int>(rng() % 4);
+      p.links.push_back(test::beam_link(testing::uniform(rng, 0.2, 0.6), testing::uniform(rng, 0.3, 2.0), modes,
+                                        testing::uniform(rng, 10.0, 60.0), 0.02, testing::uniform(rng, 0.0, 0.02),
+                                        i == 0 ? 0.0 : testing::uniform(rng, 0.0, 1.0)));
+    }
+    p.links.front().flexible = true;  // at least one deformation coordinate
+    if (p.links.front().modes == 0) p.links.front() = test::beam_link(0.4, 1.0, 1, 30.0, 0.02, 0.01, 0.0);
+    p.payload_mass = testing::uniform(rng, 0.0, 0.2);
+    p.payload_inertia = testing::uniform(rng, 0.0, 0.001);
+    check_grid_residuals(model::Manipulator(p), rng, worst);
+  }
+  // the lumped FLEXARM, in both inertia forms
+  for (const model::InertiaForm form : {model::InertiaForm::full, model::InertiaForm::undeformed}) {
+    model::TwoLinkLumpedArmParameters p = model::flexarm().parameters();
+    p.inertia_form = form;
+    check_grid_residuals(model::TwoLinkLumpedArm(p), rng, worst);
+  }
+  INFO("worst relative difference " << worst);
+  CHECK(worst < 1e-12);
 }
