@@ -168,9 +168,15 @@ MatrixXd DeformationDynamics::residuals(const TipGrid& tips, const MatrixXd& del
   // Coefficient-based products throughout: the factors are N × N or N_e × dofs
   // against thousands of columns, too thin for GEMM's packing to pay off.
   MatrixXd q(nq, cols), qd(nq, cols), qdd(nq, cols);
-  q.topRows(n).noalias() = phi_theta_inv_.lazyProduct(tips.y - phi_delta_.lazyProduct(delta));
-  qd.topRows(n).noalias() = phi_theta_inv_.lazyProduct(tips.y_dot - phi_delta_.lazyProduct(delta_dot));
-  qdd.topRows(n).noalias() = phi_theta_inv_.lazyProduct(tips.y_ddot - phi_delta_.lazyProduct(delta_ddot));
+  MatrixXd tmp(n, cols);
+  const auto joints_of = [&](const MatrixXd& y, const MatrixXd& d, MatrixXd& out) {
+    tmp = y;
+    tmp.noalias() -= phi_delta_.lazyProduct(d);
+    out.topRows(n).noalias() = phi_theta_inv_.lazyProduct(tmp);
+  };
+  joints_of(tips.y, delta, q);
+  joints_of(tips.y_dot, delta_dot, qd);
+  joints_of(tips.y_ddot, delta_ddot, qdd);
   q.bottomRows(ne) = delta;
   qd.bottomRows(ne) = delta_dot;
   qdd.bottomRows(ne) = delta_ddot;

@@ -1,4 +1,5 @@
 #include "flexinv/inversion/fft.hpp"
+#include "flexinv/inversion/detail/small_inverse.hpp"
 
 #pragma GCC diagnostic push
 #pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
@@ -95,41 +96,6 @@ MatrixXd inverse_dft(const CMatrixXd& x, Eigen::Index n, int order = 0, double w
 
 double omega(const Window& w, Eigen::Index k) { return 2.0 * std::numbers::pi * double(k) / w.period(); }
 
-// inv = h⁻¹ by Gauss–Jordan elimination with partial pivoting (the pivot of
-// largest |·|², so no hypot per candidate), in place on the workspace `a`
-// (a copy of h); returns false when a pivot is exactly zero. For the small
-// N_e × N_e operators of one frequency, where a general LU's blocking and
-// allocations cost more than the arithmetic.
-template <class Out>
-bool gauss_jordan_inverse(CMatrixXd& a, Out&& inv) {
-  const Eigen::Index m = a.rows();
-  inv.setIdentity();
-  for (Eigen::Index k = 0; k < m; ++k) {
-    Eigen::Index p = k;
-    double best = std::norm(a(k, k));
-    for (Eigen::Index i = k + 1; i < m; ++i)
-      if (const double v = std::norm(a(i, k)); v > best) {
-        best = v;
-        p = i;
-      }
-    if (best == 0.0) return false;
-    if (p != k) {
-      a.row(p).swap(a.row(k));
-      inv.row(p).swap(inv.row(k));
-    }
-    const Complex piv = 1.0 / a(k, k);
-    a.row(k) *= piv;
-    inv.row(k) *= piv;
-    for (Eigen::Index i = 0; i < m; ++i) {
-      if (i == k) continue;
-      const Complex f = a(i, k);
-      if (f == Complex(0.0, 0.0)) continue;
-      a.row(i) -= f * a.row(k);
-      inv.row(i) -= f * inv.row(k);
-    }
-  }
-  return true;
-}
 
 }  // namespace
 
@@ -254,12 +220,10 @@ PeriodicOperator::PeriodicOperator(const LinearDeformation& lin, const Window& w
         h(r, c) = Complex(lin.stiffness(r, c) - w * w * lin.mass(r, c), w * lin.damping(r, c));
     auto inv = inverse_.middleCols(j * ne_, ne_);
     work = h;
-    const bool regular = gauss_jordan_inverse(work, inv);
+    const bool regular = detail::gauss_jordan_inverse(work, inv);
     // The exact reciprocal 1-norm condition 1/(‖H‖₁ ‖H⁻¹‖₁) from the inverse
     // just formed (never above an LU estimate of it, so never less strict).
-    const double norm_h = h.cwiseAbs().colwise().sum().maxCoeff();
-    const double norm_inv = regular ? inv.cwiseAbs().colwise().sum().maxCoeff() : 0.0;
-    const double rcond = std::isfinite(norm_inv) && norm_inv > 0 ? 1.0 / (norm_h * norm_inv) : 0.0;
+    const double rcond = regular ? detail::reciprocal_condition(h, inv) : 0.0;
     flexinv::detail::require<NotApplicable>(
         rcond > 1e-13, "the deformation operator K̄ − ω² B̄ + iω D̄ is singular at ω = ", w,
         " rad/s (a resonance of the linearized deformation dynamics on the FFT grid); the "

@@ -1,4 +1,5 @@
 #include "flexinv/inversion/ilc.hpp"
+#include "flexinv/inversion/detail/small_inverse.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
@@ -41,16 +42,25 @@ CMatrixXd filter_spectrum(const IlcSettings& s, const LinearDeformation& lin, co
     // K̄ F(ω), F = (Hᴴ H + μ I)⁻¹ Hᴴ: the regularized inverse of the damped operator.
     const double mu = std::pow(s.regularization * lin.stiffness.operatorNorm(), 2);
     const CMatrixXd k = lin.stiffness.cast<Complex>();
+    // Workspaces shared by every frequency (no allocation per ω_q).
+    CMatrixXd h(ne, ne), normal(ne, ne), work(ne, ne), inv(ne, ne), f(ne, ne);
     for (int q = 0; q < n / 2; ++q) {
-      const CMatrixXd h = operator_at(lin, omega_k(w, q));
-      CMatrixXd normal = h.adjoint() * h;
+      const double om = omega_k(w, q);
+      for (int c = 0; c < ne; ++c)
+        for (int r = 0; r < ne; ++r)
+          h(r, c) = Complex(lin.stiffness(r, c) - om * om * lin.mass(r, c), om * lin.damping(r, c));
+      normal.noalias() = h.adjoint().lazyProduct(h);
       normal.diagonal().array() += mu;
-      Eigen::PartialPivLU<CMatrixXd> lu(normal);
+      work = normal;
+      const bool regular = detail::gauss_jordan_inverse(work, inv);
+      // exact 1/(‖N‖₁ ‖N⁻¹‖₁), never above the LU estimate: never less strict
       flexinv::detail::require<NotApplicable>(
-          lu.rcond() > 1e-15, "the deformation operator K̄ − ω² B̄ + iω D̄ is singular at ω = ", omega_k(w, q),
+          regular && detail::reciprocal_condition(normal, inv) > 1e-15,
+          "the deformation operator K̄ − ω² B̄ + iω D̄ is singular at ω = ", om,
           " rad/s and ilc.regularization is 0: the model_inverse filter does not exist; set "
           "ilc.regularization > 0");
-      const CMatrixXd f = k * lu.solve(h.adjoint());
+      work.noalias() = inv.lazyProduct(h.adjoint());
+      f.noalias() = k.lazyProduct(work);
       for (int c = 0; c < ne; ++c)
         for (int r = 0; r < ne; ++r) spec(r + ne * c, q) = f(r, c);
     }

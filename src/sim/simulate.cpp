@@ -73,6 +73,24 @@ Trajectory assemble(const model::FlexibleModel& m, const VectorXd& times, Matrix
   return tr;
 }
 
+// Workspace of one right-hand side: q̈ = B⁻¹ (G u − c − D q̇ − K q) with the
+// vectors and the LDLᵀ factor kept between calls (no allocation for them per
+// step; the model's inertia() and bias() still return new objects).
+struct RhsWork {
+  VectorXd q, qd, u, f, qdd;
+  Eigen::LDLT<MatrixXd> ldlt;
+  explicit RhsWork(int n) : q(n), qd(n), f(n), qdd(n), ldlt(n) {}
+  void accelerations(const model::FlexibleModel& model, const MatrixXd& G, const MatrixXd& D,
+                     const MatrixXd& K) {
+    f.noalias() = G * u;
+    f -= model.bias(q, qd);
+    f.noalias() -= D * qd;
+    f.noalias() -= K * q;
+    ldlt.compute(model.inertia(q));
+    qdd = ldlt.solve(f);
+  }
+};
+
 // The exact Jacobian of x = (q, q̇) ↦ (q̇, B⁻¹ (g(t, q, q̇) − c)) with
 // g = G u − D q̇ − K q the non-inertial forces, whose state dependence beyond
 // −D, −K is −Gq (on q) and −Gqd (on q̇), constant:
@@ -180,11 +198,14 @@ Trajectory simulate(const model::FlexibleModel& model, const Signal& u, const In
   const int n = model.dofs(), m = model.inputs();
 
   const MatrixXd K = model.stiffness(), D = model.damping(), G = model.input_map();
+  RhsWork w(n);
   auto rhs = [&](double t, const VectorXd& x, VectorXd& xdot) {
-    const auto q = x.head(n), qd = x.tail(n);
-    const VectorXd f = G * eval(u, t, m, "u") - model.bias(q, qd) - D * qd - K * q;
-    xdot.head(n) = qd;
-    xdot.tail(n) = model.inertia(q).ldlt().solve(f);
+    w.q = x.head(n);
+    w.qd = x.tail(n);
+    w.u = eval(u, t, m, "u");
+    w.accelerations(model, G, D, K);
+    xdot.head(n) = w.qd;
+    xdot.tail(n) = w.qdd;
   };
   const MatrixXd zero_gain = MatrixXd::Zero(n, n);
   const OdeJacobian jac = model_jacobian(model, x0.q, [&](double t, const VectorXd& q,
@@ -227,11 +248,14 @@ Trajectory simulate(const model::FlexibleModel& model, const PdLoop& loop, const
     return eval(loop.tau_d, t, m, "tau_d") + loop.F_P * (eval(loop.theta_d, t, N, "theta_d") - H * q) +
            loop.F_D * (eval(loop.theta_dot_d, t, N, "theta_dot_d") - H * qd);
   };
+  RhsWork w(n);
   auto rhs = [&](double t, const VectorXd& x, VectorXd& xdot) {
-    const VectorXd q = x.head(n), qd = x.tail(n);
-    const VectorXd f = G * control(t, q, qd) - model.bias(q, qd) - D * qd - K * q;
-    xdot.head(n) = qd;
-    xdot.tail(n) = model.inertia(q).ldlt().solve(f);
+    w.q = x.head(n);
+    w.qd = x.tail(n);
+    w.u = control(t, w.q, w.qd);
+    w.accelerations(model, G, D, K);
+    xdot.head(n) = w.qd;
+    xdot.tail(n) = w.qdd;
   };
   // u depends on the state: ∂(G u)/∂q = −G F_P H, ∂(G u)/∂q̇ = −G F_D H.
   const OdeJacobian jac = model_jacobian(model, x0.q, [&](double t, const VectorXd& q,

@@ -25,6 +25,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <random>
 
 using namespace flexinv;
 using namespace flexinv::inversion;
@@ -352,4 +353,49 @@ TEST_CASE("the window check names the slowest zero and says whether a longer win
     const FftResult ok = invert_fft(dyn_damped, test::poly7_path(VectorXd::Zero(3), cases[0].y1, 2.0), -0.5, 2.5);
     CHECK(ok.stop_reason == StopReason::converged);
   }
+}
+
+TEST_CASE("the periodic operator: planted solutions of random 4-channel systems, and resonances on the grid refused") {
+  const Window w{-0.5, 2.5, 128};
+  const double w0 = 2 * std::numbers::pi / w.period();
+  std::mt19937_64 rng(20261216);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (int c = 0; c < 5; ++c) {
+    LinearDeformation lin;
+    // a zero diagonal in the mass forces row exchanges at high frequency
+    lin.mass = MatrixXd::NullaryExpr(4, 4, [&] { return u(rng); });
+    lin.mass.diagonal().setZero();
+    lin.damping = MatrixXd::NullaryExpr(4, 4, [&] { return 0.3 * u(rng); });
+    lin.stiffness = MatrixXd::NullaryExpr(4, 4, [&] { return 50.0 * u(rng); });
+    lin.stiffness.diagonal().array() += 400.0;
+    MatrixXd x(4, w.samples), f(4, w.samples);
+    for (int j = 0; j < w.samples; ++j) {
+      const double t = w.time(j);
+      VectorXd v(4), vd(4), vdd(4);
+      for (int i = 0; i < 4; ++i) {
+        const double k = 1 + 7 * i + c, ph = 0.3 * i;
+        v[i] = std::sin(k * w0 * t + ph);
+        vd[i] = k * w0 * std::cos(k * w0 * t + ph);
+        vdd[i] = -k * k * w0 * w0 * std::sin(k * w0 * t + ph);
+      }
+      x.col(j) = v;
+      f.col(j) = lin.mass * vdd + lin.damping * vd + lin.stiffness * v;
+    }
+    const PeriodicSignal sol = solve_periodic(lin, w, f);
+    CAPTURE(c);
+    CHECK((sol.samples() - x).cwiseAbs().maxCoeff() < 1e-11);
+  }
+  // an undamped mode exactly at the grid frequency 5 ω_1: H(5 ω_1) = 0
+  LinearDeformation res;
+  res.mass = MatrixXd::Identity(2, 2);
+  res.damping = MatrixXd::Zero(2, 2);
+  res.stiffness = (MatrixXd(2, 2) << 25 * w0 * w0, 0, 0, 3000).finished();
+  CHECK_THROWS_AS(PeriodicOperator(res, w), NotApplicable);
+  CHECK_THROWS_WITH(PeriodicOperator(res, w), Catch::Contains("singular at ω"));
+  // nearly singular (H(5 ω_1)₀₀ ≈ 1e-13, reciprocal condition ≈ 4e-17) is refused too;
+  // half a grid step off resonance is not
+  res.stiffness(0, 0) = 25 * w0 * w0 * (1 + 1e-15);
+  CHECK_THROWS_AS(PeriodicOperator(res, w), NotApplicable);
+  res.stiffness(0, 0) = 25.5 * w0 * w0;
+  CHECK_NOTHROW(PeriodicOperator(res, w));
 }
