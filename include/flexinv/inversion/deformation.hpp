@@ -123,9 +123,8 @@ class DeformationDynamics {
   /// sample from the model's forces_t<double> — its link recursion
   /// (recursive_forces_t, O(Σ modes²) operations, no matrix formed) when it
   /// applies, else the Euler–Lagrange forces of its kinetic energy — instead
-  /// of forming B and differentiating it. The dual-number Christoffel route
-  /// (1 + N_e passes of inertia_t) is kept as a test oracle
-  /// (tests/inversion/deformation.cpp).
+  /// of forming B and differentiating it. The dual-number Christoffel form
+  /// of B is the test oracle for it (tests/inversion/deformation.cpp).
   template <class M>
     requires std::derived_from<M, model::detail::LagrangianModel<M>>
   explicit DeformationDynamics(const M& model)
