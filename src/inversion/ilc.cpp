@@ -1,4 +1,5 @@
 #include "flexinv/inversion/ilc.hpp"
+#include "flexinv/inversion/detail/small_inverse.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
@@ -41,16 +42,25 @@ CMatrixXd filter_spectrum(const IlcSettings& s, const LinearDeformation& lin, co
     // K̄ F(ω), F = (Hᴴ H + μ I)⁻¹ Hᴴ: the regularized inverse of the damped operator.
     const double mu = std::pow(s.regularization * lin.stiffness.operatorNorm(), 2);
     const CMatrixXd k = lin.stiffness.cast<Complex>();
+    // Workspaces shared by every frequency (no allocation per ω_q).
+    CMatrixXd h(ne, ne), normal(ne, ne), work(ne, ne), inv(ne, ne), f(ne, ne);
     for (int q = 0; q < n / 2; ++q) {
-      const CMatrixXd h = operator_at(lin, omega_k(w, q));
-      CMatrixXd normal = h.adjoint() * h;
+      const double om = omega_k(w, q);
+      for (int c = 0; c < ne; ++c)
+        for (int r = 0; r < ne; ++r)
+          h(r, c) = Complex(lin.stiffness(r, c) - om * om * lin.mass(r, c), om * lin.damping(r, c));
+      normal.noalias() = h.adjoint().lazyProduct(h);
       normal.diagonal().array() += mu;
-      Eigen::PartialPivLU<CMatrixXd> lu(normal);
+      work = normal;
+      const bool regular = detail::gauss_jordan_inverse(work, inv);
+      // exact 1/(‖N‖₁ ‖N⁻¹‖₁), never above the LU estimate: never less strict
       flexinv::detail::require<NotApplicable>(
-          lu.rcond() > 1e-15, "the deformation operator K̄ − ω² B̄ + iω D̄ is singular at ω = ", omega_k(w, q),
+          regular && detail::reciprocal_condition(normal, inv) > 1e-15,
+          "the deformation operator K̄ − ω² B̄ + iω D̄ is singular at ω = ", om,
           " rad/s and ilc.regularization is 0: the model_inverse filter does not exist; set "
           "ilc.regularization > 0");
-      const CMatrixXd f = k * lu.solve(h.adjoint());
+      work.noalias() = inv.lazyProduct(h.adjoint());
+      f.noalias() = k.lazyProduct(work);
       for (int c = 0; c < ne; ++c)
         for (int r = 0; r < ne; ++r) spec(r + ne * c, q) = f(r, c);
     }
@@ -63,7 +73,7 @@ CMatrixXd filter_spectrum(const IlcSettings& s, const LinearDeformation& lin, co
   half_length = n / 2;
   if (s.kernel_tolerance <= 0) return spec;
   // Truncate: keep the offsets whose taps reach kernel_tolerance of the peak.
-  MatrixXd taps = PeriodicSignal::from_spectrum(w, spec).samples();
+  MatrixXd taps = PeriodicSignal::samples_of(w, spec);
   VectorXd mag(n);
   for (int m = 0; m < n; ++m) mag[m] = taps.col(m).lpNorm<Eigen::Infinity>();
   const double peak = mag.maxCoeff();
@@ -72,7 +82,7 @@ CMatrixXd filter_spectrum(const IlcSettings& s, const LinearDeformation& lin, co
     if (mag[m] >= s.kernel_tolerance * peak) half_length = std::max(half_length, circular_offset(m, n));
   for (int m = 0; m < n; ++m)
     if (circular_offset(m, n) > half_length) taps.col(m).setZero();
-  return PeriodicSignal(w, taps).spectrum();
+  return PeriodicSignal::spectrum_of(w, taps);
 }
 
 // W_q: the update δ_q −= W_q e_q at grid frequency q, (gain_p + iω gain_d) K̄⁻¹ FIR_q.
@@ -225,9 +235,10 @@ IlcResult invert_ilc(const DeformationDynamics& dyn, const TipPath& path, double
     }
     if (k == settings.max_iterations) break;
     // eq. (18) in the frequency domain of the grid: circular FIR filtering.
-    const CMatrixXd espec = PeriodicSignal(window, e).spectrum();
+    const CMatrixXd espec = PeriodicSignal::spectrum_of(window, e);
     CMatrixXd dspec = delta.spectrum();
-    for (int q = 0; q < n / 2; ++q) dspec.col(q).noalias() -= ops[static_cast<std::size_t>(q)] * espec.col(q);
+    for (int q = 0; q < n / 2; ++q)
+      dspec.col(q).noalias() -= ops[static_cast<std::size_t>(q)].lazyProduct(espec.col(q));
     delta = PeriodicSignal::from_spectrum(window, dspec);
   }
 
