@@ -6,9 +6,18 @@ string(REGEX MATCH "[0-9]+\\.[0-9]+\\.[0-9]+" flexinv_version "${flexinv_version
 project(flexinv VERSION ${flexinv_version} LANGUAGES CXX
         DESCRIPTION "Exact feedforward inversion for flexible arms")
 
-option(FLEXINV_BUILD_TESTS "Build the Catch2 tests (run by ctest)" ${PROJECT_IS_TOP_LEVEL})
-option(FLEXINV_BUILD_BENCH "Build the Google Benchmark programs" ${PROJECT_IS_TOP_LEVEL})
-option(FLEXINV_BUILD_APPS "Build the scenario command-line apps" ${PROJECT_IS_TOP_LEVEL})
+# A `pip install .` (scikit-build-core sets SKBUILD) builds the Python package
+# and, unless asked, none of the tests, benchmarks or apps.
+set(flexinv_default_extras ${PROJECT_IS_TOP_LEVEL})
+set(flexinv_default_python OFF)
+if(DEFINED SKBUILD)
+  set(flexinv_default_extras OFF)
+  set(flexinv_default_python ON)
+endif()
+option(FLEXINV_BUILD_TESTS "Build the Catch2 tests (run by ctest)" ${flexinv_default_extras})
+option(FLEXINV_BUILD_BENCH "Build the Google Benchmark programs" ${flexinv_default_extras})
+option(FLEXINV_BUILD_APPS "Build the scenario command-line apps" ${flexinv_default_extras})
+option(FLEXINV_BUILD_PYTHON "Build the Python extension flexinv._flexinv (nanobind; see python/)" ${flexinv_default_python})
 option(FLEXINV_WERROR "Treat warnings as errors on flexinv's own targets" OFF)
 option(BUILD_SHARED_LIBS "Build libflexinv as a shared library (static otherwise)" OFF)
 
@@ -90,4 +99,7 @@ if(PROJECT_IS_TOP_LEVEL AND FLEXINV_BUILD_BENCH)
 endif()
 if(PROJECT_IS_TOP_LEVEL AND FLEXINV_BUILD_APPS)
   add_subdirectory(apps)
+endif()
+if(FLEXINV_BUILD_PYTHON)
+  add_subdirectory(python)
 endif()
