@@ -189,6 +189,16 @@ void BM_Pipeline(benchmark::State& state) {
   }
 }
 
+// One CA transition on an inverter built once (b, Dᵀb and the solve): the
+// C++ side of PseudoInverter.solve called from Python (bench/python_overhead.py).
+void BM_SolveTransition(benchmark::State& state) {
+  const inversion::PseudoInverter<double> inv(paper_loop(), paper_settings(int(state.range(0)), int(state.range(1))));
+  for (auto _ : state) {
+    auto sol = inv.solve(Approach::constrained, y_d, 1.0, 0.3);
+    benchmark::DoNotOptimize(sol.c_u.data());
+  }
+}
+
 }  // namespace
 
 BENCHMARK(BM_BuildDesign)->Args({120, 3})->Args({120, 5})->Args({123, 3})->Args({240, 3})->Args({480, 3})->Unit(benchmark::kMillisecond);
@@ -196,4 +206,5 @@ BENCHMARK(BM_BuildRhs)->Args({120, 3})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BoxSolve)->Args({120, 3})->Args({120, 5})->Args({240, 3})->Args({480, 3})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BoxSolveGeneric)->Args({120, 3})->Args({240, 3})->Args({480, 3})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_BoxSolveWarm)->Args({120, 3})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_SolveTransition)->Args({120, 3})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Pipeline)->Args({120, 3})->Args({240, 3})->Args({480, 3})->Unit(benchmark::kMillisecond);

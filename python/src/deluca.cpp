@@ -193,7 +193,7 @@ void bind_models(nb::module_& m) {
       .def_rw("inertia_form", &LP::inertia_form);
   nb::class_<model::LumpedArm, FM>(m, "LumpedArm", "Two-link arm, flexible forearm, lumped model (FLEXARM).")
       .def(nb::init<LP>(), nb::arg("parameters"))
-      .def_prop_ro("parameters", &model::LumpedArm::parameters);
+      .def_prop_ro("parameters", [](const model::LumpedArm& a) { return a.parameters(); }, "A copy of the coefficients.");
   m.def("flexarm_parameters", &model::flexarm_parameters, nb::arg("form") = model::InertiaForm::full,
         "The published FLEXARM coefficients (De Luca, Panzieri & Ulivi, section 4).");
   m.def("flexarm", &model::flexarm, nb::arg("form") = model::InertiaForm::full, "The FLEXARM model.");
@@ -243,7 +243,7 @@ void bind_models(nb::module_& m) {
       .def_rw("mode_shapes", &MP::mode_shapes);
   nb::class_<model::Manipulator, FM>(m, "Manipulator", "N-link planar arm with assumed-mode flexible links.")
       .def(nb::init<MP>(), nb::arg("parameters"))
-      .def_prop_ro("parameters", &model::Manipulator::parameters);
+      .def_prop_ro("parameters", [](const model::Manipulator& a) { return a.parameters(); }, "A copy of the parameters.");
 }
 
 }  // namespace

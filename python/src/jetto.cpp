@@ -218,8 +218,8 @@ void bind_jetto(nb::module_& m) {
              new (p) PI(closed_loop, s);
            },
            nb::arg("closed_loop"), nb::arg("settings"))
-      .def_prop_ro("settings", &PI::settings)
-      .def_prop_ro("closed_loop", &PI::closed_loop)
+      .def_prop_ro("settings", [](const PI& i) { return i.settings(); }, "A copy of the settings in use.")
+      .def_prop_ro("closed_loop", [](const PI& i) { return i.closed_loop(); }, "A copy of the closed loop.")
       .def_prop_ro("sample_times", &PI::sample_times)
       .def("dc_gain_y", &PI::dc_gain_y)
       .def("dc_gain_u", &PI::dc_gain_u)

@@ -235,6 +235,9 @@ void bind_piazzi_visioli(nb::module_& m) {
         },
         nb::arg("plant"), nb::arg("inversion"), nb::arg("truncation"), nb::arg("times"), nb::arg("h") = 0.0,
         "Feeds θ_a through the plant by the exact forced response and measures the tip errors.");
+  m.def("uniform_grid", [](double t0, double t1, Eigen::Index n) { return uniform_grid(t0, t1, n); },
+        nb::arg("t0"), nb::arg("t1"), nb::arg("n"),
+        "n points on [t0, t1] (Eigen's LinSpaced, the grid the C++ apps use; numpy's linspace may differ in the last bit).");
   m.def("modal_realization", &modal_realization<double>, nb::arg("plant"),
         "A real modal state-space realization of a plant with simple poles.");
 
