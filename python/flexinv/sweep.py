@@ -114,7 +114,7 @@ def sweep(path: str, runs: Optional[int] = None, seed: Optional[int] = None, *,
         sc, _ = _prepared(path, runs, seed)  # validates here, before any task is sent
         n = max(1, min(n, sc.sweep.runs))
         # warm every worker's cache (scenario + commands) outside the timed part
-        client.run(_prepared, path, runs, seed)
+        client.run(_warm, path, runs, seed)
         start = time.perf_counter()
         futures = [client.submit(_timed_shard, path, i, n, runs, seed, pure=False) for i in range(n)]
         parts = client.gather(futures)
@@ -127,6 +127,10 @@ def sweep(path: str, runs: Optional[int] = None, seed: Optional[int] = None, *,
             own_client.close()
         if own_cluster is not None:
             own_cluster.close()
+
+
+def _warm(path, runs, seed):
+    _prepared(path, runs, seed)  # the result stays in the worker
 
 
 def _timed_shard(path, shard, shards, runs, seed):

@@ -39,7 +39,7 @@ def test_invalid_argument_keeps_the_cpp_message():
 
 
 def test_dimension_error():
-    with pytest.raises(flexinv.DimensionError, match="has size"):
+    with pytest.raises(flexinv.DimensionError, match="B must have 2 rows like A"):
         flexinv.StateSpace(np.eye(2), np.ones((3, 1)), np.ones((1, 2)), np.zeros((1, 1)))
 
 

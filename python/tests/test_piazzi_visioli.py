@@ -69,7 +69,8 @@ def test_tau_star_is_minimal_the_active_limit_is_reached():
     d = {"position": 0, "velocity": 1, "acceleration": 2}[r.active_constraint]
     bound = {1: lim.theta_dot_max, 2: lim.theta_ddot_max}.get(d)
     # dense samples of θ^(d) from the closed form: at τ* the active limit is touched, at τ*(1 − 1e-3) crossed
-    t = np.linspace(-5, r.tau_star + 5, 200001)
+    # (θ^(d) may have corners at t = 0 and τ, where the regions meet: sample them too)
+    t = np.union1d(np.linspace(-5, r.tau_star + 5, 200001), [0.0, r.tau_star, r.tau_star * (1 - 1e-3)])
     at = flexinv.ExactInversion(e, 3, 0.1, r.tau_star).derivative(t, d)
     below = flexinv.ExactInversion(e, 3, 0.1, r.tau_star * (1 - 1e-3)).derivative(t, d)
     if bound is not None:
