@@ -11,7 +11,9 @@ find_package(nanobind CONFIG REQUIRED)
 
 # One translation unit per paper / folder, so an edit rebuilds one of them.
 file(GLOB FLEXINV_PY_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-nanobind_add_module(_flexinv NB_STATIC ${FLEXINV_PY_SOURCES})
+# NOMINSIZE: the project's -O flags, not nanobind's default -Os (the templates instantiated here
+# are solver code: -Os made the min-time search 1.8x and the CA solve 3x slower).
+nanobind_add_module(_flexinv NB_STATIC NOMINSIZE ${FLEXINV_PY_SOURCES})
 target_link_libraries(_flexinv PRIVATE flexinv::flexinv flexinv_warnings)
 # nanobind's own headers are not ours: keep -Wpedantic/-Werror on our code only.
 get_target_property(flexinv_nb_inc nanobind-static INTERFACE_INCLUDE_DIRECTORIES)

@@ -303,7 +303,9 @@ void bind_deluca(nb::module_& m) {
       .def_rw("max_iterations", &RS::max_iterations)
       .def_rw("divergence_factor", &RS::divergence_factor)
       .def_rw("max_tip_deflection", &RS::max_tip_deflection)
-      .def_rw("theta_bar", &RS::theta_bar)
+      .def_prop_rw("theta_bar", [](const RS& s) { return s.theta_bar.value_or(VectorXd()); },
+                   [](RS& s, const VectorXd& v) { if (v.size()) s.theta_bar = v; else s.theta_bar.reset(); },
+                   "θ̄ of the linearization (empty: the default, at rest at the final tip position)")
       .def_rw("check_points", &RS::check_points);
   using FS = FftSettings;
   nb::class_<FS>(m, "FftSettings", "Method 2 (iterative FFT) settings.")
@@ -313,7 +315,9 @@ void bind_deluca(nb::module_& m) {
       .def_rw("max_iterations", &FS::max_iterations)
       .def_rw("divergence_factor", &FS::divergence_factor)
       .def_rw("max_tip_deflection", &FS::max_tip_deflection)
-      .def_rw("theta_bar", &FS::theta_bar)
+      .def_prop_rw("theta_bar", [](const FS& s) { return s.theta_bar.value_or(VectorXd()); },
+                   [](FS& s, const VectorXd& v) { if (v.size()) s.theta_bar = v; else s.theta_bar.reset(); },
+                   "θ̄ of the linearization (empty: the default, at rest at the final tip position)")
       .def_rw("wrap_tolerance", &FS::wrap_tolerance);
   nb::enum_<LearningFilter>(m, "LearningFilter")
       .value("MODEL_INVERSE", LearningFilter::model_inverse)
@@ -332,7 +336,9 @@ void bind_deluca(nb::module_& m) {
       .def_rw("cutoff", &IS::cutoff)
       .def_rw("regularization", &IS::regularization)
       .def_rw("kernel_tolerance", &IS::kernel_tolerance)
-      .def_rw("theta_bar", &IS::theta_bar)
+      .def_prop_rw("theta_bar", [](const IS& s) { return s.theta_bar.value_or(VectorXd()); },
+                   [](IS& s, const VectorXd& v) { if (v.size()) s.theta_bar = v; else s.theta_bar.reset(); },
+                   "θ̄ of the linearization (empty: the default, at rest at the final tip position)")
       .def_rw("wrap_tolerance", &IS::wrap_tolerance);
 
   m.def("invert_regulation",
