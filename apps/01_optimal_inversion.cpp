@@ -10,6 +10,7 @@
 #include "flexinv/inversion/analytic.hpp"
 #include "flexinv/inversion/extrema.hpp"
 #include "flexinv/inversion/min_time.hpp"
+#include "flexinv/inversion/plant_conversion.hpp"
 #include "flexinv/inversion/verify.hpp"
 #include "flexinv/io/csv.hpp"
 #include "flexinv/io/json.hpp"
@@ -19,6 +20,7 @@
 #include "flexinv/version.hpp"
 
 #include "optimal_inversion_scenario.hpp"
+#include "progress_line.hpp"
 #include "scenario_main.hpp"
 
 #include <chrono>
@@ -57,10 +59,7 @@ ZpkPlant<double> parse_plant(const optimal_inversion::PlantSpec& p, double y1) t
     const model::SingleLink link(sp);
     g = ZpkPlant<double>::with_dc_gain(link.zeros(), link.poles(), link.dc_gain());
   } else if (p.coefficients) {
-    const auto tf = lti::TransferFunction<double>::from_coefficients(p.num, p.den);
-    g.zeros = tf.zeros();
-    g.poles = tf.poles();
-    g.gain = tf.num().leading() / tf.den().leading();
+    g = inversion::to_zpk(lti::TransferFunction<double>::from_coefficients(p.num, p.den));
   } else {
     g.zeros = p.zeros;
     g.poles = p.poles;
@@ -133,7 +132,9 @@ int run(const std::string& scenario_path, std::string out_dir) {
 
   // --- design: expansion, τ* search, certified peaks, truncation
   const auto e = inversion::InverseExpansion<double>::from_plant(plant);
-  const auto r = inversion::minimum_time(e, order, y1, lim, ms);
+  inversion::MinTimeSettings<double> ms_progress = ms;  // the first call reports progress, the timed repeats do not
+  ms_progress.progress = flexinv::apps::progress_line(kApp);
+  const auto r = inversion::minimum_time(e, order, y1, lim, ms_progress);
   // repeat the search to time it without first-call effects
   double best = r.wall_time_s;
   for (int i = 0; i < 20; ++i) best = std::min(best, inversion::minimum_time(e, order, y1, lim, ms).wall_time_s);
@@ -223,7 +224,8 @@ int run(const std::string& scenario_path, std::string out_dir) {
     columns[2][i] = inversion::truncated_value(inv, tr, grid[i], 1);
     columns[3][i] = inversion::truncated_value(inv, tr, grid[i], 2);
   }
-  std::vector<std::string> header{"t", "theta", "theta_dot", "theta_ddot", "y_desired", "y_simulated"};
+  std::vector<std::string> header{"t [s]", "theta [rad]", "theta_dot [rad/s]", "theta_ddot [rad/s^2]",
+                                  "y_desired [m]", "y_simulated [m]"};
   Json headline = Json::array();
   headline.push_back(row("tau* (minimum transition time)", r.tau_star, paper_value("tau_star"), "s"));
   headline.push_back(row("t_s (preaction start)", tr.t_s, paper_value("t_s"), "s"));
@@ -250,7 +252,7 @@ int run(const std::string& scenario_path, std::string out_dir) {
     // on the CSV grid
     const auto tcg = inversion::simulate_tip(gt, inv, tr, grid);
     columns.push_back(tcg.y);
-    header.push_back("y_true");
+    header.push_back("y_true [m]");
   }
   if (!S.variants.empty()) {
     Json variants = Json::array();
@@ -262,7 +264,7 @@ int run(const std::string& scenario_path, std::string out_dir) {
       const bool st = stable(gv);
       if (st) {  // stable readings go to the CSV too
         columns.push_back(inversion::simulate_tip(gv, inv, tr, grid).y);
-        header.push_back("y_variant_" + std::to_string(variants.size()));
+        header.push_back("y_variant_" + std::to_string(variants.size()) + " [m]");
       }
       headline.push_back(row("residual over " + detail::message(tgrid[tgrid.size() - 1]) + " s, " + name,
                              vc.residual, nullptr, "m"));

@@ -146,12 +146,7 @@ int run(const std::string& scenario, std::string out_dir) {
   // Balanced first (an exact similarity by powers of two): placing the poles on the raw
   // companion realization of (36) (entries up to 9e7) leaves them 1e-8 off, on the
   // balanced one to rounding (tests/lti/balance.cpp). y and u are unchanged.
-  const auto plant = in_file("plant", [&] {
-    const auto raw = parse_plant(S);
-    MatrixXd a = raw.A;
-    const VectorXd dsc = lti::balance(a);
-    return lti::StateSpace<double>(a, dsc.cwiseInverse().asDiagonal() * raw.B, raw.C * dsc.asDiagonal(), raw.D);
-  });
+  const auto plant = in_file("plant", [&] { return lti::balanced(parse_plant(S)); });
   const VectorXcd poles = S.poles;
   const auto servo = in_file("controller.poles", [&] { return lti::servo_design(plant, poles); });
   const auto& loop = servo.closed_loop;
@@ -314,21 +309,21 @@ int run(const std::string& scenario, std::string out_dir) {
   }
 
   Json headline = Json::array();
-  headline.push_back(row("CA max |u| (bound " + detail::message(s.u_max) + ")", mca.max_abs_u, paper_value("ca_max_abs_u"), ""));
-  headline.push_back(row("CA max |u(t_k)| at the samples, u_hat bounded (paper)", ca.max_abs_u, nullptr, ""));
-  headline.push_back(row("CA max |u(t_k)| at the samples, u(t_k) bounded too", cs.max_abs_u, nullptr, ""));
-  headline.push_back(row("CA max |u| on the fine grid, u(t_k) bounded too", mcs.max_abs_u, nullptr, ""));
+  headline.push_back(row("CA max |u| (bound " + detail::message(s.u_max) + ")", mca.max_abs_u, paper_value("ca_max_abs_u"), "N m"));
+  headline.push_back(row("CA max |u(t_k)| at the samples, u_hat bounded (paper)", ca.max_abs_u, nullptr, "N m"));
+  headline.push_back(row("CA max |u(t_k)| at the samples, u(t_k) bounded too", cs.max_abs_u, nullptr, "N m"));
+  headline.push_back(row("CA max |u| on the fine grid, u(t_k) bounded too", mcs.max_abs_u, nullptr, "N m"));
   headline.push_back(row("CA tracking cost, u_hat bounded (paper)", ca.tracking_cost, nullptr, "m^2 s"));
   headline.push_back(row("CA tracking cost, u(t_k) bounded too", cs.tracking_cost, nullptr, "m^2 s"));
-  headline.push_back(row("closed-loop eigenvalues vs placed poles (max relative)", pole_err, nullptr, ""));
-  headline.push_back(row("UA max |u| (violates the bound)", mua.max_abs_u, paper_value("ua_max_abs_u"), ""));
-  headline.push_back(row("CA max |u_hat| (<= bound by convex hull)", mca.max_abs_uhat, nullptr, ""));
-  headline.push_back(row("CA max |u - u_hat|", mca.max_abs_u_minus_uhat, nullptr, ""));
+  headline.push_back(row("closed-loop eigenvalues vs placed poles (max relative)", pole_err, nullptr, "1"));
+  headline.push_back(row("UA max |u| (violates the bound)", mua.max_abs_u, paper_value("ua_max_abs_u"), "N m"));
+  headline.push_back(row("CA max |u_hat| (<= bound by convex hull)", mca.max_abs_uhat, nullptr, "N m"));
+  headline.push_back(row("CA max |u - u_hat|", mca.max_abs_u_minus_uhat, nullptr, "N m"));
   headline.push_back(row("UA rms tracking error on [0, 3]", mua.rms_tracking_error, nullptr, "m"));
   headline.push_back(row("CA rms tracking error on [0, 3]", mca.rms_tracking_error, nullptr, "m"));
   headline.push_back(row("UA settling time (2 % band)", mua.settling_time, paper_value("settling_within"), "s"));
   headline.push_back(row("CA settling time (2 % band)", mca.settling_time, paper_value("settling_within"), "s"));
-  headline.push_back(row("steady-state effort u~ = W_ru(0) y~_d", ca.u_ss, paper_value("u_steady"), ""));
+  headline.push_back(row("steady-state effort u~ = W_ru(0) y~_d", ca.u_ss, paper_value("u_steady"), "N m"));
   headline.push_back(row("CA box solve wall time", solve_s, nullptr, "s"));
   headline.push_back(row("CA build (D, D^T D, b) wall time", build_s + rhs_s, nullptr, "s"));
   summary["headline"] = headline;

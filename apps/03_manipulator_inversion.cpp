@@ -9,20 +9,22 @@
 // from the preloaded state, from rest at t = 0, and on a perturbed model.
 // Writes DIR/summary.json and DIR/<method>.csv (docs/manipulator_inversion.md).
 
+#include "flexinv/inversion/closed_loop.hpp"
 #include "flexinv/inversion/fft.hpp"
 #include "flexinv/inversion/ilc.hpp"
 #include "flexinv/inversion/nominal.hpp"
 #include "flexinv/inversion/regulation.hpp"
+#include "flexinv/inversion/tip_path.hpp"
 #include "flexinv/io/csv.hpp"
 #include "flexinv/io/json.hpp"
 #include "flexinv/io/output.hpp"
 #include "flexinv/model/flexarm.hpp"
 #include "flexinv/model/manipulator.hpp"
 #include "flexinv/sim/simulate.hpp"
-#include "flexinv/traj/transition.hpp"
 #include "flexinv/version.hpp"
 
 #include "manipulator_inversion_scenario.hpp"
+#include "progress_line.hpp"
 #include "scenario_main.hpp"
 
 #include <cmath>
@@ -52,24 +54,6 @@ Json headline(const std::string& q, const Json& computed, const Json& paper, con
 
 Json vec(const VectorXd& v) { return io::to_json(v); }
 
-// Caches the reference at the last time asked (CVODE asks τ_d, θ_d, θ̇_d at one t).
-struct Reference {
-  const NominalTrajectory* nom;
-  MatrixXd measure;  // θ = H q
-  mutable double t = std::numeric_limits<double>::quiet_NaN();
-  mutable VectorXd tau, theta, theta_dot;
-  void at(double s) const {
-    if (s == t) return;
-    const TipSample y = nom->tip(s);
-    const DeformationSample d = nom->deformation(s);
-    const ConfigurationSample c = nom->dynamics().configuration(y, d);
-    tau = nom->dynamics().torque(y, d);
-    theta = measure * c.q;
-    theta_dot = measure * c.qdot;
-    t = s;
-  }
-};
-
 struct Run {
   sim::Trajectory tr;
   VectorXd max_err_deg;
@@ -78,25 +62,8 @@ struct Run {
 Run closed_loop(const model::FlexibleModel& m, const NominalTrajectory& nom, const MatrixXd& fp, const MatrixXd& fd,
                 sim::JointMeasure measure, const sim::InitialState& x0, const VectorXd& times,
                 const sim::CvodeSettings& cs, double t_from = -1e300) {
-  auto ref = std::make_shared<Reference>();
-  ref->nom = &nom;
-  ref->measure = sim::joint_measure_matrix(nom.dynamics().model(), measure);
-  sim::PdLoop loop;
-  loop.tau_d = [ref, t_from](double t) {
-    ref->at(t);
-    return t < t_from ? VectorXd::Zero(ref->tau.size()).eval() : ref->tau;
-  };
-  loop.theta_d = [ref](double t) { ref->at(t); return ref->theta; };
-  loop.theta_dot_d = [ref](double t) { ref->at(t); return ref->theta_dot; };
-  loop.F_P = fp;
-  loop.F_D = fd;
-  loop.measure = measure;
-  Run r;
-  r.tr = sim::simulate(m, loop, x0, times, cs);
-  r.max_err_deg = VectorXd::Zero(m.outputs());
-  for (Eigen::Index k = 0; k < times.size(); ++k)
-    r.max_err_deg = r.max_err_deg.cwiseMax((r.tr.y.col(k) - nom.tip(times[k]).y).cwiseAbs() * kDeg);
-  return r;
+  ClosedLoopRun c = simulate_closed_loop(m, nom, pd_loop(nom, fp, fd, measure, t_from), x0, times, cs);
+  return Run{std::move(c.trajectory), c.max_tip_error * kDeg};
 }
 
 // The arm of a scenario, its perturbed copy and the deformation dynamics
@@ -196,17 +163,7 @@ int run(const std::string& scenario, std::string out_dir) {
   flexinv::detail::require_size("path.end_deg", y1.size(), n);
   const double T = S.T;
   const int order = S.order;
-  std::vector<traj::TransitionPolynomial<double>> polys;
-  for (int i = 0; i < n; ++i) polys.emplace_back(order, y1[i] - y0[i], T);
-  const TipPath path = [polys, y0, n](double t) {
-    TipSample s{VectorXd(n), VectorXd(n), VectorXd(n)};
-    for (int i = 0; i < n; ++i) {
-      s.y[i] = y0[i] + polys[static_cast<std::size_t>(i)].derivative(t, 0);
-      s.y_dot[i] = polys[static_cast<std::size_t>(i)].derivative(t, 1);
-      s.y_ddot[i] = polys[static_cast<std::size_t>(i)].derivative(t, 2);
-    }
-    return s;
-  };
+  const TipPath path = rest_to_rest_tip_path(y0, y1, T, order);
   const double delta = S.delta;
   const double t0 = -delta, t1 = T + delta;
 
@@ -256,7 +213,8 @@ int run(const std::string& scenario, std::string out_dir) {
       extra = Json{{"preload_jump", r.preload_jump}, {"discharge_jump", r.discharge_jump},
                    {"max_tip_deflection_rad", r.max_tip_deflection}};
     } else if (name == "fft") {
-      const FftSettings s = *S.fft;
+      FftSettings s = *S.fft;
+      s.progress = flexinv::apps::progress_line(kApp);
       const FftResult r = invert_fft(dyn, path, t0, t1, s);
       rep = r;
       const PeriodicSignal d = r.delta;
@@ -264,7 +222,8 @@ int run(const std::string& scenario, std::string out_dir) {
       extra = Json{{"wrap_error", r.wrap_error}, {"wrap_relative", r.wrap_relative}, {"window_ok", r.window_ok},
                    {"window_message", r.window.message}, {"max_tip_deflection_rad", r.max_tip_deflection}};
     } else {
-      const IlcSettings s = *S.ilc;
+      IlcSettings s = *S.ilc;
+      s.progress = flexinv::apps::progress_line(kApp);
       const IlcResult r = invert_ilc(dyn, path, t0, t1, s);
       rep = r;
       const PeriodicSignal d = r.delta;
@@ -280,15 +239,11 @@ int run(const std::string& scenario, std::string out_dir) {
 
     paths[name] = dpath;
     const NominalTrajectory nom(dyn, path, dpath);
-    const VectorXd xref = nom.state(t0);
-    const int nq = arm.dofs();
-    const sim::InitialState pre{t0, xref.head(nq), xref.tail(nq)};
+    const sim::InitialState pre = preloaded_state(nom, t0);
     const Run nominal = closed_loop(arm, nom, fp, fd, measure, pre, times, cs);
     sim_wall = nominal.tr.stats.wall_time;
     sim_steps = nominal.tr.stats.steps;
-    VectorXd qrest = VectorXd::Zero(nq);
-    qrest.head(n) = path(0.0).y;  // rest at y_d(0): δ = 0, θ = y
-    const sim::InitialState rest{0.0, qrest, VectorXd::Zero(nq)};
+    const sim::InitialState rest = rest_state(nom, 0.0);
     const Run from_rest = closed_loop(arm, nom, fp, fd, measure, rest, times_rest, cs, 0.0);
     const Run pert = closed_loop(perturbed, nom, fp, fd, measure, pre, times, cs);
     VectorXd peak = VectorXd::Zero(n);
@@ -311,7 +266,7 @@ int run(const std::string& scenario, std::string out_dir) {
     // joint velocities, tip deformation angle Φ_δ δ and its rate.
     const MatrixXd phi = arm.output_map();
     const MatrixXd phid = phi.rightCols(arm.deformations());
-    std::vector<std::string> header{"t"};
+    std::vector<std::string> header{"t [s]"};
     std::vector<VectorXd> cols(1, times);
     auto add = [&](const std::string& h, const VectorXd& c) { header.push_back(h); cols.push_back(c); };
     const Eigen::Index K = times.size();
@@ -329,28 +284,28 @@ int run(const std::string& scenario, std::string out_dir) {
     }
     for (int i = 0; i < n; ++i) {
       const std::string s = std::to_string(i + 1);
-      add("y" + s + "_d_deg", yd.row(i).transpose() * kDeg);
-      add("y" + s + "_deg", nominal.tr.y.row(i).transpose() * kDeg);
-      add("e" + s + "_deg", (nominal.tr.y.row(i) - yd.row(i)).transpose() * kDeg);
-      add("e" + s + "_perturbed_deg", (yp.row(i) - yd.row(i)).transpose() * kDeg);
-      add("tau" + s + "_d", tau_d.row(i).transpose());
-      add("tau" + s, nominal.tr.u.row(i).transpose());
-      add("theta" + s + "_dot_d", thd.row(i).transpose());
-      add("theta" + s + "_dot", nominal.tr.qdot.row(i).transpose());
+      add("y" + s + "_d [deg]", yd.row(i).transpose() * kDeg);
+      add("y" + s + " [deg]", nominal.tr.y.row(i).transpose() * kDeg);
+      add("e" + s + " [deg]", (nominal.tr.y.row(i) - yd.row(i)).transpose() * kDeg);
+      add("e" + s + "_perturbed [deg]", (yp.row(i) - yd.row(i)).transpose() * kDeg);
+      add("tau" + s + "_d [N m]", tau_d.row(i).transpose());
+      add("tau" + s + " [N m]", nominal.tr.u.row(i).transpose());
+      add("theta" + s + "_dot_d [rad/s]", thd.row(i).transpose());
+      add("theta" + s + "_dot [rad/s]", nominal.tr.qdot.row(i).transpose());
     }
-    add("tip_deflection_d_deg", wtip.row(0).transpose() * kDeg);
-    add("tip_deflection_deg", wtip_a.row(0).transpose() * kDeg);
-    add("tip_deflection_rate_d", wtip.row(1).transpose());
-    add("tip_deflection_rate", wtip_a.row(1).transpose());
+    add("tip_deflection_d [deg]", wtip.row(0).transpose() * kDeg);
+    add("tip_deflection [deg]", wtip_a.row(0).transpose() * kDeg);
+    add("tip_deflection_rate_d [rad/s]", wtip.row(1).transpose());
+    add("tip_deflection_rate [rad/s]", wtip_a.row(1).transpose());
     io::write_csv(out.path(name + ".csv"), header, cols);
     // Same run from rest (no preaction), for the comparison figure.
     std::vector<VectorXd> rc{times_rest};
-    std::vector<std::string> rh{"t"};
+    std::vector<std::string> rh{"t [s]"};
     for (int i = 0; i < n; ++i) {
       VectorXd e(times_rest.size());
       for (Eigen::Index k = 0; k < times_rest.size(); ++k)
         e[k] = (from_rest.tr.y(i, k) - nom.tip(times_rest[k]).y[i]) * kDeg;
-      rh.push_back("e" + std::to_string(i + 1) + "_deg");
+      rh.push_back("e" + std::to_string(i + 1) + " [deg]");
       rc.push_back(e);
     }
     io::write_csv(out.path(name + "_from_rest.csv"), rh, rc);
@@ -358,7 +313,7 @@ int run(const std::string& scenario, std::string out_dir) {
     const Json pe = paper.contains("max_tracking_error_deg") ? paper.at("max_tracking_error_deg") : Json(nullptr);
     if (name == "ilc") {
       headlines.push_back(headline("ilc iterations to eps_e", rep.iterations,
-                                   paper.contains("ilc_iterations") ? paper.at("ilc_iterations") : Json(nullptr), ""));
+                                   paper.contains("ilc_iterations") ? paper.at("ilc_iterations") : Json(nullptr), "1"));
       headlines.push_back(headline("ilc final eps_e", rep.final_residual, Json(nullptr), "N m"));
     }
     headlines.push_back(headline(name + " max tracking error (nominal model; paper: real arm)",
@@ -367,7 +322,7 @@ int run(const std::string& scenario, std::string out_dir) {
     headlines.push_back(headline(name + " max tracking error from rest", vec(from_rest.max_err_deg), Json(nullptr), "deg"));
 
     std::cout << name << ": " << to_string(rep.stop_reason) << " after " << rep.iterations << " iterations, residual "
-              << rep.final_residual << ", max error [deg] nominal " << nominal.max_err_deg.transpose() << ", from rest "
+              << rep.final_residual << " N m, max error [deg] nominal " << nominal.max_err_deg.transpose() << ", from rest "
               << from_rest.max_err_deg.transpose() << ", perturbed " << pert.max_err_deg.transpose() << ", peak torque "
               << peak.transpose() << " N m, " << rep.wall_time_s << " s\n";
   }

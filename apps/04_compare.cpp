@@ -11,6 +11,8 @@
 #include "flexinv/compare/run.hpp"
 #include "flexinv/io/json.hpp"
 
+#include "progress_line.hpp"
+
 #include <CLI/CLI.hpp>
 
 #include <cmath>
@@ -63,7 +65,7 @@ int run(const std::string& path, std::string out, const std::string& shard_arg, 
                                             " runs, ", path, " has seed ", sc.sweep.seed, " and ", sc.sweep.runs));
     has_sweep = true;
   } else if (sc.sweep.runs > 0) {
-    sweep = compare::run_sweep(sc, compare::commands_of(c), shard, shards);
+    sweep = compare::run_sweep(sc, compare::commands_of(c), shard, shards, flexinv::apps::progress_line(kApp));
     has_sweep = true;
   }
   compare::write_outputs(c, has_sweep ? &sweep : nullptr, kApp, out);

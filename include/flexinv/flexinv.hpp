@@ -6,6 +6,7 @@
 #include "flexinv/common.hpp"
 #include "flexinv/error.hpp"
 #include "flexinv/version.hpp"
+#include "flexinv/progress.hpp"
 
 #include "flexinv/lti.hpp"
 #include "flexinv/model.hpp"

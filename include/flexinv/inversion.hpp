@@ -13,3 +13,6 @@
 #include "flexinv/inversion/setpoint.hpp"
 #include "flexinv/inversion/ilc.hpp"
 #include "flexinv/inversion/regulation.hpp"
+#include "flexinv/inversion/plant_conversion.hpp"
+#include "flexinv/inversion/tip_path.hpp"
+#include "flexinv/inversion/closed_loop.hpp"

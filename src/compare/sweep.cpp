@@ -43,7 +43,8 @@ std::pair<double, double> sweep_parameters(const SweepSpec& spec, long run) {
   return {kf, kd};
 }
 
-SweepData run_sweep(const CompareScenario& sc, const std::vector<Command>& commands, int shard, int shards) {
+SweepData run_sweep(const CompareScenario& sc, const std::vector<Command>& commands, int shard, int shards,
+                    const ProgressCallback& progress) {
   detail::require(sc.sweep.runs > 0, "run_sweep: the scenario has sweep.runs = 0; set sweep.runs > 0");
   detail::require(shards >= 1 && shard >= 0 && shard < shards, "run_sweep: shard must satisfy 0 <= i < N (got ",
                   shard, "/", shards, ")");
@@ -72,6 +73,8 @@ SweepData run_sweep(const CompareScenario& sc, const std::vector<Command>& comma
       // an invalid perturbed plant (overdamped, unstable): the run stays NaN and is counted as failed
     }
     d.runs.push_back(std::move(r));
+    detail::report_progress(progress, "sweep", static_cast<long>(d.runs.size()),
+                            (sc.sweep.runs - shard + shards - 1) / shards, static_cast<double>(k), t0);
   }
   d.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return d;

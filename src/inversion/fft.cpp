@@ -373,6 +373,7 @@ FftResult invert_fft(const DeformationDynamics& dyn, const TipPath& path, double
     const double step = change.allFinite() ? change.lpNorm<Eigen::Infinity>() : std::numeric_limits<double>::infinity();
     res.residual_history.push_back(step);
     res.iterations = it;
+    flexinv::detail::report_progress(settings.progress, "fft", it, settings.max_iterations, step, start);
     if (it == 1) first_step = step;
     const double deflection = next.samples().allFinite() ? dyn.max_tip_deflection(next.samples())
                                                          : std::numeric_limits<double>::infinity();

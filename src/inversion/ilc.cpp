@@ -205,6 +205,7 @@ IlcResult invert_ilc(const DeformationDynamics& dyn, const TipPath& path, double
     const double r = e.allFinite() ? e.lpNorm<Eigen::Infinity>() : std::numeric_limits<double>::infinity();
     res.residual_history.push_back(r);
     res.iterations = k;
+    flexinv::detail::report_progress(settings.progress, "ilc", k + 1, settings.max_iterations + 1, r, start);
     if (k == 0) first = r;
     const double deflection = delta.samples().allFinite() ? dyn.max_tip_deflection(delta.samples())
                                                           : std::numeric_limits<double>::infinity();

@@ -8,6 +8,7 @@
 
 #include "flexinv/compare/commands.hpp"
 #include "flexinv/compare/scenario.hpp"
+#include "flexinv/progress.hpp"
 
 #include <cstdint>
 #include <string>
@@ -40,9 +41,11 @@ std::pair<double, double> sweep_parameters(const SweepSpec& spec, long run);
 
 /// Runs the shard `shard` of `shards` of the scenario's sweep with the given
 /// commands (measured on the perturbed true plant). Throws InvalidArgument for
-/// a bad shard or runs = 0.
+/// a bad shard or runs = 0. `progress` (when set) is called after every run
+/// (stage "sweep", iteration = runs done in this shard, total = the shard's runs,
+/// figure = the run index k).
 SweepData run_sweep(const CompareScenario& sc, const std::vector<Command>& commands, int shard = 0,
-                    int shards = 1);
+                    int shards = 1, const ProgressCallback& progress = {});
 
 /// Joins shards of one sweep; throws InvalidArgument when seeds, totals or
 /// methods differ, a run appears twice, or runs are missing (names the first).

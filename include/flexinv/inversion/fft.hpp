@@ -17,6 +17,7 @@
 /// (nominal.hpp) use: it gives δ, δ̇, δ̈ at any time, not only on the grid.
 
 #include "flexinv/inversion/deformation.hpp"
+#include "flexinv/progress.hpp"
 
 #include <optional>
 
@@ -118,6 +119,9 @@ struct FftSettings {
   std::optional<VectorXd> theta_bar;
   /// Largest accepted wrap error relative to max_t ‖δ‖∞ for window_ok; default 1e-4.
   double wrap_tolerance = 1e-4;
+  /// Called after every iteration (stage "fft", figure = the step
+  /// max_t ‖δ^(k+1) − δ^(k)‖∞, total = max_iterations); default: none.
+  ProgressCallback progress{};
 
   /// Throws InvalidArgument naming the field unless every setting is valid.
   void validate() const;

@@ -93,6 +93,9 @@ struct IlcSettings {
   std::optional<VectorXd> theta_bar;
   /// Largest accepted wrap error relative to max_t ‖δ‖∞ for window_ok; default 1e-4.
   double wrap_tolerance = 1e-4;
+  /// Called after every trial's residual (stage "ilc", iteration = trials done,
+  /// figure = max_t ‖e‖∞ in N·m, total = max_iterations + 1); default: none.
+  ProgressCallback progress{};
 
   /// Throws InvalidArgument naming the field unless every setting is valid.
   void validate() const;

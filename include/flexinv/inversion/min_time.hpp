@@ -8,6 +8,7 @@
 #include "flexinv/inversion/extrema.hpp"
 #include "flexinv/lti/exp_poly.hpp"
 #include "flexinv/lti/piecewise.hpp"
+#include "flexinv/progress.hpp"
 
 #include <array>
 #include <chrono>
@@ -62,6 +63,9 @@ struct MinTimeSettings {
   /// inversion at τ* (InversionAccuracy::relative_tip_error) exceeds this; default 1e-6.
   Scalar max_relative_tip_error = Scalar(1e-6);
   ExtremaSettings<Scalar> extrema{};  ///< settings of every certified check
+  /// Called after every feasibility check (stages "bracket", "bisection") and every
+  /// certificate step ("certificate"), figure = the τ checked (s); default: none.
+  ProgressCallback progress{};
 };
 
 /// How far the returned τ* is known to be the smallest feasible τ.
@@ -326,8 +330,12 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
                            s.certificate_max_steps, ")");
   MinTimeResult<Scalar> r;
   bool undecided = false;
+  long steps = 0;
+  const char* stage = "bracket";
   auto feasible = [&](Scalar tau) {
-    return failing_constraints(e, order, y1, lim, tau, s.extrema, false, r, &undecided).empty();
+    const bool ok = failing_constraints(e, order, y1, lim, tau, s.extrema, false, r, &undecided).empty();
+    flexinv::detail::report_progress(s.progress, stage, ++steps, 0, double(tau), start);
+    return ok;
   };
   // small-τ floor: every τ ≤ floor violates a symmetric constraint (a bound, no search)
   const detail::CertificateConstants<Scalar> K(order);
@@ -362,6 +370,7 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
   // bisection; stops at the tolerance or when no double lies strictly between the ends
   // (≤ 2100 halvings of a double interval)
   auto bisect = [&](Scalar lo, Scalar hi) {
+    stage = "bisection";
     while (hi - lo > s.tau_tolerance) {
       const Scalar mid = lo + (hi - lo) / 2;
       if (!(mid > lo && mid < hi)) break;
@@ -407,6 +416,7 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
         break;
       }
       ++r.certificate_steps;
+      flexinv::detail::report_progress(s.progress, "certificate", ++steps, 0, double(tc), start);
       const ExactInversion<Scalar> inv(e, traj::TransitionPolynomial<Scalar>(order, y1, tc));
       // a witness near the last one first (cheap); a full search when it fails
       Scalar best_delta = 0;

@@ -5,6 +5,7 @@
 /// and responses of the pseudo-inversion (inversion/pseudo.hpp) all use it.
 
 #include "flexinv/common.hpp"
+#include "flexinv/lti/state_space.hpp"
 
 #include <cmath>
 
@@ -58,6 +59,17 @@ Vector<Scalar> balance(Matrix<Scalar>& a, int max_sweeps = 100) {
 template <class Scalar>
 Vector<Scalar> balancing_scaling(Matrix<Scalar> a, int max_sweeps = 100) {
   return balance(a, max_sweeps);
+}
+
+/// The same system in balanced coordinates x = diag(d) x̃ (d from balance() of
+/// A): Ã = D⁻¹ A D, B̃ = D⁻¹ B, C̃ = C D, D unchanged. Transfer function and
+/// eigenvalues are those of `sys` (an exact similarity by powers of 2); pole
+/// placement and exponentials on a badly scaled companion form need it.
+template <class Scalar>
+StateSpace<Scalar> balanced(const StateSpace<Scalar>& sys, int max_sweeps = 100) {
+  Matrix<Scalar> a = sys.A;
+  const Vector<Scalar> d = balance(a, max_sweeps);
+  return StateSpace<Scalar>(a, d.cwiseInverse().asDiagonal() * sys.B, sys.C * d.asDiagonal(), sys.D);
 }
 
 }  // namespace flexinv::lti
