@@ -19,7 +19,8 @@ def _load(path: pathlib.Path):
     with path.open() as f:
         header = f.readline().strip().split(",")
     data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return {name: data[:, i] for i, name in enumerate(header)}
+    # columns are "name [unit]": key by the name
+    return {name.split(" [")[0]: data[:, i] for i, name in enumerate(header)}
 
 
 def _save(fig, ax, out_dir, name, xlabel, ylabel, title):

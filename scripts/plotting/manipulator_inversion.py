@@ -8,6 +8,7 @@ fig6_tip_deformation.png  forearm deformation at the tip                        
 methods_tip_deformation.png  the three methods' tip deformation side by side
 """
 import pathlib
+import re
 
 import matplotlib
 
@@ -20,7 +21,8 @@ def _load(path: pathlib.Path):
     with path.open() as f:
         header = f.readline().strip().split(",")
     data = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
-    return {name: data[:, i] for i, name in enumerate(header)}
+    # columns are "name [unit]": key by the name
+    return {name.split(" [")[0]: data[:, i] for i, name in enumerate(header)}
 
 
 def _finish(fig, ax, out_dir, name, title, ylabel, summary):
@@ -48,22 +50,22 @@ def plot(out_dir: pathlib.Path, summary: dict) -> None:
     rest_path = out_dir / f"{main}_from_rest.csv"
     r = _load(rest_path) if rest_path.exists() else None
     # One output per joint: FLEXARM has 2, the N-link scenarios N.
-    n = sum(1 for k in d if k.startswith("y") and k.endswith("_d_deg"))
+    n = sum(1 for k in d if re.fullmatch(r"y\d+_d", k))
     outs = [(i, f"C{i - 1}") for i in range(1, n + 1)]
 
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     for i, style in outs:
-        ax.plot(t, d[f"y{i}_d_deg"], style + "--", label=f"y{i} desired")
-        ax.plot(t, d[f"y{i}_deg"], style, label=f"y{i} actual (nominal)", linewidth=1.0)
+        ax.plot(t, d[f"y{i}_d"], style + "--", label=f"y{i} desired")
+        ax.plot(t, d[f"y{i}"], style, label=f"y{i} actual (nominal)", linewidth=1.0)
     _finish(fig, ax, out_dir, "fig2_outputs.png", f"Desired and actual outputs ({main})", "deg", summary)
 
     fig, axs = plt.subplots(n, 1, figsize=(6.4, 2.8 * n), sharex=True)
     for k, a in enumerate(axs):
         i = k + 1
-        a.plot(t, d[f"e{i}_deg"], label="nominal, preloaded")
-        a.plot(t, d[f"e{i}_perturbed_deg"], label="perturbed model")
+        a.plot(t, d[f"e{i}"], label="nominal, preloaded")
+        a.plot(t, d[f"e{i}_perturbed"], label="perturbed model")
         if r is not None:
-            a.plot(r["t"], r[f"e{i}_deg"], ":", label="nominal, from rest at 0")
+            a.plot(r["t"], r[f"e{i}"], ":", label="nominal, from rest at 0")
         a.set_ylabel(f"e{i} (deg)")
     _finish(fig, axs, out_dir, "fig3_errors.png", "Output tracking errors under eq. (20)", "e1 (deg)", summary)
 
@@ -82,13 +84,13 @@ def plot(out_dir: pathlib.Path, summary: dict) -> None:
     _finish(fig, ax, out_dir, "fig5_velocities.png", "Computed and actual (dashed) velocities", "rad/s", summary)
 
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
-    ax.plot(t, d["tip_deflection_d_deg"], label="computed")
-    ax.plot(t, d["tip_deflection_deg"], "--", label="simulated (nominal)")
+    ax.plot(t, d["tip_deflection_d"], label="computed")
+    ax.plot(t, d["tip_deflection"], "--", label="simulated (nominal)")
     _finish(fig, ax, out_dir, "fig6_tip_deformation.png", "Forearm deformation at the tip", "deg", summary)
 
     fig, ax = plt.subplots(figsize=(6.4, 4.0))
     for m in methods:
         dm = _load(out_dir / f"{m}.csv")
-        ax.plot(dm["t"], dm["tip_deflection_d_deg"], label=m)
+        ax.plot(dm["t"], dm["tip_deflection_d"], label=m)
     _finish(fig, ax, out_dir, "methods_tip_deformation.png",
             "Tip deformation by method (regulation is causal: no preload)", "deg", summary)

@@ -158,7 +158,7 @@ TEST_CASE("a run writes every file, replaces the previous ones and leaves no tem
   const Json sum = Json::parse(slurp(d / "summary.json"));
   CHECK(sum["flexinv_version"].get<std::string>().rfind("0.", 0) == 0);
   CHECK(sum["schema"] == "1");
-  CHECK(slurp(d / "trajectory.csv").rfind("t,theta,", 0) == 0);
+  CHECK(slurp(d / "trajectory.csv").rfind("t [s],theta [rad],", 0) == 0);
   for (const auto& f : fs::directory_iterator(d)) CHECK(f.path().filename().string()[0] != '.');  // no temporaries
 }
 
