@@ -10,6 +10,8 @@
 #include <cmath>
 #include <filesystem>
 #include <limits>
+#include <string>
+#include <vector>
 
 using namespace flexinv;
 using namespace flexinv::compare;
@@ -118,4 +120,25 @@ TEST_CASE("merge refuses missing, duplicated or foreign shards") {
   c.seed = 1;
   CHECK_THROWS_WITH(merge_sweeps({a, c}), Catch::Contains("seed"));
   CHECK_THROWS_WITH(run_sweep(sc, cmds, 2, 2), Catch::Contains("shard"));
+}
+
+TEST_CASE("sweep progress callback: one call per run of the shard, runs unchanged") {
+  const auto sc = small_scenario(9);
+  const auto cmds = few_commands(sc);
+  const SweepData plain = run_sweep(sc, cmds, 1, 2);
+  std::vector<Progress> seen;
+  const SweepData d = run_sweep(sc, cmds, 1, 2, [&](const Progress& p) { seen.push_back(p); });
+  REQUIRE(d.runs.size() == plain.runs.size());
+  REQUIRE(seen.size() == d.runs.size());  // runs 1, 3, 5, 7
+  for (std::size_t k = 0; k < d.runs.size(); ++k) {
+    CHECK(d.runs[k].run == plain.runs[k].run);
+    for (std::size_t j = 0; j < cmds.size(); ++j) {
+      CHECK(same(d.runs[k].settle_time[j], plain.runs[k].settle_time[j]));
+      CHECK(same(d.runs[k].residual_vibration[j], plain.runs[k].residual_vibration[j]));
+    }
+    CHECK(std::string(seen[k].stage) == "sweep");
+    CHECK(seen[k].iteration == static_cast<long>(k + 1));
+    CHECK(seen[k].total == 4);
+    CHECK(seen[k].figure == static_cast<double>(d.runs[k].run));
+  }
 }

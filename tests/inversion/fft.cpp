@@ -25,6 +25,8 @@
 
 #include <cmath>
 #include <numbers>
+#include <string>
+#include <vector>
 
 using namespace flexinv;
 using namespace flexinv::inversion;
@@ -352,4 +354,29 @@ TEST_CASE("the window check names the slowest zero and says whether a longer win
     const FftResult ok = invert_fft(dyn_damped, test::poly7_path(VectorXd::Zero(3), cases[0].y1, 2.0), -0.5, 2.5);
     CHECK(ok.stop_reason == StopReason::converged);
   }
+}
+
+TEST_CASE("FFT progress callback: one call per iteration with the step, results unchanged") {
+  test::TwoLinkFlexibleForearm m(1.0, 0.0);
+  DeformationDynamics dyn(m);
+  const TipPath path = seed_path(2.0);
+  const FftResult plain = invert_fft(dyn, path, -0.5, 2.5);
+  FftSettings s;
+  std::vector<Progress> seen;
+  s.progress = [&](const Progress& p) { seen.push_back(p); };
+  const FftResult r = invert_fft(dyn, path, -0.5, 2.5, s);
+  REQUIRE(r.stop_reason == StopReason::converged);
+  CHECK(r.iterations == plain.iterations);
+  CHECK(r.residual_history == plain.residual_history);
+  CHECK(r.final_residual == plain.final_residual);
+  CHECK((r.delta.samples() - plain.delta.samples()).lpNorm<Eigen::Infinity>() == 0.0);
+  REQUIRE(seen.size() == static_cast<std::size_t>(r.iterations));
+  for (std::size_t i = 0; i < seen.size(); ++i) {
+    CHECK(std::string(seen[i].stage) == "fft");
+    CHECK(seen[i].iteration == static_cast<long>(i + 1));
+    CHECK(seen[i].total == s.max_iterations);
+    CHECK(seen[i].figure == r.residual_history[i]);
+    if (i > 0) CHECK(seen[i].elapsed_s >= seen[i - 1].elapsed_s);
+  }
+  CHECK(seen.back().elapsed_s <= r.wall_time_s);
 }

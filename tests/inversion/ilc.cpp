@@ -16,6 +16,7 @@
 #include <cmath>
 #include <numbers>
 #include <string>
+#include <vector>
 
 using namespace flexinv;
 using namespace flexinv::inversion;
@@ -222,4 +223,27 @@ TEST_CASE("ILC on 3- and 4-link arms: both updates converge or name the cause; C
                 << to_string(l.stop_reason) << " after " << l.iterations << " trials, residual " << l.final_residual
                 << " (" << l.message << ")");
   }
+}
+
+TEST_CASE("ILC progress callback: one call per trial with max_t |e|, results unchanged") {
+  test::TwoLinkFlexibleForearm m(1.0, 0.15);
+  DeformationDynamics dyn(m);
+  const TipPath path = seed_path(2.0);
+  const IlcResult plain = invert_ilc(dyn, path, -0.5, 2.5);
+  IlcSettings s;
+  std::vector<Progress> seen;
+  s.progress = [&](const Progress& p) { seen.push_back(p); };
+  const IlcResult r = invert_ilc(dyn, path, -0.5, 2.5, s);
+  REQUIRE(r.stop_reason == StopReason::converged);
+  CHECK(r.iterations == plain.iterations);
+  CHECK(r.residual_history == plain.residual_history);
+  CHECK((r.delta.samples() - plain.delta.samples()).lpNorm<Eigen::Infinity>() == 0.0);
+  REQUIRE(seen.size() == r.residual_history.size());
+  for (std::size_t i = 0; i < seen.size(); ++i) {
+    CHECK(std::string(seen[i].stage) == "ilc");
+    CHECK(seen[i].iteration == static_cast<long>(i + 1));
+    CHECK(seen[i].total == s.max_iterations + 1);
+    CHECK(seen[i].figure == r.residual_history[i]);
+  }
+  CHECK(seen.back().figure <= s.tolerance);  // the last trial met ε_e
 }

@@ -11,6 +11,8 @@
 #include <climits>
 #include <cmath>
 #include <cstdio>
+#include <string>
+#include <vector>
 
 using namespace flexinv;
 using namespace flexinv::inversion;
@@ -322,4 +324,46 @@ TEST_CASE("bracket from a feasible start, minimum-phase and zero-free plants") {
   const auto tr = truncate(nz, 1e-9, 1e-9);
   CHECK(tr.t_s == 0.0);
   CHECK(tr.t_f <= 1.0 + 1e-9);
+}
+
+TEST_CASE("progress callback: called on every check and certificate step, results unchanged") {
+  testing::Rng rng(testing::seed(31));
+  CAPTURE(testing::seed(31));
+  for (int k = 0; k < 4; ++k) {
+    const auto g = k == 0 ? testing::piazzi_visioli_design_plant() : testing::random_plant(rng, 4, 2);
+    const int l = k == 0 ? 2 : g.relative_degree() + 2;
+    const double y1 = k == 0 ? 0.1 : 1.0;  // θ_f = 1 for the random plants (DC gain 1)
+    const HubLimits<double> lim = k == 0 ? paper_limits : HubLimits<double>{-0.3, 1.3, 2.0, 5.0};
+    CAPTURE(k, g.zeros, g.poles);
+    const auto e = InverseExpansion<double>::from_plant(g);
+    const auto plain = minimum_time(e, l, y1, lim);
+    MinTimeSettings<double> s;
+    std::vector<Progress> seen;
+    s.progress = [&](const Progress& p) { seen.push_back(p); };
+    const auto r = minimum_time(e, l, y1, lim, s);
+    // the hook reads nothing back: the same search, bit for bit
+    CHECK(r.tau_star == plain.tau_star);
+    CHECK(r.tau_infeasible == plain.tau_infeasible);
+    CHECK(r.iterations == plain.iterations);
+    CHECK(r.constraint_checks == plain.constraint_checks);
+    CHECK(r.evaluations == plain.evaluations);
+    CHECK(r.certificate_steps == plain.certificate_steps);
+    CHECK(r.certified_below == plain.certified_below);
+    REQUIRE(!seen.empty());
+    long certificate = 0, bisection = 0;
+    bool saw_tau_star = false;
+    for (std::size_t i = 0; i < seen.size(); ++i) {
+      CHECK(seen[i].iteration == static_cast<long>(i + 1));
+      if (i > 0) CHECK(seen[i].elapsed_s >= seen[i - 1].elapsed_s);
+      const std::string stage = seen[i].stage;
+      CHECK((stage == "bracket" || stage == "bisection" || stage == "certificate"));
+      certificate += stage == "certificate";
+      bisection += stage == "bisection";
+      saw_tau_star = saw_tau_star || (stage != "certificate" && seen[i].figure == r.tau_star);
+    }
+    CHECK(certificate == r.certificate_steps);
+    CHECK(bisection >= r.iterations);
+    CHECK(saw_tau_star);  // τ* itself was checked feasible and reported
+    CHECK(seen.back().elapsed_s <= r.wall_time_s);
+  }
 }

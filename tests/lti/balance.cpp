@@ -96,3 +96,30 @@ TEST_CASE("closed-loop eigenvalues of the section V loop within 1e-9 of the plac
   CHECK(err_ld <= 1e-9);
   CHECK(err_comp < err_raw);  // balancing the eigenvalue problem alone already gains 4 digits
 }
+
+TEST_CASE("balanced(sys): the transfer function from the coefficients at random points, the same pole placement") {
+  VectorXd num(5), den(7);
+  num << -0.295, 0, 98.736, 0, 3331956.636;
+  den << 1, 0, 19015.243, 0, 25179356.808, 0, 0;
+  const auto g = flexinv::lti::TransferFunction<double>::from_coefficients(num, den);
+  const auto plant = flexinv::lti::to_state_space(g);
+  const auto pb = flexinv::lti::balanced(plant);
+  REQUIRE(pb.states() == plant.states());
+  using C = std::complex<double>;
+  flexinv::testing::Rng rng(flexinv::testing::seed(61));
+  for (int i = 0; i < 20; ++i) {
+    const C s(flexinv::testing::uniform(rng, -50, 50), flexinv::testing::uniform(rng, 1, 300));
+    const Eigen::MatrixXcd si = s * Eigen::MatrixXcd::Identity(pb.states(), pb.states()) - pb.A.cast<C>();
+    const C h = (pb.C.cast<C>() * si.partialPivLu().solve(pb.B.cast<C>()))(0, 0) + pb.D(0, 0);
+    CAPTURE(s, h, g(s));
+    CHECK(std::abs(h - g(s)) <= 1e-9 * std::abs(g(s)));  // Horner on the coefficients: an independent path
+  }
+  // the imbalance is gone: the largest entry of A drops by orders of magnitude
+  CHECK(pb.A.cwiseAbs().maxCoeff() < 1e-2 * plant.A.cwiseAbs().maxCoeff());
+  // the app 02 recipe written out gives the same matrices bit for bit
+  MatrixXd ab = plant.A;
+  const VectorXd d = flexinv::lti::balance(ab);
+  CHECK(pb.A == ab);
+  CHECK(pb.B == d.cwiseInverse().asDiagonal() * plant.B);
+  CHECK(pb.C == plant.C * d.asDiagonal());
+}
