@@ -34,3 +34,21 @@ add_test(NAME consumer_find_package
     -DLIBDIR=${CMAKE_INSTALL_LIBDIR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
 set_tests_properties(consumer_find_package PROPERTIES TIMEOUT 600)
+
+# The examples (examples/), built against the installed package and run: one
+# ctest case builds them (fixture setup), one per program runs it and fails on
+# a non-zero exit (each program checks its own figures).
+set(FLEXINV_EXAMPLES 01_min_time_inversion 02_bspline_pseudo_inversion 03_three_link_stable_inversion)
+add_test(NAME examples_build
+  COMMAND ${CMAKE_COMMAND}
+    -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
+    -DBUILD_DIR=${PROJECT_BINARY_DIR}
+    -DWORK_DIR=${CMAKE_CURRENT_BINARY_DIR}/examples_check
+    -DGENERATOR=${CMAKE_GENERATOR}
+    -DCONFIG=$<CONFIG>
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_examples.cmake)
+set_tests_properties(examples_build PROPERTIES TIMEOUT 900 FIXTURES_SETUP flexinv_examples)
+foreach(name IN LISTS FLEXINV_EXAMPLES)
+  add_test(NAME example_${name} COMMAND ${CMAKE_CURRENT_BINARY_DIR}/examples_check/build/${name})
+  set_tests_properties(example_${name} PROPERTIES TIMEOUT 120 FIXTURES_REQUIRED flexinv_examples)
+endforeach()
