@@ -6,7 +6,7 @@
 cmake_minimum_required(VERSION 3.25)
 project(flexinv_examples LANGUAGES CXX)
 find_package(flexinv 0.1 REQUIRED)
-foreach(name 01_min_time_inversion 02_bspline_pseudo_inversion 03_three_link_stable_inversion)
+foreach(name 01_min_time_inversion 02_bspline_pseudo_inversion 03_three_link_stable_inversion 04_input_shaping)
   add_executable(${name} ${name}.cpp)
   target_link_libraries(${name} PRIVATE flexinv::flexinv)
 endforeach()

@@ -38,7 +38,8 @@ set_tests_properties(consumer_find_package PROPERTIES TIMEOUT 600)
 # The examples (examples/), built against the installed package and run: one
 # ctest case builds them (fixture setup), one per program runs it and fails on
 # a non-zero exit (each program checks its own figures).
-set(FLEXINV_EXAMPLES 01_min_time_inversion 02_bspline_pseudo_inversion 03_three_link_stable_inversion)
+set(FLEXINV_EXAMPLES 01_min_time_inversion 02_bspline_pseudo_inversion 03_three_link_stable_inversion
+                     04_input_shaping)
 add_test(NAME examples_build
   COMMAND ${CMAKE_COMMAND}
     -DSOURCE_DIR=${PROJECT_SOURCE_DIR}
