@@ -26,6 +26,8 @@
 #include <cmath>
 #include <numbers>
 #include <random>
+#include <string>
+#include <vector>
 
 using namespace flexinv;
 using namespace flexinv::inversion;
@@ -398,4 +400,29 @@ TEST_CASE("the periodic operator: planted solutions of random 4-channel systems,
   CHECK_THROWS_AS(PeriodicOperator(res, w), NotApplicable);
   res.stiffness(0, 0) = 25.5 * w0 * w0;
   CHECK_NOTHROW(PeriodicOperator(res, w));
+}
+
+TEST_CASE("FFT progress callback: one call per iteration with the step, results unchanged") {
+  test::TwoLinkFlexibleForearm m(1.0, 0.0);
+  DeformationDynamics dyn(m);
+  const TipPath path = seed_path(2.0);
+  const FftResult plain = invert_fft(dyn, path, -0.5, 2.5);
+  FftSettings s;
+  std::vector<Progress> seen;
+  s.progress = [&](const Progress& p) { seen.push_back(p); };
+  const FftResult r = invert_fft(dyn, path, -0.5, 2.5, s);
+  REQUIRE(r.stop_reason == StopReason::converged);
+  CHECK(r.iterations == plain.iterations);
+  CHECK(r.residual_history == plain.residual_history);
+  CHECK(r.final_residual == plain.final_residual);
+  CHECK((r.delta.samples() - plain.delta.samples()).lpNorm<Eigen::Infinity>() == 0.0);
+  REQUIRE(seen.size() == static_cast<std::size_t>(r.iterations));
+  for (std::size_t i = 0; i < seen.size(); ++i) {
+    CHECK(std::string(seen[i].stage) == "fft");
+    CHECK(seen[i].iteration == static_cast<long>(i + 1));
+    CHECK(seen[i].total == s.max_iterations);
+    CHECK(seen[i].figure == r.residual_history[i]);
+    if (i > 0) CHECK(seen[i].elapsed_s >= seen[i - 1].elapsed_s);
+  }
+  CHECK(seen.back().elapsed_s <= r.wall_time_s);
 }
