@@ -10,6 +10,14 @@ target_compile_features(flexinv_catch_main PUBLIC cxx_std_20)
 file(GLOB_RECURSE FLEXINV_TEST_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(FILTER FLEXINV_TEST_SOURCES EXCLUDE REGEX "/(support|consumer)/")
+# The tests CI also runs under ASan + UBSan (the asan preset, label `asan`,
+# target `asan_tests`): the library's entry points that take outside input
+# (hardening, docs/hardening.md) and the solvers' loops; the whole suite under
+# ASan does not fit CI's 30 minutes on two cores (docs/build.md).
+set(FLEXINV_ASAN_TESTS test_error test_traj_bspline test_opt_box_lsq test_opt_lsq_linear_ineq
+    test_io_json test_io_schema test_io_files test_io_output test_inversion_min_time
+    test_inversion_pseudo test_model_single_link test_model_manipulator)
+add_custom_target(asan_tests)
 foreach(src IN LISTS FLEXINV_TEST_SOURCES)
   file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${src})
   string(REGEX REPLACE "\\.cpp$" "" name ${rel})
@@ -19,7 +27,12 @@ foreach(src IN LISTS FLEXINV_TEST_SOURCES)
   target_link_libraries(${name} PRIVATE flexinv::flexinv flexinv_catch_main flexinv_warnings)
   target_compile_definitions(${name} PRIVATE
     FLEXINV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  catch_discover_tests(${name} TEST_PREFIX "${name}: ")
+  if(name IN_LIST FLEXINV_ASAN_TESTS)
+    catch_discover_tests(${name} TEST_PREFIX "${name}: " PROPERTIES LABELS asan)
+    add_dependencies(asan_tests ${name})
+  else()
+    catch_discover_tests(${name} TEST_PREFIX "${name}: ")
+  endif()
 endforeach()
 
 # The installed package, used by an outside project (tests/consumer).
@@ -33,4 +46,4 @@ add_test(NAME consumer_find_package
     -DSHARED=${BUILD_SHARED_LIBS}
     -DLIBDIR=${CMAKE_INSTALL_LIBDIR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
-set_tests_properties(consumer_find_package PROPERTIES TIMEOUT 600)
+set_tests_properties(consumer_find_package PROPERTIES TIMEOUT 600 LABELS asan)

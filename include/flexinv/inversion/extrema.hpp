@@ -412,4 +412,11 @@ Witness<Scalar> violation_witness(const ExactInversion<Scalar>& inv, int d, Scal
   return w;
 }
 
+// The double instantiations are compiled once, in src/inversion/min_time.cpp (compile time,
+// docs/build.md); a consumer only links them.
+extern template Extrema<double> certified_extrema<double>(const ExactInversion<double>&, int,
+                                                           const ExtremaSettings<double>&);
+extern template BoundCheck check_bounds<double>(const ExactInversion<double>&, int, double, double,
+                                                const ExtremaSettings<double>&, long*, double*);
+
 }  // namespace flexinv::inversion

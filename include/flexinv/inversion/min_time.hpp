@@ -650,4 +650,10 @@ Truncation<Scalar> truncate(const ExactInversion<Scalar>& inv, Scalar eps0, Scal
   return tr;
 }
 
+// The double instantiations are compiled once, in src/inversion/min_time.cpp (compile time,
+// docs/build.md); a consumer only links them.
+extern template MinTimeResult<double> minimum_time<double>(const InverseExpansion<double>&, int, double,
+                                                            const HubLimits<double>&, const MinTimeSettings<double>&);
+extern template Truncation<double> truncate<double>(const ExactInversion<double>&, double, double, double);
+
 }  // namespace flexinv::inversion

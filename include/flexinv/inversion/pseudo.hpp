@@ -140,13 +140,7 @@ class PseudoInverter {
   /// y = C x (eq. (15)), row 1 the control effort u = F x; no feedthrough.
   /// Throws DimensionError (shapes), NotApplicable (A1, A2, feedthrough),
   /// InvalidArgument (settings).
-  PseudoInverter(lti::StateSpace<Scalar> closed_loop, PseudoSettings<Scalar> settings)
-      : sys_(std::move(closed_loop)), s_(std::move(settings)) {
-    const auto t0 = std::chrono::steady_clock::now();
-    validate();
-    build();
-    design_wall_time_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  }
+  PseudoInverter(lti::StateSpace<Scalar> closed_loop, PseudoSettings<Scalar> settings);
 
   /// The settings in use.
   const PseudoSettings<Scalar>& settings() const { return s_; }
@@ -168,183 +162,29 @@ class PseudoInverter {
   /// The weighted design matrix D of eq. (33) (CA: 2(N+1) × 2ℓ; UA: (N+1) × ℓ),
   /// formed densely on request (for inspection and comparison; the solves use
   /// its structure through design_apply / design_apply_transpose instead).
-  Matrix<Scalar> design_matrix(Approach a) const {
-    const Index m = times_.size();
-    const int ell = s_.control_points;
-    const Matrix<Scalar> Ry = resp_.dense(0);
-    if (a == Approach::unconstrained) return w1_ * Ry;
-    Matrix<Scalar> D(2 * m, 2 * ell);
-    D.topLeftCorner(m, ell) = w1_ * Ry;
-    D.topRightCorner(m, ell).setZero();
-    D.bottomLeftCorner(m, ell) = w2_ * resp_.dense(1);
-    D.bottomRightCorner(m, ell) = -w2_ * bu_.dense();
-    return D;
-  }
+  Matrix<Scalar> design_matrix(Approach a) const;
   /// D f for the design matrix of approach a (f: ℓ or 2ℓ control points), by a
   /// forward recursion: O(m n + ℓ n²) plus the explicit parts of the columns.
-  Vector<Scalar> design_apply(Approach a, const Vector<Scalar>& f) const {
-    const Index m = times_.size();
-    const int ell = s_.control_points;
-    ::flexinv::detail::require_size("f", f.size(), a == Approach::constrained ? 2 * ell : ell,
-                                    "control points of r_t (and of u^ for CA)");
-    Vector<Scalar> y, u;
-    resp_.apply(f.head(ell), y, u);
-    if (a == Approach::unconstrained) return w1_ * y;
-    Vector<Scalar> out(2 * m);
-    out.head(m) = w1_ * y;
-    out.tail(m) = w2_ * (u - bu_.apply(f.tail(ell)));
-    return out;
-  }
+  Vector<Scalar> design_apply(Approach a, const Vector<Scalar>& f) const;
   /// Dᵀ v for the design matrix of approach a, by the adjoint recursion (same cost).
-  Vector<Scalar> design_apply_transpose(Approach a, const Vector<Scalar>& v) const {
-    const Index m = times_.size();
-    const int ell = s_.control_points;
-    ::flexinv::detail::require_size("v", v.size(), a == Approach::constrained ? 2 * m : m, "one entry per row of D");
-    if (a == Approach::unconstrained) return resp_.apply_transpose(v, Vector<Scalar>::Zero(m), w1_, Scalar(0));
-    Vector<Scalar> out(2 * ell);
-    out.head(ell) = resp_.apply_transpose(v.head(m), v.tail(m), w1_, w2_);
-    out.tail(ell) = -w2_ * bu_.apply_transpose(v.tail(m));
-    return out;
-  }
+  Vector<Scalar> design_apply_transpose(Approach a, const Vector<Scalar>& v) const;
   /// The residual operator of min ‖D f − b‖² for approach a (see opt::LsqResidual);
   /// holds a copy of b and a reference to this inverter.
-  opt::LsqResidual<Scalar> residual(Approach a, Vector<Scalar> b) const {
-    return [this, a, b = std::move(b)](const Vector<Scalar>& f, Vector<Scalar>& h) {
-      const Vector<Scalar> r = b - design_apply(a, f);
-      h = design_apply_transpose(a, r);
-      return r.squaredNorm();
-    };
-  }
+  opt::LsqResidual<Scalar> residual(Approach a, Vector<Scalar> b) const;
   /// The CA box solver (reference control points eliminated by a Schur complement).
   const opt::BoxLsqSchur<Scalar>& ca_solver() const { return *schur_; }
   /// DᵀD of design_matrix(a) (CA: the one the solver uses; UA: computed on request).
-  Matrix<Scalar> gram(Approach a) const {
-    return a == Approach::constrained ? schur_->gram() : resp_.gram(w1_ * w1_, Scalar(0));
-  }
+  Matrix<Scalar> gram(Approach a) const;
 
   /// The weighted observation vector b of eq. (34) for y_d and x(0) = x0 (empty: 0).
-  Vector<Scalar> rhs(Approach a, const std::function<Scalar(Scalar)>& y_d, const Vector<Scalar>& x0 = {}) const {
-    const Index m = times_.size();
-    Vector<Scalar> x = x0.size() == 0 ? Vector<Scalar>::Zero(sys_.states()) : x0;
-    ::flexinv::detail::require_size("x0", x.size(), sys_.states(), "one entry per closed-loop state, or empty");
-    ::flexinv::detail::require_all_finite("x0", x);
-    Vector<Scalar> b(a == Approach::constrained ? 2 * m : m);
-    Vector<Scalar> fy = Vector<Scalar>::Zero(m), fu = Vector<Scalar>::Zero(m);
-    if (x0.size() > 0 && !x.isZero(0)) resp_.free_response(sc_.cwiseInverse().asDiagonal() * x, fy, fu);
-    for (Index k = 0; k < m; ++k) {
-      const Scalar yd = y_d(times_(k));
-      ::flexinv::detail::require(std::isfinite(yd), "y_d(", times_(k), ") is not finite (got ", yd, ")");
-      b(k) = w1_ * (yd - fy(k));
-    }
-    if (a == Approach::constrained) b.tail(m) = -w2_ * fu;
-    return b;
-  }
+  Vector<Scalar> rhs(Approach a, const std::function<Scalar(Scalar)>& y_d, const Vector<Scalar>& x0 = {}) const;
 
   /// Solves one transition: y_d on [0, t_s] reaching y_d_final, then constant;
   /// x(0) = x0 (empty: 0). Throws InvalidArgument when t_t ≤ t_s, Infeasible when
   /// the steady state ũ = W_ru(0) ỹ_d of eq. (21) violates the CA bounds.
   PseudoSolution<Scalar> solve(Approach a, const std::function<Scalar(Scalar)>& y_d, Scalar y_d_final,
                                Scalar t_s, const Vector<Scalar>& x0 = {},
-                               const opt::BoxLsqWarmStart<Scalar>& warm = {}) const {
-    ::flexinv::detail::require_finite("y_d_final", y_d_final);
-    ::flexinv::detail::require(std::isfinite(t_s) && t_s >= 0, "t_s must be finite and >= 0 (got ", t_s, ")");
-    ::flexinv::detail::require(s_.transient_time > t_s, "transient_time t_t = ", s_.transient_time,
-                               " must be > t_s = ", t_s,
-                               " (eq. (18)); take t_t several closed-loop time constants beyond t_s");
-    PseudoSolution<Scalar> sol;
-    sol.approach = a;
-    sol.r_ss = y_d_final / wry0_;
-    sol.u_ss = wru0_ * sol.r_ss;
-    const int ell = s_.control_points;
-    if (a == Approach::constrained && !(sol.u_ss >= s_.u_min && sol.u_ss <= s_.u_max)) {
-      const Scalar um = std::min(std::abs(s_.u_min), std::abs(s_.u_max));
-      throw Infeasible(::flexinv::detail::message(
-          "the steady state u~ = W_ru(0) y~_d = ", sol.u_ss, " violates the bounds [", s_.u_min, ", ", s_.u_max,
-          "] (eq. (21)); choose |y~_d| <= u_m / |W_ru(0)| = ", um / std::abs(wru0_), " or widen the bounds"));
-    }
-    const auto t0 = std::chrono::steady_clock::now();
-    const Vector<Scalar> b = rhs(a, y_d, x0);
-    const Vector<Scalar> g = design_apply_transpose(a, b);
-    const auto t1 = std::chrono::steady_clock::now();
-    sol.rhs_wall_time_s = std::chrono::duration<double>(t1 - t0).count();
-
-    const Index nv = g.size();
-    const Scalar inf = std::numeric_limits<Scalar>::infinity();
-    Vector<Scalar> lo = Vector<Scalar>::Constant(nv, -inf), hi = Vector<Scalar>::Constant(nv, inf);
-    if (a == Approach::constrained) {
-      lo.tail(ell).setConstant(s_.u_min);
-      hi.tail(ell).setConstant(s_.u_max);
-    }
-    if (s_.pin_final) {
-      lo(ell - 1) = hi(ell - 1) = sol.r_ss;
-      if (a == Approach::constrained) lo(nv - 1) = hi(nv - 1) = sol.u_ss;
-    }
-    Vector<Scalar> e;  // residual b − D f at the solution
-    Vector<Scalar> fu;  // free response of u from x0 (empty: none)
-    if (x0.size() > 0 && !x0.isZero(0)) {
-      Vector<Scalar> fy;
-      resp_.free_response(sc_.cwiseInverse().asDiagonal() * x0, fy, fu);
-    }
-    sol.effort_bound = s_.effort_bound;
-    if (a == Approach::constrained && s_.effort_bound == EffortBound::samples) {
-      sol.ineq = solve_samples(g, lo, hi, fu);
-      sol.box.x = sol.ineq.x;
-      sol.box.status = sol.ineq.status == opt::LinearIneqStatus::optimal ? opt::BoxLsqStatus::optimal
-                                                                          : opt::BoxLsqStatus::max_iterations;
-      sol.box.iterations = sol.ineq.iterations;
-      sol.box.wall_time_s = sol.ineq.wall_time_s;
-    } else if (a == Approach::constrained) {
-      // the reference's control points are unbounded: eliminated once (Schur complement);
-      // refinement and objective on D itself through its structure
-      sol.box = schur_->solve(g, b.squaredNorm(), lo, hi, s_.box, warm,
-                              [&](const Vector<Scalar>& f, Vector<Scalar>& h) {
-                                e = b - design_apply(a, f);
-                                h = design_apply_transpose(a, e);
-                                return e.squaredNorm();
-                              });
-    } else {
-      // UA is eq. (6): D is too ill-conditioned for the normal equations
-      // (cond(D) ~ 1e7 on the paper's loop), so use a pivoted QR of D itself.
-      const Matrix<Scalar> D = design_matrix(a);
-      const Index nf = s_.pin_final ? nv - 1 : nv;
-      Vector<Scalar> rhs_ua = b;
-      if (s_.pin_final) rhs_ua -= D.col(nv - 1) * sol.r_ss;
-      Eigen::ColPivHouseholderQR<Matrix<Scalar>> qr(D.leftCols(nf));
-      ::flexinv::detail::require(qr.rank() == nf, "the UA design matrix is rank deficient (rank ", qr.rank(),
-                                 " of ", nf, "); use fewer control points or a longer t_t");
-      sol.box.x.resize(nv);
-      sol.box.x.head(nf) = qr.solve(rhs_ua);
-      if (s_.pin_final) sol.box.x(nv - 1) = sol.r_ss;
-      sol.box.state.assign(static_cast<size_t>(nv), opt::BoundState::free);
-      if (s_.pin_final) sol.box.state.back() = opt::BoundState::lower;
-      e = b - D * sol.box.x;
-      const Vector<Scalar> w = D.leftCols(nf).transpose() * e;
-      sol.box.kkt_residual = w.cwiseAbs().maxCoeff();
-      sol.box.objective = e.squaredNorm();
-      sol.box.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-    }
-    sol.solve_wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
-    sol.c_r = sol.box.x.head(ell);
-    sol.r_t = traj::BSpline<Scalar>::scalar(basis_, sol.c_r);
-    if (a == Approach::constrained) {
-      sol.c_u = sol.box.x.tail(ell);
-      sol.u_hat = traj::BSpline<Scalar>::scalar(basis_, sol.c_u);
-    }
-    if (e.size() != b.size()) e = b - design_apply(a, sol.box.x);
-    sol.cost = e.squaredNorm();
-    sol.tracking_cost = e.head(times_.size()).squaredNorm();
-    // the actual input at the samples, and how far each formulation's effort leaves the box
-    Vector<Scalar> yk, uk;
-    resp_.apply(sol.c_r, yk, uk);
-    if (fu.size() > 0) uk += fu;
-    sol.max_abs_u = uk.cwiseAbs().maxCoeff();
-    sol.u_violation = std::max({Scalar(0), uk.maxCoeff() - s_.u_max, s_.u_min - uk.minCoeff()});
-    if (sol.c_u.size() > 0) {
-      sol.max_abs_uhat = sol.c_u.cwiseAbs().maxCoeff();
-      sol.uhat_violation = std::max({Scalar(0), sol.c_u.maxCoeff() - s_.u_max, s_.u_min - sol.c_u.minCoeff()});
-    }
-    return sol;
-  }
+                               const opt::BoxLsqWarmStart<Scalar>& warm = {}) const;
 
  private:
   using Index = Eigen::Index;
@@ -355,148 +195,11 @@ class PseudoInverter {
   /// the sample rows come from D's structure (values by the forward recursion,
   /// single rows by SplineResponses::row).
   opt::LinearIneqResult<Scalar> solve_samples(const Vector<Scalar>& g, const Vector<Scalar>& lo,
-                                              const Vector<Scalar>& hi, const Vector<Scalar>& fu) const {
-    const int ell = s_.control_points;
-    const Index m = times_.size(), nv = 2 * ell;
-    std::vector<Index> freev, pinned;
-    for (Index j = 0; j < nv; ++j) (lo(j) == hi(j) ? pinned : freev).push_back(j);
-    const Index nf = static_cast<Index>(freev.size());
-    const Matrix<Scalar>& G = schur_->gram();
-    Vector<Scalar> fpin = Vector<Scalar>::Zero(nv);
-    for (Index j : pinned) fpin(j) = lo(j);
-    Matrix<Scalar> Gr(nf, nf);
-    Vector<Scalar> gr(nf);
-    const Vector<Scalar> Gp = G * fpin;
-    for (Index a = 0; a < nf; ++a) {
-      gr(a) = g(freev[a]) - Gp(freev[a]);
-      for (Index c = 0; c < nf; ++c) Gr(a, c) = G(freev[a], freev[c]);
-    }
-    // rows: u(t_k), k < m, then the free control points of û (those with finite bounds)
-    std::vector<Index> uhat_rows;  // position in freev of each bounded û unknown
-    for (Index a = 0; a < nf; ++a)
-      if (freev[a] >= ell && (std::isfinite(lo(freev[a])) || std::isfinite(hi(freev[a])))) uhat_rows.push_back(a);
-    Vector<Scalar> y0, u0;
-    resp_.apply(fpin.head(ell), y0, u0);  // u of the pinned part
-    if (fu.size() > 0) u0 += fu;
-    opt::LinearConstraints<Scalar> con;
-    con.rows = m + static_cast<Index>(uhat_rows.size());
-    con.lower.resize(con.rows);
-    con.upper.resize(con.rows);
-    con.lower.head(m) = Vector<Scalar>::Constant(m, s_.u_min) - u0;
-    con.upper.head(m) = Vector<Scalar>::Constant(m, s_.u_max) - u0;
-    for (size_t r = 0; r < uhat_rows.size(); ++r) {
-      con.lower(m + static_cast<Index>(r)) = lo(freev[uhat_rows[r]]);
-      con.upper(m + static_cast<Index>(r)) = hi(freev[uhat_rows[r]]);
-    }
-    // column a of the reduced problem is c_r(freev[a]) when freev[a] < ell
-    con.values = [&, this](const Vector<Scalar>& x, Vector<Scalar>& v) {
-      Vector<Scalar> cr = Vector<Scalar>::Zero(ell), yy, uu;
-      for (Index a = 0; a < nf; ++a)
-        if (freev[a] < ell) cr(freev[a]) = x(a);
-      resp_.apply(cr, yy, uu);
-      v.resize(con.rows);
-      v.head(m) = uu;
-      for (size_t r = 0; r < uhat_rows.size(); ++r) v(m + static_cast<Index>(r)) = x(uhat_rows[r]);
-    };
-    con.row = [&, this](Index k, Vector<Scalar>& row) {
-      row.setZero(nf);
-      if (k < m) {
-        const Vector<Scalar> full = resp_.row(1, k);
-        for (Index a = 0; a < nf; ++a)
-          if (freev[a] < ell) row(a) = full(freev[a]);
-      } else {
-        row(uhat_rows[static_cast<size_t>(k - m)]) = 1;
-      }
-    };
-    opt::LinearIneqResult<Scalar> r = opt::lsq_linear_ineq<Scalar>(Gr, gr, con, s_.ineq);
-    Vector<Scalar> f = fpin;
-    for (Index a = 0; a < nf; ++a) f(freev[a]) = r.x(a);
-    r.x = std::move(f);
-    return r;
-  }
+                                              const Vector<Scalar>& hi, const Vector<Scalar>& fu) const;
 
-  void validate() {
-    sys_.validate();
-    ::flexinv::detail::require_size("closed_loop inputs", sys_.inputs(), 1, "one reference input r");
-    ::flexinv::detail::require_size("closed_loop outputs", sys_.outputs(), 2,
-                                    "row 0 the output y = C x, row 1 the effort u = F x");
-    ::flexinv::detail::require<NotApplicable>(sys_.D.isZero(0), "closed_loop has a direct feedthrough D = ",
-                                              sys_.D.transpose(), "; eqs. (14)-(15) have none");
-    // the problem-dependent settings have no default (0 = unset)
-    ::flexinv::detail::require(s_.control_points != 0, "PseudoSettings::control_points (l, the number of control "
-                               "points of r_t and u^_t) is required and was not set; choose it so that the knot "
-                               "spacing t_t / (l - d) resolves the fastest closed-loop mode you want to use");
-    ::flexinv::detail::require(s_.transient_time != 0, "PseudoSettings::transient_time (t_t, eq. (18)) is required "
-                               "and was not set; take t_t several closed-loop time constants beyond the "
-                               "transition time t_s");
-    ::flexinv::detail::require(s_.sample_step != 0, "PseudoSettings::sample_step (t_s', eqs. (8)-(13)) is required "
-                               "and was not set; take it well below the fastest closed-loop time constant, "
-                               "with t_t / t_s' an integer");
-    ::flexinv::detail::require(s_.degree >= 0, "degree must be >= 0 (got ", s_.degree, ")");
-    ::flexinv::detail::require(s_.control_points >= s_.degree + 1 + (s_.pin_final ? 1 : 0),
-                               "control_points must be >= degree + ", 1 + (s_.pin_final ? 1 : 0), " = ",
-                               s_.degree + 1 + (s_.pin_final ? 1 : 0), " (got ", s_.control_points,
-                               "); use more control points or a lower degree");
-    ::flexinv::detail::require_positive("transient_time", s_.transient_time);
-    ::flexinv::detail::require_positive("sample_step", s_.sample_step);
-    ::flexinv::detail::require_positive("q1", s_.q1);
-    ::flexinv::detail::require_positive("q2", s_.q2);
-    ::flexinv::detail::require(!(s_.u_min > s_.u_max), "u_min must be <= u_max (got u_min = ", s_.u_min,
-                               ", u_max = ", s_.u_max, ")");
-    const Scalar ratio = s_.transient_time / s_.sample_step;
-    N_ = static_cast<Index>(std::llround(ratio));
-    ::flexinv::detail::require(N_ >= 1 && std::abs(ratio - Scalar(N_)) <= Scalar(1e-9) * ratio,
-                               "transient_time / sample_step must be an integer (got ", ratio,
-                               "); adjust t_t or t_s'");
-    // A1: asymptotic stability.
-    Eigen::EigenSolver<Matrix<Scalar>> es(sys_.A, false);
-    for (Index i = 0; i < es.eigenvalues().size(); ++i) {
-      const auto lam = es.eigenvalues()(i);
-      if (!(lam.real() < 0))
-        throw NotApplicable(::flexinv::detail::message(
-            "closed loop is not asymptotically stable: eigenvalue ", lam.real(), (lam.imag() >= 0 ? "+" : ""),
-            lam.imag(), "i has real part >= 0 (assumption A1 of Jetto, Orsini & Romagnoli); "
-            "redesign the stabilizing controller"));
-    }
-    // A2: no zero of W_ry at s = 0; dc gains W(0) = -C A^-1 B.
-    const Matrix<Scalar> AinvB = sys_.A.partialPivLu().solve(sys_.B);
-    wry0_ = -(sys_.C.row(0) * AinvB)(0, 0);
-    wru0_ = -(sys_.C.row(1) * AinvB)(0, 0);
-    const Scalar scale = sys_.C.row(0).norm() * AinvB.norm();
-    if (!(std::abs(wry0_) > s_.dc_gain_tolerance * scale))
-      throw NotApplicable(::flexinv::detail::message(
-          "W_ry(0) = ", wry0_, ": the closed loop has a transmission zero at s = 0 (assumption A2 of "
-          "Jetto, Orsini & Romagnoli), so no constant reference reaches y~_d; add an internal model or "
-          "change the controller"));
-  }
+  void validate();
 
-  void build() {
-    const int ell = s_.control_points, d = s_.degree;
-    const Index m = N_ + 1;
-    // Work in balanced coordinates x' = diag(sc)⁻¹ x (outputs unchanged).
-    sc_ = lti::balancing_scaling<Scalar>(sys_.A);
-    const Matrix<Scalar> Ab = sc_.cwiseInverse().asDiagonal() * sys_.A * sc_.asDiagonal();
-    const Matrix<Scalar> Bb = sc_.cwiseInverse().asDiagonal() * sys_.B;
-    const Matrix<Scalar> Cb = sys_.C * sc_.asDiagonal();
-    basis_ = traj::BSplineBasis<Scalar>::clamped_uniform(ell, d, Scalar(0), s_.transient_time);
-    times_.resize(m);
-    for (Index k = 0; k < m; ++k) times_(k) = s_.sample_step * Scalar(k);
-    resp_ = detail::SplineResponses<Scalar>(Ab, Bb, Cb, basis_, N_, s_.sample_step);
-    q_ = static_cast<int>(resp_.fine_factor());
-    bu_ = detail::SampledBasis<Scalar>(basis_, times_);
-    w1_ = std::sqrt(s_.q1 * s_.sample_step);
-    w2_ = std::sqrt(s_.q2 * s_.sample_step);
-    // G_CA = [w1² RyᵀRy + w2² RuᵀRu, −w2² RuᵀBu; ·, w2² BuᵀBu] from the structure
-    Matrix<Scalar> G(2 * ell, 2 * ell);
-    G.topLeftCorner(ell, ell) = resp_.gram(w1_ * w1_, w2_ * w2_);
-    const Matrix<Scalar> X = resp_.cross_u(bu_);
-    G.topRightCorner(ell, ell) = -(w2_ * w2_) * X;
-    G.bottomLeftCorner(ell, ell) = -(w2_ * w2_) * X.transpose();
-    G.bottomRightCorner(ell, ell) = (w2_ * w2_) * bu_.gram();
-    std::vector<char> always_free(static_cast<size_t>(2 * ell), 0);
-    for (int i = 0; i < (s_.pin_final ? ell - 1 : ell); ++i) always_free[static_cast<size_t>(i)] = 1;
-    schur_.emplace(std::move(G), always_free, s_.box.rank_tolerance);
-  }
+  void build();
 
   lti::StateSpace<Scalar> sys_;
   PseudoSettings<Scalar> s_;
@@ -512,6 +215,339 @@ class PseudoInverter {
   std::optional<opt::BoxLsqSchur<Scalar>> schur_;  ///< CA normal equations with c_r eliminated
   double design_wall_time_s_ = 0;
 };
+
+template <class Scalar>
+PseudoInverter<Scalar>::PseudoInverter(lti::StateSpace<Scalar> closed_loop, PseudoSettings<Scalar> settings)
+    : sys_(std::move(closed_loop)), s_(std::move(settings)) {
+  const auto t0 = std::chrono::steady_clock::now();
+  validate();
+  build();
+  design_wall_time_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+template <class Scalar>
+Matrix<Scalar> PseudoInverter<Scalar>::design_matrix(Approach a) const {
+  const Index m = times_.size();
+  const int ell = s_.control_points;
+  const Matrix<Scalar> Ry = resp_.dense(0);
+  if (a == Approach::unconstrained) return w1_ * Ry;
+  Matrix<Scalar> D(2 * m, 2 * ell);
+  D.topLeftCorner(m, ell) = w1_ * Ry;
+  D.topRightCorner(m, ell).setZero();
+  D.bottomLeftCorner(m, ell) = w2_ * resp_.dense(1);
+  D.bottomRightCorner(m, ell) = -w2_ * bu_.dense();
+  return D;
+}
+
+template <class Scalar>
+Vector<Scalar> PseudoInverter<Scalar>::design_apply(Approach a, const Vector<Scalar>& f) const {
+  const Index m = times_.size();
+  const int ell = s_.control_points;
+  ::flexinv::detail::require_size("f", f.size(), a == Approach::constrained ? 2 * ell : ell,
+                                  "control points of r_t (and of u^ for CA)");
+  Vector<Scalar> y, u;
+  resp_.apply(f.head(ell), y, u);
+  if (a == Approach::unconstrained) return w1_ * y;
+  Vector<Scalar> out(2 * m);
+  out.head(m) = w1_ * y;
+  out.tail(m) = w2_ * (u - bu_.apply(f.tail(ell)));
+  return out;
+}
+
+template <class Scalar>
+Vector<Scalar> PseudoInverter<Scalar>::design_apply_transpose(Approach a, const Vector<Scalar>& v) const {
+  const Index m = times_.size();
+  const int ell = s_.control_points;
+  ::flexinv::detail::require_size("v", v.size(), a == Approach::constrained ? 2 * m : m, "one entry per row of D");
+  if (a == Approach::unconstrained) return resp_.apply_transpose(v, Vector<Scalar>::Zero(m), w1_, Scalar(0));
+  Vector<Scalar> out(2 * ell);
+  out.head(ell) = resp_.apply_transpose(v.head(m), v.tail(m), w1_, w2_);
+  out.tail(ell) = -w2_ * bu_.apply_transpose(v.tail(m));
+  return out;
+}
+
+template <class Scalar>
+opt::LsqResidual<Scalar> PseudoInverter<Scalar>::residual(Approach a, Vector<Scalar> b) const {
+  return [this, a, b = std::move(b)](const Vector<Scalar>& f, Vector<Scalar>& h) {
+    const Vector<Scalar> r = b - design_apply(a, f);
+    h = design_apply_transpose(a, r);
+    return r.squaredNorm();
+  };
+}
+
+template <class Scalar>
+Matrix<Scalar> PseudoInverter<Scalar>::gram(Approach a) const {
+  return a == Approach::constrained ? schur_->gram() : resp_.gram(w1_ * w1_, Scalar(0));
+}
+
+template <class Scalar>
+Vector<Scalar> PseudoInverter<Scalar>::rhs(Approach a, const std::function<Scalar(Scalar)>& y_d, const Vector<Scalar>& x0) const {
+  const Index m = times_.size();
+  Vector<Scalar> x = x0.size() == 0 ? Vector<Scalar>::Zero(sys_.states()) : x0;
+  ::flexinv::detail::require_size("x0", x.size(), sys_.states(), "one entry per closed-loop state, or empty");
+  ::flexinv::detail::require_all_finite("x0", x);
+  Vector<Scalar> b(a == Approach::constrained ? 2 * m : m);
+  Vector<Scalar> fy = Vector<Scalar>::Zero(m), fu = Vector<Scalar>::Zero(m);
+  if (x0.size() > 0 && !x.isZero(0)) resp_.free_response(sc_.cwiseInverse().asDiagonal() * x, fy, fu);
+  for (Index k = 0; k < m; ++k) {
+    const Scalar yd = y_d(times_(k));
+    ::flexinv::detail::require(std::isfinite(yd), "y_d(", times_(k), ") is not finite (got ", yd, ")");
+    b(k) = w1_ * (yd - fy(k));
+  }
+  if (a == Approach::constrained) b.tail(m) = -w2_ * fu;
+  return b;
+}
+
+template <class Scalar>
+PseudoSolution<Scalar> PseudoInverter<Scalar>::solve(Approach a, const std::function<Scalar(Scalar)>& y_d, Scalar y_d_final,
+                             Scalar t_s, const Vector<Scalar>& x0,
+                             const opt::BoxLsqWarmStart<Scalar>& warm) const {
+  ::flexinv::detail::require_finite("y_d_final", y_d_final);
+  ::flexinv::detail::require(std::isfinite(t_s) && t_s >= 0, "t_s must be finite and >= 0 (got ", t_s, ")");
+  ::flexinv::detail::require(s_.transient_time > t_s, "transient_time t_t = ", s_.transient_time,
+                             " must be > t_s = ", t_s,
+                             " (eq. (18)); take t_t several closed-loop time constants beyond t_s");
+  PseudoSolution<Scalar> sol;
+  sol.approach = a;
+  sol.r_ss = y_d_final / wry0_;
+  sol.u_ss = wru0_ * sol.r_ss;
+  const int ell = s_.control_points;
+  if (a == Approach::constrained && !(sol.u_ss >= s_.u_min && sol.u_ss <= s_.u_max)) {
+    const Scalar um = std::min(std::abs(s_.u_min), std::abs(s_.u_max));
+    throw Infeasible(::flexinv::detail::message(
+        "the steady state u~ = W_ru(0) y~_d = ", sol.u_ss, " violates the bounds [", s_.u_min, ", ", s_.u_max,
+        "] (eq. (21)); choose |y~_d| <= u_m / |W_ru(0)| = ", um / std::abs(wru0_), " or widen the bounds"));
+  }
+  const auto t0 = std::chrono::steady_clock::now();
+  const Vector<Scalar> b = rhs(a, y_d, x0);
+  const Vector<Scalar> g = design_apply_transpose(a, b);
+  const auto t1 = std::chrono::steady_clock::now();
+  sol.rhs_wall_time_s = std::chrono::duration<double>(t1 - t0).count();
+
+  const Index nv = g.size();
+  const Scalar inf = std::numeric_limits<Scalar>::infinity();
+  Vector<Scalar> lo = Vector<Scalar>::Constant(nv, -inf), hi = Vector<Scalar>::Constant(nv, inf);
+  if (a == Approach::constrained) {
+    lo.tail(ell).setConstant(s_.u_min);
+    hi.tail(ell).setConstant(s_.u_max);
+  }
+  if (s_.pin_final) {
+    lo(ell - 1) = hi(ell - 1) = sol.r_ss;
+    if (a == Approach::constrained) lo(nv - 1) = hi(nv - 1) = sol.u_ss;
+  }
+  Vector<Scalar> e;  // residual b − D f at the solution
+  Vector<Scalar> fu;  // free response of u from x0 (empty: none)
+  if (x0.size() > 0 && !x0.isZero(0)) {
+    Vector<Scalar> fy;
+    resp_.free_response(sc_.cwiseInverse().asDiagonal() * x0, fy, fu);
+  }
+  sol.effort_bound = s_.effort_bound;
+  if (a == Approach::constrained && s_.effort_bound == EffortBound::samples) {
+    sol.ineq = solve_samples(g, lo, hi, fu);
+    sol.box.x = sol.ineq.x;
+    sol.box.status = sol.ineq.status == opt::LinearIneqStatus::optimal ? opt::BoxLsqStatus::optimal
+                                                                        : opt::BoxLsqStatus::max_iterations;
+    sol.box.iterations = sol.ineq.iterations;
+    sol.box.wall_time_s = sol.ineq.wall_time_s;
+  } else if (a == Approach::constrained) {
+    // the reference's control points are unbounded: eliminated once (Schur complement);
+    // refinement and objective on D itself through its structure
+    sol.box = schur_->solve(g, b.squaredNorm(), lo, hi, s_.box, warm,
+                            [&](const Vector<Scalar>& f, Vector<Scalar>& h) {
+                              e = b - design_apply(a, f);
+                              h = design_apply_transpose(a, e);
+                              return e.squaredNorm();
+                            });
+  } else {
+    // UA is eq. (6): D is too ill-conditioned for the normal equations
+    // (cond(D) ~ 1e7 on the paper's loop), so use a pivoted QR of D itself.
+    const Matrix<Scalar> D = design_matrix(a);
+    const Index nf = s_.pin_final ? nv - 1 : nv;
+    Vector<Scalar> rhs_ua = b;
+    if (s_.pin_final) rhs_ua -= D.col(nv - 1) * sol.r_ss;
+    Eigen::ColPivHouseholderQR<Matrix<Scalar>> qr(D.leftCols(nf));
+    ::flexinv::detail::require(qr.rank() == nf, "the UA design matrix is rank deficient (rank ", qr.rank(),
+                               " of ", nf, "); use fewer control points or a longer t_t");
+    sol.box.x.resize(nv);
+    sol.box.x.head(nf) = qr.solve(rhs_ua);
+    if (s_.pin_final) sol.box.x(nv - 1) = sol.r_ss;
+    sol.box.state.assign(static_cast<size_t>(nv), opt::BoundState::free);
+    if (s_.pin_final) sol.box.state.back() = opt::BoundState::lower;
+    e = b - D * sol.box.x;
+    const Vector<Scalar> w = D.leftCols(nf).transpose() * e;
+    sol.box.kkt_residual = w.cwiseAbs().maxCoeff();
+    sol.box.objective = e.squaredNorm();
+    sol.box.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  }
+  sol.solve_wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  sol.c_r = sol.box.x.head(ell);
+  sol.r_t = traj::BSpline<Scalar>::scalar(basis_, sol.c_r);
+  if (a == Approach::constrained) {
+    sol.c_u = sol.box.x.tail(ell);
+    sol.u_hat = traj::BSpline<Scalar>::scalar(basis_, sol.c_u);
+  }
+  if (e.size() != b.size()) e = b - design_apply(a, sol.box.x);
+  sol.cost = e.squaredNorm();
+  sol.tracking_cost = e.head(times_.size()).squaredNorm();
+  // the actual input at the samples, and how far each formulation's effort leaves the box
+  Vector<Scalar> yk, uk;
+  resp_.apply(sol.c_r, yk, uk);
+  if (fu.size() > 0) uk += fu;
+  sol.max_abs_u = uk.cwiseAbs().maxCoeff();
+  sol.u_violation = std::max({Scalar(0), uk.maxCoeff() - s_.u_max, s_.u_min - uk.minCoeff()});
+  if (sol.c_u.size() > 0) {
+    sol.max_abs_uhat = sol.c_u.cwiseAbs().maxCoeff();
+    sol.uhat_violation = std::max({Scalar(0), sol.c_u.maxCoeff() - s_.u_max, s_.u_min - sol.c_u.minCoeff()});
+  }
+  return sol;
+}
+
+template <class Scalar>
+opt::LinearIneqResult<Scalar> PseudoInverter<Scalar>::solve_samples(const Vector<Scalar>& g, const Vector<Scalar>& lo,
+                                            const Vector<Scalar>& hi, const Vector<Scalar>& fu) const {
+  const int ell = s_.control_points;
+  const Index m = times_.size(), nv = 2 * ell;
+  std::vector<Index> freev, pinned;
+  for (Index j = 0; j < nv; ++j) (lo(j) == hi(j) ? pinned : freev).push_back(j);
+  const Index nf = static_cast<Index>(freev.size());
+  const Matrix<Scalar>& G = schur_->gram();
+  Vector<Scalar> fpin = Vector<Scalar>::Zero(nv);
+  for (Index j : pinned) fpin(j) = lo(j);
+  Matrix<Scalar> Gr(nf, nf);
+  Vector<Scalar> gr(nf);
+  const Vector<Scalar> Gp = G * fpin;
+  for (Index a = 0; a < nf; ++a) {
+    gr(a) = g(freev[a]) - Gp(freev[a]);
+    for (Index c = 0; c < nf; ++c) Gr(a, c) = G(freev[a], freev[c]);
+  }
+  // rows: u(t_k), k < m, then the free control points of û (those with finite bounds)
+  std::vector<Index> uhat_rows;  // position in freev of each bounded û unknown
+  for (Index a = 0; a < nf; ++a)
+    if (freev[a] >= ell && (std::isfinite(lo(freev[a])) || std::isfinite(hi(freev[a])))) uhat_rows.push_back(a);
+  Vector<Scalar> y0, u0;
+  resp_.apply(fpin.head(ell), y0, u0);  // u of the pinned part
+  if (fu.size() > 0) u0 += fu;
+  opt::LinearConstraints<Scalar> con;
+  con.rows = m + static_cast<Index>(uhat_rows.size());
+  con.lower.resize(con.rows);
+  con.upper.resize(con.rows);
+  con.lower.head(m) = Vector<Scalar>::Constant(m, s_.u_min) - u0;
+  con.upper.head(m) = Vector<Scalar>::Constant(m, s_.u_max) - u0;
+  for (size_t r = 0; r < uhat_rows.size(); ++r) {
+    con.lower(m + static_cast<Index>(r)) = lo(freev[uhat_rows[r]]);
+    con.upper(m + static_cast<Index>(r)) = hi(freev[uhat_rows[r]]);
+  }
+  // column a of the reduced problem is c_r(freev[a]) when freev[a] < ell
+  con.values = [&, this](const Vector<Scalar>& x, Vector<Scalar>& v) {
+    Vector<Scalar> cr = Vector<Scalar>::Zero(ell), yy, uu;
+    for (Index a = 0; a < nf; ++a)
+      if (freev[a] < ell) cr(freev[a]) = x(a);
+    resp_.apply(cr, yy, uu);
+    v.resize(con.rows);
+    v.head(m) = uu;
+    for (size_t r = 0; r < uhat_rows.size(); ++r) v(m + static_cast<Index>(r)) = x(uhat_rows[r]);
+  };
+  con.row = [&, this](Index k, Vector<Scalar>& row) {
+    row.setZero(nf);
+    if (k < m) {
+      const Vector<Scalar> full = resp_.row(1, k);
+      for (Index a = 0; a < nf; ++a)
+        if (freev[a] < ell) row(a) = full(freev[a]);
+    } else {
+      row(uhat_rows[static_cast<size_t>(k - m)]) = 1;
+    }
+  };
+  opt::LinearIneqResult<Scalar> r = opt::lsq_linear_ineq<Scalar>(Gr, gr, con, s_.ineq);
+  Vector<Scalar> f = fpin;
+  for (Index a = 0; a < nf; ++a) f(freev[a]) = r.x(a);
+  r.x = std::move(f);
+  return r;
+}
+
+template <class Scalar>
+void PseudoInverter<Scalar>::validate() {
+  sys_.validate();
+  ::flexinv::detail::require_size("closed_loop inputs", sys_.inputs(), 1, "one reference input r");
+  ::flexinv::detail::require_size("closed_loop outputs", sys_.outputs(), 2,
+                                  "row 0 the output y = C x, row 1 the effort u = F x");
+  ::flexinv::detail::require<NotApplicable>(sys_.D.isZero(0), "closed_loop has a direct feedthrough D = ",
+                                            sys_.D.transpose(), "; eqs. (14)-(15) have none");
+  // the problem-dependent settings have no default (0 = unset)
+  ::flexinv::detail::require(s_.control_points != 0, "PseudoSettings::control_points (l, the number of control "
+                             "points of r_t and u^_t) is required and was not set; choose it so that the knot "
+                             "spacing t_t / (l - d) resolves the fastest closed-loop mode you want to use");
+  ::flexinv::detail::require(s_.transient_time != 0, "PseudoSettings::transient_time (t_t, eq. (18)) is required "
+                             "and was not set; take t_t several closed-loop time constants beyond the "
+                             "transition time t_s");
+  ::flexinv::detail::require(s_.sample_step != 0, "PseudoSettings::sample_step (t_s', eqs. (8)-(13)) is required "
+                             "and was not set; take it well below the fastest closed-loop time constant, "
+                             "with t_t / t_s' an integer");
+  ::flexinv::detail::require(s_.degree >= 0, "degree must be >= 0 (got ", s_.degree, ")");
+  ::flexinv::detail::require(s_.control_points >= s_.degree + 1 + (s_.pin_final ? 1 : 0),
+                             "control_points must be >= degree + ", 1 + (s_.pin_final ? 1 : 0), " = ",
+                             s_.degree + 1 + (s_.pin_final ? 1 : 0), " (got ", s_.control_points,
+                             "); use more control points or a lower degree");
+  ::flexinv::detail::require_positive("transient_time", s_.transient_time);
+  ::flexinv::detail::require_positive("sample_step", s_.sample_step);
+  ::flexinv::detail::require_positive("q1", s_.q1);
+  ::flexinv::detail::require_positive("q2", s_.q2);
+  ::flexinv::detail::require(!(s_.u_min > s_.u_max), "u_min must be <= u_max (got u_min = ", s_.u_min,
+                             ", u_max = ", s_.u_max, ")");
+  const Scalar ratio = s_.transient_time / s_.sample_step;
+  N_ = static_cast<Index>(std::llround(ratio));
+  ::flexinv::detail::require(N_ >= 1 && std::abs(ratio - Scalar(N_)) <= Scalar(1e-9) * ratio,
+                             "transient_time / sample_step must be an integer (got ", ratio,
+                             "); adjust t_t or t_s'");
+  // A1: asymptotic stability.
+  Eigen::EigenSolver<Matrix<Scalar>> es(sys_.A, false);
+  for (Index i = 0; i < es.eigenvalues().size(); ++i) {
+    const auto lam = es.eigenvalues()(i);
+    if (!(lam.real() < 0))
+      throw NotApplicable(::flexinv::detail::message(
+          "closed loop is not asymptotically stable: eigenvalue ", lam.real(), (lam.imag() >= 0 ? "+" : ""),
+          lam.imag(), "i has real part >= 0 (assumption A1 of Jetto, Orsini & Romagnoli); "
+          "redesign the stabilizing controller"));
+  }
+  // A2: no zero of W_ry at s = 0; dc gains W(0) = -C A^-1 B.
+  const Matrix<Scalar> AinvB = sys_.A.partialPivLu().solve(sys_.B);
+  wry0_ = -(sys_.C.row(0) * AinvB)(0, 0);
+  wru0_ = -(sys_.C.row(1) * AinvB)(0, 0);
+  const Scalar scale = sys_.C.row(0).norm() * AinvB.norm();
+  if (!(std::abs(wry0_) > s_.dc_gain_tolerance * scale))
+    throw NotApplicable(::flexinv::detail::message(
+        "W_ry(0) = ", wry0_, ": the closed loop has a transmission zero at s = 0 (assumption A2 of "
+        "Jetto, Orsini & Romagnoli), so no constant reference reaches y~_d; add an internal model or "
+        "change the controller"));
+}
+
+template <class Scalar>
+void PseudoInverter<Scalar>::build() {
+  const int ell = s_.control_points, d = s_.degree;
+  const Index m = N_ + 1;
+  // Work in balanced coordinates x' = diag(sc)⁻¹ x (outputs unchanged).
+  sc_ = lti::balancing_scaling<Scalar>(sys_.A);
+  const Matrix<Scalar> Ab = sc_.cwiseInverse().asDiagonal() * sys_.A * sc_.asDiagonal();
+  const Matrix<Scalar> Bb = sc_.cwiseInverse().asDiagonal() * sys_.B;
+  const Matrix<Scalar> Cb = sys_.C * sc_.asDiagonal();
+  basis_ = traj::BSplineBasis<Scalar>::clamped_uniform(ell, d, Scalar(0), s_.transient_time);
+  times_.resize(m);
+  for (Index k = 0; k < m; ++k) times_(k) = s_.sample_step * Scalar(k);
+  resp_ = detail::SplineResponses<Scalar>(Ab, Bb, Cb, basis_, N_, s_.sample_step);
+  q_ = static_cast<int>(resp_.fine_factor());
+  bu_ = detail::SampledBasis<Scalar>(basis_, times_);
+  w1_ = std::sqrt(s_.q1 * s_.sample_step);
+  w2_ = std::sqrt(s_.q2 * s_.sample_step);
+  // G_CA = [w1² RyᵀRy + w2² RuᵀRu, −w2² RuᵀBu; ·, w2² BuᵀBu] from the structure
+  Matrix<Scalar> G(2 * ell, 2 * ell);
+  G.topLeftCorner(ell, ell) = resp_.gram(w1_ * w1_, w2_ * w2_);
+  const Matrix<Scalar> X = resp_.cross_u(bu_);
+  G.topRightCorner(ell, ell) = -(w2_ * w2_) * X;
+  G.bottomLeftCorner(ell, ell) = -(w2_ * w2_) * X.transpose();
+  G.bottomRightCorner(ell, ell) = (w2_ * w2_) * bu_.gram();
+  std::vector<char> always_free(static_cast<size_t>(2 * ell), 0);
+  for (int i = 0; i < (s_.pin_final ? ell - 1 : ell); ++i) always_free[static_cast<size_t>(i)] = 1;
+  schur_.emplace(std::move(G), always_free, s_.box.rank_tolerance);
+}
 
 /// The closed loop driven by a solution's r(t), evaluated exactly on a grid.
 template <class Scalar = double>
@@ -553,5 +589,11 @@ PseudoTrace<Scalar> simulate(const lti::StateSpace<Scalar>& closed_loop, const P
   }
   return tr;
 }
+
+// The double instantiations are compiled once, in src/inversion/pseudo.cpp (compile time,
+// docs/build.md); a consumer only links them.
+extern template class PseudoInverter<double>;
+extern template PseudoTrace<double> simulate<double>(const lti::StateSpace<double>&, const PseudoSolution<double>&,
+                                                      const Vector<double>&, const Vector<double>&);
 
 }  // namespace flexinv::inversion

@@ -70,4 +70,10 @@ std::vector<SetpointSegment<Scalar>> switch_setpoints(const PseudoInverter<Scala
   return out;
 }
 
+// The double instantiations are compiled once, in src/inversion/pseudo.cpp (compile time,
+// docs/build.md); a consumer only links them.
+extern template std::vector<SetpointSegment<double>> switch_setpoints<double>(
+    const PseudoInverter<double>&, Approach, const std::vector<double>&, const std::vector<double>&, double, double,
+    const Vector<double>&);
+
 }  // namespace flexinv::inversion

@@ -175,4 +175,13 @@ Vector<Scalar> uniform_grid(Scalar t0, Scalar t1, Eigen::Index n) {
   return Vector<Scalar>::LinSpaced(n, t0, t1);
 }
 
+// The double instantiations are compiled once, in src/inversion/min_time.cpp (compile time,
+// docs/build.md); a consumer only links them.
+extern template lti::StateSpace<double> modal_realization<double>(const ZpkPlant<double>&);
+extern template lti::PiecewisePolynomial<double> hermite_command<double>(const ExactInversion<double>&,
+                                                                         const Truncation<double>&, double,
+                                                                         double*, double, long);
+extern template TipCheck<double> simulate_tip<double>(const ZpkPlant<double>&, const ExactInversion<double>&,
+                                                       const Truncation<double>&, const Vector<double>&, double);
+
 }  // namespace flexinv::inversion

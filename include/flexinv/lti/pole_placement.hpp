@@ -306,4 +306,12 @@ ServoDesign<Scalar> servo_design(const StateSpace<Scalar>& plant,
   return d;
 }
 
+// The double instantiations are compiled once, in src/inversion/pseudo.cpp (compile time,
+// docs/build.md); a consumer only links them.
+extern template Eigen::Matrix<double, 1, Eigen::Dynamic> place<double>(const Matrix<double>&, const Matrix<double>&,
+                                                                        const CVector<double>&,
+                                                                        const PlaceSettings<double>&);
+extern template ServoDesign<double> servo_design<double>(const StateSpace<double>&, const CVector<double>&,
+                                                          const PlaceSettings<double>&);
+
 }  // namespace flexinv::lti

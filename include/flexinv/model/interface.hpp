@@ -64,10 +64,4 @@ class FlexibleModel {
   }
 };
 
-inline VectorXd FlexibleModel::acceleration(const VectorXd& q, const VectorXd& qdot,
-                                            const VectorXd& u) const {
-  const VectorXd rhs = input_map() * u - bias(q, qdot) - damping() * qdot - stiffness() * q;
-  return inertia(q).ldlt().solve(rhs);
-}
-
 }  // namespace flexinv::model

@@ -186,6 +186,9 @@ class TwoLinkLumpedArm : public detail::LagrangianModel<TwoLinkLumpedArm> {
   VectorXd omega_;
 };
 
+// Compiled once in src/model/lagrangian.cpp (compile time, docs/build.md).
+extern template class detail::LagrangianModel<TwoLinkLumpedArm>;
+
 /// Former names, kept as aliases: the lumped model is the two-link case.
 using LumpedArm = TwoLinkLumpedArm;
 using LumpedArmParameters = TwoLinkLumpedArmParameters;

@@ -506,4 +506,7 @@ class Manipulator : public detail::LagrangianModel<Manipulator> {
   int dofs_ = 0;
 };
 
+// Compiled once in src/model/lagrangian.cpp (compile time, docs/build.md).
+extern template class detail::LagrangianModel<Manipulator>;
+
 }  // namespace flexinv::model

@@ -250,16 +250,9 @@ template <class Derived>
 class LagrangianModel : public FlexibleModel {
  public:
   /// B(q) (checks the size and finiteness of q).
-  MatrixXd inertia(const VectorXd& q) const override {
-    check_q("q", q);
-    return self().template inertia_t<double>(q);
-  }
+  MatrixXd inertia(const VectorXd& q) const override;
   /// c(q, q̇) from the Christoffel symbols of B.
-  VectorXd bias(const VectorXd& q, const VectorXd& qdot) const override {
-    check_q("q", q);
-    check_q("qdot", qdot);
-    return bias_t<double>(q, qdot);
-  }
+  VectorXd bias(const VectorXd& q, const VectorXd& qdot) const override;
   /// c(q, q̇) on any Scalar (e.g. duals, to differentiate c itself):
   /// forces_t at q̈ = 0 when Derived has a recursion or a kinetic energy, else
   /// the Christoffel symbols of B.
@@ -299,46 +292,14 @@ class LagrangianModel : public FlexibleModel {
   /// ∂(B q̈ + c)/∂q and ∂c/∂q̇ at (q, q̇) with q̈ held, by dual numbers (one
   /// pass of forces_t per column); always available (returns true).
   bool force_derivatives(const VectorXd& q, const VectorXd& qdot, const VectorXd& qddot,
-                         MatrixXd& dforces_dq, MatrixXd& dbias_dqdot) const override {
-    check_q("q", q);
-    check_q("qdot", qdot);
-    check_q("qddot", qddot);
-    using D = Dual<double>;
-    const Eigen::Index n = q.size();
-    dforces_dq.resize(n, n);
-    dbias_dqdot.resize(n, n);
-    Vector<D> qx(n), vx(n), ax(n), a0(n);
-    for (Eigen::Index i = 0; i < n; ++i) {
-      qx(i) = D(q(i), 0.0);
-      vx(i) = D(qdot(i), 0.0);
-      ax(i) = D(qddot(i), 0.0);
-      a0(i) = D(0.0, 0.0);
-    }
-    for (Eigen::Index k = 0; k < n; ++k) {
-      qx(k).d = 1.0;
-      const Vector<D> fq = forces_t<D>(qx, vx, ax);
-      qx(k).d = 0.0;
-      vx(k).d = 1.0;
-      const Vector<D> fv = forces_t<D>(qx, vx, a0);  // B q̈ does not depend on q̇
-      vx(k).d = 0.0;
-      for (Eigen::Index i = 0; i < n; ++i) {
-        dforces_dq(i, k) = fq(i).d;
-        dbias_dqdot(i, k) = fv(i).d;
-      }
-    }
-    return true;
-  }
+                         MatrixXd& dforces_dq, MatrixXd& dbias_dqdot) const override;
   /// ∂B/∂q_k, k = 0 … dofs()−1, by automatic differentiation.
   template <class S>
   std::vector<Matrix<S>> inertia_partials_t(const Vector<S>& q) const {
     return inertia_partials<S>([this](const auto& x) { return self().inertia_t(x); }, q);
   }
   /// The Christoffel matrix C(q, q̇) (c = C q̇; Ḃ − 2C skew-symmetric).
-  MatrixXd christoffel(const VectorXd& q, const VectorXd& qdot) const {
-    check_q("q", q);
-    check_q("qdot", qdot);
-    return christoffel_matrix<double>(inertia_partials_t<double>(q), qdot);
-  }
+  MatrixXd christoffel(const VectorXd& q, const VectorXd& qdot) const;
 
  protected:
   void check_q(const char* name, const VectorXd& v) const {
@@ -350,6 +311,63 @@ class LagrangianModel : public FlexibleModel {
  private:
   const Derived& self() const { return static_cast<const Derived&>(*this); }
 };
+
+// The non-template members are defined out of the class (not inline) so that
+// `extern template class LagrangianModel<M>;` beside each model (manipulator.hpp,
+// lumped.hpp) keeps every consumer from compiling them again: their double
+// instantiations live in src/model/lagrangian.cpp (compile time, docs/build.md).
+
+template <class Derived>
+MatrixXd LagrangianModel<Derived>::inertia(const VectorXd& q) const {
+  check_q("q", q);
+  return self().template inertia_t<double>(q);
+}
+
+template <class Derived>
+VectorXd LagrangianModel<Derived>::bias(const VectorXd& q, const VectorXd& qdot) const {
+  check_q("q", q);
+  check_q("qdot", qdot);
+  return bias_t<double>(q, qdot);
+}
+
+template <class Derived>
+bool LagrangianModel<Derived>::force_derivatives(const VectorXd& q, const VectorXd& qdot, const VectorXd& qddot,
+                                                MatrixXd& dforces_dq, MatrixXd& dbias_dqdot) const {
+  check_q("q", q);
+  check_q("qdot", qdot);
+  check_q("qddot", qddot);
+  using D = Dual<double>;
+  const Eigen::Index n = q.size();
+  dforces_dq.resize(n, n);
+  dbias_dqdot.resize(n, n);
+  Vector<D> qx(n), vx(n), ax(n), a0(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    qx(i) = D(q(i), 0.0);
+    vx(i) = D(qdot(i), 0.0);
+    ax(i) = D(qddot(i), 0.0);
+    a0(i) = D(0.0, 0.0);
+  }
+  for (Eigen::Index k = 0; k < n; ++k) {
+    qx(k).d = 1.0;
+    const Vector<D> fq = forces_t<D>(qx, vx, ax);
+    qx(k).d = 0.0;
+    vx(k).d = 1.0;
+    const Vector<D> fv = forces_t<D>(qx, vx, a0);  // B q̈ does not depend on q̇
+    vx(k).d = 0.0;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      dforces_dq(i, k) = fq(i).d;
+      dbias_dqdot(i, k) = fv(i).d;
+    }
+  }
+  return true;
+}
+
+template <class Derived>
+MatrixXd LagrangianModel<Derived>::christoffel(const VectorXd& q, const VectorXd& qdot) const {
+  check_q("q", q);
+  check_q("qdot", qdot);
+  return christoffel_matrix<double>(inertia_partials_t<double>(q), qdot);
+}
 
 }  // namespace detail
 }  // namespace flexinv::model
