@@ -16,6 +16,8 @@ bool min_time() {
   g.poles = (VectorXcd(3) << -1.0, std::complex<double>(-2, 10), std::complex<double>(-2, -10)).finished();
   g = inversion::ZpkPlant<double>::with_dc_gain(g.zeros, g.poles, 1.0);
   inversion::HubLimits<double> lim;
+  lim.theta_min = -10.0;
+  lim.theta_max = 10.0;
   lim.theta_dot_max = 2.0;
   lim.theta_ddot_max = 10.0;
   const auto e = inversion::InverseExpansion<double>::from_plant(g);
@@ -53,19 +55,20 @@ bool manipulator() {
   const auto arm = model::flexarm();
   const DeformationDynamics dyn(arm);
   const traj::TransitionPolynomial<double> p(3, 0.5, 1.0);
-  const TipPath path = [p](double t) {
-    return TipSample{VectorXd::Constant(1, p.derivative(t, 0)), VectorXd::Constant(1, p.derivative(t, 1)),
-                     VectorXd::Constant(1, p.derivative(t, 2))};
+  const int n = arm.joints();
+  const TipPath path = [p, n](double t) {
+    return TipSample{VectorXd::Constant(n, p.derivative(t, 0)), VectorXd::Constant(n, p.derivative(t, 1)),
+                     VectorXd::Constant(n, p.derivative(t, 2))};
   };
   const FftResult r = invert_fft(dyn, path, -1.0, 2.0, FftSettings{});
   const PeriodicSignal d = r.delta;
   const NominalTrajectory nom(dyn, path, [d](double t) { return d.sample(t); });
   sim::PdLoop loop;
   loop.tau_d = [&](double t) { return dyn.torque(nom.tip(t), nom.deformation(t)); };
-  loop.theta_d = [&](double t) { return VectorXd(dyn.configuration(nom.tip(t), nom.deformation(t)).q.head(1)); };
-  loop.theta_dot_d = [&](double t) { return VectorXd(dyn.configuration(nom.tip(t), nom.deformation(t)).qdot.head(1)); };
-  loop.F_P = MatrixXd::Constant(1, 1, 50.0);
-  loop.F_D = MatrixXd::Constant(1, 1, 5.0);
+  loop.theta_d = [&](double t) { return VectorXd(dyn.configuration(nom.tip(t), nom.deformation(t)).q.head(n)); };
+  loop.theta_dot_d = [&](double t) { return VectorXd(dyn.configuration(nom.tip(t), nom.deformation(t)).qdot.head(n)); };
+  loop.F_P = 50.0 * MatrixXd::Identity(n, n);
+  loop.F_D = 5.0 * MatrixXd::Identity(n, n);
   const VectorXd x0 = nom.state(-1.0);
   const sim::InitialState init{-1.0, x0.head(arm.dofs()), x0.tail(arm.dofs())};
   const auto tr = sim::simulate(arm, loop, init, VectorXd::LinSpaced(301, -1.0, 2.0), sim::CvodeSettings{});

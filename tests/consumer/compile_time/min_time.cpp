@@ -13,6 +13,8 @@ int main() {
   g.poles = (VectorXcd(3) << -1.0, std::complex<double>(-2, 10), std::complex<double>(-2, -10)).finished();
   g = inversion::ZpkPlant<double>::with_dc_gain(g.zeros, g.poles, 1.0);
   inversion::HubLimits<double> lim;
+  lim.theta_min = -10.0;
+  lim.theta_max = 10.0;
   lim.theta_dot_max = 2.0;
   lim.theta_ddot_max = 10.0;
   const auto e = inversion::InverseExpansion<double>::from_plant(g);
