@@ -134,6 +134,8 @@ int run(const std::string& scenario_path, std::string out_dir) {
   // --- design: expansion, τ* search, certified peaks, truncation
   const auto e = inversion::InverseExpansion<double>::from_plant(plant);
   const auto r = inversion::minimum_time(e, order, y1, lim, ms);
+  // no feasible τ: nothing to verify or write; ends the run as a bad scenario does
+  if (r.status == inversion::MinTimeStatus::infeasible) throw Infeasible(r.message);
   // repeat the search to time it without first-call effects
   double best = r.wall_time_s;
   for (int i = 0; i < 20; ++i) best = std::min(best, inversion::minimum_time(e, order, y1, lim, ms).wall_time_s);
@@ -144,12 +146,12 @@ int run(const std::string& scenario_path, std::string out_dir) {
 
   // --- verification on the design plant (exact forced response, not the inversion's formulas)
   const double t_end = std::max(tr.t_f, r.tau_star) + t_end_extra;
-  const VectorXd grid = inversion::uniform_grid(tr.t_s, t_end, samples);
+  const VectorXd grid = inversion::uniform_grid(tr.preaction_start, t_end, samples);
   const auto design = inversion::simulate_tip(plant, inv, tr, grid);
   // the exact (untruncated) inversion, truncated far out: the inversion error alone
   const auto tr_exact = inversion::truncate(inv, 1e-14, 1e-14);
   const auto exact = inversion::simulate_tip(
-      plant, inv, tr_exact, inversion::uniform_grid(tr_exact.t_s, std::max(tr_exact.t_f, t_end), samples));
+      plant, inv, tr_exact, inversion::uniform_grid(tr_exact.preaction_start, std::max(tr_exact.t_f, t_end), samples));
 
   Json summary;
   summary["app"] = kApp;
@@ -160,9 +162,7 @@ int run(const std::string& scenario_path, std::string out_dir) {
   summary["tau_infeasible"] = r.tau_infeasible;
   summary["active_constraint"] = r.active_constraint;
   summary["violated_below_tau_star"] = r.violated_below;
-  summary["search_status"] = r.status == inversion::MinTimeResult<double>::Status::Solved
-                                 ? "solved"
-                                 : (r.status == inversion::MinTimeResult<double>::Status::Undecided ? "undecided" : "inaccurate");
+  summary["search_status"] = inversion::to_string(r.status);
   summary["search_message"] = r.message;
   summary["minimality"] = r.minimality == inversion::Minimality::Certified
                               ? "certified: every tau <= certified_below is infeasible (small-tau bound below certificate_floor, branch and bound on tau above)"
@@ -173,9 +173,9 @@ int run(const std::string& scenario_path, std::string out_dir) {
   summary["certificate_steps"] = r.certificate_steps;
   summary["scan_spacing"] = r.scan_spacing;
   summary["scan_found_earlier_island"] = r.scan_moved;
-  summary["t_s"] = tr.t_s;
+  summary["t_s"] = tr.preaction_start;
   summary["t_f"] = tr.t_f;
-  summary["hub_motion_time"] = tr.t_f - tr.t_s;
+  summary["hub_motion_time"] = tr.t_f - tr.preaction_start;
   summary["theta_f"] = inv.theta_f();
   summary["peak_theta"] = ex[0].max_lower;
   summary["min_theta"] = ex[0].min_upper;
@@ -213,7 +213,7 @@ int run(const std::string& scenario_path, std::string out_dir) {
   if (paper.contains("t_s")) {
     const double target = paper.at("t_s").get<double>();
     summary["eps0_reproducing_paper_t_s"] =
-        solve_eps([&](double eps) { return -inversion::truncate(inv, eps, eps1).t_s; }, -target);
+        solve_eps([&](double eps) { return -inversion::truncate(inv, eps, eps1).preaction_start; }, -target);
   }
 
   // --- true plant(s): model mismatch
@@ -226,12 +226,12 @@ int run(const std::string& scenario_path, std::string out_dir) {
   std::vector<std::string> header{"t", "theta", "theta_dot", "theta_ddot", "y_desired", "y_simulated"};
   Json headline = Json::array();
   headline.push_back(row("tau* (minimum transition time)", r.tau_star, paper_value("tau_star"), "s"));
-  headline.push_back(row("t_s (preaction start)", tr.t_s, paper_value("t_s"), "s"));
+  headline.push_back(row("t_s (preaction start)", tr.preaction_start, paper_value("t_s"), "s"));
   headline.push_back(row("t_f (hub settles)", tr.t_f, paper_value("t_f"), "s"));
   if (paper.contains("t_f"))
     headline.push_back(row("t_f with eps1 = 1e-4 (the reading that prints as the paper's t_f)",
                            inversion::truncate(inv, eps0, 1e-4).t_f, paper_value("t_f"), "s"));
-  headline.push_back(row("t_f - t_s (hub motion time)", tr.t_f - tr.t_s, paper_value("hub_motion_time"), "s"));
+  headline.push_back(row("t_f - t_s (hub motion time)", tr.t_f - tr.preaction_start, paper_value("hub_motion_time"), "s"));
   headline.push_back(row("theta_f = y1/G(0)", inv.theta_f(), paper_value("theta_f"), "rad"));
   headline.push_back(row("peak |theta_ddot| (limit " + detail::message(lim.theta_ddot_max) + ")",
                          summary["peak_theta_ddot"], nullptr, "rad/s^2"));
@@ -241,7 +241,7 @@ int run(const std::string& scenario_path, std::string out_dir) {
   headline.push_back(row("tip error on design plant (untruncated)", exact.tip_error, nullptr, "m"));
   if (true_plant) {
     const auto& gt = *true_plant;
-    const VectorXd tgrid = inversion::uniform_grid(tr.t_s, std::max(t_end, true_horizon), samples * 4);
+    const VectorXd tgrid = inversion::uniform_grid(tr.preaction_start, std::max(t_end, true_horizon), samples * 4);
     const auto tc = inversion::simulate_tip(gt, inv, tr, tgrid);
     summary["residual_true"] = tc.residual;
     summary["tip_error_true"] = tc.tip_error;
@@ -257,7 +257,7 @@ int run(const std::string& scenario_path, std::string out_dir) {
     for (std::size_t vi = 0; vi < S.variants.size(); ++vi) {
       const std::string& name = S.variants[vi].name;
       const auto& gv = variant_plants[vi];
-      const VectorXd tgrid = inversion::uniform_grid(tr.t_s, std::max(t_end, true_horizon), samples * 4);
+      const VectorXd tgrid = inversion::uniform_grid(tr.preaction_start, std::max(t_end, true_horizon), samples * 4);
       const auto vc = inversion::simulate_tip(gv, inv, tr, tgrid);
       const bool st = stable(gv);
       if (st) {  // stable readings go to the CSV too
@@ -281,13 +281,13 @@ int run(const std::string& scenario_path, std::string out_dir) {
   std::printf("  tau* = %.6f s (paper %s), active constraint: %s, search %.1f us (%ld checks)\n", r.tau_star,
               paper_value("tau_star").dump().c_str(), r.active_constraint.c_str(), best * 1e6,
               r.constraint_checks);
-  std::printf("  t_s = %.4f s (paper %s), t_f = %.4f s (paper %s), theta_f = %.5f rad\n", tr.t_s,
+  std::printf("  t_s = %.4f s (paper %s), t_f = %.4f s (paper %s), theta_f = %.5f rad\n", tr.preaction_start,
               paper_value("t_s").dump().c_str(), tr.t_f, paper_value("t_f").dump().c_str(), inv.theta_f());
   std::printf("  peaks: theta %.5f rad, |theta_dot| %.4f rad/s, |theta_ddot| %.4f rad/s^2\n",
               ex[0].max_lower, summary["peak_theta_dot"].get<double>(), summary["peak_theta_ddot"].get<double>());
   std::printf("  tip error on design plant %.3g m (untruncated %.3g m)", design.tip_error, exact.tip_error);
   if (summary.contains("residual_true")) std::printf(", residual on true plant %.4g m", summary["residual_true"].get<double>());
-  if (acc.status != inversion::InversionAccuracy<double>::Status::Accurate)
+  if (acc.status != inversion::AccuracyStatus::accurate)
     std::printf("\n  warning: the closed form is predicted to miss the tip by up to %.2g m (theta error bound %.2g rad): "
                 "use a larger tau or a lower order", acc.tip_error, acc.theta_error);
   std::printf("\n  wrote %s/summary.json, trajectory.csv\n", out_dir.c_str());

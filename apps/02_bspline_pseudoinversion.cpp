@@ -53,7 +53,7 @@ lti::StateSpace<double> parse_plant(const bspline_pseudoinversion::Settings& S) 
 
 struct Desired {
   std::function<double(double)> y;
-  double t_s = 0, y0 = 0, y_final = 1;
+  double transition_time = 0, y0 = 0, y_final = 1;  ///< transition_time: t_s of eq. (18)
   std::string kind;
 };
 
@@ -63,18 +63,25 @@ Desired parse_desired(const bspline_pseudoinversion::DesiredSpec& j) {
   if (d.kind == "s_curve") {
     const traj::SCurve<double> s(j.a, j.b, j.y0, j.y_final);
     d.y = [s](double t) { return s(t); };
-    d.t_s = s.b;
+    d.transition_time = s.b;
     d.y0 = s.y0;
     d.y_final = s.y_final;
   } else {
     const double y0 = j.y0, y1 = j.y_final;
     const traj::TransitionPolynomial<double> p(j.order, y1 - y0, j.tau);
     d.y = [p, y0](double t) { return y0 + p(t); };
-    d.t_s = p.tau();
+    d.transition_time = p.tau();
     d.y0 = y0;
     d.y_final = y1;
   }
   return d;
+}
+
+/// A solution whose status is infeasible (the steady state violates the bounds) ends
+/// the run with that message, as a bad scenario does.
+inversion::PseudoSolution<double> feasible(inversion::PseudoSolution<double> sol) {
+  if (sol.status == inversion::PseudoStatus::infeasible) throw Infeasible(sol.message);
+  return sol;
 }
 
 Json row(const std::string& q, const Json& computed, const Json& paper, const std::string& unit) {
@@ -175,8 +182,8 @@ int run(const std::string& scenario, std::string out_dir) {
   inversion::PseudoSolution<double> ca, ua;
   for (int r = 0; r < repeats; ++r) {
     inv = std::make_unique<inversion::PseudoInverter<double>>(loop, s);
-    ca = inv->solve(Approach::constrained, des.y, des.y_final, des.t_s);
-    ua = inv->solve(Approach::unconstrained, des.y, des.y_final, des.t_s);
+    ca = feasible(inv->solve(Approach::constrained, des.y, des.y_final, des.transition_time));
+    ua = feasible(inv->solve(Approach::unconstrained, des.y, des.y_final, des.transition_time));
     build_s = std::min(build_s, inv->design_wall_time_s());
     rhs_s = std::min(rhs_s, ca.rhs_wall_time_s);
     solve_s = std::min(solve_s, ca.solve_wall_time_s);
@@ -188,7 +195,7 @@ int run(const std::string& scenario, std::string out_dir) {
   auto s_act = s;
   s_act.effort_bound = inversion::EffortBound::samples;
   const inversion::PseudoInverter<double> inv_act(loop, s_act);
-  const auto cs = inv_act.solve(Approach::constrained, des.y, des.y_final, des.t_s);
+  const auto cs = feasible(inv_act.solve(Approach::constrained, des.y, des.y_final, des.transition_time));
   const auto tr_cs = inversion::simulate(loop, cs, tf);
   const Metrics mcs = evaluate(cs, tr_cs, des, rms_end, band);
 
@@ -257,8 +264,8 @@ int run(const std::string& scenario, std::string out_dir) {
   // Studies: other degrees, heavier Q2 (does u approach the bound?), more control points.
   auto study = [&](inversion::PseudoSettings<double> st) {
     const inversion::PseudoInverter<double> iv(loop, st);
-    const auto c = iv.solve(Approach::constrained, des.y, des.y_final, des.t_s);
-    const auto u = iv.solve(Approach::unconstrained, des.y, des.y_final, des.t_s);
+    const auto c = feasible(iv.solve(Approach::constrained, des.y, des.y_final, des.transition_time));
+    const auto u = feasible(iv.solve(Approach::unconstrained, des.y, des.y_final, des.transition_time));
     const Metrics a = evaluate(c, inversion::simulate(loop, c, tf), des, rms_end, band);
     const Metrics b = evaluate(u, inversion::simulate(loop, u, tf), des, rms_end, band);
     return Json{{"degree", st.degree}, {"control_points", st.control_points}, {"q2", st.q2},
@@ -289,14 +296,15 @@ int run(const std::string& scenario, std::string out_dir) {
   if (S.setpoint_times) {
     const std::vector<double>& times = *S.setpoint_times;
     const std::vector<double>& values = *S.setpoint_values;
-    const auto segs = inversion::switch_setpoints(*inv, Approach::constrained, times, values, des.y0, des.t_s);
+    const auto segs = inversion::switch_setpoints(*inv, Approach::constrained, times, values, des.y0, des.transition_time);
+    if (!segs.empty()) feasible(segs.back().solution);
     Json js = Json::array();
     for (size_t h = 0; h < segs.size(); ++h) {
       const double dur = h + 1 < segs.size() ? times[h + 1] - times[h] : s.transient_time;
       const long n = std::lround(dur / s.sample_step);
       const VectorXd tl = VectorXd::LinSpaced(n + 1, 0.0, dur);
       const auto tr = inversion::simulate(loop, segs[h].solution, tl, segs[h].x_start);
-      const traj::SCurve<double> shape(0.0, des.t_s, segs[h].from, segs[h].to);
+      const traj::SCurve<double> shape(0.0, des.transition_time, segs[h].from, segs[h].to);
       for (long k = 0; k < (h + 1 < segs.size() ? n : n + 1); ++k) {
         sw_t.push_back(times[h] + tl(k));
         sw_y.push_back(tr.y(k));

@@ -273,7 +273,7 @@ int run(const std::string& scenario, std::string out_dir) {
                    {"window_message", r.window.message}, {"max_tip_deflection_rad", r.max_tip_deflection},
                    {"filter", to_string(r.filter)}, {"gain_p_used", r.gain_p}, {"cutoff_used", r.cutoff}};
     }
-    if (rep.stop_reason == StopReason::diverged)
+    if (rep.status == DeformationStatus::diverged)
       throw Error(flexinv::detail::message(name, " diverged: ", rep.message));
     if (extra.contains("window_ok") && !extra["window_ok"].get<bool>())
       std::cerr << kApp << ": warning: " << name << ": " << extra["window_message"].get<std::string>() << "\n";
@@ -284,7 +284,7 @@ int run(const std::string& scenario, std::string out_dir) {
     const int nq = arm.dofs();
     const sim::InitialState pre{t0, xref.head(nq), xref.tail(nq)};
     const Run nominal = closed_loop(arm, nom, fp, fd, measure, pre, times, cs);
-    sim_wall = nominal.tr.stats.wall_time;
+    sim_wall = nominal.tr.stats.wall_time_s;
     sim_steps = nominal.tr.stats.steps;
     VectorXd qrest = VectorXd::Zero(nq);
     qrest.head(n) = path(0.0).y;  // rest at y_d(0): δ = 0, θ = y
@@ -296,7 +296,7 @@ int run(const std::string& scenario, std::string out_dir) {
 
     Json jr = {{"iterations", rep.iterations},
                {"final_residual", rep.final_residual},
-               {"stop_reason", to_string(rep.stop_reason)},
+               {"stop_reason", to_string(rep.status)},
                {"message", rep.message},
                {"wall_time_s", rep.wall_time_s},
                {"residual_history", rep.residual_history},
@@ -366,7 +366,7 @@ int run(const std::string& scenario, std::string out_dir) {
     headlines.push_back(headline(name + " max tracking error (perturbed model)", vec(pert.max_err_deg), pe, "deg"));
     headlines.push_back(headline(name + " max tracking error from rest", vec(from_rest.max_err_deg), Json(nullptr), "deg"));
 
-    std::cout << name << ": " << to_string(rep.stop_reason) << " after " << rep.iterations << " iterations, residual "
+    std::cout << name << ": " << to_string(rep.status) << " after " << rep.iterations << " iterations, residual "
               << rep.final_residual << ", max error [deg] nominal " << nominal.max_err_deg.transpose() << ", from rest "
               << from_rest.max_err_deg.transpose() << ", perturbed " << pert.max_err_deg.transpose() << ", peak torque "
               << peak.transpose() << " N m, " << rep.wall_time_s << " s\n";

@@ -68,7 +68,7 @@ void run(benchmark::State& state, Solve solve) {
   }
   state.counters["iterations"] = r.iterations;
   state.counters["residual_Nm"] = r.final_residual;
-  if (r.stop_reason != StopReason::converged) state.SkipWithError(r.message.c_str());
+  if (r.status != DeformationStatus::converged) state.SkipWithError(r.message.c_str());
 }
 
 void BM_regulation(benchmark::State& state) {

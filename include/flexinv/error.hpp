@@ -39,10 +39,13 @@ class NotApplicable : public Error {
   using Error::Error;
 };
 
-/// The constraints admit no solution within the stated search range.
-class Infeasible : public Error {
+/// Constraints inconsistent on their face (a lower bound above its upper bound):
+/// a bad argument. Infeasibility that a search finds (no τ up to tau_cap, a steady
+/// state outside the bounds) is a status of the solver's Result, not this
+/// exception (docs/conventions.md).
+class Infeasible : public InvalidArgument {
  public:
-  using Error::Error;
+  using InvalidArgument::InvalidArgument;
 };
 
 /// An external numerical library (CVODE, NLopt) failed; the message names its

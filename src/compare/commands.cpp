@@ -188,6 +188,7 @@ Command exact_inversion_command(const inversion::ZpkPlant<double>& design, doubl
                                 const ExactInversionSettings& st, ExactInversionInfo* info) {
   const auto e = inversion::InverseExpansion<double>::from_plant(design);
   const auto r = inversion::minimum_time(e, st.order, y1, lim, st.search);
+  if (r.status == inversion::MinTimeStatus::infeasible) throw NotApplicable("exact_inversion: " + r.message);
   const inversion::ExactInversion<double> inv(e, traj::TransitionPolynomial<double>(st.order, y1, r.tau_star));
   const auto tr = inversion::truncate(inv, st.eps0, st.eps1);
   Command c;
@@ -206,11 +207,11 @@ Command exact_inversion_command(const inversion::ZpkPlant<double>& design, doubl
     c.peaks.jerk = std::max(e3.max_upper, -e3.min_lower);
   }
   c.limits_respected = within_limits(c.peaks, lim, 1e-6);
-  c.duration = tr.t_f - tr.t_s;
+  c.duration = tr.t_f - tr.preaction_start;
   c.time_optimality = "minimum transition time tau* of Piazzi & Visioli problem (14)-(17) by certified bisection under the same limits; the command starts at the preaction t_s < 0 and ends at t_f (truncation eps0, eps1)";
   if (info) {
     info->tau_star = r.tau_star;
-    info->t_s = tr.t_s;
+    info->preaction_start = tr.preaction_start;
     info->t_f = tr.t_f;
     info->theta_f = inv.theta_f();
     info->active_constraint = r.active_constraint;

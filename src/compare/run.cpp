@@ -41,7 +41,7 @@ Comparison run_comparison(const CompareScenario& sc) {
     shaping::InsensitivitySettings<double> is;
     is.tolerance = sc.shaping.ei.tolerance;
     for (const auto& m : sc.modes) r.insensitivity.push_back(shaping::insensitivity(r.design.shaper, m, is));
-    if (r.design.status != shaping::DesignResult<double>::Status::Solved)
+    if (r.design.status != shaping::DesignStatus::solved)
       c.notes.push_back(detail::message(shaping::name(t), ": ", r.design.message));
     c.shapers.push_back(std::move(r));
   }
@@ -49,7 +49,7 @@ Comparison run_comparison(const CompareScenario& sc) {
   std::vector<Command> cmds;
   cmds.push_back(rigid_command(theta_f, sc.limits));
   for (const auto& s : c.shapers) {
-    if (s.design.status == shaping::DesignResult<double>::Status::Failed) {
+    if (s.design.status == shaping::DesignStatus::failed) {
       c.notes.push_back(detail::message(shaping::name(s.type), ": not run (the design failed)"));
       continue;
     }
@@ -134,9 +134,9 @@ Json summary_json(const Comparison& c, const SweepData* sweep, const std::string
     for (const auto& ins : s.insensitivity) per.push_back(Json{{"lo", ins.lo}, {"hi", ins.hi}, {"width", ins.width()}});
     e["insensitivity_per_mode"] = per;
     e["duration_s"] = s.design.shaper.duration();
-    e["status"] = s.design.status == shaping::DesignResult<double>::Status::Solved
+    e["status"] = s.design.status == shaping::DesignStatus::solved
                       ? "solved"
-                      : s.design.status == shaping::DesignResult<double>::Status::Fallback ? "fallback" : "failed";
+                      : s.design.status == shaping::DesignStatus::fallback ? "fallback" : "failed";
     if (!s.design.message.empty()) e["message"] = s.design.message;
     e["newton_iterations"] = s.design.iterations;
     e["defining_residual"] = s.design.residual;
@@ -178,7 +178,7 @@ Json summary_json(const Comparison& c, const SweepData* sweep, const std::string
   }
   j["methods"] = methods;
   if (c.has_inversion)
-    j["exact_inversion"] = Json{{"tau_star", c.inversion.tau_star}, {"t_s", c.inversion.t_s},
+    j["exact_inversion"] = Json{{"tau_star", c.inversion.tau_star}, {"t_s", c.inversion.preaction_start},
                                 {"t_f", c.inversion.t_f}, {"theta_f", c.inversion.theta_f},
                                 {"active_constraint", c.inversion.active_constraint},
                                 {"hermite_input_bound", c.inversion.input_bound}};

@@ -52,11 +52,11 @@ std::vector<std::complex<double>> quadratic_zeros(const MatrixXd& m, const Matri
 
 }  // namespace
 
-std::string to_string(StopReason reason) {
-  switch (reason) {
-    case StopReason::converged: return "converged";
-    case StopReason::diverged: return "diverged";
-    case StopReason::max_iterations: return "max_iterations";
+const char* to_string(DeformationStatus status) {
+  switch (status) {
+    case DeformationStatus::converged: return "converged";
+    case DeformationStatus::diverged: return "diverged";
+    case DeformationStatus::max_iterations: return "max_iterations";
   }
   return "unknown";
 }

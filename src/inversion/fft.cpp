@@ -77,8 +77,8 @@ void Window::validate() const {
   flexinv::detail::require_finite("window.t_end", t_end);
   flexinv::detail::require(t_end > t_begin, "window.t_end must be > window.t_begin (got [", t_begin,
                            ", ", t_end, "]); the window is [−Δ, T + Δ]");
-  flexinv::detail::require(samples >= 16 && samples % 2 == 0,
-                           "window.samples must be even and >= 16 (got ", samples,
+  flexinv::detail::require(samples >= 16 && samples % 2 == 0 && samples <= (1 << 22),
+                           "window.samples must be even and in [16, 4194304] (got ", samples,
                            "); use a power of two such as 2048");
 }
 
@@ -211,8 +211,9 @@ PeriodicSignal solve_periodic(const LinearDeformation& lin, const Window& window
 }
 
 void FftSettings::validate() const {
-  flexinv::detail::require(samples >= 16 && samples % 2 == 0,
-                           "fft.samples must be even and >= 16 (got ", samples, ")");
+  flexinv::detail::require(samples >= 16 && samples % 2 == 0 && samples <= (1 << 22),
+                           "fft.samples must be even and in [16, 4194304] (got ", samples,
+                           "); more samples than that do not fit the per-sample matrices in memory");
   flexinv::detail::require_positive("fft.tolerance", tolerance);
   flexinv::detail::require(max_iterations >= 1, "fft.max_iterations must be >= 1 (got ",
                            max_iterations, ")");
@@ -354,7 +355,7 @@ FftResult invert_fft(const DeformationDynamics& dyn, const TipPath& path, double
   MatrixXd e_delta;  // e(δ) of the current iterate (eq. (5))
   bool have_residual = false;
   double first_step = 0.0;
-  res.stop_reason = StopReason::max_iterations;
+  res.status = DeformationStatus::max_iterations;
   res.message = flexinv::detail::message("no convergence to ε_δ = ", settings.tolerance, " within ",
                                          settings.max_iterations, " iterations");
   for (int it = 1; it <= settings.max_iterations; ++it) {
@@ -378,7 +379,7 @@ FftResult invert_fft(const DeformationDynamics& dyn, const TipPath& path, double
                                                          : std::numeric_limits<double>::infinity();
     const bool grew = !std::isfinite(step) || step > settings.divergence_factor * first_step;
     if (grew || deflection > settings.max_tip_deflection) {
-      res.stop_reason = StopReason::diverged;
+      res.status = DeformationStatus::diverged;
       const std::string cause = detail::growth_cause(lin, window, change);
       const std::string what =
           grew ? flexinv::detail::message("step ‖δ^(k+1) − δ^(k)‖ = ", step, " at iteration ", it, " grew beyond ",
@@ -399,7 +400,7 @@ FftResult invert_fft(const DeformationDynamics& dyn, const TipPath& path, double
     }
     if (step <= settings.tolerance) {
       // Return δ^(k), whose residual e_delta is known: it is within ε_δ of δ^(k+1).
-      res.stop_reason = StopReason::converged;
+      res.status = DeformationStatus::converged;
       res.message = flexinv::detail::message("step ", step, " <= ε_δ = ", settings.tolerance);
       break;
     }

@@ -142,8 +142,9 @@ LearningRule learning_rule(const LinearDeformation& lin, const Window& window, d
 }
 
 void IlcSettings::validate() const {
-  flexinv::detail::require(samples >= 16 && samples % 2 == 0, "ilc.samples must be even and >= 16 (got ",
-                           samples, ")");
+  flexinv::detail::require(samples >= 16 && samples % 2 == 0 && samples <= (1 << 22),
+                           "ilc.samples must be even and in [16, 4194304] (got ", samples,
+                           "); more samples than that do not fit the per-sample matrices in memory");
   flexinv::detail::require_positive("ilc.tolerance (epsilon_e, N m)", tolerance);
   flexinv::detail::require(max_iterations >= 1, "ilc.max_iterations must be >= 1 (got ", max_iterations, ")");
   flexinv::detail::require(divergence_factor > 1.0, "ilc.divergence_factor must be > 1 (got ",
@@ -198,7 +199,7 @@ IlcResult invert_ilc(const DeformationDynamics& dyn, const TipPath& path, double
   PeriodicSignal delta(window, MatrixXd::Zero(ne, n));
   MatrixXd e(ne, n);
   double first = 0.0;
-  res.stop_reason = StopReason::max_iterations;
+  res.status = DeformationStatus::max_iterations;
   for (int k = 0;; ++k) {
     // eq. (16): the deformation torque error of trial k.
     e = dyn.residuals(setup.tips, delta.samples(), delta.grid_derivative(1), delta.grid_derivative(2));
@@ -209,13 +210,13 @@ IlcResult invert_ilc(const DeformationDynamics& dyn, const TipPath& path, double
     const double deflection = delta.samples().allFinite() ? dyn.max_tip_deflection(delta.samples())
                                                           : std::numeric_limits<double>::infinity();
     if (r <= settings.tolerance) {  // eq. (17)
-      res.stop_reason = StopReason::converged;
+      res.status = DeformationStatus::converged;
       res.message = flexinv::detail::message("max_t ‖e‖ = ", r, " N·m <= ε_e = ", settings.tolerance,
                                              " after ", k, " updates");
       break;
     }
     if (!std::isfinite(r) || r > settings.divergence_factor * first || deflection > settings.max_tip_deflection) {
-      res.stop_reason = StopReason::diverged;
+      res.status = DeformationStatus::diverged;
       res.message = std::isfinite(r) && r <= settings.divergence_factor * first
                         ? flexinv::detail::message("tip deflection ", deflection, " rad exceeds max_tip_deflection ",
                                                    settings.max_tip_deflection, " rad after ", k, " updates")
@@ -231,10 +232,10 @@ IlcResult invert_ilc(const DeformationDynamics& dyn, const TipPath& path, double
     delta = PeriodicSignal::from_spectrum(window, dspec);
   }
 
-  if (res.stop_reason != StopReason::converged) {
+  if (res.status != DeformationStatus::converged) {
     // Name the cause, and only suggest what would change the outcome.
     worst_contraction(ops, lin, window, res.gain_p, res.worst_contraction, res.worst_frequency);
-    const std::string head = res.stop_reason == StopReason::diverged
+    const std::string head = res.status == DeformationStatus::diverged
                                  ? res.message
                                  : flexinv::detail::message("max_t ‖e‖ = ", res.residual_history.back(),
                                                             " N·m did not reach ε_e = ", settings.tolerance,
@@ -258,7 +259,7 @@ IlcResult invert_ilc(const DeformationDynamics& dyn, const TipPath& path, double
       else
         why += flexinv::detail::message("; raise ilc.regularization (now ", settings.regularization,
                                         ") to cap the gain there");
-    } else if (res.stop_reason == StopReason::diverged) {
+    } else if (res.status == DeformationStatus::diverged) {
       const std::string cause = detail::growth_cause(lin, window, delta.samples());
       why = "the linear part contracts (factor <= " + flexinv::detail::message(res.worst_contraction) +
             "), so the nonlinear mismatch drives the growth" + (cause.empty() ? std::string() : ": " + cause);

@@ -104,7 +104,7 @@ RegulationResult invert_regulation(const DeformationDynamics& dyn, const TipPath
     return DeformationSample{c * val.row(i).transpose(), c * der.row(i).transpose(), c * der2.row(i).transpose()};
   };
   double first = 0.0;
-  res.stop_reason = StopReason::max_iterations;
+  res.status = DeformationStatus::max_iterations;
   res.message = flexinv::detail::message("no convergence to ", settings.tolerance, " within ",
                                          settings.max_iterations, " iterations");
   VectorXd rhs(ne * nodes);
@@ -124,7 +124,7 @@ RegulationResult invert_regulation(const DeformationDynamics& dyn, const TipPath
     res.iterations = it;
     if (it == 1) first = step;
     if (!std::isfinite(step) || step > settings.divergence_factor * first) {
-      res.stop_reason = StopReason::diverged;
+      res.status = DeformationStatus::diverged;
       res.message = flexinv::detail::message("coefficient step ", step, " at iteration ", it, " grew beyond ",
                                              settings.divergence_factor, " × the first step ", first);
       break;
@@ -134,14 +134,14 @@ RegulationResult invert_regulation(const DeformationDynamics& dyn, const TipPath
     for (int i = 0; i < nodes; ++i)
       deflection = std::max(deflection, dyn.tip_deflection(at_node(coef, i).delta).lpNorm<Eigen::Infinity>());
     if (deflection > settings.max_tip_deflection) {
-      res.stop_reason = StopReason::diverged;
+      res.status = DeformationStatus::diverged;
       res.message = flexinv::detail::message("tip deflection ", deflection, " rad exceeds max_tip_deflection ",
                                              settings.max_tip_deflection, " rad at iteration ", it,
                                              ": the path leaves the small-deformation model (Assumption 1)");
       break;
     }
     if (step <= settings.tolerance) {
-      res.stop_reason = StopReason::converged;
+      res.status = DeformationStatus::converged;
       res.message = flexinv::detail::message("coefficient step ", step, " <= ", settings.tolerance);
       break;
     }

@@ -192,15 +192,15 @@ FitResult run(const SingleLinkFitProblem& problem,
 
   switch (best_code) {
     case NLOPT_SUCCESS: case NLOPT_STOPVAL_REACHED: case NLOPT_FTOL_REACHED: case NLOPT_XTOL_REACHED:
-      res.status = FitResult::Status::converged; res.message = "converged (NLopt code " + std::to_string(best_code) + ")"; break;
+      res.status = FitStatus::converged; res.message = "converged (NLopt code " + std::to_string(best_code) + ")"; break;
     case NLOPT_ROUNDOFF_LIMITED:
-      res.status = FitResult::Status::converged; res.message = "converged to roundoff (NLOPT_ROUNDOFF_LIMITED)"; break;
+      res.status = FitStatus::converged; res.message = "converged to roundoff (NLOPT_ROUNDOFF_LIMITED)"; break;
     case NLOPT_MAXEVAL_REACHED:
-      res.status = FitResult::Status::max_evaluations; res.message = "NLOPT_MAXEVAL_REACHED"; break;
+      res.status = FitStatus::max_evaluations; res.message = "NLOPT_MAXEVAL_REACHED"; break;
     case NLOPT_MAXTIME_REACHED:
-      res.status = FitResult::Status::max_time; res.message = "NLOPT_MAXTIME_REACHED"; break;
+      res.status = FitStatus::max_time; res.message = "NLOPT_MAXTIME_REACHED"; break;
     default:
-      res.status = FitResult::Status::failed; res.message = "NLopt failed with code " + std::to_string(best_code); break;
+      res.status = FitStatus::failed; res.message = "NLopt failed with code " + std::to_string(best_code); break;
   }
 
   res.parameters = apply(base, slots, best.data());
@@ -208,9 +208,9 @@ FitResult run(const SingleLinkFitProblem& problem,
   try {
     res.residuals = residuals(res.parameters);
   } catch (const flexinv::Error& e) {
-    res.status = FitResult::Status::failed;
+    res.status = FitStatus::failed;
     res.message = std::string("model undefined at the best point: ") + e.what();
-    res.wall_time = std::chrono::duration<double>(clock::now() - t0).count();
+    res.wall_time_s = std::chrono::duration<double>(clock::now() - t0).count();
     return res;
   }
   res.residual_norm = res.residuals.norm();
@@ -253,7 +253,7 @@ FitResult run(const SingleLinkFitProblem& problem,
     res.model_zeros = link.zeros();
   } catch (const flexinv::Error&) {
   }
-  res.wall_time = std::chrono::duration<double>(clock::now() - t0).count();
+  res.wall_time_s = std::chrono::duration<double>(clock::now() - t0).count();
   return res;
 }
 
@@ -265,11 +265,11 @@ void check_data(const PoleZeroData& d) {
 
 }  // namespace
 
-const char* to_string(FitResult::Status s) {
+const char* to_string(FitStatus s) {
   switch (s) {
-    case FitResult::Status::converged: return "converged";
-    case FitResult::Status::max_evaluations: return "max_evaluations";
-    case FitResult::Status::max_time: return "max_time";
+    case FitStatus::converged: return "converged";
+    case FitStatus::max_evaluations: return "max_evaluations";
+    case FitStatus::max_time: return "max_time";
     default: return "failed";
   }
 }

@@ -408,7 +408,7 @@ CvodeResult integrate(const OdeRhs& f, const OdeJacobian& jac, double t0, const 
     check(CVodeGetLastStep(cv.mem, &h), "CVodeGetLastStep", t_now, data);
     stats.last_step = static_cast<double>(h);
   }
-  stats.wall_time = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  stats.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return result;
 }
 

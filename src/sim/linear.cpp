@@ -79,7 +79,7 @@ Trajectory finish(const LinearModel& lin, const VectorXd& times, MatrixXd q, Mat
   tr.q = std::move(q);
   tr.qdot = std::move(qd);
   tr.u = std::move(u);
-  tr.stats.wall_time =
+  tr.stats.wall_time_s =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   return tr;
 }

@@ -196,7 +196,7 @@ Trajectory simulate(const model::FlexibleModel& model, const Signal& u, const In
   CvodeResult r = integrate(rhs, jac, x0.t0, xi, times, settings);
   MatrixXd us(m, times.size());
   for (Eigen::Index k = 0; k < times.size(); ++k) us.col(k) = eval(u, times(k), m, "u");
-  r.stats.wall_time = seconds_since(start);
+  r.stats.wall_time_s = seconds_since(start);
   return assemble(model, times, r.x.topRows(n), r.x.bottomRows(n), std::move(us), r.stats);
 }
 
@@ -244,7 +244,7 @@ Trajectory simulate(const model::FlexibleModel& model, const PdLoop& loop, const
   MatrixXd us(m, times.size());
   for (Eigen::Index k = 0; k < times.size(); ++k)
     us.col(k) = control(times(k), r.x.col(k).head(n), r.x.col(k).tail(n));
-  r.stats.wall_time = seconds_since(start);
+  r.stats.wall_time_s = seconds_since(start);
   return assemble(model, times, r.x.topRows(n), r.x.bottomRows(n), std::move(us), r.stats);
 }
 
@@ -330,7 +330,7 @@ Trajectory simulate(const model::FlexibleModel& model, const JointMotion& motion
     qd.col(k) = s.qdot;
     us.col(k) = s.u;
   }
-  stats.wall_time = seconds_since(start);
+  stats.wall_time_s = seconds_since(start);
   return assemble(model, times, std::move(q), std::move(qd), std::move(us), stats);
 }
 

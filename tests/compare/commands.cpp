@@ -114,10 +114,10 @@ TEST_CASE("exact inversion command: minimum time feasible under the same limits,
   ExactInversionInfo info;
   const auto c = exact_inversion_command(g, 0.1, pv_limits(), ExactInversionSettings{}, &info);
   CHECK(c.limits_respected);
-  CHECK(info.t_s < 0);
+  CHECK(info.preaction_start < 0);
   CHECK(info.active_constraint == "acceleration");
   CHECK(c.peaks.acceleration == Approx(2.0).epsilon(1e-4));  // the active constraint at tau*
   const auto s = sample(c.u);
   CHECK(s.v <= 1.0 + 1e-3);  // the Hermite interpolant stays within its error bound of θ_a
-  CHECK(c.u.breakpoint(0) == Approx(info.t_s));
+  CHECK(c.u.breakpoint(0) == Approx(info.preaction_start));
 }

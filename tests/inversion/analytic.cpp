@@ -38,7 +38,7 @@ TEST_CASE("inversion of random plants reproduces y(t; tau) by forward simulation
     const ExactInversion<double> inv(e, traj::TransitionPolynomial<double>(l, y1, tau));
     // truncation far out: the jumps it leaves are below 1e-13
     const auto tr = truncate(inv, 1e-13, 1e-13);
-    const auto grid = uniform_grid(tr.t_s, tr.t_f + 2.0, 1500);
+    const auto grid = uniform_grid(tr.preaction_start, tr.t_f + 2.0, 1500);
     const auto chk = simulate_tip(g, inv, tr, grid);
     CHECK(inv.cancellation() < 10);
     CHECK(chk.tip_error < 1e-8 * y1);
@@ -46,7 +46,7 @@ TEST_CASE("inversion of random plants reproduces y(t; tau) by forward simulation
     const auto x = certified_extrema(inv, 0);
     CHECK(std::isfinite(x.max_upper));
     CHECK(std::isfinite(x.min_lower));
-    CHECK(std::abs(inv(tr.t_s - 50.0)) < 1e-13);
+    CHECK(std::abs(inv(tr.preaction_start - 50.0)) < 1e-13);
     CHECK(std::abs(inv(tr.t_f + 50.0) - y1 / g.dc_gain()) < 1e-9);  // rounding of Σ ρ/z
     CHECK(inv.theta_f() == Approx(1.0).epsilon(1e-12));  // DC gain 1
   }
@@ -152,7 +152,7 @@ TEST_CASE("slow zeros (|z tau| small) keep their accuracy through the Taylor for
     CAPTURE(tau, inv.cancellation());
     CHECK(inv.cancellation() < 1e3);
     const auto tr = truncate(inv, 1e-13, 1e-13);
-    const auto chk = simulate_tip(g, inv, tr, uniform_grid(tr.t_s, tr.t_f + 2.0, 1500));
+    const auto chk = simulate_tip(g, inv, tr, uniform_grid(tr.preaction_start, tr.t_f + 2.0, 1500));
     CHECK(chk.tip_error < 1e-8);
   }
 }
@@ -168,7 +168,7 @@ TEST_CASE("accuracy() bounds the tip error of forward simulation, within 100x in
     const ExactInversion<double> inv(e, traj::TransitionPolynomial<double>(l, 1.0, tau));
     const auto acc = estimate_accuracy(e, inv);
     const auto tr = truncate(inv, 1e-13, 1e-13);
-    const auto chk = simulate_tip(g, inv, tr, uniform_grid(tr.t_s, tr.t_f + 2.0, 1500));
+    const auto chk = simulate_tip(g, inv, tr, uniform_grid(tr.preaction_start, tr.t_f + 2.0, 1500));
     // the simulation's own floor: the Hermite input error through G, and rounding of the response
     const double floor = e.plant_l1 * chk.input_bound + 1e-10;  // (double forward simulation, y1 = 1)
     CAPTURE(what, l, tau, g.zeros, g.poles, acc.tip_error, acc.tip_error_estimate, acc.theta_error, chk.tip_error, floor);
@@ -182,11 +182,11 @@ TEST_CASE("accuracy() bounds the tip error of forward simulation, within 100x in
     }
     if (acc.relative_tip_error > InversionAccuracy<double>::warn_relative) {
       ++flagged;
-      CHECK(acc.status != InversionAccuracy<double>::Status::Accurate);
+      CHECK(acc.status != AccuracyStatus::accurate);
     }
     // a measured loss above a threshold is never reported below it
-    if (chk.tip_error > InversionAccuracy<double>::refuse_relative) CHECK(acc.status == InversionAccuracy<double>::Status::Unreliable);
-    if (chk.tip_error > InversionAccuracy<double>::warn_relative) CHECK(acc.status != InversionAccuracy<double>::Status::Accurate);
+    if (chk.tip_error > InversionAccuracy<double>::refuse_relative) CHECK(acc.status == AccuracyStatus::unreliable);
+    if (chk.tip_error > InversionAccuracy<double>::warn_relative) CHECK(acc.status != AccuracyStatus::accurate);
   };
   for (int k = 0; k < 16; ++k) {
     const int r = 2 + k % 9;  // 2..10

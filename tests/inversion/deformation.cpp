@@ -226,7 +226,7 @@ TEST_CASE("a singular joint block of the output map is reported as not applicabl
   test::TwoLinkFlexibleForearm ok;
   DeformationDynamics dyn(ok);
   CHECK_THROWS_AS(dyn.linearize(VectorXd::Zero(3)), DimensionError);
-  CHECK(to_string(StopReason::max_iterations) == "max_iterations");
+  CHECK(std::string(to_string(DeformationStatus::max_iterations)) == "max_iterations");
 }
 
 #include "flexinv/inversion/nominal.hpp"

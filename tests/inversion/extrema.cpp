@@ -93,7 +93,7 @@ TEST_CASE("certified brackets contain the 50-digit extremum on random plants up 
       const testing::Mp at_min = std::isfinite(x.t_min) ? mp.derivative(x.t_min, d) : (x.t_min > 0 ? lim_hi : testing::Mp(0));
       CHECK(testing::Mp(x.max_lower) <= at_max);
       CHECK(testing::Mp(x.min_upper) >= at_min);
-      if (x.status == Extrema<double>::Status::Certified) {
+      if (x.status == ExtremaStatus::certified) {
         CHECK(x.bound <= tol);
         ++certified;
       } else {
@@ -103,7 +103,7 @@ TEST_CASE("certified brackets contain the 50-digit extremum on random plants up 
       widths.push_back(x.bound);
       relative.push_back(x.bound / std::max({std::abs(x.max_lower), std::abs(x.min_upper), 1e-300}));
       std::printf("  l = %2d r = %d tau = %.2f d = %d: width %.3g (relative %.3g) %s\n", c.l, c.g.relative_degree(), c.tau,
-                  d, x.bound, relative.back(), x.status == Extrema<double>::Status::Certified ? "certified" : "wide (status)");
+                  d, x.bound, relative.back(), x.status == ExtremaStatus::certified ? "certified" : "wide (status)");
     }
   }
   std::sort(widths.begin(), widths.end());
@@ -122,7 +122,7 @@ TEST_CASE("a bracket that rounding keeps wide says so, and check_bounds never de
   const auto x = certified_extrema(inv, 2);
   const auto truth = testing::mp_extreme(mp, 2, -3.0, 4.0, 700, {std::isfinite(x.t_max) ? x.t_max : 0.0});
   CAPTURE(x.max_lower, x.max_upper, double(truth.max), x.bound);
-  CHECK(x.status != Extrema<double>::Status::Certified);
+  CHECK(x.status != ExtremaStatus::certified);
   CHECK(testing::Mp(x.max_upper) >= truth.max);
   CHECK(testing::Mp(x.max_lower) <= truth.max);
   // limits around the true peak: a decision, when made, agrees with the 50-digit truth

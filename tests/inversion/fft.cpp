@@ -100,7 +100,7 @@ TEST_CASE("FFT inversion: open-loop CVODE from the computed state reproduces the
     const TipPath path = seed_path(T);
     const FftResult r = invert_fft(dyn, path, -delta, T + delta);
     CAPTURE(r.message, r.iterations, r.final_residual, r.wrap_error);
-    REQUIRE(r.stop_reason == StopReason::converged);
+    REQUIRE(r.status == DeformationStatus::converged);
     CHECK(r.iterations < 30);
     CHECK(r.final_residual < 1e-8);
     CHECK(r.window_ok);
@@ -152,13 +152,13 @@ TEST_CASE("FFT inversion reports divergence on a path that leaves the model's va
   // 90°/180° in 0.15 s: deformations far beyond the small-deformation model.
   const FftResult r = invert_fft(dyn, seed_path(0.15, 90 * deg, 180 * deg), -0.5, 0.65, s);
   CAPTURE(r.message, r.iterations);
-  CHECK(r.stop_reason == StopReason::diverged);
+  CHECK(r.status == DeformationStatus::diverged);
   CHECK_THAT(r.message, Catch::Contains("max_tip_deflection") || Catch::Contains("grew beyond"));
   // An iteration cap that is too small is reported as such.
   FftSettings capped;
   capped.max_iterations = 2;
   const FftResult c = invert_fft(dyn, seed_path(2.0), -0.5, 2.5, capped);
-  CHECK(c.stop_reason == StopReason::max_iterations);
+  CHECK(c.status == DeformationStatus::max_iterations);
   CHECK(c.iterations == 2);
 }
 
@@ -245,7 +245,7 @@ TEST_CASE("FFT inversion of a linear single link agrees with the analytic invers
     FftSettings s;
     s.samples = samples;
     const FftResult r = invert_fft(dyn, path, -delta, tau + delta, s);
-    REQUIRE(r.stop_reason == StopReason::converged);
+    REQUIRE(r.status == DeformationStatus::converged);
     double err = 0;
     for (int j = 0; j < samples; ++j) {
       const double t = r.delta.window().time(j);
@@ -289,7 +289,7 @@ TEST_CASE("FFT inversion on 3- and 4-link arms: open-loop CVODE reproduces the t
     const TipPath path = test::poly7_path(VectorXd::Zero(arm.joints()), c.y1, c.T);
     const FftResult r = invert_fft(dyn, path, -delta, c.T + delta);
     CAPTURE(r.message, r.iterations, r.final_residual, r.wrap_relative, r.window.message);
-    REQUIRE(r.stop_reason == StopReason::converged);
+    REQUIRE(r.status == DeformationStatus::converged);
     // The N = 2048 grid's aliasing floor of e is 1.6e-8 (three-link) / 1.9e-8 (four-link) N·m.
     CHECK(r.final_residual < 5e-8);
     const PeriodicSignal d = r.delta;
@@ -312,7 +312,7 @@ TEST_CASE("the window check names the slowest zero and says whether a longer win
     FftSettings s;
     s.samples = 1024;
     const FftResult r = invert_fft(dyn, path, -0.5, 2.5, s);
-    REQUIRE(r.stop_reason == StopReason::converged);
+    REQUIRE(r.status == DeformationStatus::converged);
     const std::complex<double> z = r.linearization.slowest_zero;
     CAPTURE(r.window.message, describe_zero(z));
     CHECK(std::abs(z.real()) / std::abs(z) < 0.02);
@@ -343,13 +343,13 @@ TEST_CASE("the window check names the slowest zero and says whether a longer win
     const DeformationDynamics dyn(arm);
     const FftResult r = invert_fft(dyn, test::poly7_path(VectorXd::Zero(3), cases[0].y1, 2.0), -0.5, 2.5);
     CAPTURE(r.message);
-    CHECK(r.stop_reason == StopReason::diverged);
+    CHECK(r.status == DeformationStatus::diverged);
     CHECK_THAT(r.message, Catch::Contains("lightly damped zero pair"));
     CHECK_THAT(r.message, !Catch::Contains("Assumption 1"));
     // The same arm with its damping (ζ = 0.02) converges: the hint "raise the damping" changes the outcome.
     const model::Manipulator damped(cases[0].parameters);
     const DeformationDynamics dyn_damped(damped);
     const FftResult ok = invert_fft(dyn_damped, test::poly7_path(VectorXd::Zero(3), cases[0].y1, 2.0), -0.5, 2.5);
-    CHECK(ok.stop_reason == StopReason::converged);
+    CHECK(ok.status == DeformationStatus::converged);
   }
 }

@@ -49,13 +49,13 @@ TEST_CASE("ILC converges to eps_e on the seed path and agrees with the FFT metho
     const TipPath path = seed_path(2.0);
     const IlcResult r = invert_ilc(dyn, path, -0.5, 2.5);
     CAPTURE(r.message, r.iterations, r.final_residual, r.fir_half_length);
-    REQUIRE(r.stop_reason == StopReason::converged);
+    REQUIRE(r.status == DeformationStatus::converged);
     CHECK(r.final_residual <= 1e-6);
     CHECK(r.iterations <= 30);
     CHECK(r.residual_history.size() == static_cast<std::size_t>(r.iterations + 1));
     CHECK(r.window_ok);
     const FftResult f = invert_fft(dyn, path, -0.5, 2.5);
-    REQUIRE(f.stop_reason == StopReason::converged);
+    REQUIRE(f.status == DeformationStatus::converged);
     // e = 1e-6 N·m moves δ by about e / K̄ (K̄ >= 870 N·m): agreement to 1e-8.
     const double diff = max_difference(r.delta, f.delta);
     CAPTURE(diff, f.delta.samples().lpNorm<Eigen::Infinity>());
@@ -76,7 +76,7 @@ TEST_CASE("ILC on FLEXARM: open-loop CVODE from the computed state follows the t
   const double delta = 1.0;
   const IlcResult r = invert_ilc(dyn, path, -delta, 2.0 + delta, s);
   CAPTURE(r.message, r.iterations, r.final_residual, r.wrap_relative);
-  REQUIRE(r.stop_reason == StopReason::converged);
+  REQUIRE(r.status == DeformationStatus::converged);
   CHECK(r.window_ok);
   const PeriodicSignal d = r.delta;
   NominalTrajectory nom(dyn, path, [d](double t) { return d.sample(t); });
@@ -106,7 +106,7 @@ TEST_CASE("ILC reports divergence, the iteration cap, and bad settings") {
     s.gain_p = 3.0;
     const IlcResult r = invert_ilc(dyn, path, -0.5, 2.5, s);
     CAPTURE(r.message);
-    CHECK(r.stop_reason == StopReason::diverged);
+    CHECK(r.status == DeformationStatus::diverged);
     CHECK(r.residual_history.back() > r.residual_history.front());
     // The hint is one that changes the outcome: gain_p = 0.9 converges.
     CHECK_THAT(r.message, Catch::Contains("lower it below 1"));
@@ -118,7 +118,7 @@ TEST_CASE("ILC reports divergence, the iteration cap, and bad settings") {
     s.gain_p = 1.0;
     const IlcResult r = invert_ilc(dyn, path, -0.5, 2.5, s);
     CAPTURE(r.message);
-    CHECK(r.stop_reason == StopReason::diverged);
+    CHECK(r.status == DeformationStatus::diverged);
     // The hint is a different filter (the default converges, first test case), never the one in use.
     CHECK_THAT(r.message, Catch::Contains("use filter model_inverse"));
   }
@@ -126,7 +126,7 @@ TEST_CASE("ILC reports divergence, the iteration cap, and bad settings") {
     IlcSettings s;
     s.max_iterations = 3;
     const IlcResult r = invert_ilc(dyn, path, -0.5, 2.5, s);
-    CHECK(r.stop_reason == StopReason::max_iterations);
+    CHECK(r.status == DeformationStatus::max_iterations);
     CHECK(r.iterations == 3);
     CHECK(r.residual_history.size() == 4);
     CHECK(r.final_residual > 1e-6);
@@ -135,14 +135,14 @@ TEST_CASE("ILC reports divergence, the iteration cap, and bad settings") {
     const auto at = r.message.find("raise max_iterations to ");
     IlcSettings more;
     more.max_iterations = std::stoi(r.message.substr(at + 24));
-    CHECK(invert_ilc(dyn, path, -0.5, 2.5, more).stop_reason == StopReason::converged);
+    CHECK(invert_ilc(dyn, path, -0.5, 2.5, more).status == DeformationStatus::converged);
   }
   SECTION("a path far outside the small-deformation model: diverged, with the reason") {
     IlcSettings s;
     s.samples = 1024;
     const IlcResult r = invert_ilc(dyn, seed_path(0.15, 90 * deg, 180 * deg), -0.5, 0.65, s);
     CAPTURE(r.message);
-    CHECK(r.stop_reason == StopReason::diverged);
+    CHECK(r.status == DeformationStatus::diverged);
   }
   SECTION("bad settings throw, naming the field") {
     IlcSettings s;
@@ -163,7 +163,7 @@ TEST_CASE("method 3 as published: the PD-like rule (18) with a zero-phase FIR lo
   s.max_iterations = 200;
   const IlcResult r = invert_ilc(dyn, path, -0.5, 2.5, s);
   CAPTURE(r.message, r.iterations, r.final_residual, r.cutoff, r.gain_p);
-  REQUIRE(r.stop_reason == StopReason::converged);
+  REQUIRE(r.status == DeformationStatus::converged);
   CHECK(r.final_residual <= 1e-6);
   // The rule: ω_c from the zeros, gain_p from the largest L|λ| (see ilc.hpp).
   const LearningRule rule = learning_rule(r.linearization, Window{-0.5, 2.5, s.samples});
@@ -173,7 +173,7 @@ TEST_CASE("method 3 as published: the PD-like rule (18) with a zero-phase FIR lo
   for (std::size_t k = 1; k < r.residual_history.size(); ++k) CHECK(r.residual_history[k] < r.residual_history[k - 1]);
   // Same δ as the model-inverse update and the FFT method: both solve e = 0.
   const FftResult f = invert_fft(dyn, path, -0.5, 2.5);
-  REQUIRE(f.stop_reason == StopReason::converged);
+  REQUIRE(f.status == DeformationStatus::converged);
   const double diff = max_difference(r.delta, f.delta);
   CAPTURE(diff);
   CHECK(diff < 1e-8);
@@ -184,11 +184,11 @@ TEST_CASE("method 3 as published: the PD-like rule (18) with a zero-phase FIR lo
   pd.gain_d = 0.2 / r.cutoff;
   const IlcResult rd = invert_ilc(dyn, path, -0.5, 2.5, pd);
   CAPTURE(rd.message);
-  CHECK(rd.stop_reason == StopReason::diverged);
+  CHECK(rd.status == DeformationStatus::diverged);
   CHECK_THAT(rd.message, Catch::Contains("use filter model_inverse"));
   WARN("ilc low-pass (18) on FLEXARM: " << r.iterations << " trials (paper: about 30), omega_c " << r.cutoff
                                         << " rad/s, gain_p " << r.gain_p << "; with gain_d " << pd.gain_d << " s: "
-                                        << to_string(rd.stop_reason) << " after " << rd.iterations << " trials; |delta - delta_fft| " << diff);
+                                        << to_string(rd.status) << " after " << rd.iterations << " trials; |delta - delta_fft| " << diff);
 }
 
 TEST_CASE("ILC on 3- and 4-link arms: both updates converge or name the cause; CVODE checks the result") {
@@ -202,7 +202,7 @@ TEST_CASE("ILC on 3- and 4-link arms: both updates converge or name the cause; C
     s.tolerance = 1e-7;  // above the N = 2048 grid's residual floor (1.6e-8 N·m on the three-link arm)
     const IlcResult r = invert_ilc(dyn, path, -delta, c.T + delta, s);
     CAPTURE(r.message, r.iterations, r.final_residual);
-    REQUIRE(r.stop_reason == StopReason::converged);
+    REQUIRE(r.status == DeformationStatus::converged);
     const PeriodicSignal d = r.delta;
     const NominalTrajectory nom(dyn, path, [d](double t) { return d.sample(t); });
     const double err = test::open_loop_tip_error(arm, nom, -delta, c.T + delta);
@@ -213,13 +213,13 @@ TEST_CASE("ILC on 3- and 4-link arms: both updates converge or name the cause; C
     lp.max_iterations = 300;
     const IlcResult l = invert_ilc(dyn, path, -delta, c.T + delta, lp);
     CAPTURE(l.message, l.iterations, l.final_residual, l.cutoff, l.gain_p);
-    if (l.stop_reason != StopReason::converged) {
+    if (l.status != DeformationStatus::converged) {
       // The stop reason names the cause and a change that alters the outcome.
       CHECK_THAT(l.message, Catch::Contains("use filter model_inverse") || Catch::Contains("raise max_iterations"));
     }
     WARN("ilc " << c.name << ": model_inverse " << r.iterations << " trials, residual " << r.final_residual
                 << " N m, open-loop tip error " << err << " rad, " << r.wall_time_s << " s; low_pass "
-                << to_string(l.stop_reason) << " after " << l.iterations << " trials, residual " << l.final_residual
+                << to_string(l.status) << " after " << l.iterations << " trials, residual " << l.final_residual
                 << " (" << l.message << ")");
   }
 }

@@ -44,12 +44,12 @@ TEST_CASE("seed 000 scenario: tau* certified minimal, acceleration active in 50 
   const auto e = InverseExpansion<double>::from_plant(g);
   const auto r = minimum_time(e, 2, 0.1, paper_limits);
   CAPTURE(r.tau_star, r.tau_infeasible, r.certified_below, r.certificate_steps, r.message);
-  CHECK(r.status == MinTimeResult<double>::Status::Solved);
+  CHECK(r.status == MinTimeResult<double>::Status::solved);
   CHECK(r.minimality == Minimality::Certified);
   CHECK(r.certified_below >= r.tau_star - 1e-6);
   CHECK(r.certificate_floor > 0);
   CHECK(r.active_constraint == "acceleration");
-  CHECK(r.accuracy.status == InversionAccuracy<double>::Status::Accurate);
+  CHECK(r.accuracy.status == AccuracyStatus::accurate);
   // independent: feasible at τ*, infeasible 2 µs below, the acceleration within 1e-5 of 2 rad/s²
   int d_below = -1;
   CHECK(mp_violation(g, 2, 0.1, r.tau_star, paper_limits, -3.0, 4.0) <= 1e-12);
@@ -61,9 +61,9 @@ TEST_CASE("seed 000 scenario: tau* certified minimal, acceleration active in 50 
   // t_s: |θ| ≤ ε0 before it (50-digit scan), exceeded just after; the paper prints −0.5 s
   const ExactInversion<double> at(e, traj::TransitionPolynomial<double>(2, 0.1, r.tau_star));
   const auto tr = truncate(at, 2e-4, 2e-4);
-  for (int i = 0; i <= 400; ++i) CHECK(abs(mp.derivative(tr.t_s - 5.0 * i / 400, 0)) <= 2e-4 * (1 + 1e-12));
-  CHECK(abs(mp.derivative(tr.t_s + 1e-6, 0)) > 2e-4);
-  CHECK(std::round(tr.t_s * 10) / 10 == Approx(-0.5));
+  for (int i = 0; i <= 400; ++i) CHECK(abs(mp.derivative(tr.preaction_start - 5.0 * i / 400, 0)) <= 2e-4 * (1 + 1e-12));
+  CHECK(abs(mp.derivative(tr.preaction_start + 1e-6, 0)) > 2e-4);
+  CHECK(std::round(tr.preaction_start * 10) / 10 == Approx(-0.5));
   CHECK(at.theta_f() == Approx(0.083).epsilon(1e-14));
 }
 
@@ -87,8 +87,8 @@ TEST_CASE("random plants: tau* feasible and tau* - 2 eps infeasible in 50 digits
     CHECK(r.tau_star - r.tau_infeasible <= 1e-6);
     const ExactInversion<double> at(e, traj::TransitionPolynomial<double>(l, 1.0, r.tau_star));
     const auto tr = truncate(at, 1e-12, 1e-12);
-    CHECK(mp_violation(g, l, 1.0, r.tau_star, lim, tr.t_s - 1.0, tr.t_f + 1.0) <= 1e-12);
-    CHECK(mp_violation(g, l, 1.0, r.tau_star - 2e-6, lim, tr.t_s - 1.0, tr.t_f + 1.0) > 0);
+    CHECK(mp_violation(g, l, 1.0, r.tau_star, lim, tr.preaction_start - 1.0, tr.t_f + 1.0) <= 1e-12);
+    CHECK(mp_violation(g, l, 1.0, r.tau_star - 2e-6, lim, tr.preaction_start - 1.0, tr.t_f + 1.0) > 0);
     if (r.minimality == Minimality::Certified) {
       ++certified;
       CHECK(r.certified_below >= r.tau_star - 1e-6);
@@ -223,13 +223,13 @@ TEST_CASE("an undecided check reaches the status; a predicted inaccuracy reaches
   s.extrema.min_cell = 0.3;  // cells may not be split: near τ* the checks cannot decide
   const auto r = minimum_time(e, 2, 0.1, paper_limits, s);
   CAPTURE(r.tau_star, r.message);
-  CHECK(r.status == MinTimeResult<double>::Status::Undecided);
+  CHECK(r.status == MinTimeResult<double>::Status::undecided);
   CHECK(r.undecided_checks > 0);
   CHECK_THAT(r.message, Catch::Contains("could not decide"));
   MinTimeSettings<double> strict;
   strict.max_relative_tip_error = 1e-300;
   const auto q = minimum_time(e, 2, 0.1, paper_limits, strict);
-  CHECK(q.status == MinTimeResult<double>::Status::Inaccurate);
+  CHECK(q.status == MinTimeResult<double>::Status::inaccurate);
   CHECK_THAT(q.message, Catch::Contains("predicted tip error"));
 }
 
@@ -242,15 +242,15 @@ TEST_CASE("truncation: |theta| <= eps0 before t_s, |theta - theta_f| <= eps1 aft
     const ExactInversion<double> inv(g, l, 1.0, 1.5);
     const double eps0 = 1e-4, eps1 = 3e-4;
     const auto tr = truncate(inv, eps0, eps1);
-    CAPTURE(k, tr.t_s, tr.t_f, g.zeros);
-    CHECK(tr.t_s <= 0);
+    CAPTURE(k, tr.preaction_start, tr.t_f, g.zeros);
+    CHECK(tr.preaction_start <= 0);
     for (int i = 0; i <= 2000; ++i) {
-      const double t = tr.t_s - 20.0 * i / 2000;
+      const double t = tr.preaction_start - 20.0 * i / 2000;
       CHECK(std::abs(inv(t)) <= eps0 * (1 + 1e-12));
       const double u = tr.t_f + 20.0 * i / 2000;
       CHECK(std::abs(inv(u) - inv.theta_f()) <= eps1 * (1 + 1e-12));
     }
-    if (tr.t_s < 0) CHECK(std::abs(inv(tr.t_s + 1e-7)) > eps0 * (1 - 1e-6));
+    if (tr.preaction_start < 0) CHECK(std::abs(inv(tr.preaction_start + 1e-7)) > eps0 * (1 - 1e-6));
     CHECK(std::abs(inv(tr.t_f - 1e-7) - inv.theta_f()) > eps1 * (1 - 1e-6));
   }
 }
@@ -278,13 +278,34 @@ TEST_CASE("bad problems give errors that say what to change") {
     lim.theta_dddot_max = 50;
     CHECK_THROWS_WITH(minimum_time(e, 2, 0.1, lim), Catch::Contains("needs l >= 3"));
   }
-  SECTION("no feasible tau within the cap") {
-    MinTimeSettings<double> s;
-    s.tau_cap = 0.5;
-    s.tau_initial = 0.1;
-    CHECK_THROWS_AS(minimum_time(e, 2, 0.1, lim, s), Infeasible);
-    CHECK_THROWS_WITH(minimum_time(e, 2, 0.1, lim, s), Catch::Contains("tau_cap"));
-  }
+}
+
+TEST_CASE("no feasible tau within the cap is a status, not an exception; the reported tau fails in 50 digits") {
+  const auto g = testing::piazzi_visioli_design_plant();
+  const auto e = InverseExpansion<double>::from_plant(g);
+  MinTimeSettings<double> s;
+  s.tau_cap = 0.5;  // tau* of the paper's limits is about 0.8 s
+  s.tau_initial = 0.1;
+  MinTimeResult<double> r;
+  REQUIRE_NOTHROW(r = minimum_time(e, 2, 0.1, paper_limits, s));
+  CHECK(r.status == MinTimeStatus::infeasible);
+  CHECK_FALSE(r.ok());
+  CHECK(std::string(to_string(r.status)) == "infeasible");
+  CHECK(std::isnan(r.tau_star));
+  CHECK_THAT(r.message, Catch::Contains("tau_cap = 0.5"));
+  CHECK_THAT(r.message, Catch::Contains("raise MinTimeSettings.tau_cap"));
+  // the largest τ tried lies within a growth factor of the cap and violates a limit,
+  // checked by the 50-digit oracle (not by the search's own check)
+  CHECK(r.tau_infeasible <= s.tau_cap);
+  CHECK(r.tau_infeasible * s.growth > s.tau_cap);
+  CHECK(mp_violation(g, 2, 0.1, r.tau_infeasible, paper_limits, -3.0, 4.0) > 0);
+  CHECK_FALSE(r.active_constraint.empty());
+  // and a cap above τ* solves the same problem
+  s.tau_cap = 2;
+  const auto ok = minimum_time(e, 2, 0.1, paper_limits, s);
+  CHECK(ok.status == MinTimeStatus::solved);
+  CHECK(ok.ok());
+  CHECK(ok.tau_star <= 2);
 }
 
 TEST_CASE("jerk bound: tau* grows and the jerk constraint can be the active one") {
@@ -313,13 +334,13 @@ TEST_CASE("bracket from a feasible start, minimum-phase and zero-free plants") {
   z << -3.0;
   p << C(-1, 2), C(-1, -2);
   const ExactInversion<double> mp(ZpkPlant<double>::with_dc_gain(z, p, 1.0), 3, 1.0, 1.0);
-  CHECK(truncate(mp, 1e-6, 1e-6).t_s == 0.0);
+  CHECK(truncate(mp, 1e-6, 1e-6).preaction_start == 0.0);
   CHECK(mp(-0.5) == 0.0);
   // no zeros at all: θ = P(D) y is a polynomial on [0, τ] and θ_f after
   CVector<double> none(0);
   const ExactInversion<double> nz(ZpkPlant<double>::with_dc_gain(none, p, 2.0), 4, 1.0, 1.0);
   CHECK(nz(1.5) == Approx(0.5));
   const auto tr = truncate(nz, 1e-9, 1e-9);
-  CHECK(tr.t_s == 0.0);
+  CHECK(tr.preaction_start == 0.0);
   CHECK(tr.t_f <= 1.0 + 1e-9);
 }

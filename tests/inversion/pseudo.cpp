@@ -24,6 +24,8 @@ using flexinv::VectorXd;
 using flexinv::inversion::Approach;
 using flexinv::inversion::PseudoInverter;
 using flexinv::inversion::PseudoSettings;
+using flexinv::inversion::PseudoSolution;
+using flexinv::inversion::PseudoStatus;
 using flexinv::lti::StateSpace;
 
 namespace {
@@ -551,8 +553,19 @@ TEST_CASE("clear errors: A1, A2, t_t <= t_s, too few control points, infeasible 
   tight.u_min = -0.5 * std::abs(wru0);
   tight.u_max = 0.5 * std::abs(wru0);
   const PseudoInverter<double> inv2(sys, tight);
-  CHECK_THROWS_AS(inv2.solve(Approach::constrained, step, 1.0, 0.5), flexinv::Infeasible);
-  CHECK_NOTHROW(inv2.solve(Approach::constrained, step, 0.4, 0.5));
+  // a numerical outcome of the data: a status and a message, not an exception
+  PseudoSolution<double> bad;
+  REQUIRE_NOTHROW(bad = inv2.solve(Approach::constrained, step, 1.0, 0.5));
+  CHECK(bad.status == PseudoStatus::infeasible);
+  CHECK_FALSE(bad.ok());
+  CHECK(std::string(to_string(bad.status)) == "infeasible");
+  CHECK_THAT(bad.message, Catch::Contains("eq. (21)"));
+  CHECK(std::abs(bad.u_ss) > tight.u_max);  // the reported steady state does leave the box
+  CHECK(bad.c_r.size() == 0);               // nothing else computed
+  const auto good = inv2.solve(Approach::constrained, step, 0.4, 0.5);
+  CHECK(good.status == PseudoStatus::solved);
+  CHECK(good.ok());
+  CHECK(good.box.ok());
   // wrong shapes
   CHECK_THROWS_AS(PseudoInverter<double>(StateSpace<double>(sys.A, sys.B, sys.C.topRows(1), MatrixXd::Zero(1, 1)), s),
                   flexinv::DimensionError);

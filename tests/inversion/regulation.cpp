@@ -53,7 +53,7 @@ TEST_CASE("regulation: polynomial deformation satisfies eq. (8) on [0, T], but c
   const TipPath path = seed_path(T);
   const RegulationResult r = invert_regulation(dyn, path, T);
   CAPTURE(r.message, r.iterations, r.final_residual, r.preload_jump, r.discharge_jump);
-  REQUIRE(r.stop_reason == StopReason::converged);
+  REQUIRE(r.status == DeformationStatus::converged);
   // Off the collocation nodes (1001-point grid) the residual is small.
   CHECK(r.final_residual < 1e-7);
   // The causal solution is not at rest at 0 and T: it needs a preload.
@@ -82,11 +82,11 @@ TEST_CASE("regulation reports divergence and the iteration cap") {
   DeformationDynamics dyn(m);
   const RegulationResult r = invert_regulation(dyn, seed_path(0.15, 90 * deg, 180 * deg), 0.15);
   CAPTURE(r.message);
-  CHECK(r.stop_reason == StopReason::diverged);
+  CHECK(r.status == DeformationStatus::diverged);
   RegulationSettings s;
   s.max_iterations = 1;
   const RegulationResult c = invert_regulation(dyn, seed_path(2.0), 2.0, s);
-  CHECK(c.stop_reason == StopReason::max_iterations);
+  CHECK(c.status == DeformationStatus::max_iterations);
   RegulationSettings bad;
   bad.degree = 1;
   CHECK_THROWS_WITH(invert_regulation(dyn, seed_path(2.0), 2.0, bad), Catch::Contains("degree"));
@@ -103,7 +103,7 @@ TEST_CASE("regulation on 3- and 4-link arms: preloaded open-loop CVODE follows t
     s.degree = 40;
     const RegulationResult r = invert_regulation(dyn, path, c.T, s);
     CAPTURE(r.message, r.iterations, r.final_residual, r.preload_jump, r.discharge_jump);
-    REQUIRE(r.stop_reason == StopReason::converged);
+    REQUIRE(r.status == DeformationStatus::converged);
     CHECK(r.final_residual < 1e-8);
     const RegulatedDeformation d = r.delta;
     const NominalTrajectory nom(dyn, path, [d](double t) { return d.sample(t); });

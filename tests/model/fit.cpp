@@ -125,7 +125,7 @@ TEST_CASE("fit recovers planted parameters from their own poles and zeros", "[fi
   FitSettings st;
   st.starts = 3;
   const FitResult r = fit_poles_zeros(pr, own_poles_zeros(truth), st);
-  CAPTURE(r.message, r.residual_norm, r.evaluations, r.wall_time);
+  CAPTURE(r.message, r.residual_norm, r.evaluations, r.wall_time_s);
   CHECK(r.status == FitResult::Status::converged);
   CHECK(r.residual_norm <= 1e-9);
   CHECK(r.parameters.flexural_rigidity == Approx(truth.flexural_rigidity).epsilon(1e-7));
@@ -284,7 +284,7 @@ TEST_CASE("figures for docs/models_single_link.md", "[.][research]") {
   auto show = [](const char* what, const FitResult& r) {
     std::cout << what << ": status " << to_string(r.status) << ", |r| = " << r.residual_norm
               << ", max |r| = " << r.max_residual << ", evaluations " << r.evaluations
-              << ", " << r.wall_time << " s\n  h = " << r.parameters.length
+              << ", " << r.wall_time_s << " s\n  h = " << r.parameters.length
               << ", gamma = " << r.parameters.linear_density
               << ", EI = " << r.parameters.flexural_rigidity
               << ", M_p = " << r.parameters.payload_mass

@@ -26,7 +26,7 @@ TEST_CASE("multi-mode shapers cancel every design mode (simulated)") {
     for (ShaperType t : all_shaper_types) {
       CAPTURE(name(t));
       const auto r = design(t, modes);
-      REQUIRE(r.status == DesignResult<double>::Status::Solved);
+      REQUIRE(r.status == DesignResult<double>::Status::solved);
       REQUIRE(r.factors.size() == 3);
       CHECK(std::abs(r.shaper.gain() - 1) < 1e-12);
       const bool hump_at_design = t == ShaperType::EI || t == ShaperType::EI3;

@@ -19,9 +19,9 @@ TEST_CASE("undamped EI, two- and three-hump EI equal the published closed forms"
   const Mode<double> m{1.0, 0.0};
   const double V = 0.05;
   const auto e1 = ei_shaper(m, 1), e2 = ei_shaper(m, 2), e3 = ei_shaper(m, 3);
-  REQUIRE(e1.status == Status::Solved);
-  REQUIRE(e2.status == Status::Solved);
-  REQUIRE(e3.status == Status::Solved);
+  REQUIRE(e1.status == Status::solved);
+  REQUIRE(e2.status == Status::solved);
+  REQUIRE(e3.status == Status::solved);
   // Singhose, Seering & Singer 1994: [(1+V)/4, (1−V)/2, (1+V)/4] at 0, T/2, T
   CHECK(e1.shaper.amplitudes[0] == Approx((1 + V) / 4).margin(1e-12));
   CHECK(e1.shaper.amplitudes[1] == Approx((1 - V) / 2).margin(1e-12));
@@ -51,7 +51,7 @@ TEST_CASE("damped EI family: the defining conditions hold on the simulated mode"
       CAPTURE(omega, zeta, humps);
       const Mode<double> m{omega, zeta};
       const auto r = ei_shaper(m, humps);
-      REQUIRE(r.status == Status::Solved);
+      REQUIRE(r.status == Status::solved);
       REQUIRE(std::abs(r.shaper.gain() - 1) < 1e-12);
       REQUIRE(r.shaper.min_amplitude() > 0);
       REQUIRE(int(r.special_frequencies.size()) == 2 * humps + 1);
@@ -79,7 +79,7 @@ TEST_CASE("damped EI family: the defining conditions hold on the simulated mode"
 TEST_CASE("EI beyond the damping where its conditions have a solution: K-weighted fallback, said so") {
   const Mode<double> m{3.207, 0.3617};  // the Piazzi & Visioli design mode
   const auto r = ei_shaper(m, 3);
-  REQUIRE(r.status == Status::Fallback);
+  REQUIRE(r.status == Status::fallback);
   CHECK_THAT(r.message, Catch::Contains("no solution"));
   CHECK(r.shaper.min_amplitude() > 0);
   CHECK(std::abs(r.shaper.gain() - 1) < 1e-12);

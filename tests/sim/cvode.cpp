@@ -61,7 +61,7 @@ TEST_CASE("CVODE matches a damped oscillator's closed form to its tolerance", "[
       CHECK(r.x(0, 0) == 1.0);  // the time equal to t0 returns x0
       CHECK(r.stats.steps > 10);
       CHECK(r.stats.rhs_evaluations >= r.stats.steps);
-      CHECK(r.stats.wall_time > 0.0);
+      CHECK(r.stats.wall_time_s > 0.0);
       CHECK(r.stats.last_step > 0.0);
     }
   }

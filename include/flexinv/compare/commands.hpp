@@ -75,14 +75,18 @@ struct ExactInversionSettings {
 
 /// What the exact inversion found besides its command.
 struct ExactInversionInfo {
-  double tau_star = 0, t_s = 0, t_f = 0, theta_f = 0;
+  double tau_star = 0;         ///< τ* (s)
+  double preaction_start = 0;  ///< t_s ≤ 0 of the truncation (s)
+  double t_f = 0;              ///< settling time of the truncation (s)
+  double theta_f = 0;          ///< final hub angle (rad)
   std::string active_constraint;
   double input_bound = 0;  ///< bound of |Hermite command − θ_a| (rad)
 };
 
 /// Piazzi & Visioli's minimum-time exact inversion of `design` for the tip
 /// move y1, truncated (ε0, ε1), as cubic Hermite pieces (inversion/verify.hpp);
-/// peaks from the certified extrema of θ_a.
+/// peaks from the certified extrema of θ_a. Throws NotApplicable (the comparison
+/// records it as a note) when no τ ≤ search.tau_cap meets the limits.
 Command exact_inversion_command(const inversion::ZpkPlant<double>& design, double y1, const HubLimits& lim,
                                 const ExactInversionSettings& st, ExactInversionInfo* info = nullptr);
 

@@ -499,16 +499,31 @@ struct ExpPolyRegion {
   }
 };
 
+/// How the predicted tip error of an ExactInversion compares with |y1|
+/// (thresholds InversionAccuracy::warn_relative, refuse_relative).
+enum class AccuracyStatus {
+  accurate,    ///< tip_error ≤ warn_relative · |y1|
+  degraded,    ///< tip_error ≤ refuse_relative · |y1|: usable, digits lost (say so)
+  unreliable,  ///< above: the closed form has lost the motion (use a larger τ or long double)
+};
+
+/// "accurate", "degraded" or "unreliable".
+inline const char* to_string(AccuracyStatus s) {
+  switch (s) {
+    case AccuracyStatus::accurate: return "accurate";
+    case AccuracyStatus::degraded: return "degraded";
+    case AccuracyStatus::unreliable: return "unreliable";
+  }
+  return "unknown";
+}
+
 /// Predicted accuracy of an ExactInversion evaluated in floating point (running error bounds).
 template <class Scalar = double>
 struct InversionAccuracy {
-  /// How the predicted tip error compares with |y1| (thresholds below).
-  enum class Status {
-    Accurate,    ///< tip_error ≤ warn_relative · |y1|
-    Degraded,    ///< tip_error ≤ refuse_relative · |y1|: usable, digits lost (say so)
-    Unreliable,  ///< above: the closed form has lost the motion (use a larger τ or long double)
-  };
-  Status status = Status::Accurate;
+  using Status = AccuracyStatus;
+  Status status = Status::accurate;
+  /// True when status is accurate.
+  bool ok() const { return status == Status::accurate; }
   Scalar theta_error = 0;  ///< rigorous bound of sup_t |θ̃(t) − θ(t)| (rad), θ̃ as evaluated
   Scalar tip_error = 0;    ///< plant_l1 · theta_error: bound of the tip error θ̃ causes (m)
   Scalar relative_tip_error = 0;  ///< tip_error / |y1| (the status uses this)
@@ -660,6 +675,8 @@ class ExactInversion {
 
   /// d^d θ/dt^d at t (d = 0: θ, 1: θ̇, 2: θ̈, 3: θ⃛, ...), any real t.
   Scalar derivative(Scalar t, int d = 0) const {
+    flexinv::detail::require(d >= 0 && d <= 64, "ExactInversion::derivative: order d must be in [0, 64] (got ", d, ")");
+    flexinv::detail::require(!std::isnan(t), "ExactInversion::derivative: t must not be NaN");
     const Scalar s = t / tau_;
     return region_at(s).derivative(s, d) / std::pow(tau_, Scalar(d));
   }
@@ -712,9 +729,9 @@ class ExactInversion {
     a.tip_error = plant_l1_ * a.theta_error;
     a.relative_tip_error = a.tip_error / std::abs(y1_);
     using S = typename InversionAccuracy<Scalar>::Status;
-    a.status = !(a.relative_tip_error <= refuse_relative) ? S::Unreliable
-               : a.relative_tip_error > warn_relative     ? S::Degraded
-                                                          : S::Accurate;
+    a.status = !(a.relative_tip_error <= refuse_relative) ? S::unreliable
+               : a.relative_tip_error > warn_relative     ? S::degraded
+                                                          : S::accurate;
     return a;
   }
   /// Highest derivative of θ that is continuous over R: l − r.
@@ -958,9 +975,9 @@ InversionAccuracy<Scalar> estimate_accuracy(const InverseExpansion<Scalar>& e, c
   a.tip_error_estimate = e.plant_l1 * a.theta_error_estimate;
   a.relative_tip_error = a.tip_error_estimate / std::abs(inv.amplitude());
   using S = typename InversionAccuracy<Scalar>::Status;
-  a.status = !(a.relative_tip_error <= refuse_relative) ? S::Unreliable
-             : a.relative_tip_error > warn_relative     ? S::Degraded
-                                                        : S::Accurate;
+  a.status = !(a.relative_tip_error <= refuse_relative) ? S::unreliable
+             : a.relative_tip_error > warn_relative     ? S::degraded
+                                                        : S::accurate;
   return a;
 }
 

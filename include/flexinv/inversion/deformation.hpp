@@ -98,16 +98,19 @@ struct WindowVerdict {
   std::string message;          ///< Empty when ok; otherwise names the slowest zero and what to do.
 };
 
-/// Why an iterative method stopped.
-enum class StopReason {
+/// How an iterative deformation method (FFT, ILC, regulation) ended.
+enum class DeformationStatus {
   converged,       ///< The stopping test of the method held.
   diverged,        ///< Residual grew beyond the divergence factor, became
                    ///< non-finite, or the deformation left the model's validity.
   max_iterations,  ///< The iteration cap was reached first.
 };
 
+/// The name before session 4 (kept so existing code compiles; prefer DeformationStatus).
+using StopReason = DeformationStatus;
+
 /// "converged", "diverged" or "max_iterations".
-std::string to_string(StopReason reason);
+const char* to_string(DeformationStatus status);
 
 /// The deformation dynamics of one model. Invariant: the model outlives this
 /// object; outputs() == joints() == inputs(); Φ_θ is invertible and G has
@@ -211,7 +214,10 @@ class DeformationDynamics {
 
 /// Common report of an iterative deformation solver.
 struct IterationReport {
-  StopReason stop_reason = StopReason::max_iterations;  ///< Why it stopped.
+  using Status = DeformationStatus;
+  Status status = Status::max_iterations;  ///< How it ended (why it stopped).
+  /// True when status is converged.
+  bool ok() const { return status == Status::converged; }
   int iterations = 0;                   ///< Completed updates of δ.
   std::vector<double> residual_history; ///< The method's stopping quantity per iteration.
   double final_residual = 0.0;          ///< max_t ‖e(t)‖∞ of the returned δ (N·m).

@@ -18,7 +18,7 @@
 /// form of the plant given in doubles, at every order l. Attained values enter as
 /// f − err (for the max) and f + err (for the min). When the rounding bound, not
 /// the cell width, keeps a bracket wider than the tolerance (high l, slow zeros),
-/// the result says so (Extrema::Status::RoundingLimited) and the bracket stays valid.
+/// the result says so (ExtremaStatus::rounding_limited) and the bracket stays valid.
 
 #include "flexinv/inversion/analytic.hpp"
 
@@ -45,14 +45,30 @@ struct ExtremaSettings {
   long max_evaluations = 50000;
 };
 
+/// How a certified extrema search ended; the bracket is valid in every case.
+enum class ExtremaStatus {
+  certified,         ///< bound ≤ tolerance
+  rounding_limited,  ///< the rounding bound of the evaluations keeps the bracket wider than the tolerance
+  cell_limited,      ///< cells reached min_cell or the evaluation budget first
+};
+
+/// "certified", "rounding_limited" or "cell_limited".
+inline const char* to_string(ExtremaStatus s) {
+  switch (s) {
+    case ExtremaStatus::certified: return "certified";
+    case ExtremaStatus::rounding_limited: return "rounding_limited";
+    case ExtremaStatus::cell_limited: return "cell_limited";
+  }
+  return "unknown";
+}
+
 /// Certified extrema of one derivative of θ over (−∞, ∞).
 template <class Scalar = double>
 struct Extrema {
-  /// Certified: bound ≤ tolerance. RoundingLimited: the rounding bound of the
-  /// evaluations keeps the bracket wider than the tolerance (still valid).
-  /// CellLimited: cells reached min_cell or the evaluation budget first (bracket still valid).
-  enum class Status { Certified, RoundingLimited, CellLimited };
-  Status status = Status::Certified;
+  using Status = ExtremaStatus;
+  Status status = Status::certified;
+  /// True when the bracket met the tolerance (status certified).
+  bool ok() const { return status == Status::certified; }
   Scalar rounding = 0;  ///< largest evaluation error bound used (unit of the derivative)
   Scalar max_lower = -std::numeric_limits<Scalar>::infinity();  ///< attained (or limit) value ≤ sup
   Scalar max_upper = -std::numeric_limits<Scalar>::infinity();  ///< certified ≥ sup
@@ -223,7 +239,7 @@ Extrema<Scalar> certified_extrema(const ExactInversion<Scalar>& inv, int d,
   e.bound = std::max(e.max_upper - e.max_lower, e.min_upper - e.min_lower);
   using St = typename Extrema<Scalar>::Status;
   if (!(e.bound <= settings.tolerance))
-    e.status = rounding_limited ? St::RoundingLimited : (cell_limited ? St::CellLimited : St::RoundingLimited);
+    e.status = rounding_limited ? St::rounding_limited : (cell_limited ? St::cell_limited : St::rounding_limited);
   return e;
 }
 
@@ -237,6 +253,10 @@ template <class Scalar>
 BoundCheck check_bounds(const ExactInversion<Scalar>& inv, int d, Scalar lo, Scalar hi,
                         const ExtremaSettings<Scalar>& settings = {}, long* evaluations = nullptr,
                         Scalar* violation_at = nullptr) {
+  flexinv::detail::require(d >= 0 && d <= inv.max_continuous_derivative() + 1, "check_bounds: derivative order d = ",
+                           d, " must be in [0, l − r + 1] = [0, ", inv.max_continuous_derivative() + 1, "]");
+  flexinv::detail::require(!std::isnan(lo) && !std::isnan(hi) && lo <= hi, "check_bounds: need lo <= hi, not NaN (got lo = ",
+                           lo, ", hi = ", hi, ")");
   const Scalar scale = std::pow(inv.tau(), Scalar(-d));
   const Scalar ds = detail::scale_rounding<Scalar>(d);
   const Scalar u = std::numeric_limits<Scalar>::epsilon() / 2;

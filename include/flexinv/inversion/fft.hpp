@@ -27,7 +27,7 @@ namespace flexinv::inversion {
 struct Window {
   double t_begin = 0.0;  ///< −Δ (s).
   double t_end = 1.0;    ///< T + Δ (s).
-  int samples = 2048;    ///< N, even, >= 16.
+  int samples = 2048;    ///< N, even, in [16, 2^22].
 
   /// Throws InvalidArgument naming the field unless t_begin < t_end, both
   /// finite, and samples is even and >= 16.
@@ -103,7 +103,7 @@ PeriodicSignal solve_periodic(const LinearDeformation& lin, const Window& window
 
 /// Settings of the frequency-domain method (section 3.2).
 struct FftSettings {
-  /// Samples N on the window, even; default 2048 (≈1.5 ms on a 3 s window).
+  /// Samples N on the window, even, in [16, 2^22]; default 2048 (≈1.5 ms on a 3 s window).
   int samples = 2048;
   /// ε_δ of step 3: stop when max_t ‖δ^(k+1) − δ^(k)‖∞ ≤ tolerance; default 1e-12.
   double tolerance = 1e-12;
@@ -146,7 +146,7 @@ struct FftResult : IterationReport {
 
 /// Method 2: bounded δ_d on [t_begin, t_end) = [−Δ, T + Δ) for the tip path.
 /// Throws InvalidArgument on bad settings or window; numerical outcomes are
-/// in the result's stop_reason.
+/// in the result's status.
 FftResult invert_fft(const DeformationDynamics& dyn, const TipPath& path, double t_begin,
                      double t_end, const FftSettings& settings = {});
 

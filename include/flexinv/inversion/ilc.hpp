@@ -58,7 +58,7 @@ std::string to_string(LearningFilter filter);
 
 /// Settings of the learning method (section 3.3).
 struct IlcSettings {
-  /// Samples N on the window, even; default 2048 (≈1.5 ms on a 3 s window).
+  /// Samples N on the window, even, in [16, 2^22]; default 2048 (≈1.5 ms on a 3 s window).
   int samples = 2048;
   /// ε_e of eq. (17) (N·m); default 1e-6, the value of the FLEXARM experiment.
   double tolerance = 1e-6;

@@ -49,7 +49,7 @@ struct MinTimeSettings {
   /// ε: final bracket width (s), > 0; default 1e-6. Any positive value terminates: bisection
   /// also stops when no double lies strictly inside the bracket.
   Scalar tau_tolerance = Scalar(1e-6);
-  Scalar tau_cap = Scalar(1e4);      ///< no feasible τ up to this (≤ 1e9 s): Infeasible thrown; default 1e4
+  Scalar tau_cap = Scalar(1e4);      ///< no feasible τ up to this (≤ 1e9 s): status infeasible; default 1e4
   /// Optional extra grid of τ values below the bisection result checked for an earlier
   /// feasible island, in [0, 1e6]; default 0 (the certificate below supersedes it).
   int scan_points = 0;
@@ -77,18 +77,41 @@ enum class Minimality {
   BisectionOnly,
 };
 
+/// How the τ* search ended (see docs/conventions.md: a numerical outcome is a status).
+enum class MinTimeStatus {
+  /// τ* feasible (certified) and τ* − ε infeasible (certified).
+  solved,
+  /// Some check during the search could not decide (rounding or cells below min_cell;
+  /// counted as infeasible); τ* is still certified feasible.
+  undecided,
+  /// The inversion at τ* is predicted to miss the tip by more than
+  /// max_relative_tip_error (see accuracy and message); τ* is certified feasible.
+  inaccurate,
+  /// No τ ≤ tau_cap satisfies the hub limits: tau_star is NaN, tau_infeasible the
+  /// largest τ tried; relax the limits or raise MinTimeSettings.tau_cap.
+  infeasible,
+};
+
+/// "solved", "undecided", "inaccurate" or "infeasible".
+inline const char* to_string(MinTimeStatus s) {
+  switch (s) {
+    case MinTimeStatus::solved: return "solved";
+    case MinTimeStatus::undecided: return "undecided";
+    case MinTimeStatus::inaccurate: return "inaccurate";
+    case MinTimeStatus::infeasible: return "infeasible";
+  }
+  return "unknown";
+}
+
 /// Result of the τ* search.
 template <class Scalar = double>
 struct MinTimeResult {
-  enum class Status { Solved, Undecided, Inaccurate };
-  /// Solved: τ* feasible (certified) and τ* − ε infeasible (certified).
-  /// Undecided: some check during the search could not decide (rounding or cells
-  /// below min_cell; counted as infeasible); τ* is still certified feasible.
-  /// Inaccurate: the inversion at τ* is predicted to miss the tip by more than
-  /// max_relative_tip_error (see accuracy and message).
-  Status status = Status::Solved;
-  std::string message;          ///< what limited the result (empty when Solved and Certified)
-  Scalar tau_star = 0;          ///< τ* (s), certified feasible
+  using Status = MinTimeStatus;
+  Status status = Status::solved;
+  std::string message;          ///< what limited the result (empty when solved and Certified)
+  /// True when status is solved (every guarantee of the search holds).
+  bool ok() const { return status == Status::solved; }
+  Scalar tau_star = 0;          ///< τ* (s), certified feasible (NaN when infeasible)
   Scalar tau_infeasible = 0;    ///< τ* − (≤ ε): a τ that fails (s)
   std::string active_constraint;  ///< first constraint failing at tau_infeasible
   std::vector<std::string> violated_below;  ///< every constraint failing at tau_infeasible
@@ -303,8 +326,9 @@ Scalar small_tau_floor(const CertificatePlant<Scalar>& P, const CertificateConst
 /// on τ: at τ_c a certified violation witness θ^(d)(t_w; τ_c) outside its limit by μ
 /// holds on [τ_c − δ, τ_c] with δ = μ/L, L a rigorous bound of |∂θ^(d)/∂τ| there
 /// (Young's inequality on the stable inversion of ∂y/∂τ, detail::tau_lipschitz). A
-/// feasible τ met on the way restarts the bisection below it. Throws Infeasible when no
-/// τ ≤ tau_cap is feasible.
+/// feasible τ met on the way restarts the bisection below it. No τ ≤ tau_cap feasible:
+/// status infeasible (not an exception: it depends on the data). Bad arguments throw
+/// InvalidArgument / NotApplicable (validate_problem and the settings' ranges).
 template <class Scalar>
 MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order, Scalar y1,
                                    const HubLimits<Scalar>& lim,
@@ -343,12 +367,22 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
     tmin = tmax;
     tmax *= s.growth;
     ++r.bracket_steps;
-    if (tmax > s.tau_cap)
-      throw Infeasible(flexinv::detail::message(
+    if (tmax > s.tau_cap) {
+      r.status = MinTimeStatus::infeasible;
+      r.tau_star = std::numeric_limits<Scalar>::quiet_NaN();
+      r.tau_infeasible = tmin;
+      r.message = flexinv::detail::message(
           "no transition time τ <= tau_cap = ", s.tau_cap,
           " s satisfies the hub limits (θ_p = ", lim.theta_min, ", θ_n = ", lim.theta_max,
           ", θ̇max = ", lim.theta_dot_max, ", θ̈max = ", lim.theta_ddot_max,
-          "); relax the limits or raise MinTimeSettings.tau_cap"));
+          "); relax the limits or raise MinTimeSettings.tau_cap");
+      const auto fail = failing_constraints(e, order, y1, lim, tmin, s.extrema, true, r);
+      for (int d : fail) r.violated_below.push_back(constraint_names[std::size_t(d)]);
+      if (!fail.empty()) r.active_constraint = constraint_names[std::size_t(fail.front())];
+      r.minimality = Minimality::BisectionOnly;
+      r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      return r;
+    }
   }
   if (r.bracket_steps == 0) {
     // τ_initial feasible at once: shrink until infeasible (or the floor) to get a bracket;
@@ -509,7 +543,7 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
     if (!fail.empty()) r.active_constraint = constraint_names[std::size_t(fail.front())];
   }
   if (undecided_end || undecided) {
-    r.status = MinTimeResult<Scalar>::Status::Undecided;
+    r.status = MinTimeStatus::undecided;
     r.message += std::string(r.message.empty() ? "" : "; ") + std::to_string(r.undecided_checks) +
                  " certified check(s) could not decide (counted as infeasible): rounding or min_cell";
   }
@@ -520,7 +554,7 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
     // the rigorous bound is pessimistic (≈1e2–1e4×): sharpen it before warning
     if (r.accuracy.relative_tip_error > s.max_relative_tip_error) r.accuracy = estimate_accuracy(e, inv);
     if (r.accuracy.relative_tip_error > s.max_relative_tip_error) {
-      r.status = MinTimeResult<Scalar>::Status::Inaccurate;
+      r.status = MinTimeStatus::inaccurate;
       r.message += std::string(r.message.empty() ? "" : "; ") + "predicted tip error " +
                    std::to_string(double(r.accuracy.tip_error_estimate > 0 ? r.accuracy.tip_error_estimate
                                                                            : r.accuracy.tip_error)) + " exceeds max_relative_tip_error · |y1|";
@@ -530,11 +564,11 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
   return r;
 }
 
-/// The truncated command θ_a(t; τ) of section III.B: 0 before t_s, θ on
-/// [t_s, t_f], θ_f after t_f.
+/// The truncated command θ_a(t; τ) of section III.B: 0 before the preaction start t_s,
+/// θ on [t_s, t_f], θ_f after t_f.
 template <class Scalar = double>
 struct Truncation {
-  Scalar t_s = 0;  ///< preaction start, t_s = min(0, t_0) ≤ 0 (s)
+  Scalar preaction_start = 0;  ///< t_s of the paper: preaction start, min(0, t_0) ≤ 0 (s)
   Scalar t_f = 0;  ///< settling time: |θ − θ_f| ≤ ε1 for all t ≥ t_f (s)
   Scalar eps0 = 0, eps1 = 0;  ///< the ε0, ε1 used
   /// θ_a = polynomial_part + exponential_part: the polynomial terms as an
@@ -581,12 +615,18 @@ Scalar first_exceedance(const ExpPolyRegion<Scalar>& R, Scalar a, Scalar b, Scal
 }  // namespace detail
 
 /// t_s, t_f and θ_a for the inversion `inv` (section III.B), times to `resolution` (s).
+/// eps0, eps1 must be finite and ≥ 64 u max(1, |θ_f|) (u the unit roundoff; 1.4e-14 for
+/// double and |θ_f| ≤ 1): below that, rounding in θ itself decides the crossings and
+/// the bound max(ε0, ε1) on |θ_a − θ| is no longer certified.
 template <class Scalar>
 Truncation<Scalar> truncate(const ExactInversion<Scalar>& inv, Scalar eps0, Scalar eps1,
                             Scalar resolution = Scalar(1e-9)) {
-  flexinv::detail::require_positive("eps0", eps0);
-  flexinv::detail::require_positive("eps1", eps1);
-  flexinv::detail::require_positive("resolution", resolution);
+  const Scalar eps_min = 64 * std::numeric_limits<Scalar>::epsilon() / 2 * std::max(Scalar(1), std::abs(inv.theta_f()));
+  flexinv::detail::require(std::isfinite(eps0) && eps0 >= eps_min, "truncate: eps0 must be finite and >= ", eps_min,
+                           " (64 u max(1, |theta_f|)) (got ", eps0, ")");
+  flexinv::detail::require(std::isfinite(eps1) && eps1 >= eps_min, "truncate: eps1 must be finite and >= ", eps_min,
+                           " (64 u max(1, |theta_f|)) (got ", eps1, ")");
+  flexinv::detail::require_positive("truncate: resolution", resolution);
   Truncation<Scalar> tr;
   tr.eps0 = eps0;
   tr.eps1 = eps1;
@@ -597,14 +637,14 @@ Truncation<Scalar> truncate(const ExactInversion<Scalar>& inv, Scalar eps0, Scal
   Scalar s0 = std::numeric_limits<Scalar>::quiet_NaN();
   if (SL > 0) s0 = detail::first_exceedance(inv.left(), -SL, Scalar(0), Scalar(0), eps0, res, +1);
   if (std::isnan(s0)) s0 = detail::first_exceedance(inv.middle(), Scalar(0), Scalar(1), Scalar(0), eps0, res, +1);
-  tr.t_s = std::isnan(s0) ? Scalar(0) : std::min(Scalar(0), s0 * tau);
+  tr.preaction_start = std::isnan(s0) ? Scalar(0) : std::min(Scalar(0), s0 * tau);
   // t_f: last time |θ − θ_f| > ε1 going backward from +∞
   const Scalar thf = inv.theta_f();
   Scalar s1 = std::numeric_limits<Scalar>::quiet_NaN();
   if (SR > 0) s1 = detail::first_exceedance(inv.right(), Scalar(1), Scalar(1) + SR, thf, eps1, res, -1);
   if (std::isnan(s1)) s1 = detail::first_exceedance(inv.middle(), Scalar(0), Scalar(1), thf, eps1, res, -1);
   if (std::isnan(s1) && SL > 0) s1 = detail::first_exceedance(inv.left(), -SL, Scalar(0), thf, eps1, res, -1);
-  tr.t_f = std::isnan(s1) ? tr.t_s : s1 * tau;
+  tr.t_f = std::isnan(s1) ? tr.preaction_start : s1 * tau;
   tr.jump_bound = std::max(eps0, eps1);
   // θ_a as pieces [t_s, 0), [0, τ), [τ, t_f) clipped to [t_s, t_f], then θ_f
   using Term = lti::ExpPolyTerm<Scalar>;
@@ -637,9 +677,9 @@ Truncation<Scalar> truncate(const ExactInversion<Scalar>& inv, Scalar eps0, Scal
     polys.push_back(std::move(c));
     exps.push_back(std::move(terms));
   };
-  add_piece(inv.left(), tr.t_s, std::min(Scalar(0), tr.t_f));
-  add_piece(inv.middle(), std::max(Scalar(0), tr.t_s), std::min(tau, tr.t_f));
-  add_piece(inv.right(), std::max(tau, tr.t_s), tr.t_f);
+  add_piece(inv.left(), tr.preaction_start, std::min(Scalar(0), tr.t_f));
+  add_piece(inv.middle(), std::max(Scalar(0), tr.preaction_start), std::min(tau, tr.t_f));
+  add_piece(inv.right(), std::max(tau, tr.preaction_start), tr.t_f);
   Scalar last = tr.t_f;
   if (!breaks.empty() && last <= breaks.back()) last = breaks.back() + resolution;
   breaks.push_back(last);

@@ -40,6 +40,7 @@
 #include <limits>
 #include <numeric>
 #include <optional>
+#include <string>
 #include <vector>
 
 namespace flexinv::inversion {
@@ -84,9 +85,35 @@ struct PseudoSettings {
 /// Which of the paper's two approaches.
 enum class Approach { unconstrained, constrained };
 
+/// How PseudoInverter::solve ended.
+enum class PseudoStatus {
+  solved,          ///< the least-squares problem was solved to optimality (KKT within tolerance)
+  /// The box / inequality solver stopped short of optimal (its own status and message
+  /// in box / ineq); the control points are feasible but not certified optimal.
+  solver_limited,
+  /// The steady state ũ = W_ru(0) ỹ_d of eq. (21) violates the CA bounds: no
+  /// transition can end there; nothing else is computed (message says what to change).
+  infeasible,
+};
+
+/// "solved", "solver_limited" or "infeasible".
+inline const char* to_string(PseudoStatus s) {
+  switch (s) {
+    case PseudoStatus::solved: return "solved";
+    case PseudoStatus::solver_limited: return "solver_limited";
+    case PseudoStatus::infeasible: return "infeasible";
+  }
+  return "unknown";
+}
+
 /// One solved transition.
 template <class Scalar = double>
 struct PseudoSolution {
+  using Status = PseudoStatus;
+  Status status = Status::solved;  ///< how the solve ended
+  std::string message;             ///< empty when solved; otherwise what limited it and what to do
+  /// True when status is solved.
+  bool ok() const { return status == Status::solved; }
   Approach approach = Approach::constrained;
   Vector<Scalar> c_r;              ///< control points of r_t (ℓ)
   Vector<Scalar> c_u;              ///< control points of û_t (ℓ; empty for UA)
@@ -109,6 +136,8 @@ struct PseudoSolution {
   Scalar uhat_violation = 0;
   double rhs_wall_time_s = 0;      ///< time to build b and Dᵀb
   double solve_wall_time_s = 0;    ///< time of the least-squares solve
+  int iterations = 0;              ///< active-set changes of the least-squares solve (box or ineq)
+  double wall_time_s = 0;          ///< wall time of solve() (b, Dᵀb and the least squares)
 
   /// r(t) for t ≥ 0 as a piecewise polynomial: the spline on [0, t_t], r̃ after.
   lti::PiecewisePolynomial<Scalar> reference() const {
@@ -240,16 +269,21 @@ class PseudoInverter {
     return b;
   }
 
-  /// Solves one transition: y_d on [0, t_s] reaching y_d_final, then constant;
-  /// x(0) = x0 (empty: 0). Throws InvalidArgument when t_t ≤ t_s, Infeasible when
-  /// the steady state ũ = W_ru(0) ỹ_d of eq. (21) violates the CA bounds.
+  /// Solves one transition: y_d on [0, transition_time] (t_s of eq. (18)) reaching
+  /// y_d_final, then constant; x(0) = x0 (empty: 0). Throws InvalidArgument when
+  /// t_t ≤ transition_time or on non-finite input, DimensionError on sizes. When the
+  /// steady state ũ = W_ru(0) ỹ_d of eq. (21) violates the CA bounds the status is
+  /// infeasible (nothing else computed); a least-squares solve that ends short of
+  /// optimal gives status solver_limited (see box / ineq).
   PseudoSolution<Scalar> solve(Approach a, const std::function<Scalar(Scalar)>& y_d, Scalar y_d_final,
-                               Scalar t_s, const Vector<Scalar>& x0 = {},
+                               Scalar transition_time, const Vector<Scalar>& x0 = {},
                                const opt::BoxLsqWarmStart<Scalar>& warm = {}) const {
+    const auto t_call = std::chrono::steady_clock::now();
     ::flexinv::detail::require_finite("y_d_final", y_d_final);
-    ::flexinv::detail::require(std::isfinite(t_s) && t_s >= 0, "t_s must be finite and >= 0 (got ", t_s, ")");
-    ::flexinv::detail::require(s_.transient_time > t_s, "transient_time t_t = ", s_.transient_time,
-                               " must be > t_s = ", t_s,
+    ::flexinv::detail::require(std::isfinite(transition_time) && transition_time >= 0,
+                               "transition_time (t_s of eq. (18)) must be finite and >= 0 (got ", transition_time, ")");
+    ::flexinv::detail::require(s_.transient_time > transition_time, "transient_time t_t = ", s_.transient_time,
+                               " must be > transition_time t_s = ", transition_time,
                                " (eq. (18)); take t_t several closed-loop time constants beyond t_s");
     PseudoSolution<Scalar> sol;
     sol.approach = a;
@@ -258,9 +292,12 @@ class PseudoInverter {
     const int ell = s_.control_points;
     if (a == Approach::constrained && !(sol.u_ss >= s_.u_min && sol.u_ss <= s_.u_max)) {
       const Scalar um = std::min(std::abs(s_.u_min), std::abs(s_.u_max));
-      throw Infeasible(::flexinv::detail::message(
+      sol.status = PseudoStatus::infeasible;
+      sol.message = ::flexinv::detail::message(
           "the steady state u~ = W_ru(0) y~_d = ", sol.u_ss, " violates the bounds [", s_.u_min, ", ", s_.u_max,
-          "] (eq. (21)); choose |y~_d| <= u_m / |W_ru(0)| = ", um / std::abs(wru0_), " or widen the bounds"));
+          "] (eq. (21)); choose |y~_d| <= u_m / |W_ru(0)| = ", um / std::abs(wru0_), " or widen the bounds");
+      sol.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_call).count();
+      return sol;
     }
     const auto t0 = std::chrono::steady_clock::now();
     const Vector<Scalar> b = rhs(a, y_d, x0);
@@ -343,6 +380,14 @@ class PseudoInverter {
       sol.max_abs_uhat = sol.c_u.cwiseAbs().maxCoeff();
       sol.uhat_violation = std::max({Scalar(0), sol.c_u.maxCoeff() - s_.u_max, s_.u_min - sol.c_u.minCoeff()});
     }
+    const bool samples = a == Approach::constrained && s_.effort_bound == EffortBound::samples;
+    sol.iterations = samples ? sol.ineq.iterations : sol.box.iterations;
+    if (samples ? !sol.ineq.ok() : !sol.box.ok()) {
+      sol.status = PseudoStatus::solver_limited;
+      sol.message = samples ? std::string("lsq_linear_ineq ended ") + opt::to_string(sol.ineq.status) + ": " + sol.ineq.message
+                            : std::string("solve_box_lsq ended ") + opt::to_string(sol.box.status) + ": " + sol.box.message;
+    }
+    sol.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_call).count();
     return sol;
   }
 

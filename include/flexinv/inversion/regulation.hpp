@@ -81,7 +81,7 @@ struct RegulationResult : IterationReport {
 };
 
 /// Method 1 on the motion interval [0, T] of the tip path. Throws
-/// InvalidArgument on bad settings or T; numerical outcomes in stop_reason.
+/// InvalidArgument on bad settings or T; numerical outcomes in status.
 RegulationResult invert_regulation(const DeformationDynamics& dyn, const TipPath& path, double T,
                                    const RegulationSettings& settings = {});
 

@@ -24,16 +24,17 @@ struct SetpointSegment {
 };
 
 /// Solves the transitions of a set-point sequence: values[h] is reached from
-/// values[h-1] (values[-1] = y_initial) by an S-curve of duration t_s started
+/// values[h-1] (values[-1] = y_initial) by an S-curve of duration transition_time started
 /// at times[h]. Requires times increasing with gaps > t_t (Remark 1), times[0] = 0
 /// is the start of the first transition. x0: the closed-loop state at times[0]
-/// (empty: at rest at y_initial). Throws InvalidArgument on bad
-/// sequences; NotApplicable / Infeasible as PseudoInverter::solve.
+/// (empty: at rest at y_initial). Throws InvalidArgument on bad sequences and as
+/// PseudoInverter::solve; stops after the first segment whose solution has status
+/// infeasible (that segment is the last one returned: check solution.status).
 template <class Scalar = double>
 std::vector<SetpointSegment<Scalar>> switch_setpoints(const PseudoInverter<Scalar>& inv, Approach approach,
                                                       const std::vector<Scalar>& times,
                                                       const std::vector<Scalar>& values, Scalar y_initial,
-                                                      Scalar t_s, const Vector<Scalar>& x0 = {}) {
+                                                      Scalar transition_time, const Vector<Scalar>& x0 = {}) {
   ::flexinv::detail::require_size("setpoint values", static_cast<long>(values.size()),
                                   static_cast<long>(times.size()), "one value per switching instant");
   ::flexinv::detail::require(!times.empty(), "setpoint times must not be empty");
@@ -55,10 +56,14 @@ std::vector<SetpointSegment<Scalar>> switch_setpoints(const PseudoInverter<Scala
     seg.from = from;
     seg.to = values[h];
     seg.x_start = x;
-    const traj::SCurve<Scalar> shape(Scalar(0), t_s, from, values[h]);
+    const traj::SCurve<Scalar> shape(Scalar(0), transition_time, from, values[h]);
     const auto t0 = std::chrono::steady_clock::now();
-    seg.solution = inv.solve(approach, [&](Scalar t) { return shape(t); }, values[h], t_s, x);
+    seg.solution = inv.solve(approach, [&](Scalar t) { return shape(t); }, values[h], transition_time, x);
     seg.compute_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (seg.solution.status == PseudoStatus::infeasible) {
+      out.push_back(std::move(seg));
+      break;
+    }
     if (h + 1 < times.size()) {
       Vector<Scalar> grid(1);
       grid(0) = times[h + 1] - times[h];

@@ -68,7 +68,9 @@ lti::StateSpace<Scalar> modal_realization(const ZpkPlant<Scalar>& g) {
 template <class Scalar>
 Scalar truncated_value(const ExactInversion<Scalar>& inv, const Truncation<Scalar>& tr, Scalar t,
                        int d = 0) {
-  if (t < tr.t_s) return Scalar(0);
+  flexinv::detail::require(d >= 0, "truncated_value: derivative order d must be >= 0 (got ", d, ")");
+  flexinv::detail::require(!std::isnan(t), "truncated_value: t must not be NaN");
+  if (t < tr.preaction_start) return Scalar(0);
   if (t > tr.t_f) return d == 0 ? inv.theta_f() : Scalar(0);
   return inv.derivative(t, d);
 }
@@ -99,7 +101,7 @@ lti::PiecewisePolynomial<Scalar> hermite_command(const ExactInversion<Scalar>& i
                                                  long max_cells = 200000) {
   flexinv::detail::require_positive("hermite_command: h", h);
   const Scalar tau = inv.tau();
-  std::vector<Scalar> nodes{tr.t_s};
+  std::vector<Scalar> nodes{tr.preaction_start};
   for (Scalar b : {Scalar(0), tau, tr.t_f})
     if (b > nodes.back() && b <= tr.t_f) nodes.push_back(b);
   std::vector<Scalar> breaks;
@@ -137,22 +139,22 @@ lti::PiecewisePolynomial<Scalar> hermite_command(const ExactInversion<Scalar>& i
 
 /// Feeds θ_a through `plant` from rest at t_s by the exact forced response of
 /// the lti core (input: hermite_command with pieces of width `h`), at the
-/// sorted `times` (all ≥ tr.t_s), and measures the errors. The plant may
+/// sorted `times` (all ≥ tr.preaction_start), and measures the errors. The plant may
 /// differ from the one inverted (model mismatch).
 template <class Scalar>
 TipCheck<Scalar> simulate_tip(const ZpkPlant<Scalar>& plant, const ExactInversion<Scalar>& inv,
                               const Truncation<Scalar>& tr, const Vector<Scalar>& times,
                               Scalar h = Scalar(0)) {
   flexinv::detail::require(times.size() > 0, "simulate_tip: times is empty; give a time grid");
-  flexinv::detail::require(times[0] >= tr.t_s, "simulate_tip: times must start at or after t_s = ", tr.t_s,
+  flexinv::detail::require(times[0] >= tr.preaction_start, "simulate_tip: times must start at or after t_s = ", tr.preaction_start,
                   " (got ", times[0], ")");
-  if (!(h > 0)) h = std::min(inv.tau() * Scalar(1e-3), (tr.t_f - tr.t_s) / Scalar(20000));
+  if (!(h > 0)) h = std::min(inv.tau() * Scalar(1e-3), (tr.t_f - tr.preaction_start) / Scalar(20000));
   if (!(h > 0)) h = inv.tau() * Scalar(1e-3);
   const lti::StateSpace<Scalar> ss = modal_realization(plant);
   lti::ForcedResponder<Scalar> responder(ss);
   TipCheck<Scalar> c;
   const auto u = hermite_command(inv, tr, h, &c.input_bound);
-  const auto resp = responder(u, Vector<Scalar>(), tr.t_s, times);
+  const auto resp = responder(u, Vector<Scalar>(), tr.preaction_start, times);
   const traj::TransitionPolynomial<Scalar> yd(inv.order(), inv.amplitude(), inv.tau());
   c.times = times;
   c.theta.resize(times.size());
@@ -169,9 +171,15 @@ TipCheck<Scalar> simulate_tip(const ZpkPlant<Scalar>& plant, const ExactInversio
   return c;
 }
 
-/// A uniform grid of n points on [t0, t1].
+/// A uniform grid of n points on [t0, t1]: t0, t1 finite, t1 ≥ t0 (t1 > t0 when
+/// n ≥ 2), 1 ≤ n ≤ 1e8 (InvalidArgument otherwise).
 template <class Scalar>
 Vector<Scalar> uniform_grid(Scalar t0, Scalar t1, Eigen::Index n) {
+  flexinv::detail::require_finite("uniform_grid: t0", t0);
+  flexinv::detail::require_finite("uniform_grid: t1", t1);
+  flexinv::detail::require(n >= 1 && n <= 100000000, "uniform_grid: n must be in [1, 1e8] points (got ", n,
+                           "); a finer grid does not fit in memory");
+  flexinv::detail::require(n == 1 ? t1 >= t0 : t1 > t0, "uniform_grid: t1 = ", t1, " must be > t0 = ", t0);
   return Vector<Scalar>::LinSpaced(n, t0, t1);
 }
 

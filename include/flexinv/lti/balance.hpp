@@ -5,6 +5,7 @@
 /// and responses of the pseudo-inversion (inversion/pseudo.hpp) all use it.
 
 #include "flexinv/common.hpp"
+#include "flexinv/error.hpp"
 
 #include <cmath>
 
@@ -17,6 +18,10 @@ namespace flexinv::lti {
 template <class Scalar>
 Vector<Scalar> balance(Matrix<Scalar>& a, int max_sweeps = 100) {
   using std::abs;
+  flexinv::detail::require<DimensionError>(a.rows() == a.cols(), "balance: matrix must be square (got ", a.rows(),
+                                           "x", a.cols(), ")");
+  flexinv::detail::require_all_finite("balance: matrix", a);
+  flexinv::detail::require(max_sweeps >= 0, "balance: max_sweeps must be >= 0 (got ", max_sweeps, ")");
   const Eigen::Index n = a.rows();
   Vector<Scalar> d = Vector<Scalar>::Ones(n);
   const Scalar radix = Scalar(2), sqrdx = radix * radix;

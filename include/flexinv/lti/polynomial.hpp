@@ -72,7 +72,8 @@ class Polynomial {
 
   /// The monomial a sᵏ.
   static Polynomial monomial(int k, Scalar a = Scalar(1)) {
-    flexinv::detail::require(k >= 0, "Polynomial::monomial: power k must be >= 0 (got ", k, ")");
+    flexinv::detail::require(k >= 0 && k <= 1000000, "Polynomial::monomial: power k must be in [0, 1e6] (got ", k,
+                             "); a higher degree is not a model of anything flexinv handles");
     Vector<Scalar> c = Vector<Scalar>::Zero(k + 1);
     c(k) = a;
     return Polynomial(std::move(c));
@@ -241,6 +242,9 @@ class Polynomial {
     const int m = n - nz;  // degree of the deflated polynomial
     if (m == 0) return out;
     const Vector<Scalar> q = c_.segment(nz, m + 1) / c_(n);
+    for (int i = 0; i < m; ++i)
+      flexinv::detail::require(std::isfinite(q(i)), "Polynomial::roots: coefficient ", nz + i, " / leading coefficient ",
+                               c_(n), " is not finite; drop a leading coefficient at rounding level (trimmed())");
     Matrix<Scalar> comp = Matrix<Scalar>::Zero(m, m);
     // Companion with the coefficients in the last column: eigenvalues = roots.
     for (int i = 1; i < m; ++i) comp(i, i - 1) = 1;

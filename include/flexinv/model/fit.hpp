@@ -81,15 +81,20 @@ struct FitSettings {
   double undetermined_threshold = 0.1;
 };
 
+/// How a fit ended.
+enum class FitStatus {
+  converged,        ///< NLopt stopped on xtol / ftol
+  max_evaluations,  ///< stopped by max_evaluations
+  max_time,         ///< stopped by max_time
+  failed            ///< NLopt failure (message says which)
+};
+
 /// Outcome of a fit.
 struct FitResult {
-  enum class Status {
-    converged,        ///< NLopt stopped on xtol / ftol
-    max_evaluations,  ///< stopped by max_evaluations
-    max_time,         ///< stopped by max_time
-    failed            ///< NLopt failure (message says which)
-  };
+  using Status = FitStatus;
   Status status = Status::failed;
+  /// True when status is converged.
+  bool ok() const { return status == Status::converged; }
   std::string message;              ///< NLopt's return code, in words
   SingleLinkParameters parameters;  ///< best parameters found
   double residual_norm = 0;         ///< ‖r‖₂ (dimensionless, relative errors)
@@ -98,7 +103,7 @@ struct FitResult {
   int evaluations = 0;              ///< objective evaluations over all starts
   int iterations = 0;               ///< = evaluations (derivative-free)
   int starts = 0;                   ///< starts run
-  double wall_time = 0;             ///< seconds
+  double wall_time_s = 0;           ///< wall time of the fit (s)
   std::vector<std::string> names;   ///< free parameters, in Jacobian column order
   MatrixXd jacobian;                ///< ∂r/∂log(parameter) at the solution
   VectorXd singular_values;         ///< of jacobian, decreasing
@@ -112,8 +117,8 @@ struct FitResult {
   VectorXcd model_zeros;                  ///< of the fitted model
 };
 
-/// Text of a status.
-const char* to_string(FitResult::Status s);
+/// "converged", "max_evaluations", "max_time" or "failed".
+const char* to_string(FitStatus s);
 
 /// Fits the free parameters of `problem` to poles and zeros. Throws InvalidArgument
 /// on bad bounds / data (sizes, NaN, more data than the model has poles/zeros).

@@ -64,6 +64,7 @@ struct ManipulatorParameters {
   void validate() const {
     using flexinv::detail::require;
     require(!links.empty(), "manipulator: links is empty; give at least one link");
+    require(links.size() <= 100, "manipulator: ", links.size(), " links; at most 100 (B(q) grows as the square)");
     for (std::size_t i = 0; i < links.size(); ++i) {
       const LinkParameters& l = links[i];
       const std::string at = flexinv::detail::message("manipulator links[", i, "].");
@@ -74,7 +75,7 @@ struct ManipulatorParameters {
       require(std::isfinite(l.hub_mass) && l.hub_mass >= 0, at, "hub_mass (kg) must be >= 0 (got ",
               l.hub_mass, ")");
       if (l.flexible) {
-        require(l.modes >= 1, at, "modes must be >= 1 for a flexible link (got ", l.modes,
+        require(l.modes >= 1 && l.modes <= 50, at, "modes must be in [1, 50] for a flexible link (got ", l.modes,
                 "); give the number of assumed modes or set flexible = false");
         flexinv::detail::require_positive((at + "flexural_rigidity EI (N m^2)").c_str(),
                                           l.flexural_rigidity);

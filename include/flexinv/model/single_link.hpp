@@ -56,8 +56,8 @@ struct SingleLinkParameters {
     flexinv::detail::require_finite("single link payload mass M_p (kg)", payload_mass);
     flexinv::detail::require(payload_mass >= 0, "single link payload mass M_p (kg) must be >= 0 (got ",
                     payload_mass, ")");
-    flexinv::detail::require(modes >= 1, "single link modes n must be >= 1 (got ", modes,
-                    "); eq. (4) needs at least one flexible mode");
+    flexinv::detail::require(modes >= 1 && modes <= 1000, "single link modes n must be in [1, 1000] (got ", modes,
+                    "); eq. (4) needs at least one flexible mode, and a few describe the arm");
     auto check = [&](const VectorXd& v, const char* name) {
       if (v.size() == 0) return;
       flexinv::detail::require_size(name, v.size(), modes, "give one value per mode or none");

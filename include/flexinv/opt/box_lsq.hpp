@@ -15,6 +15,7 @@
 #include "flexinv/error.hpp"
 #include "flexinv/opt/detail/box_active_set.hpp"
 #include "flexinv/opt/detail/range_cholesky.hpp"
+#include "flexinv/opt/detail/symmetry.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -94,8 +95,11 @@ template <class Scalar = double>
 struct BoxLsqResult {
   Vector<Scalar> x;                 ///< the solution, always inside the box
   std::vector<BoundState> state;    ///< active set at x
-  BoxLsqStatus status = BoxLsqStatus::optimal;
+  using Status = BoxLsqStatus;
+  Status status = Status::optimal;
   std::string message;              ///< what happened, in words (which unknown, which figure, what to do)
+  /// True when status is optimal.
+  bool ok() const { return status == Status::optimal; }
   int iterations = 0;               ///< single active-set changes of the certifying method (BVLS)
   int guess_iterations = 0;         ///< dual active-set steps spent finding the active set (pdas_iterations)
   int refinement_clipped = 0;       ///< unknowns the refinement on D pushed out of the box (clipped back)
@@ -132,30 +136,6 @@ void check_settings(const BoxLsqSettings<Scalar>& s) {
           "); 0 disables the dual active-set start");
 }
 
-/// Relative asymmetry a Gram matrix may show (rounding of DᵀD formed by a
-/// general product): |G_ij − G_ji| ≤ gram_symmetry_tolerance · sqrt(G_ii G_jj).
-template <class Scalar>
-constexpr Scalar gram_symmetry_tolerance() {
-  return Scalar(1e-10);
-}
-
-/// Throws InvalidArgument naming the first entry of G that breaks symmetry.
-template <class Scalar>
-void check_symmetric(const char* name, const Matrix<Scalar>& G) {
-  const Scalar tol = gram_symmetry_tolerance<Scalar>();
-  for (Eigen::Index c = 0; c < G.cols(); ++c)
-    for (Eigen::Index r = c + 1; r < G.rows(); ++r) {
-      const Scalar d = G(r, c) - G(c, r);
-      if (d * d <= tol * tol * std::abs(G(r, r) * G(c, c))) continue;
-      {
-        const Scalar s = std::sqrt(std::abs(G(r, r) * G(c, c)));
-        throw InvalidArgument(::flexinv::detail::message(
-            name, " must be symmetric: |G(", r, ",", c, ") - G(", c, ",", r, ")| = ", std::abs(d), " (G(", r, ",", c, ") = ",
-            G(r, c), ", G(", c, ",", r, ") = ", G(c, r), ") exceeds ", tol, " * sqrt(G(", r, ",", r, ") G(", c, ",", c,
-            ")) = ", tol * s, "; pass D^T D (symmetrize with (G + G^T)/2 if it was formed by a general product)"));
-      }
-    }
-}
 
 /// In-place inverse of the lower triangle of L (recursive blocks, ≈ n³/3
 /// flops, against n³ for a triangular solve with the identity).
@@ -487,7 +467,7 @@ class BoxLsqSchur {
 /// semi-normal equations) and the objective is evaluated from the residual.
 /// Throws InvalidArgument when D is rank deficient (unless
 /// settings.allow_rank_deficient), when G is not symmetric or data are not
-/// finite, Infeasible when lo > hi somewhere, DimensionError on sizes.
+/// finite, Infeasible (an InvalidArgument) when lo > hi somewhere, DimensionError on sizes.
 template <class Scalar = double>
 BoxLsqResult<Scalar> solve_box_lsq_normal(const Matrix<Scalar>& G, const Vector<Scalar>& g, Scalar btb,
                                           const Vector<Scalar>& lo, const Vector<Scalar>& hi,

@@ -19,6 +19,7 @@
 
 #include "flexinv/common.hpp"
 #include "flexinv/error.hpp"
+#include "flexinv/opt/detail/symmetry.hpp"
 
 #include <Eigen/Cholesky>
 #include <Eigen/Core>
@@ -66,6 +67,17 @@ enum class LinearIneqStatus {
   dependent,        ///< a row to add was numerically dependent on the active ones (rank tolerance)
 };
 
+/// "optimal", "infeasible", "max_iterations" or "dependent".
+inline const char* to_string(LinearIneqStatus s) {
+  switch (s) {
+    case LinearIneqStatus::optimal: return "optimal";
+    case LinearIneqStatus::infeasible: return "infeasible";
+    case LinearIneqStatus::max_iterations: return "max_iterations";
+    case LinearIneqStatus::dependent: return "dependent";
+  }
+  return "unknown";
+}
+
 /// Settings of lsq_linear_ineq; every default documented beside it.
 template <class Scalar = double>
 struct LinearIneqSettings {
@@ -83,8 +95,11 @@ struct LinearIneqSettings {
 template <class Scalar = double>
 struct LinearIneqResult {
   Vector<Scalar> x;                   ///< the solution
-  LinearIneqStatus status = LinearIneqStatus::optimal;
+  using Status = LinearIneqStatus;
+  Status status = Status::optimal;
   std::string message;                ///< what happened, in words (empty when optimal)
+  /// True when status is optimal.
+  bool ok() const { return status == Status::optimal; }
   int iterations = 0;                 ///< active-set changes (additions + drops)
   std::vector<Eigen::Index> active;   ///< active rows at x
   std::vector<int> active_side;       ///< −1: at its lower bound, +1: at its upper bound
@@ -108,14 +123,40 @@ LinearIneqResult<Scalar> lsq_linear_ineq(const Matrix<Scalar>& G, const Vector<S
   const auto t0 = std::chrono::steady_clock::now();
   const Index n = G.rows();
   ::flexinv::detail::require_size("G columns", G.cols(), n, "G must be square");
+  ::flexinv::detail::require<DimensionError>(n > 0, "lsq_linear_ineq: G is 0x0: the problem has no unknowns; pass at least one");
   ::flexinv::detail::require_size("g", g.size(), n, "one entry per unknown");
+  ::flexinv::detail::require_all_finite("lsq_linear_ineq: G", G);
+  ::flexinv::detail::require_all_finite("lsq_linear_ineq: g", g);
+  detail::check_symmetric("lsq_linear_ineq: G", G);
+  ::flexinv::detail::require(std::isfinite(s.feasibility_tolerance) && s.feasibility_tolerance > 0,
+                             "LinearIneqSettings::feasibility_tolerance must be finite and > 0 (got ",
+                             s.feasibility_tolerance, ")");
+  ::flexinv::detail::require(s.rank_tolerance > 0 && s.rank_tolerance < 1,
+                             "LinearIneqSettings::rank_tolerance must be in (0, 1) (got ", s.rank_tolerance, ")");
+  ::flexinv::detail::require(s.max_iterations >= 0, "LinearIneqSettings::max_iterations must be >= 0 (got ",
+                             s.max_iterations, "; 0 means 10 (n + K))");
   const Index K = con.rows;
+  ::flexinv::detail::require(K >= 0, "constraints: rows must be >= 0 (got ", K, ")");
   ::flexinv::detail::require_size("constraints lower", con.lower.size(), K, "one lower bound per row");
   ::flexinv::detail::require_size("constraints upper", con.upper.size(), K, "one upper bound per row");
   ::flexinv::detail::require(K == 0 || (con.values && con.row), "constraints: values and row operators must be set");
-  for (Index k = 0; k < K; ++k)
+  for (Index k = 0; k < K; ++k) {
+    ::flexinv::detail::require(!std::isnan(con.lower(k)) && con.lower(k) != std::numeric_limits<Scalar>::infinity(),
+                               "constraint row ", k, ": lower = ", con.lower(k),
+                               " must be a number or -inf (no bound)");
+    ::flexinv::detail::require(!std::isnan(con.upper(k)) && con.upper(k) != -std::numeric_limits<Scalar>::infinity(),
+                               "constraint row ", k, ": upper = ", con.upper(k),
+                               " must be a number or +inf (no bound)");
     ::flexinv::detail::require(!(con.lower(k) > con.upper(k)), "constraint row ", k, ": lower = ", con.lower(k),
                                " > upper = ", con.upper(k), "; swap or widen the bounds");
+  }
+  if (K > 0) {  // the operators' shapes, once
+    Vector<Scalar> a0, v0;
+    con.row(0, a0);
+    ::flexinv::detail::require_size("constraint row 0 (row operator)", a0.size(), n, "each row has one entry per unknown");
+    con.values(Vector<Scalar>::Zero(n), v0);
+    ::flexinv::detail::require_size("constraint values (values operator)", v0.size(), K, "A x has one entry per row");
+  }
   LinearIneqResult<Scalar> res;
   const Eigen::LLT<Matrix<Scalar>> llt(G);
   ::flexinv::detail::require(llt.info() == Eigen::Success, "G is not positive definite (the least-squares "

@@ -53,15 +53,30 @@ struct DesignSettings {
   EiSettings<Scalar> ei{};  ///< the EI family's solver (V_tol = ei.tolerance, default 5 %)
 };
 
+/// How design() ended.
+enum class DesignStatus {
+  solved,    ///< every factor solved its defining conditions
+  fallback,  ///< an EI factor has no solution at its damping: K-weighted closed form used (see message)
+  failed,    ///< an EI factor did not converge (see message); the shaper is the last iterate
+};
+
+/// "solved", "fallback" or "failed".
+inline const char* to_string(DesignStatus s) {
+  switch (s) {
+    case DesignStatus::solved: return "solved";
+    case DesignStatus::fallback: return "fallback";
+    case DesignStatus::failed: return "failed";
+  }
+  return "unknown";
+}
+
 /// Result of design().
 template <class Scalar = double>
 struct DesignResult {
-  enum class Status {
-    Solved,    ///< every factor solved its defining conditions
-    Fallback,  ///< an EI factor has no solution at its damping: K-weighted closed form used (see message)
-    Failed,    ///< an EI factor did not converge (see message); the shaper is the last iterate
-  };
-  Status status = Status::Solved;
+  using Status = DesignStatus;
+  Status status = Status::solved;
+  /// True when status is solved.
+  bool ok() const { return status == Status::solved; }
   ImpulseSequence<Scalar> shaper;  ///< the (multi-mode) shaper
   std::vector<ImpulseSequence<Scalar>> factors;  ///< one per design mode
   int iterations = 0;      ///< Newton iterations (EI family)
@@ -88,9 +103,9 @@ DesignResult<Scalar> design(ShaperType t, const Mode<Scalar>& m, const DesignSet
       r.iterations = e.iterations;
       r.residual = e.residual;
       r.wall_time_s = e.wall_time_s;
-      if (e.status != EiResult<Scalar>::Status::Solved) {
-        r.status = e.status == EiResult<Scalar>::Status::Fallback ? DesignResult<Scalar>::Status::Fallback
-                                                                   : DesignResult<Scalar>::Status::Failed;
+      if (e.status != EiStatus::solved) {
+        r.status = e.status == EiStatus::fallback ? DesignStatus::fallback
+                                                                   : DesignStatus::failed;
         r.message = flexinv::detail::message(name(t), ": ", e.message);
       }
       break;
@@ -113,8 +128,8 @@ DesignResult<Scalar> design(ShaperType t, const std::vector<Mode<Scalar>>& modes
     r.iterations += f.iterations;
     r.residual = std::max(r.residual, f.residual);
     r.wall_time_s += f.wall_time_s;
-    if (f.status != DesignResult<Scalar>::Status::Solved) {
-      if (r.status != DesignResult<Scalar>::Status::Failed) r.status = f.status;
+    if (f.status != DesignStatus::solved) {
+      if (r.status != DesignStatus::failed) r.status = f.status;
       r.message += (r.message.empty() ? "" : "; ") + f.message;
     }
   }

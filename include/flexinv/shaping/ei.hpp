@@ -38,22 +38,38 @@ struct EiSettings {
   Scalar residual_tol = Scalar(1e-13);    ///< max |equation| to accept; default 1e-13
 };
 
+/// How the EI-family solver ended.
+enum class EiStatus {
+  solved,        ///< every defining equation holds to residual_tol, amplitudes > 0, times increasing
+  not_converged,  ///< Newton stalled (the sequence is the last iterate)
+  invalid,       ///< converged to a non-positive amplitude or non-increasing times / frequencies
+  /// The defining conditions have no solution on the continuation path at
+  /// this damping (the highest zero escapes to infinity: about ζ > 0.44 for
+  /// two humps, ζ > 0.27 for three); the shaper is the undamped closed form
+  /// with the amplitudes weighted by Kⁱ at damped half periods (the
+  /// construction of the Klipper firmware), which keeps S(ω_m) of the
+  /// undamped design but not the hump conditions.
+  fallback,
+};
+
+/// "solved", "not_converged", "invalid" or "fallback".
+inline const char* to_string(EiStatus s) {
+  switch (s) {
+    case EiStatus::solved: return "solved";
+    case EiStatus::not_converged: return "not_converged";
+    case EiStatus::invalid: return "invalid";
+    case EiStatus::fallback: return "fallback";
+  }
+  return "unknown";
+}
+
 /// Result of the EI-family solver.
 template <class Scalar = double>
 struct EiResult {
-  enum class Status {
-    Solved,        ///< every defining equation holds to residual_tol, amplitudes > 0, times increasing
-    NotConverged,  ///< Newton stalled (the sequence is the last iterate)
-    Invalid,       ///< converged to a non-positive amplitude or non-increasing times / frequencies
-    /// The defining conditions have no solution on the continuation path at
-    /// this damping (the highest zero escapes to infinity: about ζ > 0.44 for
-    /// two humps, ζ > 0.27 for three); the shaper is the undamped closed form
-    /// with the amplitudes weighted by Kⁱ at damped half periods (the
-    /// construction of the Klipper firmware), which keeps S(ω_m) of the
-    /// undamped design but not the hump conditions.
-    Fallback,
-  };
-  Status status = Status::NotConverged;
+  using Status = EiStatus;
+  Status status = Status::not_converged;
+  /// True when status is solved.
+  bool ok() const { return status == Status::solved; }
   ImpulseSequence<Scalar> shaper;         ///< the shaper for the design mode (times in s)
   std::vector<Scalar> special_frequencies;  ///< ω₀ … ω₂ₙ (rad/s): zeros (even) and humps (odd)
   Scalar residual = 0;                    ///< max |equation| at the solution
@@ -246,17 +262,17 @@ EiResult<Scalar> ei_shaper(const Mode<Scalar>& m, int humps, const EiSettings<Sc
     }
     r.shaper = f;
     r.special_frequencies.clear();
-    r.status = EiResult<Scalar>::Status::Fallback;
+    r.status = EiStatus::fallback;
     r.message = flexinv::detail::message(
         n, "-hump EI: the defining conditions have no solution on the continuation path at zeta = ",
         m.zeta, " (Newton reached max |equation| = ", res, " at zeta = ", zeta,
         "); used the K-weighted undamped closed form instead");
   } else if (!ordered || !positive) {
-    r.status = EiResult<Scalar>::Status::Invalid;
+    r.status = EiStatus::invalid;
     r.message = flexinv::detail::message("converged to ", positive ? "unordered times/frequencies" : "a non-positive amplitude",
                                          " (zeta = ", m.zeta, ")");
   } else {
-    r.status = EiResult<Scalar>::Status::Solved;
+    r.status = EiStatus::solved;
   }
   r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return r;

@@ -44,6 +44,14 @@ template <class Scalar>
 std::complex<Scalar> vibration_vector(const ImpulseSequence<Scalar>& s, Scalar omega, Scalar zeta,
                                       std::complex<Scalar>* dS = nullptr) {
   using C = std::complex<Scalar>;
+  flexinv::detail::require<DimensionError>(!s.times.empty() && s.times.size() == s.amplitudes.size(),
+                                           "vibration_vector: the shaper needs one time per amplitude and at least "
+                                           "one impulse (got ", s.times.size(), " times, ", s.amplitudes.size(),
+                                           " amplitudes)");
+  flexinv::detail::require(std::isfinite(omega) && omega >= 0, "vibration_vector: omega must be finite and >= 0 (got ",
+                           omega, ")");
+  flexinv::detail::require(std::isfinite(zeta) && zeta >= 0 && zeta < 1,
+                           "vibration_vector: zeta must be in [0, 1) (got ", zeta, ")");
   const C c(zeta, std::sqrt(1 - zeta * zeta));
   const Scalar tN = s.times.back();
   C S(0), D(0);
@@ -75,6 +83,19 @@ struct InsensitivitySettings {
   Scalar max_scale = 4;             ///< scan up to this scale (and down to 0); default 4
   /// Slack on V(1) ≤ tolerance (an EI shaper has V(1) = V_tol exactly); default 1e-9.
   Scalar slack = Scalar(1e-9);
+  /// Throws InvalidArgument naming the field: tolerance in (0, 1), max_scale in [1, 1e6],
+  /// step > 0 with max_scale / step ≤ 1e7 (the scan's length), slack in [0, 1e-3].
+  void validate() const {
+    flexinv::detail::require(std::isfinite(tolerance) && tolerance > 0 && tolerance < 1,
+                             "InsensitivitySettings.tolerance must be in (0, 1) (got ", tolerance, ")");
+    flexinv::detail::require(std::isfinite(max_scale) && max_scale >= 1 && max_scale <= Scalar(1e6),
+                             "InsensitivitySettings.max_scale must be in [1, 1e6] (got ", max_scale, ")");
+    flexinv::detail::require(std::isfinite(step) && step > 0 && max_scale / step <= Scalar(1e7),
+                             "InsensitivitySettings.step must be > 0 with max_scale / step <= 1e7 (got step = ", step,
+                             ", max_scale = ", max_scale, "): the scan would not end in reasonable time");
+    flexinv::detail::require(std::isfinite(slack) && slack >= 0 && slack <= Scalar(1e-3),
+                             "InsensitivitySettings.slack must be in [0, 1e-3] (got ", slack, ")");
+  }
 };
 
 /// The interval [lo, hi] of frequency scales around 1 where V(scale·ω) ≤ tol.
@@ -89,6 +110,7 @@ struct Insensitivity {
 /// outwards with `step`, then bisects each crossing.
 template <class Scalar, class F>
 Insensitivity<Scalar> insensitivity_of(F f, const InsensitivitySettings<Scalar>& st = {}) {
+  st.validate();
   Insensitivity<Scalar> r;
   const Scalar tol = st.tolerance + st.slack;
   if (!(f(Scalar(1)) <= tol)) return r;

@@ -104,7 +104,7 @@ struct CvodeStatistics {
   long nonlinear_iterations = 0;     ///< Newton iterations (CVodeGetNumNonlinSolvIters).
   long nonlinear_failures = 0;       ///< Newton convergence failures (CVodeGetNumNonlinSolvConvFails).
   double last_step = 0.0;            ///< Last internal step size used (s).
-  double wall_time = 0.0;            ///< Wall-clock time of the whole call (s).
+  double wall_time_s = 0.0;          ///< Wall-clock time of the whole call (s).
 };
 
 /// Right-hand side f(t, x, xdot): writes ẋ into xdot (already sized like x).

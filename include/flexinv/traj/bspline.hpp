@@ -198,10 +198,14 @@ class BSplineBasis {
   }
 
   /// Coefficients (ascending powers of t - knots[mu]) of the polynomial that B_i
-  /// equals on span mu (size d+1; all zero when B_i vanishes there).
+  /// equals on span mu (size d+1; all zero when B_i vanishes there or the span is
+  /// empty). InvalidArgument unless 0 <= i < ℓ and d <= mu < ℓ.
   Vector<Scalar> piece(int i, int mu) const {
+    detail::require(i >= 0 && i < size(), "piece: basis index i must be in [0, ", size() - 1, "] (got ", i, ")");
+    detail::require(mu >= d_ && mu < size(), "piece: span index mu must be in [", d_, ", ", size() - 1, "] (got ", mu,
+                    ")");
     Vector<Scalar> c = Vector<Scalar>::Zero(d_ + 1);
-    if (mu < d_ || mu >= size() || !(knots_(mu + 1) > knots_(mu)) || i < mu - d_ || i > mu) return c;
+    if (!(knots_(mu + 1) > knots_(mu)) || i < mu - d_ || i > mu) return c;
     Matrix<Scalar> ders;
     derivatives_on_span(mu, knots_(mu), d_, ders);
     Scalar fact = Scalar(1);
