@@ -348,6 +348,7 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
                            "MinTimeSettings.scan_points must be in [0, 1e6] (got ", s.scan_points, ")");
   flexinv::detail::require(s.certificate_max_steps >= 1, "MinTimeSettings.certificate_max_steps must be >= 1 (got ",
                            s.certificate_max_steps, ")");
+  flexinv::detail::require_positive("MinTimeSettings.max_relative_tip_error", s.max_relative_tip_error);
   MinTimeResult<Scalar> r;
   bool undecided = false;
   auto feasible = [&](Scalar tau) {
