@@ -6,6 +6,7 @@
 
 #include "flexinv/common.hpp"
 #include "flexinv/lti/state_space.hpp"
+#include "flexinv/error.hpp"
 
 #include <cmath>
 
@@ -18,6 +19,10 @@ namespace flexinv::lti {
 template <class Scalar>
 Vector<Scalar> balance(Matrix<Scalar>& a, int max_sweeps = 100) {
   using std::abs;
+  flexinv::detail::require<DimensionError>(a.rows() == a.cols(), "balance: matrix must be square (got ", a.rows(),
+                                           "x", a.cols(), ")");
+  flexinv::detail::require_all_finite("balance: matrix", a);
+  flexinv::detail::require(max_sweeps >= 0, "balance: max_sweeps must be >= 0 (got ", max_sweeps, ")");
   const Eigen::Index n = a.rows();
   Vector<Scalar> d = Vector<Scalar>::Ones(n);
   const Scalar radix = Scalar(2), sqrdx = radix * radix;
