@@ -31,21 +31,21 @@ int main() {
 
   // independent check: θ_a through a state-space realization of G by the exact forced response
   const auto exact = inversion::truncate(inv, 1e-14, 1e-14);
-  const auto tip = inversion::simulate_tip(plant, inv, exact, inversion::uniform_grid(exact.t_s, exact.t_f + 1.0, 2001));
+  const auto tip = inversion::simulate_tip(plant, inv, exact, inversion::uniform_grid(exact.preaction_start, exact.t_f + 1.0, 2001));
   const auto acc = inversion::certified_extrema(inv, 2);  // θ̈ over (−∞, ∞)
   const double peak_acc = std::max(acc.max_upper, -acc.min_lower);
 
   std::printf("tau* = %.6f s (%s active), t_s = %.4f s, t_f = %.4f s, theta_f = %.5f rad\n", r.tau_star,
-              r.active_constraint.c_str(), tr.t_s, tr.t_f, inv.theta_f());
+              r.active_constraint.c_str(), tr.preaction_start, tr.t_f, inv.theta_f());
   std::printf("peak |theta_ddot| <= %.6f rad/s^2 (limit %.1f), tip error %.3g m, minimality %s\n", peak_acc,
               lim.theta_ddot_max, tip.tip_error,
               r.minimality == inversion::Minimality::Certified ? "certified" : "not certified");
 
-  bool ok = r.status == inversion::MinTimeResult<double>::Status::Solved;
+  bool ok = r.status == inversion::MinTimeStatus::solved;
   ok = ok && r.minimality == inversion::Minimality::Certified;
   ok = ok && peak_acc <= lim.theta_ddot_max * (1 + 1e-6);  // the active limit is met, not exceeded
   ok = ok && peak_acc >= lim.theta_ddot_max * (1 - 1e-3);  // and it is active: τ* is the minimum
-  ok = ok && tr.t_s < 0;                                   // non-minimum phase: the hub moves first
+  ok = ok && tr.preaction_start < 0;                                   // non-minimum phase: the hub moves first
   ok = ok && tip.tip_error < 1e-9;                         // the tip follows y(t; τ*)
   if (!ok) std::fprintf(stderr, "01_min_time_inversion: a check failed (%s)\n", r.message.c_str());
   return ok ? 0 : 1;

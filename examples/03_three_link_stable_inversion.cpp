@@ -54,11 +54,11 @@ int main() {
                                                     inversion::rest_state(nom, 0.0), times_rest, cs);
 
   std::printf("fft: %s after %d iterations, residual %.3g N m, wrap error %.2g (relative)\n",
-              inversion::to_string(fft.stop_reason).c_str(), fft.iterations, fft.final_residual, fft.wrap_relative);
+              inversion::to_string(fft.status).c_str(), fft.iterations, fft.final_residual, fft.wrap_relative);
   std::printf("max tip error: preloaded %.3g rad, from rest %.3g rad (CVODE, %ld steps)\n",
               pre.max_tip_error.maxCoeff(), rest.max_tip_error.maxCoeff(), pre.trajectory.stats.steps);
 
-  bool ok = fft.stop_reason == inversion::StopReason::converged;
+  bool ok = fft.status == inversion::DeformationStatus::converged;
   ok = ok && pre.max_tip_error.maxCoeff() < 1e-7;                          // exact tracking from the preload
   ok = ok && rest.max_tip_error.maxCoeff() > 10 * pre.max_tip_error.maxCoeff();  // preaction matters
   if (!ok) std::fprintf(stderr, "03_three_link_stable_inversion: a check failed (%s)\n", fft.message.c_str());

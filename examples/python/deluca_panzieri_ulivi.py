@@ -84,7 +84,7 @@ def headline(path=SCENARIO, methods=("regulation", "fft", "ilc")):
         pert = flexinv.simulate_pd(perturbed, nom, fp, fd, measure, t0, x[:nq], x[nq:], times, cs)
         out[name] = {
             "iterations": r.iterations,
-            "stop_reason": r.stop_reason.name.lower(),
+            "stop_reason": r.status.name.lower(),
             "final_residual": r.final_residual,
             "max_tracking_error_deg": max_error_deg(run, nom),
             "max_tracking_error_deg_from_rest": max_error_deg(rest, nom),

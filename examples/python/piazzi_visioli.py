@@ -41,14 +41,14 @@ def headline(path=SCENARIO):
     ex = [flexinv.certified_extrema(inv, d) for d in range(3)]
     tr = flexinv.truncate(inv, s["eps0"], s["eps1"])         # t_s, t_f
     t_end = max(tr.t_f, r.tau_star) + s["simulation"]["after_t_f"]
-    grid = flexinv.uniform_grid(tr.t_s, t_end, s["simulation"]["samples"])
+    grid = flexinv.uniform_grid(tr.preaction_start, t_end, s["simulation"]["samples"])
     check = flexinv.simulate_tip(plant, inv, tr, grid)       # exact forced response of the plant
     return {
         "tau_star": r.tau_star,
         "active_constraint": r.active_constraint,
-        "t_s": tr.t_s,
+        "t_s": tr.preaction_start,
         "t_f": tr.t_f,
-        "hub_motion_time": tr.t_f - tr.t_s,
+        "hub_motion_time": tr.t_f - tr.preaction_start,
         "theta_f": inv.theta_f,
         "peak_theta_dot": max(ex[1].max_lower, -ex[1].min_upper),
         "peak_theta_ddot": max(ex[2].max_lower, -ex[2].min_upper),

@@ -60,10 +60,10 @@ struct Reference {
 
 // --- result types, bound in this one place
 void bind_results(nb::module_& m) {
-  nb::enum_<StopReason>(m, "StopReason", "Why an iterative inversion stopped.")
-      .value("CONVERGED", StopReason::converged)
-      .value("DIVERGED", StopReason::diverged)
-      .value("MAX_ITERATIONS", StopReason::max_iterations);
+  nb::enum_<DeformationStatus>(m, "DeformationStatus", "How an iterative inversion ended.")
+      .value("CONVERGED", DeformationStatus::converged)
+      .value("DIVERGED", DeformationStatus::diverged)
+      .value("MAX_ITERATIONS", DeformationStatus::max_iterations);
 
   nb::class_<LinearDeformation>(m, "LinearDeformation", "B̄, D̄, K̄ of the linearized zero dynamics (eqs. (9)–(10)).")
       .def_ro("mass", &LinearDeformation::mass)
@@ -81,7 +81,7 @@ void bind_results(nb::module_& m) {
       .def_ro("message", &WindowVerdict::message);
 
   nb::class_<IterationReport>(m, "IterationReport", "What every method reports.")
-      .def_ro("stop_reason", &IterationReport::stop_reason)
+      .def_ro("status", &IterationReport::status)
       .def_ro("iterations", &IterationReport::iterations)
       .def_ro("residual_history", &IterationReport::residual_history)
       .def_ro("final_residual", &IterationReport::final_residual, "max_t ‖e(t)‖∞ of the returned δ (N·m)")
@@ -144,7 +144,7 @@ void bind_results(nb::module_& m) {
       .def_ro("nonlinear_iterations", &CS::nonlinear_iterations)
       .def_ro("nonlinear_failures", &CS::nonlinear_failures)
       .def_ro("last_step", &CS::last_step)
-      .def_ro("wall_time", &CS::wall_time);
+      .def_ro("wall_time_s", &CS::wall_time_s);
   using TR = sim::Trajectory;
   nb::class_<TR>(m, "Trajectory", "A CVODE run: q, q̇, y and u per output time (one column each).")
       .def_ro("t", &TR::t)

@@ -23,12 +23,12 @@ using SS = lti::StateSpace<double>;
 
 namespace {
 
-/// A desired output path y_d on [0, t_s] reaching y_final, then constant. The
+/// A desired output path y_d on [0, transition_time] (t_s of eq. (18)) reaching y_final, then constant. The
 /// C++ paths (S-curve, transition polynomial) run without the GIL; a Python
 /// callable takes the GIL for each evaluation.
 struct DesiredPath {
   std::function<double(double)> y;
-  double t_s = 0;
+  double transition_time = 0;
   double y_final = 0;
   double y0 = 0;
 };
@@ -76,7 +76,16 @@ void bind_results(nb::module_& m) {
       .def_ro("wall_time_s", &LR::wall_time_s);
 
   using PS = PseudoSolution<double>;
+  nb::enum_<PseudoStatus>(m, "PseudoStatus", "How PseudoInverter.solve ended.")
+      .value("SOLVED", PseudoStatus::solved)
+      .value("SOLVER_LIMITED", PseudoStatus::solver_limited)
+      .value("INFEASIBLE", PseudoStatus::infeasible);
   nb::class_<PS>(m, "PseudoSolution", "One solved transition (Jetto, Orsini & Romagnoli eqs. (29)–(35)).")
+      .def_ro("status", &PS::status, "how the solve ended")
+      .def_ro("message", &PS::message, "empty when solved; otherwise what limited it and what to do")
+      .def("ok", &PS::ok, "True when status is SOLVED")
+      .def_ro("iterations", &PS::iterations, "active-set changes of the least-squares solve")
+      .def_ro("wall_time_s", &PS::wall_time_s, "wall time of solve() (s)")
       .def_ro("c_r", &PS::c_r, "control points of the reference r_t")
       .def_ro("c_u", &PS::c_u, "control points of û_t (empty for UA)")
       .def_ro("r_ss", &PS::r_ss, "r̃ applied after t_t")
@@ -132,7 +141,7 @@ void bind_results(nb::module_& m) {
 void bind_jetto(nb::module_& m) {
   bind_results(m);
 
-  nb::class_<DesiredPath>(m, "DesiredPath", "A desired output y_d(t) on [0, t_s] reaching y_final.")
+  nb::class_<DesiredPath>(m, "DesiredPath", "A desired output y_d(t) on [0, transition_time] reaching y_final.")
       .def_static("s_curve",
                   [](double a, double b, double y0, double y_final) {
                     const traj::SCurve<double> s(a, b, y0, y_final);
@@ -148,22 +157,22 @@ void bind_jetto(nb::module_& m) {
                   nb::arg("order"), nb::arg("y0"), nb::arg("y_final"), nb::arg("tau"),
                   "y0 + the transition polynomial of order l from y0 to y_final in τ.")
       .def_static("from_callable",
-                  [](nb::callable f, double t_s, double y_final) {
+                  [](nb::callable f, double transition_time, double y_final) {
                     auto held = std::make_shared<nb::callable>(std::move(f));
                     return DesiredPath{[held](double t) {
                                          nb::gil_scoped_acquire acquire;
                                          return nb::cast<double>((*held)(t));
                                        },
-                                       t_s, y_final, 0.0};
+                                       transition_time, y_final, 0.0};
                   },
-                  nb::arg("f"), nb::arg("t_s"), nb::arg("y_final"),
+                  nb::arg("f"), nb::arg("transition_time"), nb::arg("y_final"),
                   "Any Python function y_d(t) (slower: it holds the GIL for every call).")
       .def("__call__", [](const DesiredPath& d, const VectorXd& t) {
              VectorXd out(t.size());
              for (Eigen::Index i = 0; i < t.size(); ++i) out[i] = d.y(t[i]);
              return out;
            }, nb::arg("t"))
-      .def_ro("t_s", &DesiredPath::t_s)
+      .def_ro("transition_time", &DesiredPath::transition_time, "end of the transition t_s of eq. (18) (s)")
       .def_ro("y_final", &DesiredPath::y_final)
       .def_ro("y0", &DesiredPath::y0);
 
@@ -230,7 +239,7 @@ void bind_jetto(nb::module_& m) {
       .def("solve",
            [](const PI& inv, Approach a, const DesiredPath& d, const VectorXd& x0) {
              nb::gil_scoped_release release;
-             return inv.solve(a, d.y, d.y_final, d.t_s, x0);
+             return inv.solve(a, d.y, d.y_final, d.transition_time, x0);
            },
            nb::arg("approach"), nb::arg("desired"), nb::arg("x0") = VectorXd(),
            "Solves one transition to the desired path from x(0) = x0 (empty: 0).");
@@ -245,12 +254,12 @@ void bind_jetto(nb::module_& m) {
 
   m.def("switch_setpoints",
         [](const PI& inv, Approach a, const std::vector<double>& times, const std::vector<double>& values,
-           double y_initial, double t_s, const VectorXd& x0) {
+           double y_initial, double transition_time, const VectorXd& x0) {
           nb::gil_scoped_release release;
-          return switch_setpoints(inv, a, times, values, y_initial, t_s, x0);
+          return switch_setpoints(inv, a, times, values, y_initial, transition_time, x0);
         },
         nb::arg("inverter"), nb::arg("approach"), nb::arg("times"), nb::arg("values"), nb::arg("y_initial"),
-        nb::arg("t_s"), nb::arg("x0") = VectorXd(), "Set-point switching of Remark 1, solved on line.");
+        nb::arg("transition_time"), nb::arg("x0") = VectorXd(), "Set-point switching of Remark 1, solved on line.");
 
   m.def("solve_box_lsq",
         [](const MatrixXd& D, const VectorXd& b, const VectorXd& lo, const VectorXd& hi, const BS& s) {

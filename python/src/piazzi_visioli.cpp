@@ -24,9 +24,9 @@ void bind_results(nb::module_& m) {
   nb::class_<InversionAccuracy<double>> acc(m, "InversionAccuracy",
                                             "Predicted accuracy of the closed-form inversion.");
   nb::enum_<InversionAccuracy<double>::Status>(acc, "Status")
-      .value("ACCURATE", InversionAccuracy<double>::Status::Accurate)
-      .value("DEGRADED", InversionAccuracy<double>::Status::Degraded)
-      .value("UNRELIABLE", InversionAccuracy<double>::Status::Unreliable);
+      .value("ACCURATE", AccuracyStatus::accurate)
+      .value("DEGRADED", AccuracyStatus::degraded)
+      .value("UNRELIABLE", AccuracyStatus::unreliable);
   acc.def_ro("status", &InversionAccuracy<double>::status)
       .def_ro("theta_error", &InversionAccuracy<double>::theta_error, "rigorous bound of sup |θ̃ − θ| (rad)")
       .def_ro("tip_error", &InversionAccuracy<double>::tip_error, "bound of the tip error θ̃ causes (m)")
@@ -42,9 +42,10 @@ void bind_results(nb::module_& m) {
   using R = MinTimeResult<double>;
   nb::class_<R> r(m, "MinTimeResult", "Result of minimum_time (Piazzi & Visioli, section III).");
   nb::enum_<R::Status>(r, "Status")
-      .value("SOLVED", R::Status::Solved)
-      .value("UNDECIDED", R::Status::Undecided)
-      .value("INACCURATE", R::Status::Inaccurate);
+      .value("SOLVED", R::Status::solved)
+      .value("UNDECIDED", R::Status::undecided)
+      .value("INACCURATE", R::Status::inaccurate)
+      .value("INFEASIBLE", R::Status::infeasible);
   r.def_ro("status", &R::status)
       .def_ro("minimality", &R::minimality)
       .def_ro("message", &R::message, "what limited the result (empty when solved and certified)")
@@ -69,9 +70,9 @@ void bind_results(nb::module_& m) {
   using E = Extrema<double>;
   nb::class_<E> e(m, "Extrema", "Certified global extrema of one derivative of θ over (−∞, ∞).");
   nb::enum_<E::Status>(e, "Status")
-      .value("CERTIFIED", E::Status::Certified)
-      .value("ROUNDING_LIMITED", E::Status::RoundingLimited)
-      .value("CELL_LIMITED", E::Status::CellLimited);
+      .value("CERTIFIED", E::Status::certified)
+      .value("ROUNDING_LIMITED", E::Status::rounding_limited)
+      .value("CELL_LIMITED", E::Status::cell_limited);
   e.def_ro("status", &E::status)
       .def_ro("rounding", &E::rounding)
       .def_ro("max_lower", &E::max_lower, "attained value ≤ sup")
@@ -85,7 +86,7 @@ void bind_results(nb::module_& m) {
 
   using T = Truncation<double>;
   nb::class_<T>(m, "Truncation", "The truncated command θ_a of section III.B.")
-      .def_ro("t_s", &T::t_s, "preaction start (s), ≤ 0")
+      .def_ro("preaction_start", &T::preaction_start, "preaction start t_s (s), ≤ 0")
       .def_ro("t_f", &T::t_f, "settling time: |θ − θ_f| ≤ ε1 for t ≥ t_f (s)")
       .def_ro("eps0", &T::eps0)
       .def_ro("eps1", &T::eps1)

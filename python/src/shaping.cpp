@@ -28,9 +28,9 @@ void bind_shaping(nb::module_& m) {
   using DR = DesignResult<double>;
   nb::class_<DR> dr(m, "ShaperDesign", "A designed shaper and how it was obtained.");
   nb::enum_<DR::Status>(dr, "Status")
-      .value("SOLVED", DR::Status::Solved)
-      .value("FALLBACK", DR::Status::Fallback)
-      .value("FAILED", DR::Status::Failed);
+      .value("SOLVED", DR::Status::solved)
+      .value("FALLBACK", DR::Status::fallback)
+      .value("FAILED", DR::Status::failed);
   dr.def_ro("status", &DR::status)
       .def_ro("shaper", &DR::shaper)
       .def_ro("factors", &DR::factors)

@@ -56,7 +56,7 @@ def test_flexarm_fft_torque_through_solve_ivp_follows_the_tip_path():
     tip = flexinv.TipPath.rest_to_rest(np.zeros(2), np.radians([45.0, 90.0]), 2.0, 3)
     dyn = flexinv.DeformationDynamics(arm)
     r = flexinv.invert_fft(dyn, tip, -0.5, 2.5)
-    assert r.stop_reason == flexinv.StopReason.CONVERGED, r.message
+    assert r.status == flexinv.DeformationStatus.CONVERGED, r.message
     cvode_vs_scipy, tracking = check_open_loop(arm, tip, -0.5, 2.5, r)
     assert cvode_vs_scipy < 1e-8, cvode_vs_scipy
     # open loop, no feedback: the exact inversion keeps the tip on its path (rad);
@@ -78,7 +78,7 @@ def test_three_link_arm_from_beams_by_ilc():
     st = flexinv.IlcSettings()
     st.tolerance = 1e-7
     r = flexinv.invert_ilc(dyn, tip, -delta, T + delta, st)
-    assert r.stop_reason == flexinv.StopReason.CONVERGED, r.message
+    assert r.status == flexinv.DeformationStatus.CONVERGED, r.message
     cvode_vs_scipy, tracking = check_open_loop(arm, tip, -delta, T + delta, r)
     assert cvode_vs_scipy < 1e-7, cvode_vs_scipy
     assert tracking < 1e-5, tracking

@@ -76,7 +76,7 @@ def test_built_once_solved_many(paper):
     again = inv.solve(flexinv.Approach.CONSTRAINED, desired)
     assert np.array_equal(first.c_r, again.c_r) and not np.allclose(first.c_r, other.c_r)
     # a Python callable as y_d gives the same transition as the C++ S-curve
-    py = flexinv.DesiredPath.from_callable(lambda t: float(desired(np.array([t]))[0]), desired.t_s, 1.0)
+    py = flexinv.DesiredPath.from_callable(lambda t: float(desired(np.array([t]))[0]), desired.transition_time, 1.0)
     assert np.max(np.abs(inv.solve(flexinv.Approach.CONSTRAINED, py).c_r - first.c_r)) < 1e-12
 
 

@@ -45,7 +45,7 @@ def test_scipy_lsim_of_the_plant_follows_the_transition(seed):
     assert r.status == flexinv.MinTimeResult.Status.SOLVED, r.message
     inv = flexinv.ExactInversion(e, order, y1, r.tau_star)
     tr = flexinv.truncate(inv, 1e-11, 1e-11)
-    t = np.arange(tr.t_s, tr.t_f + 2.0, 1e-4)
+    t = np.arange(tr.preaction_start, tr.t_f + 2.0, 1e-4)
     theta = flexinv.truncated_value(inv, tr, t)
     sys = signal.ZerosPolesGain(g.zeros, g.poles, g.gain)
     _, y, _ = signal.lsim(sys, theta, t - t[0])

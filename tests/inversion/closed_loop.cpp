@@ -35,7 +35,7 @@ TEST_CASE("closed loop of eq. (20): the applied torque is eq. (20), the preloade
   const TipPath path = rest_to_rest_tip_path(y0, y1, T);
   const TipPath oracle = test::poly7_path(y0, y1, T);
   const FftResult f = invert_fft(dyn, path, -delta, T + delta);
-  REQUIRE(f.stop_reason == StopReason::converged);
+  REQUIRE(f.status == DeformationStatus::converged);
   const PeriodicSignal d = f.delta;
   const NominalTrajectory nom(dyn, path, [d](double t) { return d.sample(t); });
   const MatrixXd fp = (VectorXd(2) << 40.0, 20.0).finished().asDiagonal();

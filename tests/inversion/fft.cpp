@@ -411,7 +411,7 @@ TEST_CASE("FFT progress callback: one call per iteration with the step, results 
   std::vector<Progress> seen;
   s.progress = [&](const Progress& p) { seen.push_back(p); };
   const FftResult r = invert_fft(dyn, path, -0.5, 2.5, s);
-  REQUIRE(r.stop_reason == StopReason::converged);
+  REQUIRE(r.status == DeformationStatus::converged);
   CHECK(r.iterations == plain.iterations);
   CHECK(r.residual_history == plain.residual_history);
   CHECK(r.final_residual == plain.final_residual);

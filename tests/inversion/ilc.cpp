@@ -234,7 +234,7 @@ TEST_CASE("ILC progress callback: one call per trial with max_t |e|, results unc
   std::vector<Progress> seen;
   s.progress = [&](const Progress& p) { seen.push_back(p); };
   const IlcResult r = invert_ilc(dyn, path, -0.5, 2.5, s);
-  REQUIRE(r.stop_reason == StopReason::converged);
+  REQUIRE(r.status == DeformationStatus::converged);
   CHECK(r.iterations == plain.iterations);
   CHECK(r.residual_history == plain.residual_history);
   CHECK((r.delta.samples() - plain.delta.samples()).lpNorm<Eigen::Infinity>() == 0.0);

@@ -24,7 +24,7 @@ bool min_time() {
   const auto r = inversion::minimum_time(e, 3, 1.0, lim);
   const inversion::ExactInversion<double> inv(e, traj::TransitionPolynomial<double>(3, 1.0, r.tau_star));
   const auto tr = inversion::truncate(inv, 1e-6, 1e-6);
-  const auto check = inversion::simulate_tip(g, inv, tr, inversion::uniform_grid(tr.t_s, tr.t_f + 1.0, 2001));
+  const auto check = inversion::simulate_tip(g, inv, tr, inversion::uniform_grid(tr.preaction_start, tr.t_f + 1.0, 2001));
   std::printf("tau* %.6f s, tip error %.2e m\n", r.tau_star, check.tip_error);
   return check.tip_error < 1e-3;
 }
