@@ -54,7 +54,7 @@ int main() {
                                                     inversion::rest_state(nom, 0.0), times_rest, cs);
 
   std::printf("fft: %s after %d iterations, residual %.3g N m, wrap error %.2g (relative)\n",
-              inversion::to_string(fft.status).c_str(), fft.iterations, fft.final_residual, fft.wrap_relative);
+              inversion::to_string(fft.status), fft.iterations, fft.final_residual, fft.wrap_relative);
   std::printf("max tip error: preloaded %.3g rad, from rest %.3g rad (CVODE, %ld steps)\n",
               pre.max_tip_error.maxCoeff(), rest.max_tip_error.maxCoeff(), pre.trajectory.stats.steps);
 

@@ -353,7 +353,10 @@ TEST_CASE("Manipulator: bad parameters throw clear errors") {
   CHECK_THROWS_WITH(Manipulator(p), Catch::Contains("EI"));
   p = base;
   p.links[1].modes = 0;
-  CHECK_THROWS_WITH(Manipulator(p), Catch::Contains("modes must be >= 1"));
+  CHECK_THROWS_WITH(Manipulator(p), Catch::Contains("links[1].modes must be in [1, 50]") && Catch::Contains("got 0"));
+  p = base;
+  p.links[1].modes = 51;  // the memory limit of a flexible link
+  CHECK_THROWS_WITH(Manipulator(p), Catch::Contains("links[1].modes must be in [1, 50]") && Catch::Contains("got 51"));
   p = base;
   p.links[0].modes = 2;
   CHECK_THROWS_WITH(Manipulator(p), Catch::Contains("rigid link"));
