@@ -41,24 +41,24 @@ void bind_errors(nb::module_& m) {
                                    "Vector / matrix sizes that do not fit together.");
   types.not_applicable = new_type(m, "NotApplicable", types.error,
                                   "The method does not apply to this input; the message names the method that does.");
-  types.infeasible = new_type(m, "Infeasible", types.error,
-                              "The constraints admit no solution within the stated search range.");
+  types.infeasible = new_type(m, "Infeasible", types.invalid_argument,
+                              "Bounds inconsistent on their face (lo > hi); an InvalidArgument as in C++.");
   types.solver_error = new_type(m, "SolverError", types.error,
                                 "An external numerical library (CVODE, NLopt) failed; the message names its flag.");
   types.scenario_error = new_type(m, "ScenarioError", types.error,
                                   "A scenario or data file that cannot be read or does not fit its schema.");
-  // Most derived first: a DimensionError is also an InvalidArgument.
+  // Most derived first: a DimensionError and an Infeasible are also InvalidArguments.
   nb::register_exception_translator([](const std::exception_ptr& p, void*) {
     try {
       std::rethrow_exception(p);
     } catch (const flexinv::DimensionError& e) {
       PyErr_SetString(types.dimension_error, e.what());
+    } catch (const flexinv::Infeasible& e) {
+      PyErr_SetString(types.infeasible, e.what());
     } catch (const flexinv::InvalidArgument& e) {
       PyErr_SetString(types.invalid_argument, e.what());
     } catch (const flexinv::NotApplicable& e) {
       PyErr_SetString(types.not_applicable, e.what());
-    } catch (const flexinv::Infeasible& e) {
-      PyErr_SetString(types.infeasible, e.what());
     } catch (const flexinv::SolverError& e) {
       PyErr_SetString(types.solver_error, e.what());
     } catch (const flexinv::ScenarioError& e) {

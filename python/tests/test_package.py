@@ -20,7 +20,8 @@ def test_exception_classes_mirror_error_hpp():
     assert issubclass(flexinv.InvalidArgument, flexinv.Error)
     assert issubclass(flexinv.InvalidArgument, ValueError)
     assert issubclass(flexinv.DimensionError, flexinv.InvalidArgument)
-    for name in ("NotApplicable", "Infeasible", "SolverError", "ScenarioError"):
+    assert issubclass(flexinv.Infeasible, flexinv.InvalidArgument)  # bounds inconsistent on their face (lo > hi)
+    for name in ("NotApplicable", "SolverError", "ScenarioError"):
         cls = getattr(flexinv, name)
         assert issubclass(cls, flexinv.Error) and not issubclass(cls, flexinv.InvalidArgument)
     assert issubclass(flexinv.Error, RuntimeError)
