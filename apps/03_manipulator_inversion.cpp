@@ -205,7 +205,8 @@ int run(const std::string& scenario, std::string out_dir) {
     DeformationPath dpath;
     Json extra = Json::object();
     if (name == "regulation") {
-      const RegulationSettings s = *S.regulation;
+      RegulationSettings s = *S.regulation;
+      s.progress = flexinv::apps::progress_line(kApp);
       const RegulationResult r = invert_regulation(dyn, path, T, s);
       rep = r;
       const RegulatedDeformation d = r.delta;

@@ -122,6 +122,7 @@ RegulationResult invert_regulation(const DeformationDynamics& dyn, const TipPath
                                          : std::numeric_limits<double>::infinity();
     res.residual_history.push_back(step);
     res.iterations = it;
+    flexinv::detail::report_progress(settings.progress, "regulation", it, settings.max_iterations, step, start);
     if (it == 1) first = step;
     if (!std::isfinite(step) || step > settings.divergence_factor * first) {
       res.status = DeformationStatus::diverged;

@@ -12,6 +12,8 @@
 
 #include <cmath>
 #include <numbers>
+#include <string>
+#include <vector>
 
 using namespace flexinv;
 using namespace flexinv::inversion;
@@ -117,4 +119,30 @@ TEST_CASE("regulation on 3- and 4-link arms: preloaded open-loop CVODE follows t
                        << " N m, preloaded open-loop tip error on [0, T] " << err << " rad, preload jump "
                        << r.preload_jump << ", " << r.wall_time_s << " s");
   }
+}
+
+TEST_CASE("regulation progress callback: one call per iteration with the step, results unchanged") {
+  test::TwoLinkFlexibleForearm m(1.0, 0.15);
+  DeformationDynamics dyn(m);
+  const double T = 2.0;
+  const TipPath path = seed_path(T);
+  const RegulationResult plain = invert_regulation(dyn, path, T);
+  RegulationSettings s;
+  std::vector<Progress> seen;
+  s.progress = [&](const Progress& p) { seen.push_back(p); };
+  const RegulationResult r = invert_regulation(dyn, path, T, s);
+  REQUIRE(r.status == DeformationStatus::converged);
+  CHECK(r.iterations == plain.iterations);
+  CHECK(r.residual_history == plain.residual_history);
+  CHECK(r.final_residual == plain.final_residual);
+  CHECK(r.preload_jump == plain.preload_jump);
+  REQUIRE(seen.size() == static_cast<std::size_t>(r.iterations));
+  for (std::size_t i = 0; i < seen.size(); ++i) {
+    CHECK(std::string(seen[i].stage) == "regulation");
+    CHECK(seen[i].iteration == static_cast<long>(i + 1));
+    CHECK(seen[i].total == s.max_iterations);
+    CHECK(seen[i].figure == r.residual_history[i]);
+    if (i > 0) CHECK(seen[i].elapsed_s >= seen[i - 1].elapsed_s);
+  }
+  CHECK(seen.back().elapsed_s <= r.wall_time_s);
 }

@@ -20,6 +20,7 @@
 /// preaction costs, paid as tracking error under the feedback of eq. (20).
 
 #include "flexinv/inversion/deformation.hpp"
+#include "flexinv/progress.hpp"
 
 #include <optional>
 
@@ -41,6 +42,9 @@ struct RegulationSettings {
   std::optional<VectorXd> theta_bar;
   /// Points of the uniform grid on [0, T] where final_residual is measured; default 1001.
   int check_points = 1001;
+  /// Called after every iteration (stage "regulation", figure = the largest
+  /// coefficient change, total = max_iterations); default: none.
+  ProgressCallback progress{};
 
   /// Throws InvalidArgument naming the field unless every setting is valid.
   void validate() const;
