@@ -4,6 +4,7 @@
 // torque of eq. (6) and CVODE runs of the nonlinear model under eq. (20).
 #include "bindings.hpp"
 
+#include "flexinv/inversion/closed_loop.hpp"
 #include "flexinv/inversion/deformation.hpp"
 #include "flexinv/inversion/fft.hpp"
 #include "flexinv/inversion/ilc.hpp"
@@ -38,25 +39,6 @@ MatrixXd columns(const VectorXd& t, int rows, F f) {
   for (Eigen::Index k = 0; k < t.size(); ++k) out.col(k) = f(t[k]);
   return out;
 }
-
-/// The reference at the last time asked (CVODE asks τ_d, θ_d, θ̇_d at one t),
-/// as apps/03_manipulator_inversion.cpp does.
-struct Reference {
-  const NominalTrajectory* nom = nullptr;
-  MatrixXd measure;
-  mutable double t = std::numeric_limits<double>::quiet_NaN();
-  mutable VectorXd tau, theta, theta_dot;
-  void at(double s) const {
-    if (s == t) return;
-    const TipSample y = nom->tip(s);
-    const DeformationSample d = nom->deformation(s);
-    const ConfigurationSample c = nom->dynamics().configuration(y, d);
-    tau = nom->dynamics().torque(y, d);
-    theta = measure * c.q;
-    theta_dot = measure * c.qdot;
-    t = s;
-  }
-};
 
 // --- result types, bound in this one place
 void bind_results(nb::module_& m) {
@@ -425,19 +407,7 @@ void bind_deluca(nb::module_& m) {
            sim::JointMeasure measure, double t0, const VectorXd& q0, const VectorXd& qdot0, const VectorXd& times,
            const CV& cs, double feedforward_from) {
           nb::gil_scoped_release release;
-          auto ref = std::make_shared<Reference>();
-          ref->nom = &nom;
-          ref->measure = sim::joint_measure_matrix(nom.dynamics().model(), measure);
-          sim::PdLoop loop;
-          loop.tau_d = [ref, feedforward_from](double t) {
-            ref->at(t);
-            return t < feedforward_from ? VectorXd::Zero(ref->tau.size()).eval() : ref->tau;
-          };
-          loop.theta_d = [ref](double t) { ref->at(t); return ref->theta; };
-          loop.theta_dot_d = [ref](double t) { ref->at(t); return ref->theta_dot; };
-          loop.F_P = fp;
-          loop.F_D = fd;
-          loop.measure = measure;
+          const sim::PdLoop loop = pd_loop(nom, fp, fd, measure, feedforward_from);
           return sim::simulate(mdl, loop, sim::InitialState{t0, q0, qdot0}, times, cs);
         },
         nb::arg("model"), nb::arg("nominal"), nb::arg("F_P"), nb::arg("F_D"), nb::arg("measure"), nb::arg("t0"),
