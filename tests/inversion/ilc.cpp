@@ -10,6 +10,7 @@
 #include "flexinv/model/manipulator.hpp"
 #include "flexinv/sim/simulate.hpp"
 #include "inversion/manipulator_models.hpp"
+#include "inversion/progress_checks.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -238,12 +239,6 @@ TEST_CASE("ILC progress callback: one call per trial with max_t |e|, results unc
   CHECK(r.iterations == plain.iterations);
   CHECK(r.residual_history == plain.residual_history);
   CHECK((r.delta.samples() - plain.delta.samples()).lpNorm<Eigen::Infinity>() == 0.0);
-  REQUIRE(seen.size() == r.residual_history.size());
-  for (std::size_t i = 0; i < seen.size(); ++i) {
-    CHECK(std::string(seen[i].stage) == "ilc");
-    CHECK(seen[i].iteration == static_cast<long>(i + 1));
-    CHECK(seen[i].total == s.max_iterations + 1);
-    CHECK(seen[i].figure == r.residual_history[i]);
-  }
+  test::check_progress_calls(seen, "ilc", s.max_iterations + 1, r.residual_history);
   CHECK(seen.back().figure <= s.tolerance);  // the last trial met ε_e
 }

@@ -7,6 +7,7 @@
 #include "flexinv/model/manipulator.hpp"
 #include "flexinv/sim/simulate.hpp"
 #include "inversion/manipulator_models.hpp"
+#include "inversion/progress_checks.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -137,12 +138,6 @@ TEST_CASE("regulation progress callback: one call per iteration with the step, r
   CHECK(r.final_residual == plain.final_residual);
   CHECK(r.preload_jump == plain.preload_jump);
   REQUIRE(seen.size() == static_cast<std::size_t>(r.iterations));
-  for (std::size_t i = 0; i < seen.size(); ++i) {
-    CHECK(std::string(seen[i].stage) == "regulation");
-    CHECK(seen[i].iteration == static_cast<long>(i + 1));
-    CHECK(seen[i].total == s.max_iterations);
-    CHECK(seen[i].figure == r.residual_history[i]);
-    if (i > 0) CHECK(seen[i].elapsed_s >= seen[i - 1].elapsed_s);
-  }
+  test::check_progress_calls(seen, "regulation", s.max_iterations, r.residual_history);
   CHECK(seen.back().elapsed_s <= r.wall_time_s);
 }
