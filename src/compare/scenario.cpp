@@ -174,11 +174,9 @@ inversion::ZpkPlant<double> close_loop(ClosedLoopSpec& cl) {
   const auto& g = cl.open_loop;
   g.validate();
   // balanced first (an exact similarity by powers of two): the companion realization of
-  // Jetto, Orsini & Romagnoli's (36) has entries up to 9e7 (as apps/02_bspline_pseudoinversion.cpp)
-  const auto raw = lti::to_state_space(lti::TransferFunction<double>::from_zpk(g.zeros, g.poles, g.gain));
-  MatrixXd a = raw.A;
-  const VectorXd dsc = lti::balance(a);
-  const lti::StateSpace<double> plant(a, dsc.cwiseInverse().asDiagonal() * raw.B, raw.C * dsc.asDiagonal(), raw.D);
+  // Jetto, Orsini & Romagnoli's (36) has entries up to 9e7
+  const lti::StateSpace<double> plant =
+      lti::balanced(lti::to_state_space(lti::TransferFunction<double>::from_zpk(g.zeros, g.poles, g.gain)));
   const auto servo = lti::servo_design(plant, cl.poles);
   cl.loop = servo.closed_loop;
   MatrixXd acl = cl.loop.A;
