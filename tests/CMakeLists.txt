@@ -10,13 +10,19 @@ target_compile_features(flexinv_catch_main PUBLIC cxx_std_20)
 file(GLOB_RECURSE FLEXINV_TEST_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(FILTER FLEXINV_TEST_SOURCES EXCLUDE REGEX "/(support|consumer)/")
-# The tests CI also runs under ASan + UBSan (the asan preset, label `asan`,
-# target `asan_tests`): the library's entry points that take outside input
-# (hardening, docs/hardening.md) and the solvers' loops; the whole suite under
-# ASan does not fit CI's 30 minutes on two cores (docs/build.md).
+# The tests CI also runs under ASan + UBSan (the asan preset, -O1 -g1, label
+# `asan`, target `asan_tests`): the library's entry points that take outside
+# input (hardening, docs/hardening.md: the precondition tables, the B-spline
+# basis, box and inequality LSQ, JSON/schema/file I/O, errors, the comparison's
+# scenario reader and sweep shard files), the code over C buffers (CVODE's
+# N_Vectors, the FFT) and the solvers' loops. The whole suite under ASan does
+# not fit CI's 30 minutes on two cores (docs/build.md has the figures).
 set(FLEXINV_ASAN_TESTS test_error test_traj_bspline test_opt_box_lsq test_opt_lsq_linear_ineq
     test_io_json test_io_schema test_io_files test_io_output test_inversion_min_time
-    test_inversion_pseudo test_model_single_link test_model_manipulator)
+    test_inversion_pseudo test_model_single_link test_model_manipulator
+    test_preconditions_entry_points test_preconditions_compiled_entry_points
+    test_sim_cvode test_sim_simulate test_inversion_fft test_inversion_ilc
+    test_compare_scenario test_compare_sweep)
 add_custom_target(asan_tests)
 foreach(src IN LISTS FLEXINV_TEST_SOURCES)
   file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${src})

@@ -10,11 +10,16 @@ endif()
 # The consumer is compiled and linked with the flags of the tree it consumes:
 # a library built with -fsanitize=... (the asan preset) needs the sanitizer
 # runtimes at link time, so an uninstrumented consumer would not link.
-load_cache(${BUILD_DIR} READ_WITH_PREFIX built_ CMAKE_CXX_FLAGS CMAKE_EXE_LINKER_FLAGS CMAKE_CXX_COMPILER)
+# The per-configuration flags too (the asan preset sets -O1 -g1 for its
+# RelWithDebInfo), so the consumer is optimized as the tree is.
+string(TOUPPER "${CONFIG}" config_upper)
+load_cache(${BUILD_DIR} READ_WITH_PREFIX built_ CMAKE_CXX_FLAGS CMAKE_EXE_LINKER_FLAGS CMAKE_CXX_COMPILER
+           CMAKE_CXX_FLAGS_${config_upper})
 execute_process(COMMAND ${CMAKE_COMMAND} -S ${SOURCE_DIR}/tests/consumer -B ${WORK_DIR}/build
                 -G ${GENERATOR} -DCMAKE_BUILD_TYPE=${CONFIG} -DCMAKE_PREFIX_PATH=${prefix}
                 "-DCMAKE_CXX_COMPILER=${built_CMAKE_CXX_COMPILER}"
                 "-DCMAKE_CXX_FLAGS=${built_CMAKE_CXX_FLAGS}"
+                "-DCMAKE_CXX_FLAGS_${config_upper}=${built_CMAKE_CXX_FLAGS_${config_upper}}"
                 "-DCMAKE_EXE_LINKER_FLAGS=${built_CMAKE_EXE_LINKER_FLAGS}"
                 RESULT_VARIABLE rc)
 if(rc)
