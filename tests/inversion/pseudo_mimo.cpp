@@ -13,6 +13,8 @@
 #include "flexinv/traj/scurve.hpp"
 #include "support/random.hpp"
 
+#include <Eigen/Eigenvalues>
+
 #include <cmath>
 #include <string>
 
@@ -36,25 +38,31 @@ namespace {
 // input reaches every output), under integral control ξ̇ = r − y,
 // u = K_i ξ − K_x x_p with K_i = k G(0)⁻¹ and a little velocity feedback.
 // Outputs: y1, y2, u1, u2. W_ry(0) = I (internal model of constants).
-StateSpace<double> coupled_loop(double k = 0.4, double coupling = 1.0) {
+// The plant's numbers; the defaults are the fixed loop, random_plant draws a family around it.
+struct PlantParams {
+  double w1 = 4, z1 = 0.1, p2 = 0.8, w2 = 9, z2 = 0.05, coupling = 1.0, k = 0.4;
+};
+
+StateSpace<double> coupled_loop(const PlantParams& pp = {}) {
+  const double cpl = pp.coupling;
   MatrixXd Ap = MatrixXd::Zero(5, 5);
-  Ap.block(0, 0, 2, 2) << 0, 1, -16, -0.8;
-  Ap(2, 2) = -0.8;
-  Ap.block(3, 3, 2, 2) << 0, 1, -81, -0.9;
+  Ap.block(0, 0, 2, 2) << 0, 1, -pp.w1 * pp.w1, -2 * pp.z1 * pp.w1;
+  Ap(2, 2) = -pp.p2;
+  Ap.block(3, 3, 2, 2) << 0, 1, -pp.w2 * pp.w2, -2 * pp.z2 * pp.w2;
   MatrixXd Bp(5, 2);
   Bp << 0, 0,
-        1, 0.3 * coupling,
-        0.2 * coupling, 1,
+        1, 0.3 * cpl,
+        0.2 * cpl, 1,
         0, 0,
-        0.5 * coupling, 1;
+        0.5 * cpl, 1;
   MatrixXd Cp(2, 5);
-  Cp << 16, 0, 0.3 * coupling, 8.1 * coupling, 0,
-        2 * coupling, 0, 0.8, 40.5, 0;
+  Cp << pp.w1 * pp.w1, 0, 0.3 * cpl, 0.1 * pp.w2 * pp.w2 * cpl, 0,
+        2 * cpl, 0, pp.p2, 0.5 * pp.w2 * pp.w2, 0;
   const MatrixXd G0 = -Cp * Ap.partialPivLu().solve(Bp);
-  const MatrixXd Ki = k * G0.inverse();
+  const MatrixXd Ki = pp.k * G0.inverse();
   MatrixXd Kx = MatrixXd::Zero(2, 5);
-  Kx(0, 1) = 0.6;  // velocity damping of the 4 rad/s pair through u1
-  Kx(1, 4) = 0.4;  // and of the 9 rad/s pair through u2
+  Kx(0, 1) = 0.6;  // velocity damping of the first pair through u1
+  Kx(1, 4) = 0.4;  // and of the second pair through u2
   MatrixXd A = MatrixXd::Zero(7, 7);
   A.topLeftCorner(5, 5) = Ap - Bp * Kx;
   A.topRightCorner(5, 2) = Bp * Ki;
@@ -66,6 +74,25 @@ StateSpace<double> coupled_loop(double k = 0.4, double coupling = 1.0) {
   C.bottomLeftCorner(2, 5) = -Kx;
   C.bottomRightCorner(2, 2) = Ki;
   return StateSpace<double>(A, B, C, MatrixXd::Zero(4, 2));
+}
+
+// A random member of the family, redrawn until the loop is asymptotically stable
+// with a slowest time constant below 4 s (so t_t = 12 s covers 3 of them).
+StateSpace<double> random_coupled_loop(flexinv::testing::Rng& rng) {
+  using flexinv::testing::uniform;
+  for (;;) {
+    PlantParams pp;
+    pp.w1 = uniform(rng, 2.5, 6);
+    pp.z1 = uniform(rng, 0.03, 0.2);
+    pp.p2 = uniform(rng, 0.5, 1.5);
+    pp.w2 = uniform(rng, 7, 12);
+    pp.z2 = uniform(rng, 0.02, 0.1);
+    pp.coupling = uniform(rng, 0.3, 1.2);
+    pp.k = uniform(rng, 0.25, 0.6);
+    auto sys = coupled_loop(pp);
+    const double abscissa = Eigen::EigenSolver<MatrixXd>(sys.A, false).eigenvalues().real().maxCoeff();
+    if (abscissa < -0.25) return sys;
+  }
 }
 
 MimoPseudoSettings<double> coupled_settings() {
@@ -377,12 +404,81 @@ TEST_CASE("MIMO CA on the coupled 2x2 loop: a box per channel, KKT on the dense 
   CHECK(cs.tracking_cost >= ca.tracking_cost * (1 - 1e-12));
 }
 
+TEST_CASE("MIMO on random coupled 2x2 loops: UA planted by forward simulation, CA boxes by KKT and simulation") {
+  flexinv::testing::Rng rng(flexinv::testing::seed() + 47);
+  const int cases = flexinv::testing::count(4);
+  double worst_track = 0, worst_kkt = 0;
+  for (int c = 0; c < cases; ++c) {
+    const auto sys = random_coupled_loop(rng);
+    MimoPseudoSettings<double> s;
+    s.control_points = 30 + 5 * c;
+    s.transient_time = 12.0;
+    s.sample_step = 0.02;
+    s.q2 = flexinv::testing::uniform(rng, 0.5, 4);
+    const MimoPseudoInverter<double> inv(sys, s);
+    const long ell = s.control_points;
+    // UA: a planted reachable output (random control points, r~ pinned) is recovered
+    MatrixXd cr(ell, 2);
+    for (long i = 0; i < cr.size(); ++i) cr.data()[i] = flexinv::testing::uniform(rng, -1, 1);
+    MimoPseudoSolution<double> planted;
+    planted.c_r = cr;
+    planted.r_t = flexinv::traj::BSpline<double>(inv.basis(), cr.transpose());
+    planted.r_ss = cr.row(ell - 1).transpose();
+    const auto tr = flexinv::inversion::simulate(sys, planted, inv.sample_times());
+    auto y_d = [&](double t) { return VectorXd(tr.y.row(std::lround(t / s.sample_step)).transpose()); };
+    const auto ua = inv.solve(Approach::unconstrained, y_d, planted.r_ss, 10.0);
+    CAPTURE(c, ua.tracking_cost);
+    REQUIRE(ua.ok());
+    CHECK(ua.tracking_cost <= 1e-20);
+    const double back = (flexinv::inversion::simulate(sys, ua, inv.sample_times()).y - tr.y).cwiseAbs().maxCoeff();
+    CHECK(back <= 1e-9);
+    worst_track = std::max(worst_track, back);
+    // CA: a random box per channel for a fast double transition
+    const Targets yd(flexinv::testing::uniform(rng, 0.5, 1.0));
+    auto f = [&](double t) { return yd(t); };
+    auto sb = s;
+    // (CA without bounds: its control points of û are the excursion a box must cut to bind)
+    const auto free_sol = inv.solve(Approach::constrained, f, yd.final_value, 1.5);
+    sb.u_max.resize(2);
+    for (int ch = 0; ch < 2; ++ch) {  // a random fraction of the excursion beyond the steady state
+      const double peak = free_sol.c_u.col(ch).cwiseAbs().maxCoeff(), uss = std::abs(free_sol.u_ss(ch));
+      REQUIRE(peak > uss + 0.01);
+      sb.u_max(ch) = uss + flexinv::testing::uniform(rng, 0.3, 0.7) * (peak - uss);
+    }
+    sb.u_min = -sb.u_max;
+    const MimoPseudoInverter<double> cinv(sys, sb);
+    const auto ca = cinv.solve(Approach::constrained, f, yd.final_value, 1.5);
+    CAPTURE(ca.message, sb.u_max.transpose());
+    REQUIRE(ca.ok());
+    const MatrixXd D = cinv.design_matrix(Approach::constrained);
+    const VectorXd b = cinv.rhs(Approach::constrained, f);
+    VectorXd lo = VectorXd::Constant(4 * ell, -1e300), hi = VectorXd::Constant(4 * ell, 1e300);
+    for (int ch = 0; ch < 2; ++ch) {
+      lo.segment((2 + ch) * ell, ell).setConstant(sb.u_min(ch));
+      hi.segment((2 + ch) * ell, ell).setConstant(sb.u_max(ch));
+      lo(ch * ell + ell - 1) = hi(ch * ell + ell - 1) = ca.r_ss(ch);
+      lo((2 + ch) * ell + ell - 1) = hi((2 + ch) * ell + ell - 1) = ca.u_ss(ch);
+    }
+    const double kkt = box_kkt_violation(D, b, ca.box.x, lo, hi) / (D.transpose() * b).cwiseAbs().maxCoeff();
+    CAPTURE(kkt);
+    CHECK(kkt <= 1e-9);
+    worst_kkt = std::max(worst_kkt, kkt);
+    const auto trc = flexinv::inversion::simulate(sys, ca, VectorXd(VectorXd::LinSpaced(2401, 0.0, 12.0)));
+    for (int ch = 0; ch < 2; ++ch) {
+      CHECK(trc.u_hat.col(ch).cwiseAbs().maxCoeff() <= sb.u_max(ch) + 1e-12);
+      CHECK(ca.c_u.col(ch).cwiseAbs().maxCoeff() >= sb.u_max(ch) * (1 - 1e-12));  // each box binds
+    }
+  }
+  WARN("random coupled loops: worst UA forward-simulation error " << worst_track << ", worst CA relative KKT " << worst_kkt);
+}
+
 TEST_CASE("MIMO on a decoupled loop reproduces the two SISO PseudoInverter solutions (planted check)") {
   const auto l0 = siso_loop(0), l1 = siso_loop(1);
   const auto sys = side_by_side(l0, l1);
   const flexinv::traj::SCurve<double> y0(0.0, 0.5, 0.0, 1.0), y1(0.0, 0.8, 0.0, -0.7);
   VectorXd yf(2);
   yf << 1.0, -0.7;
+  double worst_cr = 0, worst_cu = 0;
   for (EffortBound eb : {EffortBound::control_points, EffortBound::samples}) {
     PseudoSettings<double> s;
     s.control_points = 40;
@@ -431,9 +527,13 @@ TEST_CASE("MIMO on a decoupled loop reproduces the two SISO PseudoInverter solut
         tracking += siso.tracking_cost;
         CAPTURE(a == Approach::constrained, eb == EffortBound::samples, c);
         const double scale = siso.c_r.cwiseAbs().maxCoeff();
-        CHECK((mimo.c_r.col(c) - siso.c_r).cwiseAbs().maxCoeff() <= 1e-9 * scale);
+        const double dr = (mimo.c_r.col(c) - siso.c_r).cwiseAbs().maxCoeff() / scale;
+        CHECK(dr <= 1e-9);
+        worst_cr = std::max(worst_cr, dr);
         if (a == Approach::constrained) {
-          CHECK((mimo.c_u.col(c) - siso.c_u).cwiseAbs().maxCoeff() <= 1e-9 * siso.c_u.cwiseAbs().maxCoeff());
+          const double du = (mimo.c_u.col(c) - siso.c_u).cwiseAbs().maxCoeff() / siso.c_u.cwiseAbs().maxCoeff();
+          CHECK(du <= 1e-9);
+          worst_cu = std::max(worst_cu, du);
           CHECK(std::abs(mimo.max_abs_u(c) - siso.max_abs_u) <= 1e-9 * siso.max_abs_u);
           CHECK(siso.c_u.cwiseAbs().maxCoeff() >= umax(c) * (1 - 1e-12));  // the bound binds
         }
@@ -441,6 +541,7 @@ TEST_CASE("MIMO on a decoupled loop reproduces the two SISO PseudoInverter solut
       CHECK(std::abs(mimo.tracking_cost - tracking) <= 1e-8 * tracking);
     }
   }
+  WARN("decoupled MIMO vs two SISO: max relative difference c_r " << worst_cr << ", c_u " << worst_cu);
 }
 
 TEST_CASE("MIMO clear errors: wrong sizes name the argument; A1, A2, missing settings, infeasible steady state") {
