@@ -544,7 +544,7 @@ TEST_CASE("MIMO on a decoupled loop reproduces the two SISO PseudoInverter solut
   WARN("decoupled MIMO vs two SISO: max relative difference c_r " << worst_cr << ", c_u " << worst_cu);
 }
 
-TEST_CASE("MIMO clear errors: wrong sizes name the argument; A1, A2, missing settings, infeasible steady state") {
+TEST_CASE("MIMO clear errors: wrong sizes name the argument, and A1, A2, missing settings, infeasible steady state") {
   const auto sys = coupled_loop();
   const auto s = coupled_settings();
   auto throws_naming = [](auto&& call, const std::string& fragment) {

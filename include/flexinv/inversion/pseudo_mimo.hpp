@@ -641,4 +641,11 @@ MimoPseudoTrace<Scalar> simulate(const lti::StateSpace<Scalar>& closed_loop, con
   return tr;
 }
 
+// The double instantiations are compiled once, in src/inversion/pseudo_mimo.cpp
+// (compile time, docs/build.md); a consumer only links them.
+extern template class MimoPseudoInverter<double>;
+extern template MimoPseudoTrace<double> simulate<double>(const lti::StateSpace<double>&,
+                                                          const MimoPseudoSolution<double>&, const Vector<double>&,
+                                                          const Vector<double>&);
+
 }  // namespace flexinv::inversion
