@@ -10,6 +10,7 @@
 // --merge joins the shards' output folders exactly. Writes DIR/summary.json
 // and CSVs (docs/comparison.md); plots: python scripts/plot.py DIR.
 
+#include "flexinv/compare/arm.hpp"
 #include "flexinv/compare/run.hpp"
 #include "flexinv/io/json.hpp"
 
@@ -31,6 +32,39 @@ namespace {
 
 const char* kApp = "flexinv-compare";
 
+// The nonlinear arm (an "arm" block): the same outputs, per-joint peaks.
+template <class Merge>
+int run_arm(const compare::CompareScenario& sc, const std::string& out, int shard, int shards, Merge* merged) {
+  const compare::ArmComparison c = compare::run_arm_comparison(sc);
+  compare::SweepData sweep;
+  const bool has_sweep = merged || sc.sweep.runs > 0;
+  if (merged)
+    sweep = (*merged)();
+  else if (has_sweep)
+    sweep = compare::run_arm_sweep(c, shard, shards, flexinv::apps::progress_line(kApp));
+  compare::write_arm_outputs(c, has_sweep ? &sweep : nullptr, kApp, out);
+  std::printf("%s: %s (true arm; settle band %.3g of each tip's move; %ld CVODE runs, %.2f s)\n", kApp, sc.name.c_str(),
+              sc.settle_band, c.simulations, c.wall_time_s);
+  std::printf("  %-12s %9s %10s %11s %11s %9s %20s %20s %8s\n", "method", "start [s]", "settle [s]", "resid true",
+              "resid dsgn", "insens.", "|v| [rad/s]", "|tau| [N m]", "limits");
+  for (const auto& m : c.methods) {
+    const auto& cm = m.command;
+    const auto& pt = m.on_true.peak_torque;
+    std::printf("  %-12s %9.4f %10.4f %11.3e %11.3e %9.3f %9.4f %10.4f %9.4f %10.4f %8s\n", cm.name.c_str(),
+                m.on_true.move_start, m.on_true.settle_time, m.on_true.residual_vibration,
+                m.on_design.residual_vibration, m.frequency_insensitivity.width(), cm.peak_velocity[0],
+                cm.peak_velocity[1], pt[0], pt[1],
+                cm.reference_within_limits && m.on_true.torque_within_bound ? "ok" : "VIOLATED");
+  }
+  for (const auto& n : c.notes) std::printf("  note: %s\n", n.c_str());
+  if (has_sweep)
+    std::printf("  sweep: %ld of %ld runs (shard %d/%d), %.2f s\n", long(sweep.runs.size()), sweep.total_runs,
+                sweep.shard, sweep.shards, sweep.wall_time_s);
+  std::printf("  wrote %s/summary.json, responses.csv, robustness_*.csv%s\n", out.c_str(),
+              has_sweep ? ", sweep_runs.csv" : "");
+  return 0;
+}
+
 int run(const std::string& path, std::string out, const std::string& shard_arg, const std::vector<std::string>& merge) {
   const compare::CompareScenario sc = compare::read_scenario(path);
   if (out.empty()) out = "out/" + sc.name;
@@ -49,10 +83,9 @@ int run(const std::string& path, std::string out, const std::string& shard_arg, 
       throw InvalidArgument("--shard must be i/N with 0 <= i < N (got '" + shard_arg + "')");
     if (sc.sweep.runs == 0) throw InvalidArgument("--shard given but " + path + " has no sweep (sweep.runs = 0)");
   }
-  const compare::Comparison c = compare::run_comparison(sc);
   compare::SweepData sweep;
   bool has_sweep = false;
-  if (!merge.empty()) {
+  auto merged = [&] {
     std::vector<compare::SweepData> parts;
     for (const auto& dir : merge) {
       const io::Json s = io::read_json(dir + "/summary.json");
@@ -62,10 +95,16 @@ int run(const std::string& path, std::string out, const std::string& shard_arg, 
       parts.push_back(compare::read_sweep_csv(dir + "/sweep_runs.csv", sw.at("seed").get<std::uint64_t>(),
                                               sw.at("runs").get<long>(), i, n));
     }
-    sweep = compare::merge_sweeps(parts);
-    if (sweep.seed != sc.sweep.seed || sweep.total_runs != sc.sweep.runs)
-      throw InvalidArgument(detail::message("--merge: the shards have seed ", sweep.seed, " and ", sweep.total_runs,
+    compare::SweepData m = compare::merge_sweeps(parts);
+    if (m.seed != sc.sweep.seed || m.total_runs != sc.sweep.runs)
+      throw InvalidArgument(detail::message("--merge: the shards have seed ", m.seed, " and ", m.total_runs,
                                             " runs, ", path, " has seed ", sc.sweep.seed, " and ", sc.sweep.runs));
+    return m;
+  };
+  if (sc.arm.enabled) return run_arm(sc, out, shard, shards, merge.empty() ? nullptr : &merged);
+  const compare::Comparison c = compare::run_comparison(sc);
+  if (!merge.empty()) {
+    sweep = merged();
     has_sweep = true;
   } else if (sc.sweep.runs > 0) {
     sweep = compare::run_sweep(sc, compare::commands_of(c), shard, shards, flexinv::apps::progress_line(kApp));

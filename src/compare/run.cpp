@@ -31,6 +31,7 @@ Json vec(const std::vector<double>& v) {
 }  // namespace
 
 Comparison run_comparison(const CompareScenario& sc) {
+  detail::require(!sc.arm.enabled, "run_comparison: the scenario has an arm block; use run_arm_comparison (compare/arm.hpp)");
   const auto t0 = std::chrono::steady_clock::now();
   Comparison c;
   c.scenario = sc;

@@ -2,6 +2,9 @@
 
 #include "flexinv/compare/scenario.hpp"
 
+#include "flexinv/compare/arm.hpp"
+#include "flexinv/model/flexarm.hpp"
+
 #include "flexinv/lti/balance.hpp"
 #include "flexinv/lti/pole_placement.hpp"
 #include "flexinv/lti/realization.hpp"
@@ -97,6 +100,196 @@ Distribution parse_distribution(const Json& j, const std::string& where) {
                                         "' is unknown; expected fixed, uniform or normal"));
   }
   return d;
+}
+
+
+/// A vector of `n` entries, each finite and > 0 (or +inf when allow_inf; "inf" as a string).
+VectorXd positive_vector(const Json& j, const std::string& key, Eigen::Index n, const std::string& where,
+                         bool allow_inf = false) {
+  if (!j.contains(key)) throw ScenarioError(detail::message(where, ": ", key, " is required (one entry per joint)"));
+  const Json& a = j.at(key);
+  if (!a.is_array() || Eigen::Index(a.size()) != n)
+    throw ScenarioError(detail::message(where, ": ", key, " must be an array of ", n, " numbers (one per joint; got ",
+                                        a.dump(), ")"));
+  VectorXd v(n);
+  for (Eigen::Index i = 0; i < n; ++i) {
+    const Json& x = a[std::size_t(i)];
+    if (allow_inf && x.is_string() && x.get<std::string>() == "inf") {
+      v[i] = std::numeric_limits<double>::infinity();
+      continue;
+    }
+    if (!x.is_number())
+      throw ScenarioError(detail::message(where, ": ", key, "[", i, "] must be a number", allow_inf ? " or \"inf\"" : "",
+                                          " (got ", x.dump(), ")"));
+    v[i] = x.get<double>();
+    if (!(std::isfinite(v[i]) && v[i] > 0))
+      throw ScenarioError(detail::message(where, ": ", key, "[", i, "] must be finite and > 0 (got ", v[i], ")"));
+  }
+  return v;
+}
+
+/// The "arm" block (ArmSpec); every value checked, the models built once to validate them.
+void parse_arm(const Json& j, const std::string& where, ArmSpec& a) {
+  check_keys(j, where, {"model", "path", "feedback", "limits", "inversion", "true_arm", "simulation"});
+  a.enabled = true;
+  {
+    if (!j.contains("model")) throw ScenarioError(where + ": model is required (\"flexarm\" or an object of lumped coefficients)");
+    const Json& m = j.at("model");
+    try {
+      if (m.is_string()) {
+        if (m.get<std::string>() != "flexarm")
+          throw ScenarioError(detail::message(where, ": model is '", m.get<std::string>(),
+                                              "'; expected \"flexarm\" (the preset) or an object of lumped coefficients "
+                                              "(the schema of scenarios/flexarm.json)"));
+        a.design = model::flexarm_parameters();
+      } else if (m.is_object()) {
+        a.design = model::lumped_parameters_from_json(m, where + ": model");
+      } else {
+        throw ScenarioError(where + ": model must be \"flexarm\" or an object of lumped coefficients");
+      }
+      a.design.validate();
+    } catch (const ScenarioError&) {
+      throw;
+    } catch (const Error& e) {
+      throw ScenarioError(where + ": model: " + e.what());
+    }
+  }
+  const Eigen::Index n = 2;  // the lumped two-link arm
+  {
+    const std::string w = where + ": path";
+    const Json& p = io::get<Json>(j, "path", where);
+    check_keys(p, w, {"start_deg", "end_deg", "transition_order"});
+    a.start = io::get_vector(p, "start_deg", w) * (M_PI / 180);
+    a.end = io::get_vector(p, "end_deg", w) * (M_PI / 180);
+    if (a.start.size() != n || a.end.size() != n)
+      throw ScenarioError(detail::message(w, ": start_deg and end_deg need ", n, " entries (one per joint; got ",
+                                          a.start.size(), " and ", a.end.size(), ")"));
+    for (Eigen::Index i = 0; i < n; ++i) {
+      if (!std::isfinite(a.start[i]) || !std::isfinite(a.end[i]))
+        throw ScenarioError(detail::message(w, ": start_deg and end_deg must be finite"));
+      if (a.end[i] == a.start[i])
+        throw ScenarioError(detail::message(w, ": joint ", i + 1, " does not move (start_deg = end_deg = ",
+                                            a.start[i] * 180 / M_PI, "); every joint needs a nonzero move"));
+    }
+    a.transition_order = int(integer_or(p, "transition_order", 3, 1, w));
+    if (a.transition_order > 10)
+      throw ScenarioError(detail::message(w, ": transition_order must be in [1, 10] (got ", a.transition_order, ")"));
+  }
+  {
+    const std::string w = where + ": feedback";
+    const Json& f = io::get<Json>(j, "feedback", where);
+    check_keys(f, w, {"F_P", "F_D", "measure"});
+    a.F_P = positive_vector(f, "F_P", n, w).asDiagonal();
+    a.F_D = positive_vector(f, "F_D", n, w).asDiagonal();
+    const std::string ms = io::get_or<std::string>(f, "measure", "collocated", w);
+    if (ms != "collocated" && ms != "coordinates")
+      throw ScenarioError(detail::message(w, ": measure is '", ms, "'; expected \"collocated\" or \"coordinates\""));
+    a.measure = ms == "collocated" ? sim::JointMeasure::collocated : sim::JointMeasure::coordinates;
+  }
+  {
+    const std::string w = where + ": limits";
+    const Json& l = io::get<Json>(j, "limits", where);
+    check_keys(l, w, {"velocity", "acceleration", "jerk", "torque"});
+    a.velocity = positive_vector(l, "velocity", n, w);
+    a.acceleration = positive_vector(l, "acceleration", n, w);
+    a.jerk = l.contains("jerk") ? positive_vector(l, "jerk", n, w, true)
+                                : VectorXd::Constant(n, std::numeric_limits<double>::infinity());
+    a.torque = positive_vector(l, "torque", n, w);
+  }
+  {
+    const std::string w = where + ": inversion";
+    const Json iv = io::get_or<Json>(j, "inversion", Json::object(), where);
+    check_keys(iv, w, {"methods", "T", "minimum_time", "T_tolerance", "delta", "fft", "ilc", "regulation"});
+    if (iv.contains("methods")) {
+      if (!iv.at("methods").is_array()) throw ScenarioError(w + ": methods must be an array of names");
+      for (const auto& m : iv.at("methods")) {
+        const std::string name = m.is_string() ? m.get<std::string>() : m.dump();
+        if (name != "fft" && name != "ilc" && name != "regulation")
+          throw ScenarioError(detail::message(w, ": methods: '", name, "' is unknown; expected fft, ilc or regulation"));
+        a.inversion_methods.push_back(name);
+      }
+    } else {
+      a.inversion_methods = {"fft", "ilc", "regulation"};
+    }
+    a.T = positive(iv, "T", 2.0, w);
+    a.minimum_time = boolean_or(iv, "minimum_time", true, w);
+    a.T_tolerance = positive(iv, "T_tolerance", 1e-3, w);
+    if (!(a.T_tolerance < 0.5)) throw ScenarioError(detail::message(w, ": T_tolerance must be < 0.5 (got ", a.T_tolerance, ")"));
+    a.delta = positive(iv, "delta", 0.5, w);
+    auto samples = [&](const Json& o, const std::string& wo, int fallback) {
+      const int v = int(integer_or(o, "samples", fallback, 16, wo));
+      if (v % 2 || v > (1 << 22))
+        throw ScenarioError(detail::message(wo, ": samples must be even and <= 2^22 (got ", v, ")"));
+      return v;
+    };
+    {
+      const std::string wf = w + ": fft";
+      const Json f = io::get_or<Json>(iv, "fft", Json::object(), w);
+      check_keys(f, wf, {"samples", "tolerance", "max_iterations"});
+      a.fft.samples = samples(f, wf, a.fft.samples);
+      a.fft.tolerance = positive(f, "tolerance", a.fft.tolerance, wf);
+      a.fft.max_iterations = int(integer_or(f, "max_iterations", a.fft.max_iterations, 1, wf));
+    }
+    {
+      const std::string wi = w + ": ilc";
+      const Json f = io::get_or<Json>(iv, "ilc", Json::object(), w);
+      check_keys(f, wi, {"samples", "tolerance", "max_iterations", "gain_p", "filter"});
+      a.ilc.samples = samples(f, wi, a.ilc.samples);
+      a.ilc.tolerance = positive(f, "tolerance", a.ilc.tolerance, wi);
+      a.ilc.max_iterations = int(integer_or(f, "max_iterations", a.ilc.max_iterations, 1, wi));
+      a.ilc.gain_p = number_or(f, "gain_p", a.ilc.gain_p, wi);
+      if (!(a.ilc.gain_p >= 0 && a.ilc.gain_p <= 2))
+        throw ScenarioError(detail::message(wi, ": gain_p must be in [0, 2] (got ", a.ilc.gain_p, ")"));
+      const std::string fl = io::get_or<std::string>(f, "filter", "model_inverse", wi);
+      if (fl != "model_inverse" && fl != "low_pass")
+        throw ScenarioError(detail::message(wi, ": filter is '", fl, "'; expected \"model_inverse\" or \"low_pass\""));
+      a.ilc.filter = fl == "low_pass" ? inversion::LearningFilter::low_pass : inversion::LearningFilter::model_inverse;
+    }
+    {
+      const std::string wr = w + ": regulation";
+      const Json f = io::get_or<Json>(iv, "regulation", Json::object(), w);
+      check_keys(f, wr, {"degree", "tolerance", "max_iterations"});
+      a.regulation.degree = int(integer_or(f, "degree", a.regulation.degree, 2, wr));
+      if (a.regulation.degree > 200)
+        throw ScenarioError(detail::message(wr, ": degree must be <= 200 (got ", a.regulation.degree, ")"));
+      a.regulation.tolerance = positive(f, "tolerance", a.regulation.tolerance, wr);
+      a.regulation.max_iterations = int(integer_or(f, "max_iterations", a.regulation.max_iterations, 1, wr));
+    }
+    try {
+      a.fft.validate();
+      a.ilc.validate();
+      a.regulation.validate();
+    } catch (const Error& e) {
+      throw ScenarioError(w + ": " + e.what());
+    }
+  }
+  {
+    const std::string w = where + ": true_arm";
+    const Json t = io::get_or<Json>(j, "true_arm", Json::object(), where);
+    check_keys(t, w, {"frequency_scale", "damping_scale"});
+    a.true_frequency_scale = positive(t, "frequency_scale", 1, w);
+    a.true_damping_scale = positive(t, "damping_scale", 1, w);
+    try {
+      a.true_arm = perturbed_arm(a.design, a.true_frequency_scale, a.true_damping_scale);
+    } catch (const Error& e) {
+      throw ScenarioError(w + ": " + e.what());
+    }
+  }
+  {
+    const std::string w = where + ": simulation";
+    const Json si = io::get_or<Json>(j, "simulation", Json::object(), where);
+    check_keys(si, w, {"rtol", "atol", "output_step", "tail", "robustness_rtol"});
+    a.cvode.rtol = positive(si, "rtol", 1e-8, w);
+    a.cvode.atol = positive(si, "atol", 1e-10, w);
+    a.output_step = positive(si, "output_step", 2e-3, w);
+    a.tail = positive(si, "tail", 3, w);
+    a.robustness_rtol = positive(si, "robustness_rtol", 1e-6, w);
+    if (!(a.robustness_rtol < 1e-2))
+      throw ScenarioError(detail::message(w, ": robustness_rtol must be < 1e-2 (got ", a.robustness_rtol, ")"));
+    if (!(a.cvode.rtol < 1e-2)) throw ScenarioError(detail::message(w, ": rtol must be < 1e-2 (got ", a.cvode.rtol, ")"));
+    if (!(a.output_step <= 0.1)) throw ScenarioError(detail::message(w, ": output_step must be <= 0.1 s (got ", a.output_step, ")"));
+    if (!(a.tail <= 600)) throw ScenarioError(detail::message(w, ": tail must be <= 600 s (got ", a.tail, ")"));
+  }
 }
 
 }  // namespace
@@ -200,14 +393,26 @@ inversion::ZpkPlant<double> close_loop(ClosedLoopSpec& cl) {
 
 CompareScenario parse_scenario(const Json& j, const std::string& where) {
   check_keys(j, where, {"app", "description", "plant", "true_plant", "y1", "limits", "settle_band", "shaping",
-                        "exact_inversion", "robustness", "sweep", "measure", "closed_loop", "pseudo_inversion", "units"});
+                        "exact_inversion", "robustness", "sweep", "measure", "closed_loop", "pseudo_inversion", "units",
+                        "arm"});
   CompareScenario s;
   if (j.contains("app") && io::get<std::string>(j, "app", where) != "flexinv-compare")
     throw ScenarioError(detail::message(where, ": app is '", j.at("app").get<std::string>(),
                                         "'; this file is for another app (expected flexinv-compare)"));
   s.description = io::get_or<std::string>(j, "description", "", where);
-  s.y1 = number(j, "y1", where);
-  if (s.y1 == 0) throw ScenarioError(where + ": y1 must be nonzero (got 0): nothing to move");
+  if (j.contains("arm")) {
+    for (const char* k : {"plant", "true_plant", "y1", "limits", "closed_loop", "pseudo_inversion", "exact_inversion", "measure"})
+      if (j.contains(k))
+        throw ScenarioError(detail::message(where, ": '", k, "' does not apply with arm (the arm block holds the ",
+                                            "model, the move, the limits and the inversion; the true arm is ",
+                                            "arm.true_arm); remove it"));
+    parse_arm(j.at("arm"), where + ": arm", s.arm);
+    s.exact_inversion = false;
+    s.y1 = 1;  // unused: every tip's move is arm.end - arm.start
+  } else {
+    s.y1 = number(j, "y1", where);
+    if (s.y1 == 0) throw ScenarioError(where + ": y1 must be nonzero (got 0): nothing to move");
+  }
   if (j.contains("closed_loop")) {
     const std::string w = where + ": closed_loop";
     const Json& cj = j.at("closed_loop");
@@ -251,7 +456,7 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
     s.limits.theta_dot_max = positive(rs, "velocity", 1, ws);
     s.limits.theta_ddot_max = positive(rs, "acceleration", 1, ws);
     s.limits.theta_dddot_max = rs.contains("jerk") ? positive(rs, "jerk", 1, ws) : std::numeric_limits<double>::infinity();
-  } else {
+  } else if (!s.arm.enabled) {
     s.design = parse_plant(io::get<Json>(j, "plant", where), where + ": plant", s.y1);
     s.true_plant = j.contains("true_plant") ? parse_plant(j.at("true_plant"), where + ": true_plant", s.y1) : s.design;
   }
@@ -288,7 +493,7 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
       throw ScenarioError(detail::message(wd, ": need 0 <= a < b < transient_time (got a ", ps.desired_a, ", b ",
                                           ps.desired_b, ", transient_time ", st.transient_time, ")"));
   }
-  if (!s.closed_loop.enabled) {
+  if (!s.closed_loop.enabled && !s.arm.enabled) {
     const std::string w = where + ": limits";
     const Json& l = io::get<Json>(j, "limits", where);
     check_keys(l, w, {"theta_min", "theta_max", "theta_dot_max", "theta_ddot_max", "theta_dddot_max"});
@@ -333,8 +538,21 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
       throw ScenarioError(detail::message(w, ": tolerance must be in (0, 0.5) (got ", s.shaping.ei.tolerance, ")"));
     s.shaped.rescale_rigid_limits = boolean_or(sh, "rescale_rigid_limits", true, w);
     s.shaped.grid = int(integer_or(sh, "grid", s.shaped.grid, 2, w));
-    const Json modes = sh.contains("modes") ? sh.at("modes") : Json("design_plant");
-    if (modes.is_string()) {
+    const Json modes = sh.contains("modes") ? sh.at("modes") : Json(s.arm.enabled ? "design_arm" : "design_plant");
+    if (s.arm.enabled && modes.is_string()) {
+      if (modes.get<std::string>() != "design_arm")
+        throw ScenarioError(detail::message(w, ": modes is '", modes.get<std::string>(),
+                                            "'; with an arm expected \"design_arm\" or an array of {omega, zeta}"));
+      try {
+        const model::LumpedArm arm(s.arm.design);
+        s.modes = arm_design_modes(arm, s.arm.start, s.arm.F_P, s.arm.F_D, s.arm.measure);
+      } catch (const Error& e) {
+        throw ScenarioError(w + ": modes: " + e.what());
+      }
+      s.modes_source = "design_arm: every complex pole pair of the design arm linearized at rest at the start "
+                       "configuration and closed by the PD loop (reference theta_d -> tip)";
+    } else if (modes.is_string()) {
+      s.modes_source = "design_plant: the design plant's complex pole pairs";
       if (modes.get<std::string>() != "design_plant")
         throw ScenarioError(detail::message(w, ": modes is '", modes.get<std::string>(),
                                             "'; expected \"design_plant\" or an array of {omega, zeta}"));
@@ -352,6 +570,7 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
         s.modes.push_back(m);
       }
       if (s.modes.empty()) throw ScenarioError(w + ": modes is empty");
+      s.modes_source = "given in the scenario (shaping.modes)";
     } else {
       throw ScenarioError(w + ": modes must be \"design_plant\" or an array of {omega, zeta}");
     }

@@ -9,10 +9,16 @@
 #include "flexinv/compare/commands.hpp"
 #include "flexinv/compare/modal_response.hpp"
 #include "flexinv/inversion/analytic.hpp"
+#include "flexinv/inversion/fft.hpp"
+#include "flexinv/inversion/ilc.hpp"
 #include "flexinv/inversion/pseudo.hpp"
+#include "flexinv/inversion/regulation.hpp"
 #include "flexinv/io/json.hpp"
 #include "flexinv/lti/state_space.hpp"
+#include "flexinv/model/lumped.hpp"
 #include "flexinv/shaping/design.hpp"
+#include "flexinv/sim/cvode.hpp"
+#include "flexinv/sim/simulate.hpp"
 
 #include <cstdint>
 #include <string>
@@ -95,6 +101,39 @@ struct SignalUnits {
   std::string input = "rad";    ///< the plant input (the command itself without a closed loop); default rad
 };
 
+/// The nonlinear arm of a comparison (an "arm" block instead of "plant"):
+/// De Luca, Panzieri & Ulivi's lumped two-link arm (FLEXARM preset or inline
+/// coefficients) under their PD loop eq. (20), one joint/tip rest-to-rest
+/// move, the limits of the joint reference and of the torque, and their three
+/// stable-inversion methods with feedforward torque (compare/arm.hpp).
+struct ArmSpec {
+  bool enabled = false;                 ///< true: the scenario has an "arm" block
+  model::LumpedArmParameters design;    ///< the arm the methods are designed on
+  model::LumpedArmParameters true_arm;  ///< the arm they are measured on (design × true_arm scales)
+  double true_frequency_scale = 1;      ///< true arm: flexible frequencies × this (stiffness × its square); default 1
+  double true_damping_scale = 1;        ///< true arm: modal damping ratios × this; default 1
+  VectorXd start, end;                  ///< tip (= joint at rest) angles before and after the move (rad)
+  int transition_order = 3;             ///< the inversion methods' tip path p_l (3: 7th order, the paper's); default 3
+  MatrixXd F_P, F_D;                    ///< eq. (20) gains (joints × joints, diagonal from the file)
+  sim::JointMeasure measure = sim::JointMeasure::collocated;  ///< θ fed back; default collocated (motor angles)
+  VectorXd velocity, acceleration, jerk;  ///< joint-reference limits per joint (jerk +inf: none)
+  VectorXd torque;                      ///< |τ_i| ≤ torque_i on the true arm (limits_respected)
+  std::vector<std::string> inversion_methods;  ///< subset of fft, ilc, regulation (in this order); default all
+  double T = 2;                         ///< motion time of the inversion methods' tip path (s); upper end of the search
+  bool minimum_time = true;             ///< search the smallest T whose reference and τ_d respect the limits; default true
+  double T_tolerance = 1e-3;            ///< relative bracket width of that search; default 1e-3
+  double delta = 0.5;                   ///< FFT/ILC window margin Δ: window [−Δ, T + Δ] (s); default 0.5
+  inversion::FftSettings fft{};
+  inversion::IlcSettings ilc{};
+  inversion::RegulationSettings regulation{};
+  sim::CvodeSettings cvode{};           ///< rtol, atol of the measuring simulations (defaults 1e-8, 1e-10 here)
+  double output_step = 2e-3;            ///< sampling step of the measured tip (s); default 2e-3
+  double tail = 3;                      ///< simulated this long after the command ends (s); default 3
+  /// rtol of the robustness and sweep runs (atol scaled alike); default 1e-6: their residuals are
+  /// ≥ 1e-4 of the move away from the nominal arm, the nominal runs keep cvode.rtol.
+  double robustness_rtol = 1e-6;
+};
+
 /// A parsed comparison scenario.
 struct CompareScenario {
   std::string path;         ///< the file read
@@ -107,6 +146,7 @@ struct CompareScenario {
   double settle_band = 0.02;  ///< settle band relative to the move; default 0.02
   std::vector<shaping::ShaperType> shapers;  ///< default: all seven
   std::vector<shaping::Mode<double>> modes;  ///< design modes; default: the design plant's complex poles
+  std::string modes_source;  ///< where the modes came from (written into summary.json)
   shaping::DesignSettings<double> shaping{};
   ShapedSettings shaped{};
   bool exact_inversion = true;   ///< run Piazzi & Visioli's method; default true
@@ -117,6 +157,7 @@ struct CompareScenario {
   ClosedLoopSpec closed_loop{};  ///< enabled: the command is a reference into a closed loop
   PseudoSpec pseudo{};           ///< enabled: run the constrained pseudo-inversion (closed loop only)
   SignalUnits units{};           ///< units of command, output and input
+  ArmSpec arm{};                 ///< enabled: a nonlinear arm instead of a plant (compare/arm.hpp)
   /// The hub target θ_f = y1 / G_design(0) (with a closed loop: the reference's final value).
   double theta_f() const { return y1 / design.dc_gain(); }
 };
