@@ -5,6 +5,7 @@ responses.png       tip motion of every method on the true plant (and the
 robustness.png      residual vibration against the true plant's frequency
                     scale (insensitivity curves of every method, 5 % line)
                     and against its damping scale
+                    (nonlinear arm: both tip angles and both torques)
 sweep.png           distributions of settle time and residual vibration over
                     the Monte Carlo sweep (when DIR/sweep_runs.csv exists)
 """
@@ -135,8 +136,80 @@ def _sweep(out_dir, summary):
     plt.close(fig)
 
 
+def _arm_responses(out_dir, summary):
+    """Nonlinear arm: both tip angles and both applied torques of every method."""
+    header, data = _load(out_dir / "responses.csv")
+    col = {name: data[:, i] for i, name in enumerate(header)}
+    t = col["t"]
+    arm = summary["arm"]
+    band = summary["settle_band"]
+    tau_max = summary["limits"]["torque"]
+    fig, axes = plt.subplots(2, 2, figsize=(13, 8), sharex=True)
+    for j in range(2):
+        y0, y1 = arm["start"][j], arm["end"][j]
+        d = band * abs(y1 - y0)
+        ax, bx = axes[0][j], axes[1][j]
+        ax.axhspan(math.degrees(y1 - d), math.degrees(y1 + d), color="0.9",
+                   label=f"settle band ±{band:g} of the move")
+        for i, m in enumerate(_methods(summary)):
+            st = summary["methods"][m]["settle_time_s"]
+            label = f"{m} (settles {st:.2f} s)" if isinstance(st, (int, float)) else f"{m} (not settled)"
+            ax.plot(t, np.degrees(col[f"y{j + 1}_true_{m}"]), _style(i), linewidth=1.1, label=label)
+            bx.plot(t, col[f"tau{j + 1}_{m}"], _style(i), linewidth=1.0, label=m)
+        for v in (tau_max[j], -tau_max[j]):
+            bx.axhline(v, color="grey", linestyle=":", linewidth=1.0)
+        ax.set_ylabel(f"tip angle y{j + 1} on the true arm (deg)")
+        bx.set_ylabel(f"applied torque tau{j + 1} (N m)")
+        bx.set_xlabel("t (s)")
+        ax.grid(True, alpha=0.3)
+        bx.grid(True, alpha=0.3)
+        lo, hi = sorted((math.degrees(y1) - 6 * math.degrees(d), math.degrees(y1) + 6 * math.degrees(d)))
+        inset = ax.inset_axes([0.45, 0.08, 0.52, 0.45])
+        for i, m in enumerate(_methods(summary)):
+            inset.plot(t, np.degrees(col[f"y{j + 1}_true_{m}"]), _style(i), linewidth=0.9)
+        inset.axhspan(math.degrees(y1 - d), math.degrees(y1 + d), color="0.9")
+        inset.set_ylim(lo, hi)
+        inset.set_xlim(1.0, t[-1])
+        inset.tick_params(labelsize=7)
+        inset.grid(True, alpha=0.3)
+    axes[0][0].legend(fontsize=7, ncol=2, loc="upper left")
+    axes[0][0].set_title(f"{summary['scenario']}: every method through the PD loop on the true arm", fontsize=10)
+    fig.tight_layout()
+    fig.savefig(out_dir / "responses.png", dpi=120)
+    plt.close(fig)
+
+
+def _arm_robustness(out_dir, summary):
+    hf, df = _load(out_dir / "robustness_frequency.csv")
+    hd, dd = _load(out_dir / "robustness_damping.csv")
+    tol = summary.get("robustness_tolerance", 0.05)
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(13, 4.8))
+    for i, m in enumerate(_methods(summary)):
+        ins = summary["methods"][m]["robustness"]["insensitivity"]
+        ax.plot(df[:, 0], 100 * np.maximum(df[:, hf.index(m)], 1e-9), _style(i), linewidth=1.2, label=f"{m} (I = {ins:.3f})")
+        bx.plot(dd[:, 0], 100 * np.maximum(dd[:, hd.index(m)], 1e-9), _style(i), linewidth=1.2, label=m)
+    for a in (ax, bx):
+        a.axhline(100 * tol, color="grey", linestyle=":", linewidth=1.0)
+        a.set_ylabel("residual vibration (% of the move, worst tip)")
+        a.grid(True, alpha=0.3)
+        a.set_yscale("log")
+    ax.set_xlabel("frequency scale of the true arm's flexible modes (stiffness x scale^2)")
+    ax.set_title("insensitivity curves (I: width of the scale interval around 1 with <= 5 %)", fontsize=9)
+    ax.legend(fontsize=7, ncol=2)
+    bx.set_xlabel("damping-ratio scale of the true arm's modes")
+    bx.set_xscale("log")
+    bx.set_title("damping robustness", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(out_dir / "robustness.png", dpi=120)
+    plt.close(fig)
+
+
 def plot(out_dir, summary):
     out_dir = pathlib.Path(out_dir)
-    _responses(out_dir, summary)
-    _robustness(out_dir, summary)
+    if "arm" in summary:
+        _arm_responses(out_dir, summary)
+        _arm_robustness(out_dir, summary)
+    else:
+        _responses(out_dir, summary)
+        _robustness(out_dir, summary)
     _sweep(out_dir, summary)

@@ -367,6 +367,11 @@ InversionTry inversion_command(const std::string& method, double T, const Compar
     r.max_tau = r.max_tau.cwiseMax(nom->torque(t).cwiseAbs());
   }
   c.reference_within_limits = kinematics_within(c, a);
+  {
+    const inversion::ConfigurationSample s0 = nom->reference(t0), s1 = nom->reference(t1);
+    c.reference_jump = std::max((H * s0.q - begin.theta).lpNorm<Eigen::Infinity>(),
+                                (H * s1.q - end.theta).lpNorm<Eigen::Infinity>());
+  }
   r.ok = true;
   r.feasible = c.reference_within_limits;
   for (Eigen::Index i = 0; i < n; ++i) r.feasible = r.feasible && le(r.max_tau[i], a.torque[i]);
@@ -672,6 +677,14 @@ Json arm_summary_json(const ArmComparison& c, const SweepData* sweep, const std:
   for (const auto& m : sc.modes) modes.push_back(Json{{"omega", m.omega}, {"zeta", m.zeta}, {"hz", m.omega / (2 * M_PI)}});
   j["design_modes"] = modes;
   j["design_modes_source"] = sc.modes_source;
+  try {  // the same linearization at the end configuration: how far the modes move along the path
+    Json me = Json::array();
+    for (const auto& m : arm_design_modes(*c.models->design, a.end, a.F_P, a.F_D, a.measure))
+      me.push_back(Json{{"omega", m.omega}, {"zeta", m.zeta}, {"hz", m.omega / (2 * M_PI)}});
+    j["linearized_modes_at_end"] = me;
+  } catch (const Error&) {
+    j["linearized_modes_at_end"] = nullptr;
+  }
   Json shapers = Json::object();
   for (const auto& s : c.shapers) {
     Json e;
@@ -703,6 +716,7 @@ Json arm_summary_json(const ArmComparison& c, const SweepData* sweep, const std:
     e["peak_jerk"] = vec(cm.peak_jerk);
     e["peak_input"] = vec(m.on_true.peak_torque);
     e["reference_within_limits"] = cm.reference_within_limits;
+    e["reference_jump_rad"] = cm.reference_jump;
     e["torque_within_bound"] = m.on_true.torque_within_bound;
     e["limits_respected"] = cm.reference_within_limits && m.on_true.torque_within_bound;
     e["peaks_exact"] = cm.kinematics_exact;

@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <map>
 #include <sstream>
@@ -150,4 +151,107 @@ TEST_CASE("flexinv-compare on compare-piazzi-visioli: the contract, and the hub 
     CHECK(max_abs(v) <= vmax * (1 + 1e-6));
     CHECK(max_abs(v) <= j["methods"][m]["peak_velocity"].get<double>() * (1 + 1e-6));
   }
+}
+
+namespace {
+/// Runs the app on a copy of compare-flexarm.json edited by `edit`; returns the output folder.
+fs::path run_flexarm(const std::string& tag, const std::function<void(Json&)>& edit, const std::string& args = "") {
+  Json s = Json::parse(slurp(kSource + "/scenarios/compare-flexarm.json"));
+  edit(s);
+  const fs::path in = scratch() / ("flexarm-" + tag + ".json"), out = scratch() / ("out-flexarm-" + tag);
+  std::ofstream(in) << s.dump(1);
+  const std::string cmd = app().string() + " " + in.string() + " --out " + out.string() + " " + args + " > " +
+                          (scratch() / "stdout").string() + " 2>&1";
+  REQUIRE(std::system(cmd.c_str()) == 0);
+  return out;
+}
+}  // namespace
+
+TEST_CASE("flexinv-compare on compare-flexarm: the contract, and the torque bound recomputed from responses.csv") {
+  if (!fs::exists(app())) {
+    WARN("flexinv-compare not built next to the tests: skipped");
+    return;
+  }
+  const fs::path out = run_flexarm("contract", [](Json& s) {
+    s["robustness"]["frequency_scale"]["points"] = 5;
+    s["robustness"]["damping_scale"]["points"] = 3;
+    s["sweep"]["runs"] = 3;
+  });
+  const Json j = Json::parse(slurp(out / "summary.json"));
+  const std::vector<std::string> methods{"unshaped", "zv", "zvd", "zvdd", "ei", "ei2", "ei3", "mzv", "fft", "ilc", "regulation"};
+  for (const char* k : {"zv", "zvd", "zvdd", "ei", "ei2", "ei3", "mzv"})
+    for (const char* f : {"times_s", "amplitudes", "insensitivity"}) CHECK(j["shapers"][k].contains(f));
+  REQUIRE(j["methods"].size() == methods.size());
+  const auto cols = read_csv(out / "responses.csv");
+  const auto& t = cols.at("t [s]");
+  for (const auto& m : methods) {
+    CAPTURE(m);
+    const Json& e = j["methods"][m];
+    for (const char* f : {"settle_time_s", "move_start_s", "residual_vibration", "peak_velocity", "peak_acceleration",
+                          "peak_input", "limits_respected"})
+      CHECK(e.contains(f));
+    CHECK(e["robustness"]["residual_vibration"].size() == 5);
+    CHECK(e["robustness"].contains("insensitivity"));
+    for (const char* f : {"settle_time_s", "residual_vibration"})
+      for (const char* p : {"p50", "p95", "max"}) CHECK(j["sweep"][m][f].contains(p));
+    CHECK(e["limits_respected"].get<bool>());
+    for (int i = 0; i < 2; ++i) {
+      const std::string s = std::to_string(i + 1);
+      const double bound = j["limits"]["torque"][i].get<double>();
+      const double peak = max_abs(cols.at("tau" + s + "_" + m + " [N m]"));  // on the CSV grid
+      CHECK(peak <= bound * (1 + 1e-6));
+      // peak_input is sampled every output_step (2 ms) on the measurement's own grid: another 2 ms
+      // grid sees the same peak to max|tau''| h^2 / 8 (~5e-5 N m here)
+      CHECK(peak <= e["peak_input"][i].get<double>() * (1 + 1e-4));
+      CHECK(peak >= e["peak_input"][i].get<double>() * (1 - 1e-4));
+      // the joint reference's velocity, by differences of the CSV's theta_d column
+      const auto& th = cols.at("theta" + s + "_d_" + m + " [rad]");
+      // (a step of at most reference_jump_rad, regulation's discharge, is not a velocity: left out)
+      const double vlim = j["limits"]["velocity"][i].get<double>(), jump = e["reference_jump_rad"].get<double>();
+      double vmax = 0;
+      for (std::size_t k = 1; k < th.size(); ++k) {
+        const double dth = std::abs(th[k] - th[k - 1]), dt = t[k] - t[k - 1];
+        if (jump > 1e-9 && dth > vlim * dt * (1 + 1e-3)) {
+          CHECK(dth <= jump + vlim * dt);
+          continue;
+        }
+        vmax = std::max(vmax, dth / dt);
+      }
+      CHECK(vmax <= vlim * (1 + 1e-3));
+      // the tip reaches its target within the band by the end of the run
+      const auto& y = cols.at("y" + s + "_true_" + m + " [rad]");
+      const double y1 = j["arm"]["end"][i].get<double>(), y0 = j["arm"]["start"][i].get<double>();
+      CHECK(std::abs(y.back() - y1) <= j["settle_band"].get<double>() * std::abs(y1 - y0));
+    }
+  }
+  // the inversion's residual is orders below every shaper's
+  double best_shaper = 1;
+  for (const char* k : {"zv", "zvd", "zvdd", "ei", "ei2", "ei3", "mzv"})
+    best_shaper = std::min(best_shaper, j["methods"][k]["residual_vibration"].get<double>());
+  CHECK(j["methods"]["fft"]["residual_vibration"].get<double>() < 1e-3 * best_shaper);
+}
+
+TEST_CASE("flexinv-compare on compare-flexarm: --shard 0/2 and 1/2 merged give the single run's percentiles") {
+  if (!fs::exists(app())) {
+    WARN("flexinv-compare not built next to the tests: skipped");
+    return;
+  }
+  auto small = [](Json& s) {
+    s["shaping"]["shapers"] = {"zvd"};
+    s["arm"]["inversion"]["methods"] = {"regulation"};
+    s["robustness"]["frequency_scale"]["points"] = 3;
+    s["robustness"]["damping_scale"]["points"] = 3;
+    s["sweep"]["runs"] = 6;
+  };
+  const fs::path one = run_flexarm("one", small);
+  const fs::path a = run_flexarm("s0", small, "--shard 0/2"), b = run_flexarm("s1", small, "--shard 1/2");
+  const fs::path m = run_flexarm("merged", small, "--merge " + a.string() + " " + b.string());
+  const Json j1 = Json::parse(slurp(one / "summary.json")), jm = Json::parse(slurp(m / "summary.json"));
+  for (const char* meth : {"unshaped", "zvd", "regulation"})
+    for (const char* f : {"settle_time_s", "residual_vibration"})
+      for (const char* p : {"p50", "p95", "max"}) {
+        CAPTURE(meth, f, p);
+        CHECK(jm["sweep"][meth][f][p] == j1["sweep"][meth][f][p]);
+      }
+  CHECK(slurp(one / "sweep_runs.csv") == slurp(m / "sweep_runs.csv"));
 }

@@ -63,6 +63,9 @@ struct ArmCommand {
   double command_end = 0;         ///< the command is the rest command after this (s)
   VectorXd target;                ///< tip angles at rest after the move (rad)
   VectorXd peak_velocity, peak_acceleration, peak_jerk;  ///< max |θ̇_d|, |θ̈_d|, |θ⃛_d| per joint
+  /// max_i |θ_d,i| jump at move_start and at command_end (rad): regulation's preload and
+  /// discharge jumps (a causal δ̂ starts and ends off rest); ~0 for the others. Not in the peaks.
+  double reference_jump = 0;
   bool kinematics_exact = true;   ///< false: sampled (every output_step) instead of the profile's own pieces
   bool reference_within_limits = false;  ///< peaks ≤ the joint-reference limits
   double duration = 0;            ///< command_end − move_start (s)
