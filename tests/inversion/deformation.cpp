@@ -349,6 +349,28 @@ TEST_CASE("grid residuals from the link recursion equal the dual-number Christof
     p.inertia_form = form;
     check_grid_residuals(model::TwoLinkLumpedArm(p), rng, worst);
   }
+  // randomized lumped arms (1–3 forearm modes; recursive_forces_grid), both forms
+  for (int c = 0; c < testing::count(4); ++c) {
+    model::TwoLinkLumpedArmParameters p = model::flexarm().parameters();
+    const int modes = 1 + static_cast<int>(rng() % 3);
+    p.h.resize(modes);
+    p.frequency_hz.resize(modes);
+    p.damping_ratio.resize(modes);
+    p.slope_at_base.resize(modes);
+    p.tip.resize(modes);
+    for (int i = 0; i < modes; ++i) {
+      p.h(i) = testing::uniform(rng, -0.3, 0.3);
+      p.frequency_hz(i) = testing::uniform(rng, 2.0, 30.0);
+      p.damping_ratio(i) = testing::uniform(rng, 0.0, 0.1);
+      p.slope_at_base(i) = testing::uniform(rng, -10.0, 10.0);
+      p.tip(i) = testing::uniform(rng, -1.5, 1.5);
+    }
+    p.h3 = testing::uniform(rng, -0.2, 0.2);
+    p.J2 = testing::uniform(rng, 0.2, 0.4);
+    p.J1 = (p.J2 * p.h.squaredNorm() + p.h3 * p.h3) / p.J2 + testing::uniform(rng, 0.1, 0.5);  // B(θ, 0) > 0
+    p.inertia_form = c % 2 == 0 ? model::InertiaForm::full : model::InertiaForm::undeformed;
+    check_grid_residuals(model::TwoLinkLumpedArm(p), rng, worst);
+  }
   INFO("worst relative difference " << worst);
   CHECK(worst < 1e-12);
 }

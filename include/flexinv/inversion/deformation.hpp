@@ -134,6 +134,16 @@ class DeformationDynamics {
       : DeformationDynamics(static_cast<const model::FlexibleModel&>(model)) {
     unactuated_forces_ = [&model](const MatrixXd& q, const MatrixXd& qd, const MatrixXd& qdd, const MatrixXd& a,
                                   MatrixXd& e) {
+      // A model with a grid form of its recursion evaluates every sample in
+      // one pass; e += A F is then one product over the grid.
+      if constexpr (requires(MatrixXd& out) { model.recursive_forces_grid(q, qd, qdd, out); }) {
+        if (model.recursive_forces_apply()) {
+          thread_local MatrixXd forces;
+          model.recursive_forces_grid(q, qd, qdd, forces);
+          e.noalias() += a.lazyProduct(forces);
+          return;
+        }
+      }
       // Workspaces reused across calls: no allocation per sample (the
       // model's forces_into writes in place when it has one).
       thread_local VectorXd qj, qdj, qddj, f;

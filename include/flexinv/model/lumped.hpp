@@ -150,6 +150,44 @@ class TwoLinkLumpedArm : public detail::LagrangianModel<TwoLinkLumpedArm> {
   }
   /// Always applies (both inertia forms are written out).
   bool recursive_forces_apply() const { return true; }
+  /// recursive_forces_into at every column of a grid (q, q̇, q̈ are dofs ×
+  /// samples; f is resized to match): the same formula in one pass over the
+  /// samples on plain doubles, without a vector per sample, for the residual
+  /// of the inversion methods (DeformationDynamics::residuals).
+  void recursive_forces_grid(const MatrixXd& q, const MatrixXd& qd, const MatrixXd& qdd, MatrixXd& f) const {
+    const Eigen::Index n = dofs(), cols = q.cols();
+    f.resize(n, cols);
+    const int modes = p_.modes();
+    const bool full = p_.inertia_form == InertiaForm::full;
+    const double j1 = p_.J1, j2 = p_.J2, h3 = p_.h3;
+    const double* h = p_.h.data();
+    for (Eigen::Index j = 0; j < cols; ++j) {
+      const double* x = q.data() + j * n;
+      const double* v = qd.data() + j * n;
+      const double* a = qdd.data() + j * n;
+      double* out = f.data() + j * n;
+      const double c2 = std::cos(x[1]), s2 = std::sin(x[1]);
+      double hd = 0.0, hv = 0.0, ha = 0.0;
+      for (int i = 0; i < modes; ++i) {
+        hd += h[i] * x[2 + i];
+        hv += h[i] * v[2 + i];
+        ha += h[i] * a[2 + i];
+      }
+      if (!full) hd = 0.0;
+      const double hdot = full ? hv : 0.0;
+      const double w1 = v[0], w2 = v[1], a1 = a[0], a2 = a[1];
+      const double b11 = j1 + j2 + 2.0 * h3 * c2 - 2.0 * hd * s2;
+      const double b12 = j2 + h3 * c2 - hd * s2;
+      const double b11p = -2.0 * h3 * s2 - 2.0 * hd * c2, b12p = -(h3 * s2) - hd * c2;
+      const double b11d = b11p * w2 - 2.0 * hdot * s2, b12d = b12p * w2 - hdot * s2;
+      out[0] = b11 * a1 + b12 * a2 + c2 * ha + b11d * w1 + b12d * w2 - s2 * w2 * hv;
+      const double dT_dtheta2 = 0.5 * b11p * w1 * w1 + b12p * w1 * w2 - w1 * s2 * hv;
+      out[1] = b12 * a1 + j2 * a2 + b12d * w1 - dT_dtheta2;
+      const double dT_ddelta = full ? -(s2 * (w1 * w1 + w1 * w2)) : 0.0;
+      const double common = a1 * c2 - w1 * s2 * w2 - dT_ddelta;
+      for (int i = 0; i < modes; ++i) out[2 + i] = a[2 + i] + h[i] * common;
+    }
+  }
 
   MatrixXd stiffness() const override {
     MatrixXd k = MatrixXd::Zero(dofs(), dofs());
