@@ -205,6 +205,10 @@ IlcResult invert_ilc(const DeformationDynamics& dyn, const TipPath& path, double
   }
   const CMatrixXd fir = filter_spectrum(settings, lin, window, res.cutoff, res.fir_half_length);
   const std::vector<CMatrixXd> ops = update_operators(fir, k_inv, res.gain_p, res.gain_d, window);
+  // The same operators side by side (W_q in columns q N_e … q N_e + N_e − 1),
+  // for the update loop: contiguous, no pointer per frequency.
+  CMatrixXd packed(ne, ne * (n / 2));
+  for (int q = 0; q < n / 2; ++q) packed.middleCols(q * ne, ne) = ops[static_cast<std::size_t>(q)];
 
   PeriodicSignal delta(window, MatrixXd::Zero(ne, n));
   MatrixXd e(ne, n);
@@ -239,8 +243,13 @@ IlcResult invert_ilc(const DeformationDynamics& dyn, const TipPath& path, double
     // eq. (18) in the frequency domain of the grid: circular FIR filtering.
     const CMatrixXd espec = PeriodicSignal::spectrum_of(window, e);
     CMatrixXd dspec = delta.spectrum();
-    for (int q = 0; q < n / 2; ++q)
-      dspec.col(q).noalias() -= ops[static_cast<std::size_t>(q)].lazyProduct(espec.col(q));
+    for (int q = 0; q < n / 2; ++q) {
+      const Complex* w = packed.data() + static_cast<Eigen::Index>(q) * ne * ne;  // W_q, column-major
+      const Complex* eq = espec.data() + static_cast<Eigen::Index>(q) * ne;
+      Complex* dq = dspec.data() + static_cast<Eigen::Index>(q) * ne;
+      for (int c = 0; c < ne; ++c)
+        for (int r = 0; r < ne; ++r) dq[r] -= w[r + c * ne] * eq[c];
+    }
     delta = PeriodicSignal::from_spectrum(window, dspec);
   }
 
