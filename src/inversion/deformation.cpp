@@ -80,6 +80,7 @@ DeformationDynamics::DeformationDynamics(const model::FlexibleModel& model) : mo
                                  "the joint block of the output map is singular (rank ", lu_phi.rank(),
                                  " of ", n, "): θ cannot be eliminated through y = Φ q (eq. (7))");
   phi_theta_inv_ = lu_phi.inverse();
+  phi_theta_identity_ = phi_theta.isIdentity(0.0);
   phi_delta_ = phi.rightCols(ne);
   s_delta_.resize(n + ne, ne);
   s_delta_.topRows(n) = -phi_theta_inv_ * phi_delta_;
@@ -168,8 +169,13 @@ MatrixXd DeformationDynamics::residuals(const TipGrid& tips, const MatrixXd& del
   // Coefficient-based products throughout: the factors are N × N or N_e × dofs
   // against thousands of columns, too thin for GEMM's packing to pay off.
   MatrixXd q(nq, cols), qd(nq, cols), qdd(nq, cols);
-  MatrixXd tmp(n, cols);
+  MatrixXd tmp(phi_theta_identity_ ? 0 : n, cols);
   const auto joints_of = [&](const MatrixXd& y, const MatrixXd& d, MatrixXd& out) {
+    if (phi_theta_identity_) {  // y = θ + Φ_δ δ (the seed models): no product by Φ_θ⁻¹
+      out.topRows(n) = y;
+      out.topRows(n).noalias() -= phi_delta_.lazyProduct(d);
+      return;
+    }
     tmp = y;
     tmp.noalias() -= phi_delta_.lazyProduct(d);
     out.topRows(n).noalias() = phi_theta_inv_.lazyProduct(tmp);

@@ -211,6 +211,7 @@ class DeformationDynamics {
  private:
   const model::FlexibleModel* model_;
   MatrixXd phi_theta_inv_;  // Φ_θ⁻¹
+  bool phi_theta_identity_ = false;  // Φ_θ = I exactly (then Φ_θ⁻¹ = I)
   MatrixXd phi_delta_;      // Φ_δ
   MatrixXd s_delta_;        // [−Φ_θ⁻¹ Φ_δ; I]
   MatrixXd annihilator_;    // A
