@@ -27,10 +27,6 @@ find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(SUNDIALS 6 REQUIRED COMPONENTS cvode nvecserial sunlinsoldense sunmatrixdense)
 find_package(NLopt 2.7 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-# FFTW 3 (double) for the real transforms of the frequency-domain inversion
-# (src/inversion/fft.cpp); Debian ships only its pkg-config file.
-find_package(PkgConfig REQUIRED)
-pkg_check_modules(FFTW3 REQUIRED IMPORTED_TARGET fftw3)
 
 # Warnings for the project's own targets only (never global, never exported).
 add_library(flexinv_warnings INTERFACE)
@@ -54,13 +50,13 @@ set_target_properties(flexinv PROPERTIES POSITION_INDEPENDENT_CODE ON
 target_include_directories(flexinv PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-# Public headers include Eigen and nlohmann/json (io/json.hpp); CVODE, NLopt
-# and FFTW stay inside src/, so they are PRIVATE (a static libflexinv still carries them
+# Public headers include Eigen and nlohmann/json (io/json.hpp); CVODE and NLopt
+# stay inside src/, so they are PRIVATE (a static libflexinv still carries them
 # as link-only dependencies, which the package config then finds).
 target_link_libraries(flexinv
   PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json
   PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial SUNDIALS::sunlinsoldense SUNDIALS::sunmatrixdense
-          NLopt::nlopt PkgConfig::FFTW3 $<BUILD_INTERFACE:flexinv_warnings>)
+          NLopt::nlopt $<BUILD_INTERFACE:flexinv_warnings>)
 # Installed apps and consumers find libflexinv.so next to them.
 if(BUILD_SHARED_LIBS AND NOT DEFINED CMAKE_INSTALL_RPATH)
   set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")

@@ -6,17 +6,13 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #pragma GCC diagnostic pop
-#include <fftw3.h>
+#include <unsupported/Eigen/FFT>
 
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <limits>
-#include <memory>
-#include <mutex>
-#include <new>
 #include <numbers>
-#include <vector>
 
 namespace flexinv::inversion {
 
@@ -25,76 +21,36 @@ namespace {
 using Complex = std::complex<double>;
 using CMatrixXd = Matrix<Complex>;
 
-// Real-input transforms of one size by FFTW (r2c forward, c2r inverse, on
-// the half spectrum k = 0..N/2), planned once per size and thread with
-// FFTW_ESTIMATE (the plan does not depend on timings, so every run gives the
-// same numbers bit for bit) and executed on this object's own aligned
-// buffers. FFTW's planner is not thread safe, hence the mutex around
-// planning and destroying; executing a plan is.
-std::mutex& fftw_planner_mutex() {
-  static std::mutex m;
-  return m;
-}
-
-class RealFft {
- public:
-  explicit RealFft(int n)
-      : n_(n), real_(fftw_alloc_real(static_cast<std::size_t>(n))),
-        spec_(fftw_alloc_complex(static_cast<std::size_t>(n / 2 + 1))) {
-    if (real_ == nullptr || spec_ == nullptr) throw std::bad_alloc();
-    const std::lock_guard<std::mutex> lock(fftw_planner_mutex());
-    forward_ = fftw_plan_dft_r2c_1d(n, real_, spec_, FFTW_ESTIMATE);
-    inverse_ = fftw_plan_dft_c2r_1d(n, spec_, real_, FFTW_ESTIMATE);
-    if (forward_ == nullptr || inverse_ == nullptr)
-      throw SolverError(flexinv::detail::message("FFTW could not plan a real transform of ", n, " points"));
-  }
-  RealFft(const RealFft&) = delete;
-  RealFft& operator=(const RealFft&) = delete;
-  ~RealFft() {
-    const std::lock_guard<std::mutex> lock(fftw_planner_mutex());
-    if (forward_ != nullptr) fftw_destroy_plan(forward_);
-    if (inverse_ != nullptr) fftw_destroy_plan(inverse_);
-    fftw_free(real_);
-    fftw_free(spec_);
-  }
-  int size() const { return n_; }
-  double* real() { return real_; }
-  Complex* spectrum() { return reinterpret_cast<Complex*>(spec_); }  // fftw_complex is layout-compatible
-  void forward() { fftw_execute(forward_); }   // real() → spectrum(), N/2 + 1 entries
-  void inverse() { fftw_execute(inverse_); }   // spectrum() → real(), unnormalized (×N); spectrum() is destroyed
-
- private:
-  int n_;
-  double* real_;
-  fftw_complex* spec_;
-  fftw_plan forward_ = nullptr, inverse_ = nullptr;
-};
-
-// This thread's transform of n points (the last few sizes are kept).
-RealFft& real_fft(int n) {
-  thread_local std::vector<std::unique_ptr<RealFft>> cache;
-  for (auto& f : cache)
-    if (f->size() == n) return *f;
-  if (cache.size() >= 4) cache.erase(cache.begin());
-  cache.push_back(std::make_unique<RealFft>(n));
-  return *cache.back();
+// One-sided DFT (k = 0..N/2−1) of every row of `samples`.
+// One FFT object per thread: it caches the twiddle factors of each size.
+// Real-input transforms on the half spectrum (kissfft's real-optimized
+// paths: one complex FFT of N/2 points when N is a multiple of 4).
+Eigen::FFT<double>& fft_engine() {
+  thread_local Eigen::FFT<double> fft = [] {
+    Eigen::FFT<double> f;
+    f.SetFlag(Eigen::FFT<double>::HalfSpectrum);
+    return f;
+  }();
+  return fft;
 }
 
 // One-sided DFT (k = 0..N/2−1) of every row of `samples`.
 CMatrixXd one_sided_dft(const MatrixXd& samples) {
   const Eigen::Index n = samples.cols();
-  RealFft& fft = real_fft(static_cast<int>(n));
+  Eigen::FFT<double>& fft = fft_engine();
   CMatrixXd x(samples.rows(), n / 2);
-  double* in = fft.real();
-  const Complex* out = fft.spectrum();
+  thread_local std::vector<double> in;
+  thread_local std::vector<Complex> out;
+  in.resize(static_cast<std::size_t>(n));
+  out.resize(static_cast<std::size_t>(n / 2 + 1));
   for (Eigen::Index r = 0; r < samples.rows(); ++r) {
     if (samples.row(r).isZero(0.0)) {  // e.g. the zero first iterate: no transform needed
       x.row(r).setZero();
       continue;
     }
-    for (Eigen::Index j = 0; j < n; ++j) in[j] = samples(r, j);
-    fft.forward();
-    for (Eigen::Index k = 0; k < n / 2; ++k) x(r, k) = out[k];
+    for (Eigen::Index j = 0; j < n; ++j) in[static_cast<std::size_t>(j)] = samples(r, j);
+    fft.fwd(out.data(), in.data(), n);
+    for (Eigen::Index k = 0; k < n / 2; ++k) x(r, k) = out[static_cast<std::size_t>(k)];
   }
   return x;
 }
@@ -103,11 +59,12 @@ CMatrixXd one_sided_dft(const MatrixXd& samples) {
 // coefficients x (Nyquist 0): the inverse DFT of (iω_k)^order X_k, the factor
 // applied while filling the FFT input (no scaled copy of x is formed).
 MatrixXd inverse_dft(const CMatrixXd& x, Eigen::Index n, int order = 0, double w1 = 0.0) {
-  RealFft& fft = real_fft(static_cast<int>(n));
+  Eigen::FFT<double>& fft = fft_engine();
   MatrixXd samples(x.rows(), n);
-  Complex* in = fft.spectrum();
-  const double* out = fft.real();
-  const double scale = 1.0 / double(n);
+  thread_local std::vector<Complex> in;
+  thread_local std::vector<double> out;
+  in.resize(static_cast<std::size_t>(n / 2 + 1));
+  out.resize(static_cast<std::size_t>(n));
   for (Eigen::Index r = 0; r < x.rows(); ++r) {
     if (x.row(r).isZero(0.0)) {  // no transform for an all-zero spectrum
       samples.row(r).setZero();
@@ -116,23 +73,23 @@ MatrixXd inverse_dft(const CMatrixXd& x, Eigen::Index n, int order = 0, double w
     // k = 0: ω = 0, so only the mean of the signal itself survives.
     in[0] = order == 0 ? Complex(x(r, 0).real(), 0.0) : Complex(0.0, 0.0);
     if (order == 0) {
-      for (Eigen::Index k = 1; k < n / 2; ++k) in[k] = x(r, k);
+      for (Eigen::Index k = 1; k < n / 2; ++k) in[static_cast<std::size_t>(k)] = x(r, k);
     } else if (order == 1) {
       for (Eigen::Index k = 1; k < n / 2; ++k) {
         const Complex v = x(r, k);
         const double wk = w1 * double(k);
-        in[k] = Complex(-wk * v.imag(), wk * v.real());  // iω X
+        in[static_cast<std::size_t>(k)] = Complex(-wk * v.imag(), wk * v.real());  // iω X
       }
     } else {
       for (Eigen::Index k = 1; k < n / 2; ++k) {
         const Complex v = x(r, k);
         const double wk = w1 * double(k);
-        in[k] = Complex(-(wk * (wk * v.real())), -(wk * (wk * v.imag())));  // (iω)² X
+        in[static_cast<std::size_t>(k)] = Complex(-(wk * (wk * v.real())), -(wk * (wk * v.imag())));  // (iω)² X
       }
     }
-    in[n / 2] = Complex(0.0, 0.0);
-    fft.inverse();
-    for (Eigen::Index j = 0; j < n; ++j) samples(r, j) = out[j] * scale;
+    in[static_cast<std::size_t>(n / 2)] = Complex(0.0, 0.0);
+    fft.inv(out.data(), in.data(), n);
+    for (Eigen::Index j = 0; j < n; ++j) samples(r, j) = out[static_cast<std::size_t>(j)];
   }
   return samples;
 }
