@@ -41,19 +41,9 @@ void BM_search_seed000(benchmark::State& state) {
 }
 BENCHMARK(BM_search_seed000)->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
 
-ZpkPlant<double> eighth_order() {
-  using C = std::complex<double>;
-  // 8 poles (4 lightly damped modes), 6 zeros: two unstable pairs and a real pair
-  CVector<double> z(6), p(8);
-  z << C(9.0, 4.0), C(9.0, -4.0), C(-3.0, 25.0), C(-3.0, -25.0), -6.5, 12.0;
-  p << C(-1.2, 3.0), C(-1.2, -3.0), C(-1.7, 18.9), C(-1.7, -18.9), C(-0.9, 52.0),
-      C(-0.9, -52.0), C(-2.1, 102.0), C(-2.1, -102.0);
-  return ZpkPlant<double>::with_dc_gain(z, p, 1.2);
-}
-
 void BM_search_8th_order(benchmark::State& state) {
   HubLimits<double> lim{-2e-3, 0.1, 1.0, 2.0};
-  run_search(state, eighth_order(), 2 + 2, 0.1, lim, state.range(0) != 0);
+  run_search(state, testing::eighth_order_plant(), 2 + 2, 0.1, lim, state.range(0) != 0);
 }
 BENCHMARK(BM_search_8th_order)->Arg(1)->Arg(0)->Unit(benchmark::kMicrosecond);
 

@@ -39,6 +39,19 @@ double mp_violation(const ZpkPlant<double>& g, int l, double y1, double tau, con
   return worst;
 }
 
+// The certificate's claim sampled independently: every τ of a grid in [lo, hi] (log-spaced,
+// plus a linear grid over the top tenth, where margins are smallest) violates a limit in
+// 50 digits. Returns the grid points that did not (empty: the scan agrees).
+std::vector<double> mp_feasible_below(const ZpkPlant<double>& g, int l, double y1, const HubLimits<double>& lim,
+                                      double lo, double hi, double t_before, double t_after, int points, int n) {
+  std::vector<double> taus, bad;
+  for (int i = 0; i < points; ++i) taus.push_back(lo * std::pow(hi / lo, double(i) / (points - 1)));
+  for (int i = 0; i < points / 2; ++i) taus.push_back(hi - 0.1 * (hi - lo) * double(i) / (points / 2));
+  for (double tau : taus)
+    if (!(mp_violation(g, l, y1, tau, lim, -t_before, tau + t_after, n) > 0)) bad.push_back(tau);
+  return bad;
+}
+
 }  // namespace
 
 TEST_CASE("seed 000 scenario: tau* certified minimal, acceleration active in 50 digits, t_s as printed") {
@@ -69,7 +82,7 @@ TEST_CASE("seed 000 scenario: tau* certified minimal, acceleration active in 50 
   CHECK(at.theta_f() == Approx(0.083).epsilon(1e-14));
 }
 
-TEST_CASE("random plants: tau* feasible and tau* - 2 eps infeasible in 50 digits; minimality certified or said not to be") {
+TEST_CASE("random plants: tau* feasible and tau* - 2 eps infeasible in 50 digits; minimality certified (or said not to be in a larger sweep)") {
   testing::Rng rng(testing::seed(23));
   const int cases = testing::count(8);
   int certified = 0;
@@ -98,11 +111,14 @@ TEST_CASE("random plants: tau* feasible and tau* - 2 eps infeasible in 50 digits
       CHECK(r.minimality == Minimality::Uncertified);
       CHECK_FALSE(r.message.empty());
     }
+    // the default sweep certifies every plant (a larger one may meet a plant that does not,
+    // which must then say so above)
+    if (cases == 8 && testing::seed(23) == 23) CHECK(r.minimality == Minimality::Certified);
   }
   std::printf("min_time random plants: %d of %d certified minimal\n", certified, cases);
 }
 
-TEST_CASE("non-monotone feasibility: two feasible intervals, an island narrower than tau*/64, found and certified") {
+TEST_CASE("non-monotone feasibility: two feasible intervals, an island narrower than tau*/64, found and certified; a 50-digit scan agrees") {
   // lightly damped zeros: the peak acceleration falls, rises and falls again as τ grows;
   // with θ̈max = 5 the feasible set is a narrow island near 3.27 s and τ ≥ 3.65 s
   CVector<double> z(2), p(2);
@@ -114,9 +130,7 @@ TEST_CASE("non-monotone feasibility: two feasible intervals, an island narrower 
   MinTimeSettings<double> plain;
   plain.certify = false;
   const auto rb = minimum_time(e, 2, 1.0, lim, plain);
-  MinTimeSettings<double> certify;
-  certify.certificate_max_steps = 20000;  // ~9000 τ-intervals: the Young bound of ∂θ̈/∂τ is loose here
-  const auto rc = minimum_time(e, 2, 1.0, lim, certify);
+  const auto rc = minimum_time(e, 2, 1.0, lim);  // default budget
   CAPTURE(rb.tau_star, rc.tau_star, rc.message, rc.certificate_steps, rc.restarts);
   CHECK(rb.minimality == Minimality::BisectionOnly);
   CHECK(rc.minimality == Minimality::Certified);
@@ -131,33 +145,56 @@ TEST_CASE("non-monotone feasibility: two feasible intervals, an island narrower 
   CHECK(viol(3.45) > 0);
   CHECK(viol(rb.tau_star) <= 1e-12);
   CHECK(viol(3.9) <= 1e-12);
+  const auto bad = mp_feasible_below(g, 2, 1.0, lim, rc.certificate_floor, rc.tau_star - 2e-6, 10.0, 25.0, 12, 800);
+  CAPTURE(bad);
+  CHECK(bad.empty());
 }
 
-TEST_CASE("Table I plant, theta_n just above theta_f: the certificate runs out of steps and says so, never a false Certified") {
+TEST_CASE("Table I plant, theta_n just above theta_f: two feasible intervals, the island found and certified; a 50-digit scan agrees") {
   // Table I (four modes; last pair read as −0.17 ± 3i): θ_n = θ_f + 1e-4 makes the feasible set
-  // an island near 0.52 s plus τ ≳ 0.615 s (the overshoot oscillates with τ). The Young bound of
-  // ∂θ/∂τ is too loose for this lightly damped, 8-zero plant: the certificate stops at its budget.
-  CVector<double> z(8), p(8);
-  z << C(-1.87, 77.0), C(-1.87, -77.0), C(-1.12, 47.9), C(-1.12, -47.9), C(14.3, 4.0), C(14.3, -4.0), -20.1, -8.0;
-  p << C(-2.07, 102.0), C(-2.07, -102.0), C(-0.83, 52.0), C(-0.83, -52.0), C(-1.66, 18.9), C(-1.66, -18.9),
-      C(-0.17, 3.0), C(-0.17, -3.0);
-  const auto g = ZpkPlant<double>::with_dc_gain(z, p, 0.1 / 0.083);
+  // an island near 0.52 s (narrower than τ*/64) plus τ ≳ 0.615 s (the overshoot oscillates with τ).
+  const auto g = testing::piazzi_visioli_table1_plant();
   const auto e = InverseExpansion<double>::from_plant(g);
   const HubLimits<double> lim{-1e-3, 0.083 + 1e-4, 10.0, 20.0};
-  MinTimeSettings<double> s;
-  s.certificate_max_steps = 2000;
-  const auto r = minimum_time(e, 2, 0.1, lim, s);
-  CAPTURE(r.tau_star, r.message);
-  if (r.minimality == Minimality::Certified) {
-    // only acceptable if the island was found
-    CHECK(r.tau_star < 0.53);
-  } else {
-    CHECK(r.minimality == Minimality::Uncertified);
-    CHECK_THAT(r.message, Catch::Contains("certificate_max_steps"));
-    // and rightly so: a feasible island lies below the returned τ* (50-digit check)
-    CHECK(mp_violation(g, 2, 0.1, 0.5215, lim, -3.0, 4.0, 3000) <= 0);
-    CHECK(mp_violation(g, 2, 0.1, 0.57, lim, -3.0, 4.0, 3000) > 0);
-  }
+  MinTimeSettings<double> plain;
+  plain.certify = false;
+  const auto rb = minimum_time(e, 2, 0.1, lim, plain);
+  const auto r = minimum_time(e, 2, 0.1, lim);  // default budget
+  CAPTURE(rb.tau_star, r.tau_star, r.message, r.certificate_steps, r.restarts, r.certificate_floor);
+  CHECK(r.status == MinTimeStatus::solved);
+  CHECK(r.minimality == Minimality::Certified);
+  CHECK(r.certified_below >= r.tau_star - 1e-6);
+  CHECK(r.restarts >= 1);
+  CHECK(r.tau_star < rb.tau_star - 0.05);  // bisection alone lands on the second interval
+  // independent (50 digits): τ* feasible, τ* − 2ε infeasible, the island ends before τ* + τ*/64,
+  // infeasible between the intervals, feasible again on the second one
+  auto viol = [&](double tau) { return mp_violation(g, 2, 0.1, tau, lim, -3.0, tau + 3.0, 3000); };
+  CHECK(viol(r.tau_star) <= 1e-12);
+  CHECK(viol(r.tau_star - 2e-6) > 0);
+  CHECK(viol(r.tau_star + r.tau_star / 64) > 0);
+  CHECK(viol(0.57) > 0);
+  CHECK(viol(rb.tau_star) <= 1e-12);
+  // and no feasible τ below τ* − ε on a 50-digit τ-grid down to the certificate's floor
+  const auto bad = mp_feasible_below(g, 2, 0.1, lim, r.certificate_floor, r.tau_star - 2e-6, 3.0, 3.0, 12, 500);
+  CAPTURE(bad);
+  CHECK(bad.empty());
+}
+
+TEST_CASE("8th-order plant (l = 4): the certificate completes; a 50-digit scan agrees") {
+  const auto g = testing::eighth_order_plant();
+  const auto e = InverseExpansion<double>::from_plant(g);
+  const HubLimits<double> lim{-2e-3, 0.1, 1.0, 2.0};
+  const auto r = minimum_time(e, 4, 0.1, lim);  // default budget
+  CAPTURE(r.tau_star, r.message, r.certificate_steps, r.restarts, r.certificate_floor);
+  CHECK(r.status == MinTimeStatus::solved);
+  CHECK(r.minimality == Minimality::Certified);
+  CHECK(r.certified_below >= r.tau_star - 1e-6);
+  auto viol = [&](double tau) { return mp_violation(g, 4, 0.1, tau, lim, -3.0, tau + 4.0, 3000); };
+  CHECK(viol(r.tau_star) <= 1e-12);
+  CHECK(viol(r.tau_star - 2e-6) > 0);
+  const auto bad = mp_feasible_below(g, 4, 0.1, lim, r.certificate_floor, r.tau_star - 2e-6, 3.0, 4.0, 12, 500);
+  CAPTURE(bad);
+  CHECK(bad.empty());
 }
 
 TEST_CASE("every loop of the search terminates for any finite setting") {

@@ -47,4 +47,26 @@ inline inversion::ZpkPlant<double> piazzi_visioli_design_plant() {
   return inversion::ZpkPlant<double>::with_dc_gain(z, p, 0.1 / 0.083);
 }
 
+/// An 8th-order plant (4 lightly damped modes; 6 zeros: an unstable and a stable pair, one
+/// stable and one unstable real zero), G(0) = 1.2: the minimum-time benchmark's and tests' larger case.
+inline inversion::ZpkPlant<double> eighth_order_plant() {
+  using C = std::complex<double>;
+  CVector<double> z(6), p(8);
+  z << C(9.0, 4.0), C(9.0, -4.0), C(-3.0, 25.0), C(-3.0, -25.0), -6.5, 12.0;
+  p << C(-1.2, 3.0), C(-1.2, -3.0), C(-1.7, 18.9), C(-1.7, -18.9), C(-0.9, 52.0), C(-0.9, -52.0), C(-2.1, 102.0),
+      C(-2.1, -102.0);
+  return inversion::ZpkPlant<double>::with_dc_gain(z, p, 1.2);
+}
+
+/// Piazzi & Visioli's Table I plant (the "true" plant; its last pole pair read as −0.17 ± 3i),
+/// with G(0) = y1/θ_f for y1 = 0.1 m, θ_f = 0.083 rad.
+inline inversion::ZpkPlant<double> piazzi_visioli_table1_plant() {
+  using C = std::complex<double>;
+  CVector<double> z(8), p(8);
+  z << C(-1.87, 77.0), C(-1.87, -77.0), C(-1.12, 47.9), C(-1.12, -47.9), C(14.3, 4.0), C(14.3, -4.0), -20.1, -8.0;
+  p << C(-2.07, 102.0), C(-2.07, -102.0), C(-0.83, 52.0), C(-0.83, -52.0), C(-1.66, 18.9), C(-1.66, -18.9),
+      C(-0.17, 3.0), C(-0.17, -3.0);
+  return inversion::ZpkPlant<double>::with_dc_gain(z, p, 0.1 / 0.083);
+}
+
 }  // namespace flexinv::testing

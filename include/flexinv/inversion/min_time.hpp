@@ -14,6 +14,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -223,30 +224,18 @@ Scalar sup_poly_bound(const Vector<Scalar>& q, const Vector<Scalar>& qe, int k) 
   return b;
 }
 
-/// Constants of the τ-certificate for order l (Young's inequality on the stable
-/// inversion θ^(d) = Σ_j P_j D^(j+d) y + Σ_i w Re ρ_i D^d(k_i * y), k_i the mode's
-/// kernel: ‖k_i‖_∞ ≤ 1, ‖k_i‖_1 = 1/|Re z_i|):
-///  A[k] ≥ sup |p^(k)|, a[k] ≤ sup |p^(k)| (attained), B[k] ≥ sup |(s p'(s))^(k)| on [0, 1].
+/// Constants of the τ-certificate for order l: A[k] ≥ sup |p^(k)|, a[k] ≤ sup |p^(k)|
+/// (attained) on [0, 1], p the transition polynomial of eq. (7), kept in σ = s − 1/2 with its
+/// coefficient bounds (p, pe).
 template <class Scalar>
 struct CertificateConstants {
-  std::vector<Scalar> A, a, B;
+  std::vector<Scalar> A, a;
+  Vector<Scalar> p, pe;
   explicit CertificateConstants(int l) {
-    const Vector<Scalar> p = traj::TransitionPolynomial<Scalar>::centered_coefficients(l);
-    const Scalar gp = rounding_gamma<Scalar>(4.0 * l + 8.0);
-    const Vector<Scalar> pe = p.array().abs().matrix() * gp;
-    // q(σ) = (σ + 1/2) p'(σ)
-    const Eigen::Index n = p.size();
-    Vector<Scalar> q = Vector<Scalar>::Zero(n), qe = Vector<Scalar>::Zero(n);
-    for (Eigen::Index j = 1; j < n; ++j) {
-      const Scalar dj = Scalar(j) * p[j];  // coefficient of σ^(j−1) in p'
-      q[j - 1] += dj / 2;
-      q[j] += dj;
-      qe[j - 1] += Scalar(j) * pe[j] / 2 + rounding_gamma<Scalar>(3.0) * std::abs(q[j - 1]);
-      qe[j] += Scalar(j) * pe[j] + rounding_gamma<Scalar>(3.0) * std::abs(q[j]);
-    }
+    p = traj::TransitionPolynomial<Scalar>::centered_coefficients(l);
+    pe = p.array().abs().matrix() * rounding_gamma<Scalar>(4.0 * l + 8.0);
     for (int k = 0; k <= l + 1; ++k) {
       A.push_back(sup_poly_bound(p, pe, k));
-      B.push_back(sup_poly_bound(q, qe, k));
       // attained: the largest |p^(k)| on a 257-point grid, minus its rounding bound
       Scalar best = 0;
       for (int i = 0; i <= 256; ++i) {
@@ -257,15 +246,24 @@ struct CertificateConstants {
       a.push_back(best);
     }
   }
+  /// Upper bound of |p^(k)(s)| at one s (p ≡ 0 before 0 and ≡ 1 after 1).
+  Scalar abs_at(Scalar s, int k) const {
+    if (s < 0) return 0;
+    if (s > 1) return k == 0 ? Scalar(1) : Scalar(0);
+    Scalar err;
+    const Scalar v = poly_derivative_with_error(p, pe, s - Scalar(0.5), k, err);
+    return (std::abs(v) + err) * (1 + rounding_gamma<Scalar>(2.0));
+  }
 };
 
 /// Plant quantities of the certificate: |P_j| bounds (upper, and lower for j = r), and
-/// per mode w|ρ| (upper) and |Re z|.
+/// per mode w|ρ| (upper), |Re z| (lower), |z| (upper) and the side (unstable: anti-causal).
 template <class Scalar>
 struct CertificatePlant {
   std::vector<Scalar> P_up;
   Scalar Pr_low = 0;
-  std::vector<Scalar> rho_up, re_z;
+  std::vector<Scalar> rho_up, re_z, abs_z;
+  std::vector<bool> unstable;
   explicit CertificatePlant(const InverseExpansion<Scalar>& e) {
     const Scalar g = rounding_gamma<Scalar>(e.error_depth);
     for (Eigen::Index j = 0; j < e.direct.size(); ++j) {
@@ -276,22 +274,80 @@ struct CertificatePlant {
     for (const auto& m : e.modes) {
       rho_up.push_back(m.weight * std::abs(m.residue) * (1 + e.residue_error_rel + rounding_gamma<Scalar>(2.0)));
       re_z.push_back(std::abs(std::real(m.zero)) * (1 - rounding_gamma<Scalar>(2.0)));
+      abs_z.push_back(std::abs(m.zero) * (1 + rounding_gamma<Scalar>(2.0)));
+      unstable.push_back(m.unstable);
     }
   }
 };
 
-/// Upper bound of sup_t |∂θ^(d)(t; τ')/∂τ| for every τ' ≥ τ (decreasing in τ):
-/// |y1| [Σ_j |P_j| B_{j+d} τ^−(j+d+1) + Σ_i w|ρ_i| B_d τ^−d min(1/(|Re z_i| τ), 1)].
+/// Upper bound of sup over τ ∈ [a, b] (0 < a ≤ b) of |∂²/∂τ² θ^(d)(sτ; τ)| at a fixed
+/// normalized time s. In s, θ^(d)(sτ; τ) = y1 [Σ_j P_j τ^−(j+d) p^(j+d)(s) +
+/// Σ_i w Re(ρ_i τ^(1−d) X_i(z_i τ))] with X(λ) = ∫_0^∞ e^{λu} p^(d)(s − u) du for a stable
+/// zero (x' = λx + p, causal) and −∫_0^∞ e^{−λu} p^(d)(s + u) du for an unstable one; so
+/// |∂_λ^k X| ≤ A_d min(∫_support u^k du, k!/|Re λ|^(k+1)), the support of p^(d)(s ∓ u)
+/// in u being known from s. The direct part is differentiated exactly.
 template <class Scalar>
-Scalar tau_lipschitz(const CertificatePlant<Scalar>& P, const CertificateConstants<Scalar>& K, Scalar y1,
-                     int d, Scalar tau) {
-  Scalar L = 0;
-  for (std::size_t j = 0; j < P.P_up.size(); ++j)
-    L += P.P_up[j] * K.B[j + std::size_t(d)] * std::pow(tau, -Scalar(int(j) + d + 1));
-  for (std::size_t i = 0; i < P.rho_up.size(); ++i)
-    L += P.rho_up[i] * K.B[std::size_t(d)] * std::pow(tau, Scalar(-d)) *
-         std::min(Scalar(1) / (P.re_z[i] * tau), Scalar(1));
-  return L * std::abs(y1) * (1 + rounding_gamma<Scalar>(4.0 * double(P.P_up.size() + P.rho_up.size()) + 16.0));
+Scalar tau_curvature(const CertificatePlant<Scalar>& P, const CertificateConstants<Scalar>& K, Scalar y1,
+                     int d, Scalar s, Scalar a, Scalar b) {
+  const Scalar inf = std::numeric_limits<Scalar>::infinity();
+  auto powmax = [&](int ex) { return std::max(std::pow(a, Scalar(ex)), std::pow(b, Scalar(ex))); };
+  Scalar M = 0;
+  for (std::size_t j = 0; j < P.P_up.size(); ++j) {
+    const int k = int(j) + d;
+    M += P.P_up[j] * Scalar(k) * Scalar(k + 1) * powmax(-(k + 2)) * K.abs_at(s, k);
+  }
+  for (std::size_t i = 0; i < P.rho_up.size(); ++i) {
+    const Scalar re = P.re_z[i], az = P.abs_z[i];
+    // |∂_τ² (c τ^m X_k(zτ))| over [a, b], X_k the kernel integral of p^(k) (see above)
+    auto form = [&](Scalar c, int m, int k) {
+      // support [u0, u1] of p^(k)(s − u) (stable) or p^(k)(s + u) (unstable) for u ≥ 0
+      Scalar u0 = 0, u1 = inf;
+      if (!P.unstable[i]) {
+        if (s <= 0) return Scalar(0);  // causal mode: zero before the motion starts
+        u1 = s;
+        if (k >= 1) u0 = std::max(Scalar(0), s - 1);
+      } else {
+        if (k >= 1) {
+          if (s >= 1) return Scalar(0);  // anti-causal: p^(k) ≡ 0 after the motion ends
+          u1 = 1 - s;
+        }
+        u0 = std::max(Scalar(0), -s);
+      }
+      const Scalar rl = re * a, decay = std::exp(-rl * u0);
+      Scalar Bk[3], fact = 1;
+      for (int q = 0; q < 3; ++q) {
+        if (q > 0) fact *= Scalar(q);
+        const Scalar gam = rl > 0 ? fact / std::pow(rl, Scalar(q + 1)) : inf;
+        const Scalar span = u1 < inf ? (std::pow(u1, Scalar(q + 1)) - std::pow(u0, Scalar(q + 1))) / Scalar(q + 1) : inf;
+        Bk[q] = K.A[std::size_t(k)] * decay * std::min(gam, span);
+      }
+      return c * (std::abs(Scalar(m * (m - 1))) * powmax(m - 2) * Bk[0] +
+                  2 * std::abs(Scalar(m)) * powmax(m - 1) * az * Bk[1] + powmax(m) * az * az * Bk[2]);
+    };
+    // ρ τ^(1−d) X_d, or (x^(d) = (x^(d+1) − p^(d))/λ) (ρ/z) τ^(−d) (X_(d+1) − p^(d)(s)): the
+    // second form drops the τ-independent part (θ_f's share in the right tail for d = 0)
+    const Scalar f1 = form(P.rho_up[i], 1 - d, d);
+    const Scalar cz = P.rho_up[i] / (az * (1 - rounding_gamma<Scalar>(4.0)) / (1 + rounding_gamma<Scalar>(4.0)));
+    const Scalar f2 = form(cz, -d, d + 1) + cz * Scalar(d) * Scalar(d + 1) * powmax(-d - 2) * K.abs_at(s, d);
+    M += std::min(f1, f2);
+  }
+  return M * std::abs(y1) * (1 + rounding_gamma<Scalar>(4.0 * double(P.P_up.size() + P.rho_up.size()) + 64.0));
+}
+
+/// Certified margin by which θ^(d)(sτ) of `inv` lies above hi (side > 0) or below lo (side < 0)
+/// at the normalized time s (> 0: certainly outside; rounding bound of the evaluation and of
+/// τ^(−d) taken off).
+template <class Scalar>
+Scalar margin_at(const ExactInversion<Scalar>& inv, int d, Scalar lo, Scalar hi, Scalar s, int side) {
+  const Scalar scale = std::pow(inv.tau(), Scalar(-d));
+  const Scalar ds = scale_rounding<Scalar>(d);
+  Scalar err;
+  const Scalar v = inv.region_at(s).derivative(s, d, err);
+  if (std::isnan(v) || std::isnan(err)) return -std::numeric_limits<Scalar>::infinity();
+  const Scalar up = outward((v + err) * scale, 2 * ds, true);
+  const Scalar dn = outward((v - err) * scale, 2 * ds, false);
+  return (side > 0 ? dn - hi : lo - up) -
+         std::numeric_limits<Scalar>::epsilon() * (std::abs(hi) + std::abs(lo) + std::abs(v * scale));
 }
 
 /// The largest τ_floor (found by bisection, certified at the returned value) such that
@@ -436,107 +492,171 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
   r.minimality = s.certify ? Minimality::Certified : Minimality::BisectionOnly;
   if (s.certify) {
     const int nd = lim.has_jerk() ? 4 : 3;
-    const Scalar u = std::numeric_limits<Scalar>::epsilon() / 2;
     std::string why;
     // start: the infeasible bisection end, or 2^-40 τ* below τ* if the bracket is tighter
     auto start_point = [&](Scalar l, Scalar h) { return std::min(l, h - std::ldexp(h, -40)); };
-    Scalar tc = start_point(lo, hi);
-    int last_d = 2;
-    Scalar last_s = 0, prev_delta = 0;
-    bool have_witness = false;
-    while (true) {
-      if (tc <= floor) break;  // covered down to the floor
+    const Scalar eps_c = std::max(s.tau_tolerance, std::ldexp(hi, -40));
+    using Inv = ExactInversion<Scalar>;
+    auto make = [&](Scalar tau) { return Inv(e, traj::TransitionPolynomial<Scalar>(order, y1, tau)); };
+    struct Wit { int d = -1, side = 1; Scalar s = 0, mu = 0; };
+    // the τ-step a witness (d, s, μ) at b closes by itself: (b − a)²/8 · M2(a, b) < μ, iterated
+    // from b/2 downward (M2 over a larger interval bounds the smaller one)
+    auto step_for = [&](const Wit& w, Scalar b) {
+      Scalar delta = b / 2;
+      for (int it = 0; it < 6; ++it) {
+        const Scalar M = detail::tau_curvature(P, K, y1, w.d, w.s, b - delta, b);
+        const Scalar next = Scalar(0.9) * std::sqrt(8 * w.mu / M);
+        if (!(next < delta)) break;
+        delta = next;
+      }
+      return delta;
+    };
+    // every constraint: the sampled witness with the largest step
+    auto full_search = [&](const Inv& inv, Scalar b) {
+      Wit best;
+      Scalar best_step = 0;
+      for (int d = 0; d < nd; ++d) {
+        const auto [clo, chi] = constraint_window(lim, d);
+        Witness<Scalar> w = violation_witness(inv, d, clo, chi, 24);
+        r.evaluations += w.evaluations;
+        if (!(w.margin > 0)) {
+          // the check's own violating sample, refined locally
+          Scalar at = 0;
+          ++r.constraint_checks;
+          if (check_bounds(inv, d, clo, chi, s.extrema, &r.evaluations, &at) == BoundCheck::Violated) {
+            w = local_witness(inv, d, clo, chi, at, Scalar(1) / 4096);
+            r.evaluations += w.evaluations;
+          }
+        }
+        if (!(w.margin > 0)) continue;
+        // the side of the limit the witness lies beyond (the margin is the larger of the two)
+        const int side = detail::margin_at(inv, d, clo, chi, w.at, 1) > 0 ? 1 : -1;
+        const Wit c{d, side, w.at, detail::margin_at(inv, d, clo, chi, w.at, side)};
+        if (!(c.mu > 0)) continue;
+        const Scalar st = step_for(c, b);
+        if (st > best_step) { best_step = st; best = c; }
+      }
+      return best;
+    };
+    Scalar b = start_point(lo, hi);
+    std::optional<Inv> inv_b;
+    Wit w;
+    Scalar cap = 0;  // > 0: the last try at this b failed; the next stays below this
+    int since_full = 0;  // closed steps since the last full witness search
+    bool restart = true;
+    while (b > floor) {
+      if (restart) {
+        inv_b.emplace(make(b));
+        w = full_search(*inv_b, b);
+        cap = 0;
+        restart = false;
+        if (w.d < 0) {
+          // no witness: decide b itself
+          bool und = false;
+          if (failing_constraints(e, order, y1, lim, b, s.extrema, false, r, &und).empty()) {
+            // an earlier feasible island: bisect below it and certify again from there
+            ++r.restarts;
+            std::tie(lo, hi) = bisect(floor, b);
+            b = start_point(lo, hi);
+            restart = true;
+            continue;
+          }
+          why = und ? "a constraint check could not decide near τ = " + std::to_string(double(b))
+                    : "no certified violation witness near τ = " + std::to_string(double(b));
+          break;
+        }
+      }
       if (r.certificate_steps >= s.certificate_max_steps) {
         why = "the certificate used its certificate_max_steps τ-intervals";
         break;
       }
       ++r.certificate_steps;
-      flexinv::detail::report_progress(s.progress, "certificate", ++steps, 0, double(tc), start);
-      const ExactInversion<Scalar> inv(e, traj::TransitionPolynomial<Scalar>(order, y1, tc));
-      // a witness near the last one first (cheap); a full search when it fails
-      Scalar best_delta = 0;
-      auto delta_of = [&](int d, const Witness<Scalar>& w) {
-        if (!(w.margin > 0)) return Scalar(0);
-        Scalar delta = w.margin / detail::tau_lipschitz(P, K, y1, d, tc);
-        delta = Scalar(0.999) * w.margin / detail::tau_lipschitz(P, K, y1, d, std::max(tc - delta, Scalar(0)));
-        return std::min(delta, tc);
-      };
-      if (have_witness) {
-        const auto [clo, chi] = constraint_window(lim, last_d);
-        const Witness<Scalar> w = local_witness(inv, last_d, clo, chi, last_s, Scalar(1) / 64);
-        r.evaluations += w.evaluations;
-        best_delta = delta_of(last_d, w);
-        if (best_delta > 0) last_s = w.at;
-      }
-      // a full search when the local witness fails or its steps shrink (another peak of
-      // θ^(d) over t may have taken over)
-      if (!(best_delta > 0) || best_delta < Scalar(0.9) * prev_delta) {
-        have_witness = best_delta > 0;
-        for (int d = 0; d < nd; ++d) {
-          const auto [clo, chi] = constraint_window(lim, d);
-          Witness<Scalar> w = violation_witness(inv, d, clo, chi, 24);
-          r.evaluations += w.evaluations;
-          if (!(w.margin > 0)) {
-            // the check's own violating sample, refined locally
-            Scalar at = 0;
-            ++r.constraint_checks;
-            if (check_bounds(inv, d, clo, chi, s.extrema, &r.evaluations, &at) == BoundCheck::Violated) {
-              w = local_witness(inv, d, clo, chi, at, Scalar(1) / 4096);
-              r.evaluations += w.evaluations;
-            }
-          }
-          const Scalar dd = delta_of(d, w);
-          if (dd > best_delta) {
-            best_delta = dd;
-            last_d = d;
-            last_s = w.at;
-            have_witness = true;
-          }
-        }
-      }
-      // steps shrinking below the tolerance: the walk is closing on a feasible island's
-      // upper end (margins → 0); probe one tolerance below
-      const Scalar eps_c = std::max(s.tau_tolerance, std::ldexp(hi, -40));
-      if (best_delta > 0 && best_delta < eps_c / 4 && best_delta < prev_delta && tc - eps_c > floor) {
+      flexinv::detail::report_progress(s.progress, "certificate", ++steps, 0, double(b), start);
+      Scalar delta = step_for(w, b);
+      if (cap > 0) delta = std::min(delta, cap);
+      // steps below the tolerance: closing on a feasible island's upper end? probe ε/2 below
+      if (delta < eps_c / 4 && b - eps_c / 2 > floor) {
         bool und = false;
-        if (failing_constraints(e, order, y1, lim, tc - eps_c / 2, s.extrema, false, r, &und).empty()) {
+        if (failing_constraints(e, order, y1, lim, b - eps_c / 2, s.extrema, false, r, &und).empty()) {
           ++r.restarts;
-          std::tie(lo, hi) = bisect(floor, tc - eps_c / 2);
-          tc = start_point(lo, hi);
-          have_witness = false;
-          prev_delta = 0;
+          std::tie(lo, hi) = bisect(floor, b - eps_c / 2);
+          b = start_point(lo, hi);
+          restart = true;
           continue;
         }
       }
-      prev_delta = best_delta;
-      if (best_delta > 0) {
-        Scalar next = tc - best_delta;
-        if (tc - next > best_delta) next = std::nextafter(next, tc);  // keep [next, tc] covered
-        if (!(next < tc)) {
-          why = "a τ-interval of the certificate fell below the resolution of doubles near τ = " +
-                std::to_string(double(tc));
+      const Scalar a = std::max(floor, b - delta);
+      if (!(a < b)) {
+        why = "a τ-interval of the certificate fell below the resolution of doubles near τ = " +
+              std::to_string(double(b));
+        break;
+      }
+      Inv inv_a = make(a);
+      const auto [clo, chi] = constraint_window(lim, w.d);
+      const Scalar mu_a = detail::margin_at(inv_a, w.d, clo, chi, w.s, w.side);
+      const Scalar M = detail::tau_curvature(P, K, y1, w.d, w.s, a, b);
+      const Scalar h = b - a;
+      if (std::min(mu_a, w.mu) > h * h / 8 * M * (1 + Scalar(1e-12))) {
+        // [a, b] closed: θ^(w.d)(w.s τ; τ) stays outside its limit on the whole interval
+        b = a;
+        cap = 0;
+        if (!(b > floor)) break;
+        // the witness at a: refined locally; a full search when its margin fell
+        const Witness<Scalar> loc = local_witness(inv_a, w.d, clo, chi, w.s, Scalar(1) / 64);
+        r.evaluations += loc.evaluations + 1;
+        const Scalar mu_prev = w.mu;
+        const Scalar mu_loc = loc.margin > mu_a ? detail::margin_at(inv_a, w.d, clo, chi, loc.at, w.side) : mu_a;
+        if (mu_loc > mu_a) w = Wit{w.d, w.side, loc.at, mu_loc};
+        else w.mu = mu_a;
+        inv_b.emplace(std::move(inv_a));
+        // another peak may have taken over: a full search when the margin fell, and every
+        // 8th step while the steps are short
+        if (w.mu < Scalar(0.5) * mu_prev || (++since_full >= 8 && h < b / 8)) {
+          since_full = 0;
+          const Wit f = full_search(*inv_b, b);
+          if (f.d >= 0 && step_for(f, b) > step_for(w, b)) w = f;
+        }
+        continue;
+      }
+      // not closed: a shorter step (from the smaller margin), or, the witness lost at a,
+      // a quarter of it; a feasible a is an earlier island
+      if (!(mu_a > 0)) {
+        bool und = false;
+        if (failing_constraints(e, order, y1, lim, a, s.extrema, false, r, &und).empty()) {
+          ++r.restarts;
+          std::tie(lo, hi) = bisect(floor, a);
+          b = start_point(lo, hi);
+          restart = true;
+          continue;
+        }
+        // another witness, found at a, may close [a, b]
+        {
+          const Wit f = full_search(inv_a, a);
+          if (f.d >= 0) {
+            const auto [flo, fhi] = constraint_window(lim, f.d);
+            const Scalar mu_b = detail::margin_at(*inv_b, f.d, flo, fhi, f.s, f.side);
+            const Scalar Mf = detail::tau_curvature(P, K, y1, f.d, f.s, a, b);
+            if (std::min(mu_b, f.mu) > h * h / 8 * Mf * (1 + Scalar(1e-12))) {
+              b = a;
+              cap = 0;
+              w = f;
+              inv_b.emplace(std::move(inv_a));
+              continue;
+            }
+          }
+        }
+        cap = h / 4;
+        if (cap < eps_c / 4) {
+          // this witness cannot close any step: another one at b
+          const Wit f = full_search(*inv_b, b);
+          if (f.d >= 0 && !(f.d == w.d && f.s == w.s && f.side == w.side)) { w = f; cap = 0; continue; }
+          why = "no certified violation witness closes a τ-interval below τ = " + std::to_string(double(b));
           break;
         }
-        tc = next;
-        continue;
+      } else {
+        cap = std::min(h / 2, Scalar(0.9) * std::sqrt(8 * std::min(mu_a, w.mu) / M));
       }
-      // no witness: decide τ_c itself
-      bool und = false;
-      const auto fail = failing_constraints(e, order, y1, lim, tc, s.extrema, false, r, &und);
-      if (fail.empty()) {
-        // an earlier feasible island: bisect below it and certify again from there
-        ++r.restarts;
-        std::tie(lo, hi) = bisect(floor, tc);
-        tc = start_point(lo, hi);
-        have_witness = false;
-        prev_delta = 0;
-        continue;
-      }
-      why = und ? "a constraint check could not decide near τ = " + std::to_string(double(tc))
-                : "no certified violation witness near τ = " + std::to_string(double(tc));
-      break;
     }
-    (void)u;
     if (!why.empty()) {
       r.minimality = Minimality::Uncertified;
       r.message = "minimality not certified: " + why;
