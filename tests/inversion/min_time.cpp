@@ -41,14 +41,18 @@ double mp_violation(const ZpkPlant<double>& g, int l, double y1, double tau, con
 
 // The certificate's claim sampled independently: every τ of a grid in [lo, hi] (log-spaced,
 // plus a linear grid over the top tenth, where margins are smallest) violates a limit in
-// 50 digits. Returns the grid points that did not (empty: the scan agrees).
+// 50 digits (n samples of t, 8n where n find none). Returns the grid points that did not
+// (empty: the scan agrees).
 std::vector<double> mp_feasible_below(const ZpkPlant<double>& g, int l, double y1, const HubLimits<double>& lim,
                                       double lo, double hi, double t_before, double t_after, int points, int n) {
   std::vector<double> taus, bad;
   for (int i = 0; i < points; ++i) taus.push_back(lo * std::pow(hi / lo, double(i) / (points - 1)));
   for (int i = 0; i < points / 2; ++i) taus.push_back(hi - 0.1 * (hi - lo) * double(i) / (points / 2));
   for (double tau : taus)
-    if (!(mp_violation(g, l, y1, tau, lim, -t_before, tau + t_after, n) > 0)) bad.push_back(tau);
+    // (a violation narrow in t may fall between n samples: such a point is sampled 8× finer)
+    if (!(mp_violation(g, l, y1, tau, lim, -t_before, tau + t_after, n) > 0) &&
+        !(mp_violation(g, l, y1, tau, lim, -t_before, tau + t_after, 8 * n) > 0))
+      bad.push_back(tau);
   return bad;
 }
 
