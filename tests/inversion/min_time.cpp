@@ -86,7 +86,7 @@ TEST_CASE("seed 000 scenario: tau* certified minimal, acceleration active in 50 
   CHECK(at.theta_f() == Approx(0.083).epsilon(1e-14));
 }
 
-TEST_CASE("random plants: tau* feasible and tau* - 2 eps infeasible in 50 digits; minimality certified (or said not to be in a larger sweep)") {
+TEST_CASE("random plants: tau* feasible and tau* - 2 eps infeasible in 50 digits, minimality certified (or said not to be in a larger sweep)") {
   testing::Rng rng(testing::seed(23));
   const int cases = testing::count(8);
   int certified = 0;
@@ -122,7 +122,7 @@ TEST_CASE("random plants: tau* feasible and tau* - 2 eps infeasible in 50 digits
   std::printf("min_time random plants: %d of %d certified minimal\n", certified, cases);
 }
 
-TEST_CASE("non-monotone feasibility: two feasible intervals, an island narrower than tau*/64, found and certified; a 50-digit scan agrees") {
+TEST_CASE("non-monotone feasibility: two feasible intervals, an island narrower than tau*/64, found and certified, and a 50-digit scan agrees") {
   // lightly damped zeros: the peak acceleration falls, rises and falls again as τ grows;
   // with θ̈max = 5 the feasible set is a narrow island near 3.27 s and τ ≥ 3.65 s
   CVector<double> z(2), p(2);
@@ -154,7 +154,7 @@ TEST_CASE("non-monotone feasibility: two feasible intervals, an island narrower 
   CHECK(bad.empty());
 }
 
-TEST_CASE("Table I plant, theta_n just above theta_f: two feasible intervals, the island found and certified; a 50-digit scan agrees") {
+TEST_CASE("Table I plant, theta_n just above theta_f: two feasible intervals, the island found and certified, and a 50-digit scan agrees") {
   // Table I (four modes; last pair read as −0.17 ± 3i): θ_n = θ_f + 1e-4 makes the feasible set
   // an island near 0.52 s (narrower than τ*/64) plus τ ≳ 0.615 s (the overshoot oscillates with τ).
   const auto g = testing::piazzi_visioli_table1_plant();
@@ -184,7 +184,7 @@ TEST_CASE("Table I plant, theta_n just above theta_f: two feasible intervals, th
   CHECK(bad.empty());
 }
 
-TEST_CASE("8th-order plant (l = 4): the certificate completes; a 50-digit scan agrees") {
+TEST_CASE("8th-order plant (l = 4): the certificate completes, and a 50-digit scan agrees") {
   const auto g = testing::eighth_order_plant();
   const auto e = InverseExpansion<double>::from_plant(g);
   const HubLimits<double> lim{-2e-3, 0.1, 1.0, 2.0};
@@ -260,7 +260,7 @@ TEST_CASE("hub limits have no defaults: a missing one is named") {
   CHECK_THROWS_WITH(minimum_time(e, 2, 0.1, none), Catch::Contains("HubLimits.theta_min is not set"));
 }
 
-TEST_CASE("an undecided check reaches the status; a predicted inaccuracy reaches it too") {
+TEST_CASE("an undecided check reaches the status, a predicted inaccuracy reaches it too") {
   const auto e = InverseExpansion<double>::from_plant(testing::piazzi_visioli_design_plant());
   MinTimeSettings<double> s;
   s.extrema.min_cell = 0.3;  // cells may not be split: near τ* the checks cannot decide
@@ -323,7 +323,7 @@ TEST_CASE("bad problems give errors that say what to change") {
   }
 }
 
-TEST_CASE("no feasible tau within the cap is a status, not an exception; the reported tau fails in 50 digits") {
+TEST_CASE("no feasible tau within the cap is a status, not an exception, the reported tau fails in 50 digits") {
   const auto g = testing::piazzi_visioli_design_plant();
   const auto e = InverseExpansion<double>::from_plant(g);
   MinTimeSettings<double> s;
