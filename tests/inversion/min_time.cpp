@@ -43,6 +43,13 @@ double mp_violation(const ZpkPlant<double>& g, int l, double y1, double tau, con
 // plus a linear grid over the top tenth, where margins are smallest) violates a limit in
 // 50 digits (n samples of t, 8n where n find none). Returns the grid points that did not
 // (empty: the scan agrees).
+// (this file is in CI's ASan subset, where 50 digits cost ~5× more: a coarser τ-grid there)
+#ifdef __SANITIZE_ADDRESS__
+constexpr int tau_scan_points = 4;
+#else
+constexpr int tau_scan_points = 12;
+#endif
+
 std::vector<double> mp_feasible_below(const ZpkPlant<double>& g, int l, double y1, const HubLimits<double>& lim,
                                       double lo, double hi, double t_before, double t_after, int points, int n) {
   std::vector<double> taus, bad;
@@ -149,7 +156,7 @@ TEST_CASE("non-monotone feasibility: two feasible intervals, an island narrower 
   CHECK(viol(3.45) > 0);
   CHECK(viol(rb.tau_star) <= 1e-12);
   CHECK(viol(3.9) <= 1e-12);
-  const auto bad = mp_feasible_below(g, 2, 1.0, lim, rc.certificate_floor, rc.tau_star - 2e-6, 10.0, 25.0, 12, 800);
+  const auto bad = mp_feasible_below(g, 2, 1.0, lim, rc.certificate_floor, rc.tau_star - 2e-6, 10.0, 25.0, tau_scan_points, 800);
   CAPTURE(bad);
   CHECK(bad.empty());
 }
@@ -179,7 +186,7 @@ TEST_CASE("Table I plant, theta_n just above theta_f: two feasible intervals, th
   CHECK(viol(0.57) > 0);
   CHECK(viol(rb.tau_star) <= 1e-12);
   // and no feasible τ below τ* − ε on a 50-digit τ-grid down to the certificate's floor
-  const auto bad = mp_feasible_below(g, 2, 0.1, lim, r.certificate_floor, r.tau_star - 2e-6, 3.0, 3.0, 12, 500);
+  const auto bad = mp_feasible_below(g, 2, 0.1, lim, r.certificate_floor, r.tau_star - 2e-6, 3.0, 3.0, tau_scan_points, 500);
   CAPTURE(bad);
   CHECK(bad.empty());
 }
@@ -196,7 +203,7 @@ TEST_CASE("8th-order plant (l = 4): the certificate completes, and a 50-digit sc
   auto viol = [&](double tau) { return mp_violation(g, 4, 0.1, tau, lim, -3.0, tau + 4.0, 3000); };
   CHECK(viol(r.tau_star) <= 1e-12);
   CHECK(viol(r.tau_star - 2e-6) > 0);
-  const auto bad = mp_feasible_below(g, 4, 0.1, lim, r.certificate_floor, r.tau_star - 2e-6, 3.0, 4.0, 12, 500);
+  const auto bad = mp_feasible_below(g, 4, 0.1, lim, r.certificate_floor, r.tau_star - 2e-6, 3.0, 4.0, tau_scan_points, 500);
   CAPTURE(bad);
   CHECK(bad.empty());
 }
