@@ -284,8 +284,11 @@ struct CertificatePlant {
 /// normalized time s. In s, θ^(d)(sτ; τ) = y1 [Σ_j P_j τ^−(j+d) p^(j+d)(s) +
 /// Σ_i w Re(ρ_i τ^(1−d) X_i(z_i τ))] with X(λ) = ∫_0^∞ e^{λu} p^(d)(s − u) du for a stable
 /// zero (x' = λx + p, causal) and −∫_0^∞ e^{−λu} p^(d)(s + u) du for an unstable one; so
-/// |∂_λ^k X| ≤ A_d min(∫_support u^k du, k!/|Re λ|^(k+1)), the support of p^(d)(s ∓ u)
-/// in u being known from s. The direct part is differentiated exactly.
+/// |∂_λ^q X| ≤ A_d e^(−|Re z| a u0) min(∫_support u^q du, q!/|Re λ|^(q+1)), the support [u0, u1]
+/// of p^(d)(s ∓ u) in u being known from s. The direct part is differentiated exactly; each
+/// mode takes the smallest of its equivalent forms (see the loop). Rigorous for the exact
+/// closed form: |P_j|, w|ρ|, |z| are the rounding-covered bounds of CertificatePlant, A those
+/// of CertificateConstants, and the sum is rounded up by γ.
 template <class Scalar>
 Scalar tau_curvature(const CertificatePlant<Scalar>& P, const CertificateConstants<Scalar>& K, Scalar y1,
                      int d, Scalar s, Scalar a, Scalar b) {
@@ -324,12 +327,20 @@ Scalar tau_curvature(const CertificatePlant<Scalar>& P, const CertificateConstan
       return c * (std::abs(Scalar(m * (m - 1))) * powmax(m - 2) * Bk[0] +
                   2 * std::abs(Scalar(m)) * powmax(m - 1) * az * Bk[1] + powmax(m) * az * az * Bk[2]);
     };
-    // ρ τ^(1−d) X_d, or (x^(d) = (x^(d+1) − p^(d))/λ) (ρ/z) τ^(−d) (X_(d+1) − p^(d)(s)): the
-    // second form drops the τ-independent part (θ_f's share in the right tail for d = 0)
-    const Scalar f1 = form(P.rho_up[i], 1 - d, d);
-    const Scalar cz = P.rho_up[i] / (az * (1 - rounding_gamma<Scalar>(4.0)) / (1 + rounding_gamma<Scalar>(4.0)));
-    const Scalar f2 = form(cz, -d, d + 1) + cz * Scalar(d) * Scalar(d + 1) * powmax(-d - 2) * K.abs_at(s, d);
-    M += std::min(f1, f2);
+    // ρ τ^(1−d) X_d, or, from x^(d) = (x^(d+1) − p^(d))/λ applied k times,
+    // (ρ/z^k) τ^(1−d−k) X_(d+k) − Σ_{j<k} (ρ/z^(j+1)) τ^(−d−j) p^(d+j)(s) (k ≤ l + 1 − d, p^(l+1)
+    // bounded): each 1/λ takes a factor |z| off the τ-derivatives, and the polynomial terms are
+    // exact; the form with the smallest bound is used
+    const Scalar iz = (1 + rounding_gamma<Scalar>(4.0)) / (az * (1 - rounding_gamma<Scalar>(4.0)));  // ≥ 1/|z|
+    const int kmax = int(K.A.size()) - 1 - d;
+    Scalar best = form(P.rho_up[i], 1 - d, d), c = P.rho_up[i], poly = 0;
+    for (int k = 1; k <= kmax; ++k) {
+      c *= iz;  // |ρ|/|z|^k
+      const int j = k - 1;
+      poly += c * Scalar(d + j) * Scalar(d + j + 1) * powmax(-d - j - 2) * K.abs_at(s, d + j);
+      best = std::min(best, form(c, 1 - d - k, d + k) + poly);
+    }
+    M += best;
   }
   return M * std::abs(y1) * (1 + rounding_gamma<Scalar>(4.0 * double(P.P_up.size() + P.rho_up.size()) + 64.0));
 }
