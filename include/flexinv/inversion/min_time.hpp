@@ -394,10 +394,11 @@ Scalar small_tau_floor(const CertificatePlant<Scalar>& P, const CertificateConst
 /// τ* of problem (14)–(17) by bracket growth and bisection (section III.B), then (by
 /// default) a certificate of minimality: every τ below τ* − ε_c is proved infeasible —
 /// below certificate_floor by a bound of the direct part, above it by branch and bound
-/// on τ: at τ_c a certified violation witness θ^(d)(t_w; τ_c) outside its limit by μ
-/// holds on [τ_c − δ, τ_c] with δ = μ/L, L a rigorous bound of |∂θ^(d)/∂τ| there
-/// (Young's inequality on the stable inversion of ∂y/∂τ, detail::tau_lipschitz). A
-/// feasible τ met on the way restarts the bisection below it. No τ ≤ tau_cap feasible:
+/// on τ: a witness (constraint d, normalized time s, side of the limit) outside its limit
+/// by certified margins μ(a), μ(b) at both ends of [a, b] stays outside on all of it when
+/// min(μ(a), μ(b)) > (b − a)²/8 · M₂, M₂ a rigorous bound of |∂²θ^(d)(sτ; τ)/∂τ²| on [a, b]
+/// (detail::tau_curvature; docs/optimal_inversion.md). A feasible τ met on the way restarts
+/// the bisection below it. No τ ≤ tau_cap feasible:
 /// status infeasible (not an exception: it depends on the data). Bad arguments throw
 /// InvalidArgument / NotApplicable (validate_problem and the settings' ranges).
 template <class Scalar>
