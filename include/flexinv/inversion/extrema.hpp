@@ -338,7 +338,7 @@ BoundCheck check_bounds(const ExactInversion<Scalar>& inv, int d, Scalar lo, Sca
 }
 
 /// A certified violation witness of lo ≤ d^dθ/dt^d ≤ hi: the largest margin found by
-/// sampling (n points per span, then a local refinement around the best one) such
+/// sampling (n + 1 points per span, then a local refinement around the best of all) such
 /// that f(t) − err(t) − hi ≥ margin or lo − f(t) − err(t) ≥ margin at t = `at`. Margin
 /// ≤ 0 when no sample is certainly outside. In the unit of the derivative.
 template <class Scalar = double>
@@ -408,16 +408,25 @@ Witness<Scalar> violation_witness(const ExactInversion<Scalar>& inv, int d, Scal
     return m - std::numeric_limits<Scalar>::epsilon() * (std::abs(hi) + std::abs(lo) + std::abs(v * scale));
   };
   const Scalar tail = (hi - lo) / scale / 8;
+  // n + 1 samples per span, then a golden-section refinement around the best sample of all
+  const ExpPolyRegion<Scalar>* best_region = nullptr;
+  Scalar best = -inf, bs = 0, ba = 0, bb = 0;
   for (const auto& sp : detail::spans_of(inv, d, tail)) {
-    const auto& R = *sp.region;
-    Scalar best = -inf, bs = sp.a;
     for (int k = 0; k <= n; ++k) {
       const Scalar sk = sp.a + (sp.b - sp.a) * Scalar(k) / Scalar(n);
-      const Scalar m = margin_at(R, sk);
-      if (m > best) { best = m; bs = sk; }
+      const Scalar m = margin_at(*sp.region, sk);
+      if (m > best) {
+        best = m;
+        bs = sk;
+        best_region = sp.region;
+        ba = std::max(sp.a, sk - (sp.b - sp.a) / Scalar(n));
+        bb = std::min(sp.b, sk + (sp.b - sp.a) / Scalar(n));
+      }
     }
-    // golden-section refinement around the best sample
-    Scalar a = std::max(sp.a, bs - (sp.b - sp.a) / Scalar(n)), b = std::min(sp.b, bs + (sp.b - sp.a) / Scalar(n));
+  }
+  if (best_region) {
+    const auto& R = *best_region;
+    Scalar a = ba, b = bb;
     const Scalar g = Scalar(0.3819660112501051);
     Scalar x1 = a + g * (b - a), x2 = b - g * (b - a);
     Scalar m1 = margin_at(R, x1), m2 = margin_at(R, x2);
@@ -427,7 +436,8 @@ Witness<Scalar> violation_witness(const ExactInversion<Scalar>& inv, int d, Scal
     }
     if (m1 > best) { best = m1; bs = x1; }
     if (m2 > best) { best = m2; bs = x2; }
-    if (best > w.margin) { w.margin = best; w.at = bs; }
+    w.margin = best;
+    w.at = bs;
   }
   return w;
 }
