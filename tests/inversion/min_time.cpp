@@ -8,6 +8,7 @@
 #include "inversion/mp_oracle.hpp"
 #include "inversion/random_plants.hpp"
 
+#include <algorithm>
 #include <climits>
 #include <cmath>
 #include <cstdio>
@@ -206,6 +207,44 @@ TEST_CASE("8th-order plant (l = 4): the certificate completes, and a 50-digit sc
   const auto bad = mp_feasible_below(g, 4, 0.1, lim, r.certificate_floor, r.tau_star - 2e-6, 3.0, 4.0, tau_scan_points, 500);
   CAPTURE(bad);
   CHECK(bad.empty());
+}
+
+TEST_CASE("the certificate's tau-curvature bound holds against 50-digit second differences at fixed s") {
+  // detail::tau_curvature bounds |∂²θ^(d)(sτ; τ)/∂τ²| over [a, b]; checked by central second
+  // differences of the 50-digit oracle (h = 1e-4 τ: the difference's own error ≈ h²·θ⁗ is far
+  // below the bounds) on the paper, Table I, 8th-order and random plants, d = 0..2, s in every region
+  testing::Rng rng(testing::seed(41));
+  std::vector<std::pair<ZpkPlant<double>, double>> plants = {{testing::piazzi_visioli_design_plant(), 0.1},
+                                                             {testing::piazzi_visioli_table1_plant(), 0.1},
+                                                             {testing::eighth_order_plant(), 0.1}};
+  for (int k = 0; k < 4; ++k) plants.push_back({testing::random_plant(rng, 2 + 2 * k, 2 * k), 1.0});
+  std::vector<double> ratios;
+  for (const auto& [g, y1] : plants) {
+    const auto e = InverseExpansion<double>::from_plant(g);
+    const int l = g.relative_degree() + 2;
+    const inversion::detail::CertificateConstants<double> K(l);
+    const inversion::detail::CertificatePlant<double> P(e);
+    for (int rep = 0; rep < 3; ++rep) {
+      const double a = testing::uniform(rng, 0.2, 2.0), b = a * testing::uniform(rng, 1.01, 1.3);
+      for (double s : {-0.7, 0.0, 0.3, 0.9, 1.0, 1.6}) {
+        for (int d = 0; d <= 2; ++d) {
+          const double M = inversion::detail::tau_curvature(P, K, y1, d, s, a, b);
+          for (int i = 0; i < 3; ++i) {
+            const double tau = a + (b - a) * (0.2 + 0.3 * i), h = 1e-4 * tau;
+            auto G = [&](double t) { return testing::MpInversion(g, l, y1, t).derivative_s(testing::Mp(s), d); };
+            const double second = double((G(tau + h) - 2 * G(tau) + G(tau - h)) / (testing::Mp(h) * testing::Mp(h)));
+            CAPTURE(g.zeros, d, s, a, b, tau, M, second);
+            CHECK(std::abs(second) <= M);
+            if (std::abs(second) > 1e-9 * M) ratios.push_back(M / std::abs(second));
+          }
+        }
+      }
+    }
+  }
+  std::sort(ratios.begin(), ratios.end());
+  REQUIRE(!ratios.empty());
+  std::printf("tau_curvature / |50-digit second difference|: min %.3g, median %.3g, max %.3g (%zu cases)\n",
+              ratios.front(), ratios[ratios.size() / 2], ratios.back(), ratios.size());
 }
 
 TEST_CASE("every loop of the search terminates for any finite setting") {

@@ -284,7 +284,7 @@ struct CertificatePlant {
 /// normalized time s. In s, θ^(d)(sτ; τ) = y1 [Σ_j P_j τ^−(j+d) p^(j+d)(s) +
 /// Σ_i w Re(ρ_i τ^(1−d) X_i(z_i τ))] with X(λ) = ∫_0^∞ e^{λu} p^(d)(s − u) du for a stable
 /// zero (x' = λx + p, causal) and −∫_0^∞ e^{−λu} p^(d)(s + u) du for an unstable one; so
-/// |∂_λ^q X| ≤ A_d e^(−|Re z| a u0) min(∫_support u^q du, q!/|Re λ|^(q+1)), the support [u0, u1]
+/// |∂_λ^q X| ≤ A_d ∫_{u0}^{u1} u^q e^{−|Re z| a u} du (bounded below), the support [u0, u1]
 /// of p^(d)(s ∓ u) in u being known from s. The direct part is differentiated exactly; each
 /// mode takes the smallest of its equivalent forms (see the loop). Rigorous for the exact
 /// closed form: |P_j|, w|ρ|, |z| are the rounding-covered bounds of CertificatePlant, A those
@@ -316,13 +316,15 @@ Scalar tau_curvature(const CertificatePlant<Scalar>& P, const CertificateConstan
         }
         u0 = std::max(Scalar(0), -s);
       }
+      // ∫_{u0}^{u1} u^q e^{−c u} du (c = |Re z| a) ≤ e^{−c u0} min((u1^(q+1) − u0^(q+1))/(q+1),
+      // Σ_i C(q, i) u0^(q−i) i!/c^(i+1)) (the second: u = u0 + v over v ≥ 0)
       const Scalar rl = re * a, decay = std::exp(-rl * u0);
-      Scalar Bk[3], fact = 1;
+      const Scalar g0 = rl > 0 ? 1 / rl : inf, g1 = rl > 0 ? 1 / (rl * rl) : inf, g2 = rl > 0 ? 2 / (rl * rl * rl) : inf;
+      const Scalar gam[3] = {g0, u0 * g0 + g1, u0 * u0 * g0 + 2 * u0 * g1 + g2};
+      Scalar Bk[3];
       for (int q = 0; q < 3; ++q) {
-        if (q > 0) fact *= Scalar(q);
-        const Scalar gam = rl > 0 ? fact / std::pow(rl, Scalar(q + 1)) : inf;
         const Scalar span = u1 < inf ? (std::pow(u1, Scalar(q + 1)) - std::pow(u0, Scalar(q + 1))) / Scalar(q + 1) : inf;
-        Bk[q] = K.A[std::size_t(k)] * decay * std::min(gam, span);
+        Bk[q] = K.A[std::size_t(k)] * decay * std::min(gam[q], span);
       }
       return c * (std::abs(Scalar(m * (m - 1))) * powmax(m - 2) * Bk[0] +
                   2 * std::abs(Scalar(m)) * powmax(m - 1) * az * Bk[1] + powmax(m) * az * az * Bk[2]);
