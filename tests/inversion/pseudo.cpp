@@ -15,7 +15,9 @@
 #include <boost/multiprecision/cpp_bin_float.hpp>
 
 #include <cmath>
+#include <cstdio>
 #include <complex>
+#include <limits>
 #include <map>
 #include <string>
 
@@ -391,6 +393,111 @@ TEST_CASE("CA on Jetto, Orsini & Romagnoli section V: optimal on the dense D, u 
   const auto tr2 = flexinv::inversion::simulate(sys, ca2, t);
   CAPTURE(tr2.u.cwiseAbs().maxCoeff());
   CHECK(tr2.u.cwiseAbs().maxCoeff() <= 1.01 * 4.0);
+}
+
+TEST_CASE("CA at l = 240 and 480: the structured Schur solve equals a dense reference (KKT on D, planted optimum)") {
+  // The CA solver eliminates the reference points with a Schur complement that
+  // exploits the zeros of D^T D (responses are causal, basis functions local).
+  // Reference path: the dense D formed column by column (checked against RK4 and
+  // a 50-digit build above), its Gram matrix by a plain product, an LDLT of it
+  // for the planted problem, and a solve with the reference points shuffled (no
+  // zero profile: the dense elimination runs).
+  flexinv::testing::Rng rng(flexinv::testing::seed() + 41);
+  struct Case { int ell; bool paper; };
+  for (const Case c : {Case{480, true}, Case{240, false}, Case{480, false}}) {
+    const auto sys = c.paper ? paper_loop() : random_loop(rng);
+    auto s = paper_settings();
+    s.control_points = c.ell;
+    if (!c.paper) s.u_min = -1e3, s.u_max = 1e3;  // bounds chosen below from the unconstrained effort
+    CAPTURE(c.ell, c.paper);
+    const PseudoInverter<double> inv(sys, s);
+    const flexinv::traj::SCurve<double> yd(0.0, 0.3, 0.0, 1.0);
+    auto f = [&](double t) { return yd(t); };
+    const auto ca0 = inv.solve(Approach::constrained, f, 1.0, 0.3);
+    REQUIRE(ca0.ok());
+    const long ell = c.ell, n = 2 * ell;
+    const double ub = c.paper ? 4.0 : 0.5 * ca0.c_u.head(ell - 1).cwiseAbs().maxCoeff();
+    VectorXd lo = VectorXd::Constant(n, -std::numeric_limits<double>::infinity()), hi = -lo;
+    lo.tail(ell).setConstant(-ub);
+    hi.tail(ell).setConstant(ub);
+    lo(ell - 1) = hi(ell - 1) = ca0.r_ss;
+    lo(n - 1) = hi(n - 1) = ca0.u_ss;
+    const VectorXd b = inv.rhs(Approach::constrained, f);
+    // the solve as PseudoInverter::solve runs it (structured g, residual on D's structure)
+    const auto ca = inv.ca_solver().solve(inv.design_apply_transpose(Approach::constrained, b), b.squaredNorm(), lo,
+                                          hi, s.box, {}, inv.residual(Approach::constrained, b));
+    REQUIRE(ca.status == flexinv::opt::BoxLsqStatus::optimal);
+    if (c.paper) CHECK((ca.x - ca0.box.x).cwiseAbs().maxCoeff() == 0.0);  // the paper's bounds: the same solve
+    const MatrixXd D = inv.design_matrix(Approach::constrained);
+    const double gscale = (D.transpose() * b).cwiseAbs().maxCoeff();
+    CHECK(box_kkt_violation(D, b, ca.x, lo, hi) <= 1e-9 * gscale);
+    long at_bounds = 0;
+    for (long j = ell; j < n - 1; ++j) at_bounds += ca.x(j) == lo(j) || ca.x(j) == hi(j);
+    CAPTURE(at_bounds);
+    CHECK(at_bounds >= 10);  // the box is active: the test is not the unconstrained LS
+    CHECK(at_bounds <= ell - 20);  // and not every point at a bound
+    // dense reference: reference points shuffled (their profile destroyed), same bounds
+    std::vector<long> order(static_cast<size_t>(n));
+    for (long j = 0; j < n; ++j) order[static_cast<size_t>(j)] = j;
+    for (long i = ell - 2; i > 0; --i)
+      std::swap(order[static_cast<size_t>(i)],
+                order[static_cast<size_t>(static_cast<long>(flexinv::testing::uniform(rng, 0, 1) * (i + 1)) % (i + 1))]);
+    MatrixXd Ds(D.rows(), n);
+    VectorXd los(n), his(n);
+    for (long j = 0; j < n; ++j) {
+      Ds.col(j) = D.col(order[static_cast<size_t>(j)]);
+      los(j) = lo(order[static_cast<size_t>(j)]);
+      his(j) = hi(order[static_cast<size_t>(j)]);
+    }
+    const auto ref = flexinv::opt::solve_box_lsq<double>(Ds, b, los, his);
+    REQUIRE(ref.status == flexinv::opt::BoxLsqStatus::optimal);
+    VectorXd xr(n);
+    for (long j = 0; j < n; ++j) {
+      xr(order[static_cast<size_t>(j)]) = ref.x(j);
+    }
+    const double xs = ca.x.cwiseAbs().maxCoeff();
+    const double dref = (ca.x - xr).cwiseAbs().maxCoeff() / xs;
+    CAPTURE(dref);
+    CHECK(dref <= 1e-9);  // measured 1.1e-11 (paper, cond S ≈ 1.8e10), 2e-14 (random loops)
+    CHECK(ca.objective == Approx(ref.objective).epsilon(1e-10));
+    // planted: f* with a chosen active set on the effort points and multipliers
+    // w* of the right signs (not the solver's structured Gram or Schur path)
+    VectorXd fs(n), ws = VectorXd::Zero(n);
+    std::vector<flexinv::opt::BoundState> sts(static_cast<size_t>(n), flexinv::opt::BoundState::free);
+    for (long j = 0; j < ell; ++j) fs(j) = ca.x(j) + flexinv::testing::uniform(rng, -0.1, 0.1);
+    fs(ell - 1) = lo(ell - 1);
+    for (long j = ell; j < n - 1; ++j) {
+      const double u = flexinv::testing::uniform(rng, 0, 1);
+      if (u < 0.25) {
+        fs(j) = lo(j), ws(j) = -flexinv::testing::uniform(rng, 0.1, 1.0) * 1e-6 * gscale;
+        sts[static_cast<size_t>(j)] = flexinv::opt::BoundState::lower;
+      } else if (u < 0.5) {
+        fs(j) = hi(j), ws(j) = flexinv::testing::uniform(rng, 0.1, 1.0) * 1e-6 * gscale;
+        sts[static_cast<size_t>(j)] = flexinv::opt::BoundState::upper;
+      } else {
+        fs(j) = flexinv::testing::uniform(rng, 0.8 * lo(j), 0.8 * hi(j));
+      }
+    }
+    fs(n - 1) = lo(n - 1);
+    // b* = D f* + y with Dᵀy = w*: y = Q R⁻ᵀ w* from a Householder QR of D (only
+    // cond(D) enters, not cond(D)²); small multipliers keep the residual small
+    const Eigen::HouseholderQR<MatrixXd> qr(D);
+    VectorXd z = VectorXd::Zero(D.rows());
+    z.head(n) = qr.matrixQR().topRows(n).triangularView<Eigen::Upper>().transpose().solve(ws);
+    const VectorXd bp = D * fs + VectorXd(qr.householderQ() * z);
+    const VectorXd gp = D.transpose() * bp;
+    const auto pl = inv.ca_solver().solve(gp, bp.squaredNorm(), lo, hi, s.box, {}, &D, &bp);
+    CHECK(pl.status == flexinv::opt::BoxLsqStatus::optimal);
+    CHECK(box_kkt_violation(D, bp, pl.x, lo, hi) <= 1e-9 * gp.cwiseAbs().maxCoeff());
+    for (long j = ell; j < n - 1; ++j) CHECK(pl.state[static_cast<size_t>(j)] == sts[static_cast<size_t>(j)]);
+    const double dpl = (pl.x - fs).cwiseAbs().maxCoeff() / fs.cwiseAbs().maxCoeff();
+    CAPTURE(dpl);
+    CHECK(dpl <= 1e-9);  // measured 2e-13 (paper), 5e-15 (random loops)
+    char line[200];
+    std::snprintf(line, sizeof line, "l = %d%s: |x - x_dense| %.2e, |x - x_planted| %.2e (relative), %ld at bounds",
+                  c.ell, c.paper ? " (paper)" : "", dref, dpl, at_bounds);
+    WARN(line);
+  }
 }
 
 TEST_CASE("CA with the actual input bounded at the samples (EffortBound::samples), section V") {

@@ -609,3 +609,117 @@ TEST_CASE("the dual active-set start on large planted problems with many active 
     CHECK(slow.iterations >= 1);
   }
 }
+
+// ---------------------------------------------------------------------------
+// The Schur elimination exploits a profile of G_UB (causal always-free columns,
+// local bounded ones: the reference and effort points of the pseudo-inversion).
+// It must give the planted solution and the same answer as the dense path,
+// which the same problem takes when its always-free columns are shuffled.
+
+namespace {
+// D = [A | Bl]: always-free column i nonzero on rows [s_i, m) (a causal
+// response), bounded column j on rows [t_j, t_j + w) (a local basis function);
+// with `dense_bounded` the first bounded column is nonzero everywhere (a pinned
+// reference point). Planted as above: b = D (f* + G⁻¹ w*) by a pivoted QR of G.
+struct Causal {
+  MatrixXd D;
+  VectorXd b, lo, hi, f;
+  std::vector<BoundState> state;
+  std::vector<char> always_free;
+};
+
+Causal causal_planted(Rng& rng, int m, int nu, int nb, int w, bool dense_bounded) {
+  Causal p;
+  const int n = nu + nb;
+  p.D = MatrixXd::Zero(m, n);
+  for (int i = 0; i < nu; ++i) {
+    const int s = (i * (m - 2 * w)) / nu;
+    for (int r = s; r < m; ++r) p.D(r, i) = uniform(rng, -1, 1) * std::exp(-0.002 * (r - s));
+  }
+  for (int j = 0; j < nb; ++j) {
+    const int t = (j * (m - w)) / nb, r0 = (dense_bounded && j == 0) ? 0 : t, r1 = (dense_bounded && j == 0) ? m : t + w;
+    for (int r = r0; r < r1; ++r) p.D(r, nu + j) = uniform(rng, -1, 1);
+  }
+  p.lo = VectorXd::Constant(n, -inf);
+  p.hi = VectorXd::Constant(n, inf);
+  p.f.resize(n);
+  p.always_free.assign(static_cast<size_t>(n), 0);
+  VectorXd wv = VectorXd::Zero(n);
+  for (int j = 0; j < n; ++j) {
+    if (j < nu) {
+      p.always_free[static_cast<size_t>(j)] = 1;
+      p.f(j) = uniform(rng, -3, 3);
+      p.state.push_back(BoundState::free);
+      continue;
+    }
+    p.lo(j) = uniform(rng, -2, -0.5);
+    p.hi(j) = uniform(rng, 0.5, 2);
+    const double u = uniform(rng, 0, 1);
+    if (u < 0.3) {
+      p.state.push_back(BoundState::lower);
+      p.f(j) = p.lo(j);
+      wv(j) = -uniform(rng, 0.1, 1.0);
+    } else if (u < 0.6) {
+      p.state.push_back(BoundState::upper);
+      p.f(j) = p.hi(j);
+      wv(j) = uniform(rng, 0.1, 1.0);
+    } else {
+      p.state.push_back(BoundState::free);
+      p.f(j) = uniform(rng, p.lo(j) + 0.1, p.hi(j) - 0.1);
+    }
+  }
+  const MatrixXd G = p.D.transpose() * p.D;
+  p.b = p.D * (p.f + VectorXd(G.colPivHouseholderQr().solve(wv)));
+  return p;
+}
+}  // namespace
+
+TEST_CASE("profile-aware Schur elimination: planted solutions, and the dense path on shuffled columns agrees") {
+  const auto seed = flexinv::testing::seed() + 29;
+  Rng rng(seed);
+  struct Size { int m, nu, nb, w; bool dense_bounded; };
+  // the last one has the pseudo-inversion's l = 480 shape: 479 free reference
+  // points, 481 bounded (480 effort points and one pinned reference point)
+  const std::vector<Size> sizes = {{60, 8, 9, 6, false}, {90, 20, 21, 8, true}, {200, 40, 41, 12, true},
+                                   {300, 63, 64, 9, false}, {500, 120, 121, 10, true}, {1400, 479, 481, 10, true}};
+  for (size_t k = 0; k < sizes.size(); ++k) {
+    const Size sz = sizes[k];
+    const Causal p = causal_planted(rng, sz.m, sz.nu, sz.nb, sz.w, sz.dense_bounded);
+    const int n = sz.nu + sz.nb;
+    CAPTURE(seed, k, sz.m, sz.nu, sz.nb);
+    const MatrixXd G = p.D.transpose() * p.D;
+    const VectorXd g = p.D.transpose() * p.b;
+    const flexinv::opt::BoxLsqSchur<double> schur(G, p.always_free);
+    const auto res = schur.solve(g, p.b.squaredNorm(), p.lo, p.hi, {}, {}, &p.D, &p.b);
+    REQUIRE(inside(res.x, p.lo, p.hi));
+    CHECK(res.status == BoxLsqStatus::optimal);
+    CHECK(res.state == p.state);
+    const double xs = 1 + p.f.cwiseAbs().maxCoeff();
+    CHECK((res.x - p.f).cwiseAbs().maxCoeff() <= 1e-9 * xs);
+    // KKT recomputed from D (not from the solver's bookkeeping), relative to ‖Dᵀb‖∞
+    CHECK(kkt_violation(p.D, p.b, p.lo, p.hi, res.x) <= 1e-10 * g.cwiseAbs().maxCoeff());
+    // the same problem with the always-free columns shuffled has no profile
+    // (the dense elimination runs); unshuffled, its solution must be the same
+    std::vector<int> order(static_cast<size_t>(n));
+    for (int j = 0; j < n; ++j) order[static_cast<size_t>(j)] = j;
+    for (int i = sz.nu - 1; i > 0; --i)
+      std::swap(order[static_cast<size_t>(i)], order[static_cast<size_t>(static_cast<int>(uniform(rng, 0, 1) * (i + 1)) % (i + 1))]);
+    MatrixXd Ds(sz.m, n);
+    VectorXd los(n), his(n);
+    std::vector<char> frs(static_cast<size_t>(n));
+    for (int j = 0; j < n; ++j) {
+      const int o = order[static_cast<size_t>(j)];
+      Ds.col(j) = p.D.col(o);
+      los(j) = p.lo(o);
+      his(j) = p.hi(o);
+      frs[static_cast<size_t>(j)] = p.always_free[static_cast<size_t>(o)];
+    }
+    const flexinv::opt::BoxLsqSchur<double> dense(MatrixXd(Ds.transpose() * Ds), frs);
+    const auto ref = dense.solve(VectorXd(Ds.transpose() * p.b), p.b.squaredNorm(), los, his, {}, {}, &Ds, &p.b);
+    REQUIRE(ref.status == BoxLsqStatus::optimal);
+    VectorXd xr(n);
+    for (int j = 0; j < n; ++j) xr(order[static_cast<size_t>(j)]) = ref.x(j);
+    CHECK((res.x - xr).cwiseAbs().maxCoeff() <= 1e-9 * xs);
+    CHECK(res.objective == Approx(ref.objective).epsilon(1e-9).margin(1e-14));
+  }
+}

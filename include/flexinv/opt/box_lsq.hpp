@@ -26,6 +26,7 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <numeric>
 #include <string>
 #include <vector>
 
@@ -175,6 +176,39 @@ void lower_gram_of_lower(const Eigen::Ref<const Matrix<Scalar>>& M, Eigen::Ref<M
   lower_gram_of_lower<Scalar>(M.bottomRightCorner(r, r), X.bottomRightCorner(r, r));
 }
 
+
+/// Block width of the profile-aware products below (columns per GEMM panel).
+inline constexpr Eigen::Index kProfileBlock = 48;
+
+/// In-place X = L⁻¹ B for lower-triangular L when column c of B is zero above
+/// row r0[c] and r0 is non-decreasing (a "profile"): rows above r0[c] of the
+/// solution are zero too, so each panel of columns is solved on the trailing
+/// block L(r, r) only. ≈ Σ_c (n − r0[c])² flops instead of n² per column.
+template <class Scalar>
+void lower_solve_profile(const Matrix<Scalar>& L, Eigen::Ref<Matrix<Scalar>> B, const std::vector<Eigen::Index>& r0) {
+  const Eigen::Index n = L.rows(), nc = B.cols();
+  for (Eigen::Index c0 = 0; c0 < nc; c0 += kProfileBlock) {
+    const Eigen::Index w = std::min(kProfileBlock, nc - c0), r = std::min(r0[static_cast<size_t>(c0)], n);
+    if (r < n)
+      L.bottomRightCorner(n - r, n - r).template triangularView<Eigen::Lower>().solveInPlace(
+          B.block(r, c0, n - r, w));
+  }
+}
+
+/// S −= WᵀW (the full symmetric result) when column c of W is zero above row
+/// r0[c], r0 non-decreasing: panel A of columns meets the earlier columns only
+/// in rows ≥ r0[first of A]. ≈ Σ_c (n − r0[c]) c flops instead of n c.
+template <class Scalar>
+void subtract_gram_profile(Eigen::Ref<Matrix<Scalar>> S, const Matrix<Scalar>& W, const std::vector<Eigen::Index>& r0) {
+  const Eigen::Index n = W.rows(), nc = W.cols();
+  for (Eigen::Index c0 = 0; c0 < nc; c0 += kProfileBlock) {
+    const Eigen::Index w = std::min(kProfileBlock, nc - c0), r = std::min(r0[static_cast<size_t>(c0)], n);
+    if (r < n)  // rows c0..c0+w of S, columns 0..c0+w (the lower part and the diagonal panel)
+      S.block(c0, 0, w, c0 + w).noalias() -= W.block(r, c0, n - r, w).transpose() * W.block(r, 0, n - r, c0 + w);
+  }
+  S.template triangularView<Eigen::StrictlyUpper>() = S.transpose();
+}
+
 }  // namespace detail
 
 /// The residual of a least-squares problem given as an operator: for x it sets
@@ -207,7 +241,7 @@ class BoxLsqSchur {
     ::flexinv::detail::require_size("always_free", static_cast<long>(always_free.size()), n, "one flag per unknown");
     ::flexinv::detail::require(rank_tolerance > 0 && rank_tolerance < 1, "rank_tolerance must be in (0, 1) (got ",
                                rank_tolerance, ")");
-    ::flexinv::detail::require_all_finite("G (D^T D)", G_);
+    if (!G_.allFinite()) ::flexinv::detail::require_all_finite("G (D^T D)", G_);  // names the entry
     detail::check_symmetric("G (D^T D)", G_);
     for (int j = 0; j < n; ++j) {
       ::flexinv::detail::require(G_(j, j) > 0, "D is rank deficient: column ", j, " is zero (G(", j, ",", j, ") = ",
@@ -215,14 +249,46 @@ class BoxLsqSchur {
       (always_free[static_cast<size_t>(j)] ? U_ : B_).push_back(j);
     }
     const Eigen::Index nu = static_cast<Eigen::Index>(U_.size()), nb = static_cast<Eigen::Index>(B_.size());
-    Matrix<Scalar> Guu(nu, nu), Gub(nu, nb);
-    S_.resize(nb, nb);
+    // Profile of G_UB: column c is zero outside the rows [first, last] of U. When
+    // the always-free unknowns are causal responses (a later unknown meets only
+    // later bounded ones, as the reference points of the pseudo-inversion), the
+    // reversed order of U puts every column's zeros on top, and W = L⁻¹G_UB keeps
+    // them: W and S = G_BB − WᵀW then cost ≈ n³/3 instead of n³ each. Which order
+    // of U is cheaper is decided from the zeros themselves (a dense G_UB keeps U).
+    std::vector<Eigen::Index> first(static_cast<size_t>(nb), nu), last(static_cast<size_t>(nb), -1);
+    for (Eigen::Index c = 0; c < nb; ++c)
+      for (Eigen::Index r = 0; r < nu; ++r)
+        if (G_(U_[r], B_[c]) != 0) {
+          first[static_cast<size_t>(c)] = std::min(first[static_cast<size_t>(c)], r);
+          last[static_cast<size_t>(c)] = r;
+        }
+    double cost_fwd = 0, cost_rev = 0;
+    for (Eigen::Index c = 0; c < nb; ++c) {
+      const double kf = double(nu - first[static_cast<size_t>(c)]), kr = double(last[static_cast<size_t>(c)] + 1);
+      cost_fwd += kf * kf;
+      cost_rev += kr * kr;
+    }
+    if (cost_rev < cost_fwd) std::reverse(U_.begin(), U_.end());
+    // r0[c]: first nonzero row of column c in the order of U; the columns are
+    // visited by increasing r0 (perm), S is assembled back in the order of B.
+    std::vector<Eigen::Index> r0(static_cast<size_t>(nb));
+    for (Eigen::Index c = 0; c < nb; ++c)
+      r0[static_cast<size_t>(c)] = cost_rev < cost_fwd ? nu - 1 - last[static_cast<size_t>(c)] : first[static_cast<size_t>(c)];
+    std::vector<Eigen::Index> perm(static_cast<size_t>(nb));
+    std::iota(perm.begin(), perm.end(), Eigen::Index(0));
+    std::stable_sort(perm.begin(), perm.end(),
+                     [&](Eigen::Index a, Eigen::Index b) { return r0[static_cast<size_t>(a)] < r0[static_cast<size_t>(b)]; });
+    std::vector<Eigen::Index> r0s(static_cast<size_t>(nb));
+    for (Eigen::Index c = 0; c < nb; ++c) r0s[static_cast<size_t>(c)] = std::min(r0[static_cast<size_t>(perm[static_cast<size_t>(c)])], nu);
+    Matrix<Scalar> Guu(nu, nu), Gub(nu, nb);  // Gub: columns in the order perm
+    Matrix<Scalar> Sp(nb, nb);                // G_BB, then S, in the order perm
     for (Eigen::Index c = 0; c < nu; ++c)
       for (Eigen::Index r = 0; r < nu; ++r) Guu(r, c) = G_(U_[r], U_[c]);
-    for (Eigen::Index c = 0; c < nb; ++c)
-      for (Eigen::Index r = 0; r < nu; ++r) Gub(r, c) = G_(U_[r], B_[c]);
-    for (Eigen::Index c = 0; c < nb; ++c)
-      for (Eigen::Index r = 0; r < nb; ++r) S_(r, c) = G_(B_[r], B_[c]);
+    for (Eigen::Index c = 0; c < nb; ++c) {
+      const int bc = B_[static_cast<size_t>(perm[static_cast<size_t>(c)])];
+      for (Eigen::Index r = 0; r < nu; ++r) Gub(r, c) = G_(U_[r], bc);
+      for (Eigen::Index r = 0; r < nb; ++r) Sp(r, c) = G_(B_[static_cast<size_t>(perm[static_cast<size_t>(r)])], bc);
+    }
     auto first_bad_pivot = [&](const Matrix<Scalar>& L, const Matrix<Scalar>& A) -> Eigen::Index {
       for (Eigen::Index j = 0; j < L.rows(); ++j)
         if (!(L(j, j) * L(j, j) > tol_ * A(j, j))) return j;
@@ -242,15 +308,19 @@ class BoxLsqSchur {
       Luu_ = llt.matrixL();
       if (const auto j = first_bad_pivot(Luu_, Guu); j >= 0) throw rank_error(U_, j, Luu_, Guu);
       if (nb > 0) {  // (Eigen's triangular solve does not accept zero right-hand sides)
-        Luu_.template triangularView<Eigen::Lower>().solveInPlace(Gub);  // W = L⁻¹ G_UB
-        S_.template selfadjointView<Eigen::Lower>().rankUpdate(Gub.transpose(), Scalar(-1));  // S = G_BB − WᵀW
-        S_.template triangularView<Eigen::StrictlyUpper>() = S_.transpose();
+        detail::lower_solve_profile<Scalar>(Luu_, Gub, r0s);  // W = L⁻¹ G_UB
+        detail::subtract_gram_profile<Scalar>(Sp, Gub, r0s);  // S = G_BB − WᵀW
       }
-      W_ = std::move(Gub);
+      W_.resize(nu, nb);
+      for (Eigen::Index c = 0; c < nb; ++c) W_.col(perm[static_cast<size_t>(c)]) = Gub.col(c);
     } else {
       Luu_.resize(0, 0);
       W_ = Matrix<Scalar>::Zero(0, nb);
     }
+    S_.resize(nb, nb);
+    for (Eigen::Index c = 0; c < nb; ++c)
+      for (Eigen::Index r = 0; r < nb; ++r)
+        S_(perm[static_cast<size_t>(r)], perm[static_cast<size_t>(c)]) = Sp(r, c);
     if (nb > 0) {
       Eigen::LLT<Matrix<Scalar>> llt(S_);
       if (llt.info() != Eigen::Success) throw rank_error(B_, -1, S_, S_);

@@ -5,6 +5,7 @@
 #include "flexinv/common.hpp"
 #include "flexinv/error.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace flexinv::opt::detail {
@@ -20,6 +21,26 @@ constexpr Scalar gram_symmetry_tolerance() {
 template <class Scalar>
 void check_symmetric(const char* name, const Matrix<Scalar>& G) {
   const Scalar tol = gram_symmetry_tolerance<Scalar>();
+  // fast pass by square tiles (vectorized, cache-friendly transposed reads), a
+  // hair stricter than the test below; the ordered scan below runs only when it
+  // fails, to decide and to name the first offending entry
+  if (G.rows() == G.cols()) {
+    constexpr Eigen::Index tile = 32;
+    const Eigen::Index n = G.rows();
+    const Vector<Scalar> sd = G.diagonal().cwiseAbs().cwiseSqrt();
+    const Scalar tf = tol * (1 - Scalar(1e-6));
+    bool ok = true;
+    for (Eigen::Index c0 = 0; ok && c0 < n; c0 += tile) {
+      const Eigen::Index wc = std::min(tile, n - c0);
+      for (Eigen::Index r0 = c0; ok && r0 < n; r0 += tile) {
+        const Eigen::Index wr = std::min(tile, n - r0);
+        ok = ((G.block(r0, c0, wr, wc) - G.block(c0, r0, wc, wr).transpose()).array().abs() <=
+              tf * (sd.segment(r0, wr) * sd.segment(c0, wc).transpose()).array())
+                 .all();
+      }
+    }
+    if (ok) return;
+  }
   for (Eigen::Index c = 0; c < G.cols(); ++c)
     for (Eigen::Index r = c + 1; r < G.rows(); ++r) {
       const Scalar d = G(r, c) - G(c, r);
