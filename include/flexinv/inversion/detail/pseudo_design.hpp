@@ -334,8 +334,11 @@ class SplineResponses {
       }
     }
     // far pairs (k0_i <= first_j): Z_i(first_j)ᵀ ρ_j(first_j), Z_i(K) = Φ^{K-k0_i} X_i
-    far_products(P, [&](int j) { return first_[static_cast<size_t>(j)]; },
-                 [&](int j) { return R[static_cast<size_t>(j)].col(0); }, [](int j) { return Index(j) + 1; }, G);
+    walk_tails(P, [&](int j) { return first_[static_cast<size_t>(j)]; },
+               [&](int j, const Eigen::Ref<const Matrix<Scalar>>& Z) {
+                 const Index na = std::min<Index>(Z.cols(), j + 1);
+                 if (na > 0) G.col(j).head(na).noalias() = Z.leftCols(na).transpose() * R[static_cast<size_t>(j)].col(0);
+               });
     G.template triangularView<Eigen::StrictlyLower>() = G.transpose();
     return G;
   }
@@ -369,8 +372,10 @@ class SplineResponses {
       }
     }
     // far: k0_i <= r0_j
-    far_products(P, [&](int j) { return bu.last_row(j) < bu.first_row(j) ? Index(-1) : bu.first_row(j); },
-                 [&](int j) { return nu[static_cast<size_t>(j)].col(0); }, [&](int) { return Index(ell_); }, Cm);
+    walk_tails(P, [&](int j) { return bu.last_row(j) < bu.first_row(j) ? Index(-1) : bu.first_row(j); },
+               [&](int j, const Eigen::Ref<const Matrix<Scalar>>& Z) {
+                 if (Z.cols() > 0) Cm.col(j).head(Z.cols()).noalias() = Z.transpose() * nu[static_cast<size_t>(j)].col(0);
+               });
     return Cm;
   }
 
@@ -432,60 +437,31 @@ class SplineResponses {
   }
 
  private:
-  /// The far pairs of a Gram-type block: for each column j (in order) with
-  /// K = event(j) ≥ 0 (non-decreasing in j; < 0: skip), out(i, j) = (Φ^{K−k0_i} X_i)ᵀ v_j
-  /// for every column i < cap(j) whose tail has started by K (k0_i ≤ K: a
-  /// prefix of the columns, k0 being non-decreasing), with v_j = vec(j).
-  /// Batched: the tails are advanced once per panel of columns j to the
-  /// panel's first event K0, the v_j are moved back to K0 (v' = Φ^{(K−K0)ᵀ} v_j)
-  /// and one product Z(K0)ᵀ[v'] serves the panel; the few tails that start
-  /// inside the panel are added one by one. O(ℓ² n / panel · n + ℓ² n).
-  template <class Event, class Vec, class Cap>
-  void far_products(MatrixPowers<Scalar>& P, Event event, Vec vec, Cap cap, Matrix<Scalar>& out) const {
-    constexpr int panel = 32;
-    std::vector<int> js;
-    for (int j = 0; j < ell_; ++j)
-      if (event(j) >= 0) js.push_back(j);
-    Matrix<Scalar> Z(n_, ell_), T, V(n_, panel), O;
+  /// Visits columns j in order, with Z = [Φ^{K-k0_i} X_i] for every column i
+  /// whose tail has started by K = event(j) (a prefix of the columns, since
+  /// k0 is non-decreasing); event(j) must be non-decreasing in j (< 0: skip).
+  template <class Event, class Visit>
+  void walk_tails(MatrixPowers<Scalar>& P, Event event, Visit visit) const {
+    Matrix<Scalar> Z(n_, ell_), T;
     Index pos = 0;
     int act = 0;
-    Vector<Scalar> v, zi;
-    for (size_t p0 = 0; p0 < js.size(); p0 += panel) {
-      const size_t np = std::min(js.size() - p0, static_cast<size_t>(panel));
-      const Index K0 = event(js[p0]);
-      // tails started by K0, advanced to K0
-      while (act < ell_ && k0_[static_cast<size_t>(act)] <= K0) {
-        const Index k0 = k0_[static_cast<size_t>(act)];
-        if (k0 > pos && act > 0) {
-          T.noalias() = P(k0 - pos) * Z.leftCols(act);
-          Z.leftCols(act) = T;
-        }
-        pos = std::max(pos, k0);
+    auto advance = [&](Index to) {
+      if (to > pos && act > 0) {
+        T.noalias() = P(to - pos) * Z.leftCols(act);
+        Z.leftCols(act) = T;
+      }
+      pos = std::max(pos, to);
+    };
+    for (int j = 0; j < ell_; ++j) {
+      const Index K = event(j);
+      if (K < 0) continue;
+      while (act < ell_ && k0_[static_cast<size_t>(act)] <= K) {
+        advance(k0_[static_cast<size_t>(act)]);
         Z.col(act) = X_.col(act);
         ++act;
       }
-      if (K0 > pos && act > 0) {
-        T.noalias() = P(K0 - pos) * Z.leftCols(act);
-        Z.leftCols(act) = T;
-      }
-      pos = std::max(pos, K0);
-      for (size_t q = 0; q < np; ++q) {
-        const int j = js[p0 + q];
-        V.col(static_cast<Index>(q)).noalias() = P(event(j) - K0).transpose() * vec(j);
-      }
-      if (act > 0) O.noalias() = Z.leftCols(act).transpose() * V.leftCols(static_cast<Index>(np));
-      for (size_t q = 0; q < np; ++q) {
-        const int j = js[p0 + q];
-        const Index K = event(j), lim = cap(j);
-        const Index na = std::min<Index>(act, lim);
-        if (na > 0) out.col(j).head(na) = O.col(static_cast<Index>(q)).head(na);
-        // tails that start after K0, by K
-        v = vec(j);
-        for (int i = act; i < ell_ && i < lim && k0_[static_cast<size_t>(i)] <= K; ++i) {
-          zi.noalias() = P(K - k0_[static_cast<size_t>(i)]) * X_.col(i);
-          out(i, j) = zi.dot(v);
-        }
-      }
+      advance(K);
+      visit(j, Eigen::Ref<const Matrix<Scalar>>(Z.leftCols(act)));
     }
   }
 
