@@ -756,38 +756,7 @@ Json arm_summary_json(const ArmComparison& c, const SweepData* sweep, const std:
       "interpolation between grid points";
   j["wall_time_s"] = c.wall_time_s;
   j["commands_wall_time_s"] = c.commands_wall_time_s;
-  if (sweep) {
-    Json s;
-    s["runs"] = sweep->total_runs;
-    s["seed"] = sweep->seed;
-    s["runs_here"] = long(sweep->runs.size());
-    s["shard"] = detail::message(sweep->shard, "/", sweep->shards);
-    s["complete"] = long(sweep->runs.size()) == sweep->total_runs;
-    s["wall_time_s"] = sweep->wall_time_s;
-    auto dist = [](const Distribution& d) {
-      switch (d.type) {
-        case Distribution::Type::Fixed: return Json{{"distribution", "fixed"}, {"value", d.a}};
-        case Distribution::Type::Uniform: return Json{{"distribution", "uniform"}, {"min", d.a}, {"max", d.b}};
-        case Distribution::Type::Normal:
-          return Json{{"distribution", "normal"}, {"mean", d.a}, {"std", d.b}, {"min", d.lo}, {"max", d.hi}};
-      }
-      return Json();
-    };
-    s["frequency_scale"] = dist(sc.sweep.frequency_scale);
-    s["damping_scale"] = dist(sc.sweep.damping_scale);
-    for (std::size_t m = 0; m < sweep->methods.size(); ++m) {
-      std::vector<double> st, rv;
-      for (const auto& r : sweep->runs) {
-        st.push_back(r.settle_time[m]);
-        rv.push_back(r.residual_vibration[m]);
-      }
-      const Percentiles pa = percentiles(st), pb = percentiles(rv);
-      s[sweep->methods[m]] = Json{
-          {"settle_time_s", {{"p50", num(pa.p50)}, {"p95", num(pa.p95)}, {"max", num(pa.max)}, {"not_settled", pa.infinite}, {"failed", pa.failed}}},
-          {"residual_vibration", {{"p50", num(pb.p50)}, {"p95", num(pb.p95)}, {"max", num(pb.max)}, {"failed", pb.failed}}}};
-    }
-    j["sweep"] = s;
-  }
+  if (sweep) j["sweep"] = sweep_summary_json(*sweep, sc.sweep);
   return j;
 }
 

@@ -242,38 +242,7 @@ Json summary_json(const Comparison& c, const SweepData* sweep, const std::string
   j["notes"] = c.notes;
   j["robustness_tolerance"] = sc.robustness.tolerance;
   j["wall_time_s"] = c.wall_time_s;
-  if (sweep) {
-    Json s;
-    s["runs"] = sweep->total_runs;
-    s["seed"] = sweep->seed;
-    s["runs_here"] = long(sweep->runs.size());
-    s["shard"] = detail::message(sweep->shard, "/", sweep->shards);  // "0/1" for a whole (or merged) sweep
-    s["complete"] = long(sweep->runs.size()) == sweep->total_runs;
-    s["wall_time_s"] = sweep->wall_time_s;
-    auto dist = [](const Distribution& d) {
-      switch (d.type) {
-        case Distribution::Type::Fixed: return Json{{"distribution", "fixed"}, {"value", d.a}};
-        case Distribution::Type::Uniform: return Json{{"distribution", "uniform"}, {"min", d.a}, {"max", d.b}};
-        case Distribution::Type::Normal:
-          return Json{{"distribution", "normal"}, {"mean", d.a}, {"std", d.b}, {"min", d.lo}, {"max", d.hi}};
-      }
-      return Json();
-    };
-    s["frequency_scale"] = dist(sc.sweep.frequency_scale);
-    s["damping_scale"] = dist(sc.sweep.damping_scale);
-    for (std::size_t m = 0; m < sweep->methods.size(); ++m) {
-      std::vector<double> st, rv;
-      for (const auto& r : sweep->runs) {
-        st.push_back(r.settle_time[m]);
-        rv.push_back(r.residual_vibration[m]);
-      }
-      const Percentiles a = percentiles(st), b = percentiles(rv);
-      s[sweep->methods[m]] = Json{
-          {"settle_time_s", {{"p50", num(a.p50)}, {"p95", num(a.p95)}, {"max", num(a.max)}, {"not_settled", a.infinite}, {"failed", a.failed}}},
-          {"residual_vibration", {{"p50", num(b.p50)}, {"p95", num(b.p95)}, {"max", num(b.max)}, {"failed", b.failed}}}};
-    }
-    j["sweep"] = s;
-  }
+  if (sweep) j["sweep"] = sweep_summary_json(*sweep, sc.sweep);
   return j;
 }
 

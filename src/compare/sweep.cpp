@@ -137,6 +137,45 @@ Percentiles percentiles(std::vector<double> v) {
   return p;
 }
 
+io::Json sweep_summary_json(const SweepData& sweep, const SweepSpec& spec) {
+  using io::Json;
+  auto num = [](double v) {
+    if (std::isnan(v)) return Json(nullptr);
+    if (std::isinf(v)) return Json(v > 0 ? "inf" : "-inf");
+    return Json(v);
+  };
+  Json s;
+  s["runs"] = sweep.total_runs;
+  s["seed"] = sweep.seed;
+  s["runs_here"] = long(sweep.runs.size());
+  s["shard"] = detail::message(sweep.shard, "/", sweep.shards);  // "0/1" for a whole (or merged) sweep
+  s["complete"] = long(sweep.runs.size()) == sweep.total_runs;
+  s["wall_time_s"] = sweep.wall_time_s;
+  auto dist = [](const Distribution& d) {
+    switch (d.type) {
+      case Distribution::Type::Fixed: return Json{{"distribution", "fixed"}, {"value", d.a}};
+      case Distribution::Type::Uniform: return Json{{"distribution", "uniform"}, {"min", d.a}, {"max", d.b}};
+      case Distribution::Type::Normal:
+        return Json{{"distribution", "normal"}, {"mean", d.a}, {"std", d.b}, {"min", d.lo}, {"max", d.hi}};
+    }
+    return Json();
+  };
+  s["frequency_scale"] = dist(spec.frequency_scale);
+  s["damping_scale"] = dist(spec.damping_scale);
+  for (std::size_t m = 0; m < sweep.methods.size(); ++m) {
+    std::vector<double> st, rv;
+    for (const auto& r : sweep.runs) {
+      st.push_back(r.settle_time[m]);
+      rv.push_back(r.residual_vibration[m]);
+    }
+    const Percentiles a = percentiles(st), b = percentiles(rv);
+    s[sweep.methods[m]] = Json{
+        {"settle_time_s", {{"p50", num(a.p50)}, {"p95", num(a.p95)}, {"max", num(a.max)}, {"not_settled", a.infinite}, {"failed", a.failed}}},
+        {"residual_vibration", {{"p50", num(b.p50)}, {"p95", num(b.p95)}, {"max", num(b.max)}, {"failed", b.failed}}}};
+  }
+  return s;
+}
+
 void write_sweep_csv(const std::string& path, const SweepData& d) {
   std::ofstream f(path);
   if (!f) throw ScenarioError("write_sweep_csv: cannot write " + path);

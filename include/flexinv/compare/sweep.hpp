@@ -8,6 +8,7 @@
 
 #include "flexinv/compare/commands.hpp"
 #include "flexinv/compare/scenario.hpp"
+#include "flexinv/io/json.hpp"
 #include "flexinv/progress.hpp"
 
 #include <cstdint>
@@ -62,6 +63,11 @@ struct Percentiles {
 };
 /// See Percentiles.
 Percentiles percentiles(std::vector<double> values);
+
+/// The summary.json "sweep" block of the output contract: runs, seed, shard,
+/// the scenario's distributions and, per method, the p50 / p95 / max of the
+/// settle time and residual vibration (inf as "inf", NaN as null).
+io::Json sweep_summary_json(const SweepData& sweep, const SweepSpec& spec);
 
 /// Writes the runs as CSV (17 significant digits: read back exactly).
 void write_sweep_csv(const std::string& path, const SweepData& d);
