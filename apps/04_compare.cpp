@@ -12,9 +12,12 @@
 
 #include "flexinv/compare/arm.hpp"
 #include "flexinv/compare/run.hpp"
+#include "flexinv/compare/schema.hpp"
 #include "flexinv/io/json.hpp"
+#include "flexinv/io/output.hpp"
 
 #include "progress_line.hpp"
+#include "scenario_main.hpp"
 
 #include <CLI/CLI.hpp>
 
@@ -30,11 +33,12 @@ using namespace flexinv;
 
 namespace {
 
-const char* kApp = "flexinv-compare";
+const char* kApp = compare::kCompareApp;
 
 // The nonlinear arm (an "arm" block): the same outputs, per-joint peaks.
 template <class Merge>
-int run_arm(const compare::CompareScenario& sc, const std::string& out, int shard, int shards, Merge* merged) {
+int run_arm(const compare::CompareScenario& sc, io::OutputFolder& folder, int shard, int shards, Merge* merged) {
+  const std::string& out = folder.dir();
   const compare::ArmComparison c = compare::run_arm_comparison(sc);
   compare::SweepData sweep;
   const bool has_sweep = merged || sc.sweep.runs > 0;
@@ -42,7 +46,8 @@ int run_arm(const compare::CompareScenario& sc, const std::string& out, int shar
     sweep = (*merged)();
   else if (has_sweep)
     sweep = compare::run_arm_sweep(c, shard, shards, flexinv::apps::progress_line(kApp));
-  compare::write_arm_outputs(c, has_sweep ? &sweep : nullptr, kApp, out);
+  compare::write_arm_outputs(c, has_sweep ? &sweep : nullptr, kApp, folder);
+  folder.commit();
   std::printf("%s: %s (true arm; settle band %.3g of each tip's move; %ld CVODE runs, %.2f s)\n", kApp, sc.name.c_str(),
               sc.settle_band, c.simulations, c.wall_time_s);
   std::printf("  %-12s %9s %10s %11s %11s %9s %20s %20s %8s\n", "method", "start [s]", "settle [s]", "resid true",
@@ -83,6 +88,7 @@ int run(const std::string& path, std::string out, const std::string& shard_arg, 
       throw InvalidArgument("--shard must be i/N with 0 <= i < N (got '" + shard_arg + "')");
     if (sc.sweep.runs == 0) throw InvalidArgument("--shard given but " + path + " has no sweep (sweep.runs = 0)");
   }
+  io::OutputFolder folder(out);  // created and probed before any work: an unwritable one fails first
   compare::SweepData sweep;
   bool has_sweep = false;
   auto merged = [&] {
@@ -101,7 +107,7 @@ int run(const std::string& path, std::string out, const std::string& shard_arg, 
                                             " runs, ", path, " has seed ", sc.sweep.seed, " and ", sc.sweep.runs));
     return m;
   };
-  if (sc.arm.enabled) return run_arm(sc, out, shard, shards, merge.empty() ? nullptr : &merged);
+  if (sc.arm.enabled) return run_arm(sc, folder, shard, shards, merge.empty() ? nullptr : &merged);
   const compare::Comparison c = compare::run_comparison(sc);
   if (!merge.empty()) {
     sweep = merged();
@@ -110,7 +116,8 @@ int run(const std::string& path, std::string out, const std::string& shard_arg, 
     sweep = compare::run_sweep(sc, compare::commands_of(c), shard, shards, flexinv::apps::progress_line(kApp));
     has_sweep = true;
   }
-  compare::write_outputs(c, has_sweep ? &sweep : nullptr, kApp, out);
+  compare::write_outputs(c, has_sweep ? &sweep : nullptr, kApp, folder);
+  folder.commit();
 
   std::printf("%s: %s (true plant; settle band %.3g of the move)\n", kApp, sc.name.c_str(), sc.settle_band);
   const auto& un = sc.units;
@@ -142,25 +149,16 @@ int run(const std::string& path, std::string out, const std::string& shard_arg, 
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{"One problem through every method: input shaping vs exact inversion, robustness and sweeps", kApp};
-  std::string scenario, out, shard;
+  std::string shard;
   std::vector<std::string> merge;
-  app.add_option("scenario", scenario, "scenario JSON file (e.g. scenarios/compare-piazzi-visioli.json)")->required();
-  app.add_option("--out", out, "output folder (default out/<scenario stem>)");
-  app.add_option("--shard", shard, "run only the sweep runs k with k mod N = i (i/N, 0 <= i < N)");
-  app.add_option("--merge", merge, "output folders of the shards to merge (instead of running the sweep)");
-  CLI11_PARSE(app, argc, argv);
-  if (!shard.empty() && !merge.empty()) {
-    std::cerr << kApp << ": error: --shard and --merge exclude each other\n";
-    return 2;
-  }
-  try {
-    return run(scenario, out, shard, merge);
-  } catch (const std::exception& ex) {
-    std::string msg = ex.what();
-    for (auto& ch : msg)
-      if (ch == '\n') ch = ' ';
-    std::cerr << kApp << ": error: " << msg << "\n";
-    return 1;
-  }
+  return flexinv::apps::scenario_main(
+      argc, argv, kApp, "One problem through every method: input shaping vs exact inversion, robustness and sweeps",
+      "scenarios/compare-piazzi-visioli.json", compare::scenario_schema(),
+      [](const std::string& f) { (void)compare::read_scenario(f); },
+      [&](const std::string& f, const std::string& out) { return run(f, out, shard, merge); },
+      [&](CLI::App& app) {
+        auto* s = app.add_option("--shard", shard, "run only the sweep runs k with k mod N = i (i/N, 0 <= i < N)");
+        auto* m = app.add_option("--merge", merge, "output folders of the shards to merge (instead of running the sweep)");
+        s->excludes(m);
+      });
 }

@@ -14,6 +14,7 @@
 #include <CLI/CLI.hpp>
 
 #include <exception>
+#include <functional>
 #include <iostream>
 #include <string>
 
@@ -23,10 +24,12 @@ namespace flexinv::apps {
 inline constexpr int kUsageError = 2;
 
 /// `check(scenario)` reads and validates (throws on a bad file); `run(scenario,
-/// out)` checks, computes and writes.
+/// out)` checks, computes and writes; `more_options(app)` adds an app's own
+/// options (flexinv-compare's --shard, --merge) before parsing.
 template <class Check, class Run>
 int scenario_main(int argc, char** argv, const char* name, const char* description,
-                  const char* example_scenario, const io::Schema& schema, Check check, Run run) {
+                  const char* example_scenario, const io::Schema& schema, Check check, Run run,
+                  const std::function<void(CLI::App&)>& more_options = {}) {
   CLI::App app{description, name};
   std::string scenario, out;
   bool print_schema = false, check_only = false;
@@ -35,6 +38,7 @@ int scenario_main(int argc, char** argv, const char* name, const char* descripti
   app.add_option("--out", out, "output folder (default out/<scenario stem>)");
   app.add_flag("--schema", print_schema, "print the scenario schema (Markdown) and exit");
   app.add_flag("--check", check_only, "validate the scenario file only (no computing, no output)");
+  if (more_options) more_options(app);
   app.set_version_flag("--version", std::string(name) + " " + flexinv::version() + " (scenario schema " +
                                         schema.version + ")");
   try {

@@ -1,5 +1,6 @@
-# Fuzz targets, one per scenario reader (apps/*_scenario.hpp): the reading and
-# validation step of each app, without its computing. A project of its own so
+# Fuzz targets, one per scenario reader (apps/*_scenario.hpp, and for
+# flexinv-compare src/compare/schema.cpp via fuzz/compare_reader.hpp): the
+# reading and validation step of each app, without its computing. A project of its own so
 # it can be built with another compiler and sanitizer flags (scripts/fuzz):
 #   clang: cmake -S fuzz -B build/fuzz -DCMAKE_CXX_COMPILER=clang++          (libFuzzer)
 #   g++:   cmake -S fuzz -B build/fuzz -DFLEXINV_FUZZ_ENGINE=standalone      (fuzz/standalone_main.cpp)
@@ -21,17 +22,25 @@ set(sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno
 
 set(root ${CMAKE_CURRENT_SOURCE_DIR}/..)
 # Only the compiled I/O parts of flexinv: the readers need nothing else.
-add_library(flexinv_fuzz_io STATIC ${root}/src/io/json.cpp ${root}/src/io/schema.cpp ${root}/src/version.cpp)
-target_include_directories(flexinv_fuzz_io PUBLIC ${root}/include ${root}/apps)
+add_library(flexinv_fuzz_io STATIC ${root}/src/io/json.cpp ${root}/src/io/schema.cpp ${root}/src/version.cpp
+            ${root}/src/compare/schema.cpp)
+target_include_directories(flexinv_fuzz_io PUBLIC ${root}/include ${root}/apps ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(flexinv_fuzz_io PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_features(flexinv_fuzz_io PUBLIC cxx_std_20)
 target_compile_options(flexinv_fuzz_io PUBLIC -g -O1 ${sanitizers})
 target_link_options(flexinv_fuzz_io PUBLIC ${sanitizers})
 
-foreach(app optimal_inversion bspline_pseudoinversion manipulator_inversion)
+foreach(app optimal_inversion bspline_pseudoinversion manipulator_inversion compare)
   add_executable(fuzz_${app} scenario_target.cpp)
-  target_compile_definitions(fuzz_${app} PRIVATE FLEXINV_FUZZ_HEADER="${app}_scenario.hpp"
-                             FLEXINV_FUZZ_NAMESPACE=${app} FLEXINV_FUZZ_SCENARIOS="${root}/scenarios")
+  if(app STREQUAL "compare")
+    set(header compare_reader.hpp)
+    set(ns compare_reader)
+  else()
+    set(header ${app}_scenario.hpp)
+    set(ns ${app})
+  endif()
+  target_compile_definitions(fuzz_${app} PRIVATE FLEXINV_FUZZ_HEADER="${header}"
+                             FLEXINV_FUZZ_NAMESPACE=${ns} FLEXINV_FUZZ_SCENARIOS="${root}/scenarios")
   target_link_libraries(fuzz_${app} PRIVATE flexinv_fuzz_io)
   if(FLEXINV_FUZZ_ENGINE STREQUAL "libfuzzer")
     target_compile_options(fuzz_${app} PRIVATE -fsanitize=fuzzer)

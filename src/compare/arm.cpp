@@ -761,8 +761,13 @@ Json arm_summary_json(const ArmComparison& c, const SweepData* sweep, const std:
 }
 
 void write_arm_outputs(const ArmComparison& c, const SweepData* sweep, const std::string& app, const std::string& dir) {
-  io::make_dirs(dir);
-  io::write_json(dir + "/summary.json", arm_summary_json(c, sweep, app));
+  io::OutputFolder out(dir);
+  write_arm_outputs(c, sweep, app, out);
+  out.commit();
+}
+
+void write_arm_outputs(const ArmComparison& c, const SweepData* sweep, const std::string& app, io::OutputFolder& out) {
+  io::write_json(out.path("summary.json"), arm_summary_json(c, sweep, app));
   const ArmSpec& a = c.scenario.arm;
   double t0 = 0, t1 = 0;
   for (const auto& m : c.methods) {
@@ -810,7 +815,7 @@ void write_arm_outputs(const ArmComparison& c, const SweepData* sweep, const std
       cols.push_back(tau);
     }
   }
-  io::write_csv(dir + "/responses.csv", header, cols);
+  io::write_csv(out.path("responses.csv"), header, cols);
   auto curve = [&](const std::string& file, const std::string& xname, const std::vector<double>& x,
                    std::vector<double> ArmMethodReport::*field) {
     std::vector<std::string> h{xname + " [1]"};
@@ -820,11 +825,11 @@ void write_arm_outputs(const ArmComparison& c, const SweepData* sweep, const std
       const auto& v = m.*field;
       cc.push_back(Eigen::Map<const VectorXd>(v.data(), Eigen::Index(v.size())));
     }
-    io::write_csv(dir + "/" + file, h, cc);
+    io::write_csv(out.path(file), h, cc);
   };
   curve("robustness_frequency.csv", "frequency_scale", c.frequency_scales, &ArmMethodReport::frequency_residual);
   curve("robustness_damping.csv", "damping_scale", c.damping_scales, &ArmMethodReport::damping_residual);
-  if (sweep) write_sweep_csv(dir + "/sweep_runs.csv", *sweep);
+  if (sweep) write_sweep_csv(out.path("sweep_runs.csv"), *sweep);
 }
 
 }  // namespace flexinv::compare

@@ -247,8 +247,13 @@ Json summary_json(const Comparison& c, const SweepData* sweep, const std::string
 }
 
 void write_outputs(const Comparison& c, const SweepData* sweep, const std::string& app, const std::string& dir) {
-  io::make_dirs(dir);
-  io::write_json(dir + "/summary.json", summary_json(c, sweep, app));
+  io::OutputFolder out(dir);
+  write_outputs(c, sweep, app, out);
+  out.commit();
+}
+
+void write_outputs(const Comparison& c, const SweepData* sweep, const std::string& app, io::OutputFolder& out) {
+  io::write_json(out.path("summary.json"), summary_json(c, sweep, app));
   // responses of every method on one grid
   double t0 = 0, t1 = 0;
   for (const auto& m : c.methods) {
@@ -298,7 +303,7 @@ void write_outputs(const Comparison& c, const SweepData* sweep, const std::strin
       cols.push_back(resp(*gu));
     }
   }
-  io::write_csv(dir + "/responses.csv", header, cols);
+  io::write_csv(out.path("responses.csv"), header, cols);
   {
     std::vector<std::string> h{"frequency_scale [1]"};
     std::vector<VectorXd> cc{Eigen::Map<const VectorXd>(c.frequency_scales.data(), Eigen::Index(c.frequency_scales.size()))};
@@ -306,7 +311,7 @@ void write_outputs(const Comparison& c, const SweepData* sweep, const std::strin
       h.push_back(m.command.name + " [1]");
       cc.push_back(Eigen::Map<const VectorXd>(m.frequency_residual.data(), Eigen::Index(m.frequency_residual.size())));
     }
-    io::write_csv(dir + "/robustness_frequency.csv", h, cc);
+    io::write_csv(out.path("robustness_frequency.csv"), h, cc);
   }
   {
     std::vector<std::string> h{"frequency_scale [1]"};
@@ -315,7 +320,7 @@ void write_outputs(const Comparison& c, const SweepData* sweep, const std::strin
       h.push_back(m.command.name + " [1]");
       cc.push_back(Eigen::Map<const VectorXd>(m.design_frequency_residual.data(), Eigen::Index(m.design_frequency_residual.size())));
     }
-    io::write_csv(dir + "/robustness_frequency_design.csv", h, cc);
+    io::write_csv(out.path("robustness_frequency_design.csv"), h, cc);
   }
   {
     std::vector<std::string> h{"damping_scale [1]"};
@@ -324,9 +329,9 @@ void write_outputs(const Comparison& c, const SweepData* sweep, const std::strin
       h.push_back(m.command.name + " [1]");
       cc.push_back(Eigen::Map<const VectorXd>(m.damping_residual.data(), Eigen::Index(m.damping_residual.size())));
     }
-    io::write_csv(dir + "/robustness_damping.csv", h, cc);
+    io::write_csv(out.path("robustness_damping.csv"), h, cc);
   }
-  if (sweep) write_sweep_csv(dir + "/sweep_runs.csv", *sweep);
+  if (sweep) write_sweep_csv(out.path("sweep_runs.csv"), *sweep);
 }
 
 }  // namespace flexinv::compare

@@ -3,6 +3,7 @@
 #include "flexinv/compare/scenario.hpp"
 
 #include "flexinv/compare/arm.hpp"
+#include "flexinv/compare/schema.hpp"
 #include "flexinv/model/flexarm.hpp"
 
 #include "flexinv/lti/balance.hpp"
@@ -392,6 +393,7 @@ inversion::ZpkPlant<double> close_loop(ClosedLoopSpec& cl) {
 }
 
 CompareScenario parse_scenario(const Json& j, const std::string& where) {
+  check_scenario(j, where);  // types, ranges, unknown keys, work limits: before any model is built
   check_keys(j, where, {"app", "description", "plant", "true_plant", "y1", "limits", "settle_band", "shaping",
                         "exact_inversion", "robustness", "sweep", "measure", "closed_loop", "pseudo_inversion", "units",
                         "arm"});

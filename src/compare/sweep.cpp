@@ -195,7 +195,8 @@ void write_sweep_csv(const std::string& path, const SweepData& d) {
       f << "," << num(r.settle_time[m]) << "," << num(r.residual_vibration[m]);
     f << "\n";
   }
-  if (!f) throw ScenarioError("write_sweep_csv: error while writing " + path);
+  f.close();  // flushes: a full disk shows here
+  if (!f) throw ScenarioError("write_sweep_csv: error while writing " + path + " (disk full or file too large?)");
 }
 
 SweepData read_sweep_csv(const std::string& path, std::uint64_t seed, long total_runs, int shard, int shards) {

@@ -22,6 +22,9 @@ const char* type_name(KeyType t) {
     case KeyType::complex_array: return "array of numbers or [re, im]";
     case KeyType::matrix: return "array of rows of numbers";
     case KeyType::string_or_object: return "file name or object";
+    case KeyType::string_array: return "array of strings";
+    case KeyType::number_or_object: return "number or object";
+    case KeyType::string_or_object_array: return "string or array of objects";
     case KeyType::any: return "any";
   }
   return "?";
@@ -79,6 +82,9 @@ std::string expected(const Key& k) {
     case KeyType::complex_array: e = "an array of numbers or [re, im] pairs"; break;
     case KeyType::matrix: e = "an array of rows (arrays of numbers of equal length)"; break;
     case KeyType::string_or_object: e = "a file name or an object"; break;
+    case KeyType::string_array: e = "an array of strings"; break;
+    case KeyType::number_or_object: e = "a number or an object"; break;
+    case KeyType::string_or_object_array: e = "a string or an array of objects"; break;
     case KeyType::any: e = "anything"; break;
   }
   if (!k.choices.empty()) {
@@ -86,7 +92,7 @@ std::string expected(const Key& k) {
     for (std::size_t i = 0; i < k.choices.size(); ++i) e += (i ? ", \"" : " \"") + k.choices[i] + "\"";
   }
   if (has_range(k)) {
-    const bool array = k.type != KeyType::number && k.type != KeyType::integer;
+    const bool array = k.type != KeyType::number && k.type != KeyType::integer && k.type != KeyType::number_or_object;
     e += array ? " with entries in " : " in ";
     e += range_text(k);
   }
@@ -133,6 +139,24 @@ struct Validator {
       fail(path, v, k, detail::message(n, " entries; allowed ", k.min_items, " to ", k.max_items));
   }
 
+  void choice(const std::string& path, const Json& v, const Key& k) const {
+    if (!v.is_string()) fail(path, v, k);
+    if (!k.choices.empty() && std::find(k.choices.begin(), k.choices.end(), v.get<std::string>()) == k.choices.end()) {
+      const std::string near = closest(v.get<std::string>(), k.choices);
+      fail(path, v, k, near.empty() ? "not an allowed value" : "not an allowed value (did you mean \"" + near + "\"?)");
+    }
+  }
+
+  void objects(const std::string& path, const std::string& row, const Json& v, const Key& k) const {
+    if (!v.is_array()) fail(path, v, k);
+    items(path, v, k);
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      const std::string p = detail::message(path, "[", i, "]");
+      if (!v[i].is_object()) fail(p, v[i], k, "each entry must be an object");
+      object(p, row + "[]", v[i]);
+    }
+  }
+
   void value(const std::string& path, const std::string& row, const Json& v, const Key& k) const {
     switch (k.type) {
       case KeyType::number:
@@ -143,10 +167,25 @@ struct Validator {
         if (!v.is_boolean()) fail(path, v, k);
         break;
       case KeyType::string:
-        if (!v.is_string()) fail(path, v, k);
-        if (!k.choices.empty() && std::find(k.choices.begin(), k.choices.end(), v.get<std::string>()) == k.choices.end()) {
-          const std::string near = closest(v.get<std::string>(), k.choices);
-          fail(path, v, k, near.empty() ? "not an allowed value" : "not an allowed value (did you mean \"" + near + "\"?)");
+        choice(path, v, k);
+        break;
+      case KeyType::string_array:
+        if (!v.is_array()) fail(path, v, k);
+        items(path, v, k);
+        for (std::size_t i = 0; i < v.size(); ++i) choice(detail::message(path, "[", i, "]"), v[i], k);
+        break;
+      case KeyType::number_or_object:
+        if (v.is_object()) {
+          object(path, row, v);
+        } else {
+          number_in_range(path, v, v, k, false);
+        }
+        break;
+      case KeyType::string_or_object_array:
+        if (v.is_string()) {
+          choice(path, v, k);
+        } else {
+          objects(path, row, v, k);
         }
         break;
       case KeyType::text:
@@ -162,13 +201,7 @@ struct Validator {
         object(path, row, v);
         break;
       case KeyType::object_array:
-        if (!v.is_array()) fail(path, v, k);
-        items(path, v, k);
-        for (std::size_t i = 0; i < v.size(); ++i) {
-          const std::string p = detail::message(path, "[", i, "]");
-          if (!v[i].is_object()) fail(p, v[i], k, "each entry must be an object");
-          object(p, row + "[]", v[i]);
-        }
+        objects(path, row, v, k);
         break;
       case KeyType::number_array:
       case KeyType::integer_array:
@@ -344,7 +377,8 @@ std::string schema_markdown(const Schema& schema) {
     }
     const bool array = k.type == KeyType::number_array || k.type == KeyType::integer_array ||
                        k.type == KeyType::complex_array || k.type == KeyType::matrix ||
-                       k.type == KeyType::object_array;
+                       k.type == KeyType::object_array || k.type == KeyType::string_array ||
+                       k.type == KeyType::string_or_object_array;
     if (array && (k.min_items > 0 || k.max_items != 100000))
       range += (range.empty() ? "" : "; ") + detail::message(k.min_items, "–", k.max_items, " entries");
     std::string def = k.required ? "required" : (k.default_value.is_null() ? "—" : "`" + k.default_value.dump() + "`");

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Mutation campaign over the three scenario apps (not run by ctest: minutes).
+"""Mutation campaign over the scenario apps (not run by ctest: minutes).
 
 Each variant is a change of a base scenario: a value replaced (wrong types,
 NaN/inf literals, 5e-324, 1e308, -0, huge counts, ...), a key deleted, renamed
@@ -26,7 +26,16 @@ Outcomes (one per run):
 
 Usage: campaign.py --bin DIR [--check-bin DIR] [--per-app 520] [--timeout 20]
                    [--jobs 2] [--apps optimal,bspline,manipulator] [--json out.json]
---check-bin holds binaries with --check (the schema reference); default --bin.
+       campaign.py --reclassify out.json --check-bin DIR [--json out2.json]
+--check-bin holds binaries with --check (the schema reference); default --bin;
+"none": no check now (exit-0 runs count as ok until --reclassify).
+--reclassify re-derives the exit-0 outcomes of a saved campaign with the --check
+of --check-bin (for a "before" run whose binaries had no --check).
+
+flexinv-compare has three bases (compare-pv, compare-jetto, compare-flexarm:
+--apps compare-pv,compare-jetto,compare-flexarm). Their sweeps and robustness
+grids are cut to 8 runs and 11 x 5 points so that a valid variant runs in
+0.2-5 s instead of 3-25 s; every key is still mutated.
 """
 import argparse
 import concurrent.futures
@@ -46,6 +55,9 @@ APPS = {
     "optimal": ("flexinv-optimal-inversion", "piazzi-visioli.json"),
     "bspline": ("flexinv-bspline-pseudoinversion", "jetto-orsini-romagnoli.json"),
     "manipulator": ("flexinv-manipulator-inversion", "deluca-panzieri-ulivi.json"),
+    "compare-pv": ("flexinv-compare", "compare-piazzi-visioli.json"),
+    "compare-jetto": ("flexinv-compare", "compare-jetto.json"),
+    "compare-flexarm": ("flexinv-compare", "compare-flexarm.json"),
 }
 
 def base_scenario(app):
@@ -54,6 +66,10 @@ def base_scenario(app):
         s = json.load(f)
     if app == "manipulator":
         s["model"] = json.load(open(os.path.join(ROOT, "scenarios", "flexarm.json")))
+    if app.startswith("compare"):  # less work per valid variant (see the docstring)
+        s["sweep"]["runs"] = 8
+        s["robustness"]["frequency_scale"]["points"] = 11
+        s["robustness"]["damping_scale"]["points"] = 5
     return s
 
 
@@ -107,7 +123,8 @@ def mutations(app, base, rng, per_app):
     # whole-file variants
     for cut in (1, 10, 100, 0.5, 0.9, 0.99):
         out.append((f"truncated at {cut}", "truncate", (), cut))
-    section = {"optimal": "plant", "bspline": "plant", "manipulator": "methods"}[app]
+    section = {"optimal": "plant", "bspline": "plant", "manipulator": "methods", "compare-pv": "plant",
+               "compare-jetto": "plant", "compare-flexarm": "arm"}[app]
     out.append((f"{section} nested 200000 deep", "deep", (section,), 200000))
     out.append(("unknown top-level key", "unknown", ("paramters",), 1))
     for top in ("null", "[]", '""', "1", "{}"):
@@ -178,6 +195,8 @@ def snapshot(d):
 
 
 def invalid_by_schema(check_bin, exe, scenario):
+    if check_bin is None:  # --check-bin none: decided later by --reclassify
+        return False
     r = subprocess.run([os.path.join(check_bin, exe), "--check", scenario], capture_output=True, timeout=60)
     return r.returncode != 0
 
@@ -242,9 +261,45 @@ def run_one(args, app, i, m):
         shutil.rmtree(work, ignore_errors=True)
 
 
+def reclassify(args):
+    """Exit-0 outcomes of a saved campaign re-derived with --check-bin's schema."""
+    results = json.load(open(args.reclassify))
+    args.bases = {a: base_scenario(a) for a in APPS}
+    muts = {}
+    for app in sorted({r["app"] for r in results}):
+        rng = random.Random(args.seed)
+        muts[app] = mutations(app, args.bases[app], rng, args.per_app)
+    work = tempfile.mkdtemp(prefix="flexinv-reclassify-")
+    for r in results:
+        if r["rc"] != 0:
+            continue
+        m = muts[r["app"]][r["i"]]
+        assert m[0] == r["mutation"], (m[0], r["mutation"])
+        d = tempfile.mkdtemp(dir=work)
+        scen, _ = make_variant(args.bases[r["app"]], m, d)
+        if invalid_by_schema(args.check_bin, APPS[r["app"]][0], scen):
+            kind = m[1]
+            wrong_kind = kind == "value" and isinstance(get_parent(args.bases[r["app"]], m[2])[m[2][-1]], dict) \
+                and not isinstance(m[3], dict)
+            r["outcome"] = "ignored" if (kind in KEY_LEVEL or wrong_kind) else "exit0_invalid"
+        shutil.rmtree(d, ignore_errors=True)
+    shutil.rmtree(work, ignore_errors=True)
+    return results
+
+
+def table(results, apps):
+    cats = ["clean_error", "raw_error", "usage_error", "crash", "hang", "exit0_invalid", "ignored", "exit0_nonfinite", "ok"]
+    print("\napp          variants " + " ".join(f"{c:>15s}" for c in cats) + "      left_files")
+    for app in apps:
+        rs = [r for r in results if r["app"] == app]
+        print(f"{app:12s} {len(rs):8d} " + " ".join(f"{sum(r['outcome'] == c for r in rs):15d}" for c in cats) +
+              f" {sum(r['left_files'] for r in rs):15d}")
+
+
 def main():
     ap = argparse.ArgumentParser()
-    ap.add_argument("--bin", required=True)
+    ap.add_argument("--reclassify")
+    ap.add_argument("--bin")
     ap.add_argument("--check-bin")
     ap.add_argument("--per-app", type=int, default=520)
     ap.add_argument("--timeout", type=float, default=20)
@@ -253,8 +308,15 @@ def main():
     ap.add_argument("--seed", type=int, default=14)
     ap.add_argument("--json")
     args = ap.parse_args()
+    if args.reclassify:
+        args.check_bin = os.path.abspath(args.check_bin)
+        results = reclassify(args)
+        table(results, sorted({r["app"] for r in results}))
+        if args.json:
+            json.dump(results, open(args.json, "w"), indent=1)
+        return
     args.bin = os.path.abspath(args.bin)
-    args.check_bin = os.path.abspath(args.check_bin or args.bin)
+    args.check_bin = None if args.check_bin == "none" else os.path.abspath(args.check_bin or args.bin)
     args.work = tempfile.mkdtemp(prefix="flexinv-campaign-")
     args.bases = {a: base_scenario(a) for a in APPS}
     jobs = []
@@ -270,12 +332,7 @@ def main():
                 print(f"{r['app']:12s} {r['outcome']:15s} left={int(r['left_files'])} {r['mutation'][:70]} :: {r['stderr'][-140:]}",
                       flush=True)
     shutil.rmtree(args.work, ignore_errors=True)
-    cats = ["clean_error", "raw_error", "usage_error", "crash", "hang", "exit0_invalid", "ignored", "exit0_nonfinite", "ok"]
-    print("\napp          variants " + " ".join(f"{c:>15s}" for c in cats) + "      left_files")
-    for app in args.apps.split(","):
-        rs = [r for r in results if r["app"] == app]
-        print(f"{app:12s} {len(rs):8d} " + " ".join(f"{sum(r['outcome'] == c for r in rs):15d}" for c in cats) +
-              f" {sum(r['left_files'] for r in rs):15d}")
+    table(results, args.apps.split(","))
     if args.json:
         json.dump(results, open(args.json, "w"), indent=1)
 

@@ -313,16 +313,16 @@ TEST_CASE("arm scenario: strict keys and validated values") {
       CHECK_THAT(e.what(), Catch::Contains(fragment));
     }
   };
-  fails([](io::Json& j) { j["arm"]["limitz"] = 1; }, "unknown key 'limitz'");
-  fails([](io::Json& j) { j["arm"]["limits"]["torque"] = {1, 2, 3}; }, "torque must be an array of 2");
-  fails([](io::Json& j) { j["arm"]["limits"]["velocity"] = {1, -2}; }, "velocity[1] must be finite and > 0");
+  fails([](io::Json& j) { j["arm"]["limitz"] = 1; }, "unknown key 'arm.limitz' (did you mean 'arm.limits'?)");
+  fails([](io::Json& j) { j["arm"]["limits"]["torque"] = {1, 2, 3}; }, "arm.limits.torque = [1,2,3]: 3 entries; allowed 2 to 2");
+  fails([](io::Json& j) { j["arm"]["limits"]["velocity"] = {1, -2}; }, "arm.limits.velocity[1] = -2: out of range");
   fails([](io::Json& j) { j["plant"] = io::Json::object(); }, "'plant' does not apply with arm");
   fails([](io::Json& j) { j["arm"]["model"] = "flexarn"; }, "expected \"flexarm\"");
   fails([](io::Json& j) { j["arm"]["path"]["end_deg"] = {0, 90}; }, "joint 1 does not move");
-  fails([](io::Json& j) { j["arm"]["inversion"]["methods"] = {"fft", "newton"}; }, "'newton' is unknown");
-  fails([](io::Json& j) { j["arm"]["true_arm"]["frequency_scale"] = 0; }, "frequency_scale must be > 0");
+  fails([](io::Json& j) { j["arm"]["inversion"]["methods"] = {"fft", "newton"}; }, "arm.inversion.methods[1] = \"newton\": not an allowed value");
+  fails([](io::Json& j) { j["arm"]["true_arm"]["frequency_scale"] = 0; }, "arm.true_arm.frequency_scale = 0: out of range");
   fails([](io::Json& j) { j["shaping"]["modes"] = "design_plant"; }, "expected \"design_arm\"");
-  fails([](io::Json& j) { j["arm"]["inversion"]["fft"]["samples"] = 1001; }, "samples must be even");
+  fails([](io::Json& j) { j["arm"]["inversion"]["fft"]["samples"] = 1001; }, "arm.inversion.fft.samples = 1001: must be even");
   const CompareScenario sc = parse_scenario(base, "t.json");
   CHECK(sc.arm.enabled);
   CHECK(sc.modes.size() == 3);

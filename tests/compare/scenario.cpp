@@ -34,10 +34,10 @@ TEST_CASE("unknown keys are errors that name the file, the object and the key") 
   CHECK_THROWS_WITH(parse_scenario(j, "f.json"), Catch::Contains("f.json") && Catch::Contains("'setle_band'"));
   j = base();
   j["limits"]["theta_dot_mx"] = 2;
-  CHECK_THROWS_WITH(parse_scenario(j, "f.json"), Catch::Contains("limits") && Catch::Contains("'theta_dot_mx'"));
+  CHECK_THROWS_WITH(parse_scenario(j, "f.json"), Catch::Contains("unknown key 'limits.theta_dot_mx' (did you mean 'limits.theta_dot_max'?)"));
   j = base();
   j["sweep"]["frequency_scale"]["maximum"] = 2;
-  CHECK_THROWS_WITH(parse_scenario(j, "f.json"), Catch::Contains("frequency_scale") && Catch::Contains("'maximum'"));
+  CHECK_THROWS_WITH(parse_scenario(j, "f.json"), Catch::Contains("unknown key 'sweep.frequency_scale.maximum' (did you mean 'sweep.frequency_scale.max'?)"));
   j = base();
   j["plant"]["pole"] = 1;
   CHECK_THROWS_AS(parse_scenario(j, "f.json"), ScenarioError);
@@ -52,13 +52,13 @@ TEST_CASE("bad values name the key and the value") {
   CHECK_THROWS_WITH(parse_scenario(j, "f.json"), Catch::Contains("theta_ddot_max") && Catch::Contains("-2"));
   j = base();
   j["shaping"]["shapers"] = {"zv", "zx"};
-  CHECK_THROWS_WITH(parse_scenario(j, "f.json"), Catch::Contains("'zx'"));
+  CHECK_THROWS_WITH(parse_scenario(j, "f.json"), Catch::Contains("shaping.shapers[1] = \"zx\": not an allowed value (did you mean \"zv\"?)"));
   j = base();
   j["sweep"]["runs"] = 2.5;
   CHECK_THROWS_WITH(parse_scenario(j, "f.json"), Catch::Contains("runs") && Catch::Contains("integer"));
   j = base();
   j["sweep"]["damping_scale"]["distribution"] = "gauss";
-  CHECK_THROWS_WITH(parse_scenario(j, "f.json"), Catch::Contains("'gauss'"));
+  CHECK_THROWS_WITH(parse_scenario(j, "f.json"), Catch::Contains("sweep.damping_scale.distribution = \"gauss\": not an allowed value"));
   j = base();
   j["limits"]["theta_max"] = 0.05;  // below theta_f = 0.083
   CHECK_THROWS_WITH(parse_scenario(j, "f.json"), Catch::Contains("theta_max") && Catch::Contains("0.05"));
@@ -119,7 +119,7 @@ TEST_CASE("a closed_loop scenario: strict keys, the servo loop's channels match 
   CHECK(std::abs(sc.design.dc_gain() - 1) < 1e-9);  // the error integrator: W_ry(0) = 1
   io::Json j = io::read_json(FLEXINV_SOURCE_DIR "/scenarios/compare-jetto.json");
   j["closed_loop"]["input_bund"] = 4;
-  CHECK_THROWS_WITH(parse_scenario(j, "f.json"), Catch::Contains("unknown key 'input_bund'"));
+  CHECK_THROWS_WITH(parse_scenario(j, "f.json"), Catch::Contains("unknown key 'closed_loop.input_bund' (did you mean 'closed_loop.input_bound'?)"));
   j = io::read_json(FLEXINV_SOURCE_DIR "/scenarios/compare-jetto.json");
   j["limits"] = io::Json::object();
   CHECK_THROWS_WITH(parse_scenario(j, "f.json"), Catch::Contains("does not apply with closed_loop"));

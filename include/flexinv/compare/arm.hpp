@@ -23,6 +23,7 @@
 #include "flexinv/compare/sweep.hpp"
 #include "flexinv/inversion/deformation.hpp"
 #include "flexinv/io/json.hpp"
+#include "flexinv/io/output.hpp"
 #include "flexinv/lti/state_space.hpp"
 #include "flexinv/model/lumped.hpp"
 #include "flexinv/progress.hpp"
@@ -154,7 +155,11 @@ SweepData run_arm_sweep(const ArmComparison& c, int shard = 0, int shards = 1, c
 io::Json arm_summary_json(const ArmComparison& c, const SweepData* sweep, const std::string& app);
 
 /// Writes DIR/summary.json, responses.csv, robustness_frequency.csv,
-/// robustness_damping.csv and (with a sweep) sweep_runs.csv.
+/// robustness_damping.csv and (with a sweep) sweep_runs.csv, all or none
+/// (io::OutputFolder: an error leaves the previous files and no new one).
 void write_arm_outputs(const ArmComparison& c, const SweepData* sweep, const std::string& app, const std::string& dir);
+/// The same files under the temporary names of `out` (the caller commits): the
+/// app opens the folder before computing, so an unwritable one fails first.
+void write_arm_outputs(const ArmComparison& c, const SweepData* sweep, const std::string& app, io::OutputFolder& out);
 
 }  // namespace flexinv::compare

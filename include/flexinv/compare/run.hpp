@@ -11,6 +11,7 @@
 #include "flexinv/compare/scenario.hpp"
 #include "flexinv/compare/sweep.hpp"
 #include "flexinv/io/json.hpp"
+#include "flexinv/io/output.hpp"
 #include "flexinv/shaping/design.hpp"
 #include "flexinv/shaping/vibration.hpp"
 
@@ -64,7 +65,11 @@ std::vector<Command> commands_of(const Comparison& c);
 io::Json summary_json(const Comparison& c, const SweepData* sweep, const std::string& app);
 
 /// Writes DIR/summary.json, responses.csv, robustness_frequency.csv,
-/// robustness_damping.csv and (with a sweep) sweep_runs.csv.
+/// robustness_damping.csv and (with a sweep) sweep_runs.csv, all or none
+/// (io::OutputFolder: an error leaves the previous files and no new one).
 void write_outputs(const Comparison& c, const SweepData* sweep, const std::string& app, const std::string& dir);
+/// The same files under the temporary names of `out` (the caller commits): the
+/// app opens the folder before computing, so an unwritable one fails first.
+void write_outputs(const Comparison& c, const SweepData* sweep, const std::string& app, io::OutputFolder& out);
 
 }  // namespace flexinv::compare

@@ -29,6 +29,9 @@ enum class KeyType {
   complex_array,  ///< an array of numbers or [re, im] pairs, |re|, |im| <= max(|min|, |max|)
   matrix,         ///< an array of rows of equal length, numbers in [min, max]
   string_or_object,  ///< a file name (string) or an object whose keys are the rows below it
+  string_array,   ///< an array of strings, each one of `choices` when that is not empty
+  number_or_object,  ///< a number in [min, max] or an object whose keys are the rows below it
+  string_or_object_array,  ///< a string (one of `choices` when not empty) or an array of objects (rows "path[].key")
   any,            ///< anything (free-form annotations such as "units"); not read
 };
 
