@@ -1,4 +1,5 @@
-// Strict reading of the comparison's scenario files.
+// Strict reading of the comparison's scenario files: check_scenario (the
+// schema, compare/schema.hpp) first, then the relations that need the models.
 
 #include "flexinv/compare/scenario.hpp"
 
@@ -131,7 +132,6 @@ VectorXd positive_vector(const Json& j, const std::string& key, Eigen::Index n, 
 
 /// The "arm" block (ArmSpec); every value checked, the models built once to validate them.
 void parse_arm(const Json& j, const std::string& where, ArmSpec& a) {
-  check_keys(j, where, {"model", "path", "feedback", "limits", "inversion", "true_arm", "simulation"});
   a.enabled = true;
   {
     if (!j.contains("model")) throw ScenarioError(where + ": model is required (\"flexarm\" or an object of lumped coefficients)");
@@ -159,7 +159,6 @@ void parse_arm(const Json& j, const std::string& where, ArmSpec& a) {
   {
     const std::string w = where + ": path";
     const Json& p = io::get<Json>(j, "path", where);
-    check_keys(p, w, {"start_deg", "end_deg", "transition_order"});
     a.start = io::get_vector(p, "start_deg", w) * (M_PI / 180);
     a.end = io::get_vector(p, "end_deg", w) * (M_PI / 180);
     if (a.start.size() != n || a.end.size() != n)
@@ -179,7 +178,6 @@ void parse_arm(const Json& j, const std::string& where, ArmSpec& a) {
   {
     const std::string w = where + ": feedback";
     const Json& f = io::get<Json>(j, "feedback", where);
-    check_keys(f, w, {"F_P", "F_D", "measure"});
     a.F_P = positive_vector(f, "F_P", n, w).asDiagonal();
     a.F_D = positive_vector(f, "F_D", n, w).asDiagonal();
     const std::string ms = io::get_or<std::string>(f, "measure", "collocated", w);
@@ -190,7 +188,6 @@ void parse_arm(const Json& j, const std::string& where, ArmSpec& a) {
   {
     const std::string w = where + ": limits";
     const Json& l = io::get<Json>(j, "limits", where);
-    check_keys(l, w, {"velocity", "acceleration", "jerk", "torque"});
     a.velocity = positive_vector(l, "velocity", n, w);
     a.acceleration = positive_vector(l, "acceleration", n, w);
     a.jerk = l.contains("jerk") ? positive_vector(l, "jerk", n, w, true)
@@ -200,7 +197,6 @@ void parse_arm(const Json& j, const std::string& where, ArmSpec& a) {
   {
     const std::string w = where + ": inversion";
     const Json iv = io::get_or<Json>(j, "inversion", Json::object(), where);
-    check_keys(iv, w, {"methods", "T", "minimum_time", "T_tolerance", "delta", "fft", "ilc", "regulation"});
     if (iv.contains("methods")) {
       if (!iv.at("methods").is_array()) throw ScenarioError(w + ": methods must be an array of names");
       for (const auto& m : iv.at("methods")) {
@@ -226,7 +222,6 @@ void parse_arm(const Json& j, const std::string& where, ArmSpec& a) {
     {
       const std::string wf = w + ": fft";
       const Json f = io::get_or<Json>(iv, "fft", Json::object(), w);
-      check_keys(f, wf, {"samples", "tolerance", "max_iterations"});
       a.fft.samples = samples(f, wf, a.fft.samples);
       a.fft.tolerance = positive(f, "tolerance", a.fft.tolerance, wf);
       a.fft.max_iterations = int(integer_or(f, "max_iterations", a.fft.max_iterations, 1, wf));
@@ -234,7 +229,6 @@ void parse_arm(const Json& j, const std::string& where, ArmSpec& a) {
     {
       const std::string wi = w + ": ilc";
       const Json f = io::get_or<Json>(iv, "ilc", Json::object(), w);
-      check_keys(f, wi, {"samples", "tolerance", "max_iterations", "gain_p", "filter"});
       a.ilc.samples = samples(f, wi, a.ilc.samples);
       a.ilc.tolerance = positive(f, "tolerance", a.ilc.tolerance, wi);
       a.ilc.max_iterations = int(integer_or(f, "max_iterations", a.ilc.max_iterations, 1, wi));
@@ -249,7 +243,6 @@ void parse_arm(const Json& j, const std::string& where, ArmSpec& a) {
     {
       const std::string wr = w + ": regulation";
       const Json f = io::get_or<Json>(iv, "regulation", Json::object(), w);
-      check_keys(f, wr, {"degree", "tolerance", "max_iterations"});
       a.regulation.degree = int(integer_or(f, "degree", a.regulation.degree, 2, wr));
       if (a.regulation.degree > 200)
         throw ScenarioError(detail::message(wr, ": degree must be <= 200 (got ", a.regulation.degree, ")"));
@@ -267,7 +260,6 @@ void parse_arm(const Json& j, const std::string& where, ArmSpec& a) {
   {
     const std::string w = where + ": true_arm";
     const Json t = io::get_or<Json>(j, "true_arm", Json::object(), where);
-    check_keys(t, w, {"frequency_scale", "damping_scale"});
     a.true_frequency_scale = positive(t, "frequency_scale", 1, w);
     a.true_damping_scale = positive(t, "damping_scale", 1, w);
     try {
@@ -279,7 +271,6 @@ void parse_arm(const Json& j, const std::string& where, ArmSpec& a) {
   {
     const std::string w = where + ": simulation";
     const Json si = io::get_or<Json>(j, "simulation", Json::object(), where);
-    check_keys(si, w, {"rtol", "atol", "output_step", "tail", "robustness_rtol"});
     a.cvode.rtol = positive(si, "rtol", 1e-8, w);
     a.cvode.atol = positive(si, "atol", 1e-10, w);
     a.output_step = positive(si, "output_step", 2e-3, w);
@@ -394,9 +385,6 @@ inversion::ZpkPlant<double> close_loop(ClosedLoopSpec& cl) {
 
 CompareScenario parse_scenario(const Json& j, const std::string& where) {
   check_scenario(j, where);  // types, ranges, unknown keys, work limits: before any model is built
-  check_keys(j, where, {"app", "description", "plant", "true_plant", "y1", "limits", "settle_band", "shaping",
-                        "exact_inversion", "robustness", "sweep", "measure", "closed_loop", "pseudo_inversion", "units",
-                        "arm"});
   CompareScenario s;
   if (j.contains("app") && io::get<std::string>(j, "app", where) != "flexinv-compare")
     throw ScenarioError(detail::message(where, ": app is '", j.at("app").get<std::string>(),
@@ -418,7 +406,6 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
   if (j.contains("closed_loop")) {
     const std::string w = where + ": closed_loop";
     const Json& cj = j.at("closed_loop");
-    check_keys(cj, w, {"controller", "input_bound", "reference_shape", "peak_step", "peak_tail", "min_duration"});
     for (const char* k : {"limits", "true_plant"})
       if (j.contains(k))
         throw ScenarioError(detail::message(where, ": '", k, "' does not apply with closed_loop (the limit is ",
@@ -430,7 +417,6 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
     {
       const std::string wc = w + ": controller";
       const Json& c = io::get<Json>(cj, "controller", w);
-      check_keys(c, wc, {"type", "poles"});
       const std::string type = io::get<std::string>(c, "type", wc);
       if (type != "state_feedback_with_integrator")
         throw ScenarioError(detail::message(wc, ": type is '", type, "'; expected \"state_feedback_with_integrator\""));
@@ -450,7 +436,6 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
     s.true_plant = s.design;
     const std::string ws = w + ": reference_shape";
     const Json& rs = io::get<Json>(cj, "reference_shape", w);
-    check_keys(rs, ws, {"velocity", "acceleration", "jerk"});
     if (!rs.contains("velocity") || !rs.contains("acceleration"))
       throw ScenarioError(ws + ": velocity and acceleration are required (the rigid reference's shape before its time scaling)");
     s.limits.theta_min = -1e300;
@@ -465,8 +450,6 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
   if (j.contains("pseudo_inversion")) {
     const std::string w = where + ": pseudo_inversion";
     const Json& pj = j.at("pseudo_inversion");
-    check_keys(pj, w, {"enabled", "control_points", "degree", "transient_time", "sample_step", "q1", "q2", "desired",
-                       "tighten_rounds"});
     auto& ps = s.pseudo;
     ps.enabled = boolean_or(pj, "enabled", true, w);
     if (ps.enabled && !s.closed_loop.enabled)
@@ -486,7 +469,6 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
     ps.tighten_rounds = int(integer_or(pj, "tighten_rounds", ps.tighten_rounds, 0, w));
     const std::string wd = w + ": desired";
     const Json& d = io::get<Json>(pj, "desired", w);
-    check_keys(d, wd, {"type", "a", "b"});
     const std::string type = io::get<std::string>(d, "type", wd);
     if (type != "s_curve") throw ScenarioError(detail::message(wd, ": type is '", type, "'; expected \"s_curve\""));
     ps.desired_a = number_or(d, "a", 0, wd);
@@ -498,7 +480,6 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
   if (!s.closed_loop.enabled && !s.arm.enabled) {
     const std::string w = where + ": limits";
     const Json& l = io::get<Json>(j, "limits", where);
-    check_keys(l, w, {"theta_min", "theta_max", "theta_dot_max", "theta_ddot_max", "theta_dddot_max"});
     s.limits.theta_min = number(l, "theta_min", w);
     s.limits.theta_max = number(l, "theta_max", w);
     s.limits.theta_dot_max = positive(l, "theta_dot_max", 1, w);
@@ -521,7 +502,6 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
   const Json sh = io::get_or<Json>(j, "shaping", Json::object(), where);
   {
     const std::string w = where + ": shaping";
-    check_keys(sh, w, {"shapers", "tolerance", "modes", "rescale_rigid_limits", "grid"});
     if (sh.contains("shapers")) {
       if (!sh.at("shapers").is_array()) throw ScenarioError(w + ": shapers must be an array of names");
       for (const auto& n : sh.at("shapers")) {
@@ -564,7 +544,6 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
     } else if (modes.is_array()) {
       for (std::size_t i = 0; i < modes.size(); ++i) {
         const std::string wm = detail::message(w, ": modes[", i, "]");
-        check_keys(modes[i], wm, {"omega", "zeta"});
         shaping::Mode<double> m{positive(modes[i], "omega", 1, wm), number(modes[i], "zeta", wm)};
         if (!modes[i].contains("omega")) throw ScenarioError(wm + ": omega is required");
         if (!(m.zeta >= 0 && m.zeta < 1))
@@ -581,7 +560,6 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
   const Json ei = io::get_or<Json>(j, "exact_inversion", Json::object(), where);
   {
     const std::string w = where + ": exact_inversion";
-    check_keys(ei, w, {"enabled", "order", "eps0", "eps1", "hermite_step", "search"});
     s.exact_inversion = boolean_or(ei, "enabled", true, w);
     s.inversion.order = int(integer_or(ei, "order", 2, 1, w));
     s.inversion.eps0 = positive(ei, "eps0", 2e-4, w);
@@ -589,7 +567,6 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
     s.inversion.hermite_step = positive(ei, "hermite_step", 1e-3, w);
     const Json se = io::get_or<Json>(ei, "search", Json::object(), w);
     const std::string ws = w + ": search";
-    check_keys(se, ws, {"tau_initial", "growth", "tau_tolerance", "tau_cap", "scan_points"});
     auto& ms = s.inversion.search;
     ms.tau_initial = positive(se, "tau_initial", ms.tau_initial, ws);
     ms.growth = positive(se, "growth", ms.growth, ws);
@@ -602,11 +579,9 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
   const Json rb = io::get_or<Json>(j, "robustness", Json::object(), where);
   {
     const std::string w = where + ": robustness";
-    check_keys(rb, w, {"frequency_scale", "damping_scale", "tolerance", "overdamped"});
     auto grid = [&](const char* key, double& lo, double& hi, int& n) {
       if (!rb.contains(key)) return;
       const std::string wg = w + ": " + key;
-      check_keys(rb.at(key), wg, {"min", "max", "points"});
       lo = positive(rb.at(key), "min", lo, wg);
       hi = positive(rb.at(key), "max", hi, wg);
       n = int(integer_or(rb.at(key), "points", n, 3, wg));
@@ -626,7 +601,6 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
   const Json sw = io::get_or<Json>(j, "sweep", Json::object(), where);
   {
     const std::string w = where + ": sweep";
-    check_keys(sw, w, {"runs", "seed", "frequency_scale", "damping_scale"});
     s.sweep.runs = integer_or(sw, "runs", 0, 0, w);
     s.sweep.seed = std::uint64_t(integer_or(sw, "seed", 1, 0, w));
     if (sw.contains("frequency_scale"))
@@ -638,7 +612,6 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
   const Json un = io::get_or<Json>(j, "units", Json::object(), where);
   {
     const std::string w = where + ": units";
-    check_keys(un, w, {"command", "output", "input"});
     s.units.command = io::get_or<std::string>(un, "command", s.units.command, w);
     s.units.output = io::get_or<std::string>(un, "output", s.units.output, w);
     s.units.input = io::get_or<std::string>(un, "input", s.closed_loop.enabled ? s.units.input : s.units.command, w);
@@ -647,7 +620,6 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
   const Json me = io::get_or<Json>(j, "measure", Json::object(), where);
   {
     const std::string w = where + ": measure";
-    check_keys(me, w, {"max_step", "horizon"});
     s.measure.max_step = number_or(me, "max_step", 0, w);
     if (s.measure.max_step < 0) throw ScenarioError(detail::message(w, ": max_step must be >= 0 (got ", s.measure.max_step, ")"));
     s.measure.horizon = positive(me, "horizon", 600, w);

@@ -51,7 +51,7 @@ void add_distribution_keys(io::Schema& s, const std::string& at, const std::stri
   s.add(Key(at + ".min", T::number, "uniform: lower end; normal: draws below are redrawn (default mean/1000)").above(0, 100));
   s.add(Key(at + ".max", T::number, "uniform: upper end (>= min); normal: draws above are redrawn (default 1000 x mean)").above(0, 100));
   s.add(Key(at + ".mean", T::number, "normal: mean (min < mean < max)").above(0, 100).def(1.0));
-  s.add(Key(at + ".std", T::number, "normal: standard deviation").req().in(0, 100));
+  s.add(Key(at + ".std", T::number, "normal: standard deviation (required there)").in(0, 100));
 }
 
 /// A robustness grid under `at`.
@@ -65,18 +65,24 @@ void add_grid_keys(io::Schema& s, const std::string& at, const std::string& doc,
 void add_arm_keys(io::Schema& s) {
   section(s, "arm", "a nonlinear two-link arm instead of a plant (De Luca, Panzieri & Ulivi); excludes plant, true_plant, y1, limits, closed_loop, pseudo_inversion, exact_inversion, measure");
   s.add(Key("arm.model", T::string_or_object, "\"flexarm\" (the FLEXARM preset) or an object of lumped coefficients (keys below)").req());
-  s.add(Key("arm.model.comment", T::text, "free text"));
-  s.add(Key("arm.model.J1", T::number, "inertia coefficient J1").req().above(0, 1e6).with_unit("kg m^2"));
-  s.add(Key("arm.model.J2", T::number, "inertia coefficient J2").req().above(0, 1e6).with_unit("kg m^2"));
-  s.add(Key("arm.model.h3", T::number, "coupling coefficient h3").req().in(-1e6, 1e6).with_unit("kg m^2"));
-  s.add(Key("arm.model.h", T::number_array, "modal coupling coefficients h_i, one per mode").req().in(-1e6, 1e6).items(1, 10));
-  s.add(Key("arm.model.frequency_hz", T::number_array, "clamped modal frequencies, one per mode").req().above(0, 1e4).items(1, 10).with_unit("Hz"));
-  s.add(Key("arm.model.damping_ratio", T::number_array, "modal damping ratios, one per mode").req().in(0, 10).items(1, 10));
-  s.add(Key("arm.model.mode_slope_at_base", T::number_array, "mode slopes at the link base, one per mode").req().in(-1e6, 1e6).items(1, 10));
-  s.add(Key("arm.model.mode_at_tip", T::number_array, "mode values at the tip, one per mode").req().in(-1e6, 1e6).items(1, 10));
-  s.add(Key("arm.model.l1", T::number, "upper arm length").req().above(0, 1e3).with_unit("m"));
-  s.add(Key("arm.model.l2", T::number, "forearm length").req().above(0, 1e3).with_unit("m"));
-  s.add(Key("arm.model.inertia_form", T::string, "inertia matrix form").one_of({"full", "undeformed"}).def("full"));
+  // the rows of a lumped model file (flexinv-manipulator-inversion's add_model_keys, apps/), inline here
+  const std::string p = "arm.model.";
+  s.add(Key(p + "model", T::string, "model kind (preset files)").one_of({"lumped_two_link"}));
+  s.add(Key(p + "description", T::text, "free text"));
+  s.add(Key(p + "comment", T::text, "free text"));
+  s.add(Key(p + "units", T::any, "free-form unit annotations (not read)"));
+  s.add(Key(p + "inertia_form", T::string, "full B(q) or B(theta, 0)").one_of({"full", "undeformed"}).def("full"));
+  s.add(Key(p + "J1", T::number, "b11 - b12 at theta2 = pi/2").req().above(0, 1e6).with_unit("kg m^2"));
+  s.add(Key(p + "J2", T::number, "forearm inertia about joint 2").req().above(0, 1e6).with_unit("kg m^2"));
+  s.add(Key(p + "h3", T::number, "coupling of the rigid links (x cos theta2)").req().in(-1e6, 1e6).with_unit("kg m^2"));
+  s.add(Key(p + "h", T::number_array, "coupling of joint 1 with each mode").req().in(-1e6, 1e6).items(1, 10));
+  s.add(Key(p + "frequency_hz", T::number_array, "mode frequencies, joints held").req().above(0, 1e4).items(1, 10).with_unit("Hz"));
+  s.add(Key(p + "damping_ratio", T::number_array, "modal damping ratios").req().in(0, 10).items(1, 10));
+  s.add(Key(p + "mode_slope_at_base", T::number_array, "phi_i'(0) per mode").req().in(-1e6, 1e6).items(1, 10).with_unit("rad per unit delta"));
+  s.add(Key(p + "mode_at_tip", T::number_array, "phi_i(l2) per mode").req().in(-1e6, 1e6).items(1, 10).with_unit("m per unit delta"));
+  s.add(Key(p + "l1", T::number, "first link length").req().above(0, 1e3).with_unit("m"));
+  s.add(Key(p + "l2", T::number, "forearm length").req().above(0, 1e3).with_unit("m"));
+  s.add(Key(p + "forearm_mass", T::number, "informative").in(0, 1e6).with_unit("kg"));
   section(s, "arm.path", "the rest-to-rest tip move", true);
   s.add(Key("arm.path.start_deg", T::number_array, "tip (= joint at rest) angles before the move, one per joint").req().in(-360, 360).items(2, 2).with_unit("deg"));
   s.add(Key("arm.path.end_deg", T::number_array, "tip angles after the move (every joint moves)").req().in(-360, 360).items(2, 2).with_unit("deg"));

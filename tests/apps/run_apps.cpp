@@ -11,6 +11,7 @@
 #include <fcntl.h>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <map>
 #include <string>
@@ -230,4 +231,106 @@ TEST_CASE("inputs that crashed or hung the apps now end in one error line") {
                            previous_run("big").string()}, -1, 60);
   CHECK(big.status == 1);
   CHECK(big.err.find("setpoints.times") != std::string::npos);
+}
+
+// flexinv-compare: the same command line and the same all-or-nothing output
+namespace {
+bool have_compare() {
+  if (fs::exists(app("flexinv-compare"))) return true;
+  WARN("flexinv-compare not built next to the tests: skipped");
+  return false;
+}
+
+/// A shipped comparison scenario with a short sweep and coarse robustness grids (about 1 s).
+Json quick_compare(const std::string& file) {
+  Json s = shipped(file);
+  s["sweep"]["runs"] = 4;
+  s["robustness"]["frequency_scale"]["points"] = 11;
+  s["robustness"]["damping_scale"]["points"] = 5;
+  return s;
+}
+}  // namespace
+
+TEST_CASE("flexinv-compare: --version, --schema, --check; usage errors exit 2") {
+  if (!have_compare()) return;
+  const Outcome v = run({"flexinv-compare", "--version"});
+  CHECK(v.status == 0);
+  CHECK(v.out.find("flexinv-compare 0.") == 0);
+  CHECK(v.out.find("scenario schema 1") != std::string::npos);
+  CHECK(run({"flexinv-compare"}).status == 2);
+  CHECK(run({"flexinv-compare", "--bogus", "x.json"}).status == 2);
+  CHECK(run({"flexinv-compare", "x.json", "--shard", "0/2", "--merge", "a"}).status == 2);
+  const Outcome sc = run({"flexinv-compare", "--schema"});
+  CHECK(sc.status == 0);
+  CHECK(sc.out.find("| key | type | range |") == 0);
+  CHECK(sc.out.find("| `arm.inversion.fft.samples` | integer | [16, 65536] |") != std::string::npos);
+  for (const char* f : {"compare-piazzi-visioli.json", "compare-jetto.json", "compare-flexarm.json"}) {
+    CAPTURE(f);
+    const Outcome ok = run({"flexinv-compare", "--check", kSource + "/scenarios/" + f});
+    CHECK(ok.status == 0);
+    CHECK(ok.out.find("valid") != std::string::npos);
+  }
+  Json s = shipped("compare-jetto.json");
+  s["closed_loop"]["input_bund"] = 4;
+  const Outcome bad = run({"flexinv-compare", "--check", scenario("input_bund.json", s).string()});
+  CHECK(bad.status == 1);
+  CHECK(bad.err.find("flexinv-compare: error: ") == 0);
+  CHECK(bad.err.find("input_bund.json: unknown key 'closed_loop.input_bund' (did you mean 'closed_loop.input_bound'?)") !=
+        std::string::npos);
+}
+
+TEST_CASE("flexinv-compare: a run replaces the previous files; an error leaves them and nothing new") {
+  if (!have_compare()) return;
+  // success: every file in place, no temporary left
+  {
+    const fs::path d = previous_run("compare_success");
+    const Outcome r = run({"flexinv-compare", scenario("pv.json", quick_compare("compare-piazzi-visioli.json")).string(),
+                           "--out", d.string()});
+    REQUIRE(r.status == 0);
+    CHECK(fs::exists(d / "trajectory.csv"));  // an old file of another name stays
+    for (const char* f : {"summary.json", "responses.csv", "robustness_frequency.csv", "robustness_damping.csv", "sweep_runs.csv"})
+      CHECK(fs::exists(d / f));
+    CHECK(Json::parse(slurp(d / "summary.json")).contains("methods"));
+    for (const auto& f : fs::directory_iterator(d)) CHECK(f.path().filename().string()[0] != '.');
+  }
+  // refused by the reader (each scenario kind), before any work
+  for (const auto& [file, edit] : std::vector<std::pair<std::string, std::function<void(Json&)>>>{
+           {"compare-piazzi-visioli.json", [](Json& j) { j["sweep"]["runs"] = 1e6; }},
+           {"compare-jetto.json", [](Json& j) { j["pseudo_inversion"]["sample_step"] = 1e-6; }},
+           {"compare-flexarm.json", [](Json& j) { j["arm"]["inversion"]["ilc"]["samples"] = 0; }}}) {
+    CAPTURE(file);
+    const fs::path d = previous_run("compare_reader_error");
+    const auto before = snapshot(d);
+    Json s = quick_compare(file);
+    edit(s);
+    const Outcome r = run({"flexinv-compare", scenario("bad-" + file, s).string(), "--out", d.string()});
+    CHECK(r.status == 1);
+    CHECK(r.err.find("bad-" + file) != std::string::npos);
+    CHECK(snapshot(d) == before);
+  }
+  // a failed write after the work (file-size limit): the previous files intact, no temporary
+  {
+    const fs::path d = previous_run("compare_write_failure");
+    const auto before = snapshot(d);
+    const Outcome r = run({"flexinv-compare", scenario("pv.json", quick_compare("compare-piazzi-visioli.json")).string(),
+                           "--out", d.string()}, 65536);
+    CHECK(r.status == 1);
+    CHECK(r.err.find("failed") != std::string::npos);
+    CHECK(snapshot(d) == before);
+  }
+  // an output folder that cannot be created fails before the work and leaves no folder
+  {
+    const fs::path root = scratch() / "compare_new_folder";
+    fs::remove_all(root);
+    fs::create_directories(root);
+    std::ofstream(root / "file") << "x";
+    const Outcome r = run({"flexinv-compare", kSource + "/scenarios/compare-flexarm.json", "--out", (root / "file" / "sub").string()});
+    CHECK(r.status == 1);
+    CHECK(r.err.find("output folder") != std::string::npos);
+    CHECK(r.out.empty());  // nothing computed (a run prints its table)
+    Json s = quick_compare("compare-piazzi-visioli.json");
+    s["settle_band"] = 2;
+    CHECK(run({"flexinv-compare", scenario("band2.json", s).string(), "--out", (root / "a" / "b").string()}).status == 1);
+    CHECK(!fs::exists(root / "a"));
+  }
 }
