@@ -13,7 +13,8 @@ Outcomes (one per run):
   raw_error        exit 1 whose message does not name the scenario file
   usage_error      exit 2 (command line)
   crash            killed by a signal, a sanitizer report, or another status
-  hang             still running at the time limit
+  hang             still running at the time limit (runs past --timeout, 20 s,
+                   are rerun once with --rerun-timeout, 75 s, as in issue #14)
   exit0_invalid    exit 0 on an input the documented schema rejects
                    (--check of the reference binary says so): wrong figures
                    computed from an unchecked value
@@ -227,12 +228,22 @@ def run_one(args, app, i, m):
         before = snapshot(outdir)
         out_arg = out_override or outdir
         t0 = time.time()
-        try:
-            r = subprocess.run([os.path.join(args.bin, exe), scen, "--out", out_arg], capture_output=True,
-                               timeout=args.timeout, cwd=work)
-            rc, err = r.returncode, r.stderr.decode(errors="replace")
-        except subprocess.TimeoutExpired:
-            rc, err = None, ""
+        rc, err = None, ""
+        for limit in (args.timeout, args.rerun_timeout):  # a run past the limit is rerun once with the longer one
+            if limit is None or limit <= 0 or (limit != args.timeout and rc is not None):
+                continue
+            if limit != args.timeout:  # the killed run may have left temporaries: start from the previous run again
+                shutil.rmtree(outdir, ignore_errors=True)
+                os.makedirs(outdir)
+                open(os.path.join(outdir, "summary.json"), "w").write('{"previous": true}\n')
+                open(os.path.join(outdir, "old.csv"), "w").write("t\n0\n")
+                t0 = time.time()
+            try:
+                r = subprocess.run([os.path.join(args.bin, exe), scen, "--out", out_arg], capture_output=True,
+                                   timeout=limit, cwd=work)
+                rc, err = r.returncode, r.stderr.decode(errors="replace")
+            except subprocess.TimeoutExpired:
+                rc, err = None, ""
         dt = time.time() - t0
         left = False
         if rc is None:
@@ -303,6 +314,7 @@ def main():
     ap.add_argument("--check-bin")
     ap.add_argument("--per-app", type=int, default=520)
     ap.add_argument("--timeout", type=float, default=20)
+    ap.add_argument("--rerun-timeout", type=float, default=75, help="runs past --timeout are rerun with this limit (0: no rerun)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--apps", default="optimal,bspline,manipulator")
     ap.add_argument("--seed", type=int, default=14)

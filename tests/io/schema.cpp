@@ -108,3 +108,38 @@ TEST_CASE("the Markdown table has one row per key with range, default and unit")
   for (char c : md) rows += c == '\n';
   CHECK(rows == demo().keys.size() + 2);
 }
+
+TEST_CASE("string arrays, a number or an object, a string or an array of objects") {
+  io::Schema s{"mixed", "1", {}};
+  s.add(Key("names", T::string_array, "names").one_of({"zv", "zvd"}).items(0, 3));
+  s.add(Key("scale", T::number_or_object, "scale").above(0, 10));
+  s.add(Key("scale.distribution", T::string, "kind").req().one_of({"uniform"}));
+  s.add(Key("scale.min", T::number, "lower end").above(0, 10));
+  s.add(Key("modes", T::string_or_object_array, "modes").one_of({"design_plant"}).items(1, 2));
+  s.add(Key("modes[].omega", T::number, "omega").req().above(0, 100));
+  auto ok = [&](const std::string& text) { CHECK_NOTHROW(io::validate(io::parse_json(text, "m.json"), s, "m.json")); };
+  auto bad = [&](const std::string& text, const std::string& fragment) {
+    CAPTURE(text);
+    CHECK_THROWS_WITH(io::validate(io::parse_json(text, "m.json"), s, "m.json"), Contains("m.json") && Contains(fragment));
+  };
+  ok(R"({"names": ["zv", "zvd"], "scale": 2, "modes": "design_plant"})");
+  ok(R"({"names": [], "scale": {"distribution": "uniform", "min": 0.5}, "modes": [{"omega": 3}]})");
+  bad(R"({"names": ["zv", "zx"]})", "names[1] = \"zx\": not an allowed value (did you mean \"zv\"?)");
+  bad(R"({"names": "zv"})", "names = \"zv\": expected an array of strings");
+  bad(R"({"names": ["zv", "zv", "zvd", "zv"]})", "4 entries; allowed 0 to 3");
+  bad(R"({"names": [1]})", "names[0] = 1");
+  bad(R"({"scale": 0})", "scale = 0: out of range: expected a number or an object in (0, 10]");
+  bad(R"({"scale": true})", "a boolean is not a number");
+  bad(R"({"scale": "2"})", "scale = \"2\"");
+  bad(R"({"scale": {"min": 1}})", "key 'scale.distribution' is missing");
+  bad(R"({"scale": {"distribution": "uniform", "mn": 1}})", "unknown key 'scale.mn' (did you mean 'scale.min'?)");
+  bad(R"({"modes": "design_arm"})", "modes = \"design_arm\": not an allowed value");
+  bad(R"({"modes": []})", "0 entries; allowed 1 to 2");
+  bad(R"({"modes": [{"omega": -1}]})", "modes[0].omega = -1: out of range");
+  bad(R"({"modes": [3]})", "each entry must be an object");
+  bad(R"({"modes": {"omega": 3}})", "expected a string or an array of objects");
+  const std::string md = io::schema_markdown(s);
+  CHECK(md.find("| `names` | array of strings | `\"zv\"`, `\"zvd\"`; 0–3 entries |") != std::string::npos);
+  CHECK(md.find("| `scale` | number or object | (0, 10] |") != std::string::npos);
+  CHECK(md.find("| `modes` | string or array of objects | `\"design_plant\"`; 1–2 entries |") != std::string::npos);
+}
