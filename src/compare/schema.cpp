@@ -5,7 +5,9 @@
 
 #include "flexinv/compare/schema.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <string>
 
 namespace flexinv::compare {
@@ -150,7 +152,7 @@ io::Schema build() {
   s.add(open(Key("settle_band", T::number, "settle band relative to the move"), 0, 1).def(0.02));
   section(s, "shaping", "the input shapers on the rigid time-optimal profile");
   s.add(Key("shaping.shapers", T::string_array, "shapers run (default: all seven)").one_of({"zv", "zvd", "zvdd", "ei", "ei2", "ei3", "mzv"}).items(0, 20));
-  s.add(open(Key("shaping.tolerance", T::number, "residual vibration the EI shapers allow (V_tol)"), 0, 0.5).def(0.05));
+  s.add(Key("shaping.tolerance", T::number, "residual vibration the EI shapers allow (V_tol; below 1e-6 their design scan fails)").below(0.5, 1e-6).def(0.05));
   s.add(Key("shaping.modes", T::string_or_object_array, "modes shaped for: \"design_plant\" (its complex pole pairs; default), \"design_arm\" (with arm; default there) or [{omega, zeta}, ...]").one_of({"design_plant", "design_arm"}).items(1, 20));
   s.add(Key("shaping.modes[].omega", T::number, "natural frequency").req().above(0, 1e6).with_unit("rad/s"));
   s.add(Key("shaping.modes[].zeta", T::number, "damping ratio").req().below(1, 0));
@@ -255,6 +257,27 @@ void check_scenario(const io::Json& j, const std::string& file) {
       fail("pseudo_inversion.control_points", p.at("control_points"),
            detail::message("(transient_time / sample_step) x control_points = ", n * p.at("control_points").get<double>(),
                            ": at most 5e6 (the design matrix)"));
+  }
+  if (j.contains("closed_loop")) {
+    // the loop's eigenvalues are the placed poles: stable, and the input's peak is sampled for
+    // 8 time constants of the slowest one (or peak_tail) at peak_step
+    const io::Json& cl = j.at("closed_loop");
+    const io::Json& poles = cl.at("controller").at("poles");
+    double slowest = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < poles.size(); ++i) {
+      const double re = poles[i].is_number() ? poles[i].get<double>() : poles[i][0].get<double>();
+      if (!(re < 0))
+        fail(detail::message("closed_loop.controller.poles[", i, "]"), poles[i],
+             "the placed poles must lie in the open left half-plane (a stable loop)");
+      slowest = std::min(slowest, -re);
+    }
+    const double step = cl.contains("peak_step") ? cl.at("peak_step").get<double>() : 1e-3;
+    const double tail = cl.contains("peak_tail") && cl.at("peak_tail").get<double>() > 0 ? cl.at("peak_tail").get<double>()
+                                                                                        : 8 / slowest;
+    if (!(tail / step <= 1e7))
+      fail("closed_loop.peak_step", io::Json(step),
+           detail::message("the input's peak sampled over ", tail, " s (peak_tail, or 8 time constants of the slowest ",
+                           "placed pole) at this step is ", tail / step, " samples: at most 1e7"));
   }
   if (j.contains("exact_inversion")) {
     const io::Json& e = j.at("exact_inversion");

@@ -129,6 +129,14 @@ TEST_CASE("bad comparison inputs name the file, the key, the value and the allow
           {"exact_inversion.search.tau_initial = 50000", "<= exact_inversion.search.tau_cap"});
   refused("piazzi-visioli", [](Json& j) { j["exact_inversion"]["search"]["tau_tolerance"] = 1e-300; },
           {"exact_inversion.search.tau_tolerance = 1e-300", "[1e-09, 1] (s)"});
+  refused("jetto", [](Json& j) { j["closed_loop"]["controller"]["poles"][0][0] = 5e-324; },  // was std::bad_alloc
+          {"closed_loop.controller.poles[0] = [5e-324,0]", "open left half-plane"});
+  refused("jetto", [](Json& j) { j["closed_loop"]["controller"]["poles"][5][0] = -1e-5; },
+          {"closed_loop.peak_step = 0.001", "at most 1e7"});
+  refused("piazzi-visioli", [](Json& j) { j["shaping"]["tolerance"] = 5e-324; },  // was "ei_shaper: internal: ..."
+          {"shaping.tolerance = 5e-324", "[1e-06, 0.5)"});
+  refused("piazzi-visioli", [](Json& j) { j["y1"] = 2147483647; }, {"y1 = 2147483647", "[-1000, 1000] (m)"});  // was std::bad_alloc
+  refused("piazzi-visioli", [](Json& j) { j["sweep"]["runs"] = 2147483647; }, {"sweep.runs = 2147483647"});  // ran for hours
   // sections of the wrong kind
   refused("piazzi-visioli", [](Json& j) { j["sweep"] = 1; }, {"sweep = 1", "expected an object"});
   refused("piazzi-visioli", [](Json& j) { j["shaping"] = Json::array(); }, {"shaping = []", "expected an object"});
