@@ -251,7 +251,7 @@ Json quick_compare(const std::string& file) {
 }
 }  // namespace
 
-TEST_CASE("flexinv-compare: --version, --schema, --check; usage errors exit 2") {
+TEST_CASE("flexinv-compare: --version, --schema, --check, and usage errors exit 2") {
   if (!have_compare()) return;
   const Outcome v = run({"flexinv-compare", "--version"});
   CHECK(v.status == 0);
@@ -279,7 +279,7 @@ TEST_CASE("flexinv-compare: --version, --schema, --check; usage errors exit 2") 
         std::string::npos);
 }
 
-TEST_CASE("flexinv-compare: a run replaces the previous files; an error leaves them and nothing new") {
+TEST_CASE("flexinv-compare: a run replaces the previous files, an error leaves them and nothing new") {
   if (!have_compare()) return;
   // success: every file in place, no temporary left
   {
