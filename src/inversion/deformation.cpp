@@ -17,6 +17,7 @@
 #include <iomanip>
 #include <limits>
 #include <sstream>
+#include <vector>
 
 namespace flexinv::inversion {
 
@@ -48,6 +49,60 @@ std::vector<std::complex<double>> quadratic_zeros(const MatrixXd& m, const Matri
     return dx != dy ? dx < dy : std::abs(x) < std::abs(y);
   });
   return z;
+}
+
+// The linear part of the grid residual in one pass over the samples (see
+// DeformationDynamics::residuals): q, q̇, q̈ of every column and e = A K q + A D q̇.
+struct LinearPass {
+  const double* phi_delta;      // N × N_e, column-major
+  const double* phi_theta_inv;  // N × N
+  const double* a_stiffness;    // N_e × dofs
+  const double* a_damping;      // N_e × dofs
+  bool identity;                // Φ_θ = I: no product by Φ_θ⁻¹
+  int n, ne;
+};
+struct GridRefs {
+  const double *y, *y_dot, *y_ddot, *d, *d_dot, *d_ddot;
+  double *q, *qd, *qdd, *e;
+};
+// N, NE > 0: compile-time sizes (identity Φ_θ only); 0: the run-time sizes.
+template <int N, int NE>
+void linear_pass(const LinearPass& p, const GridRefs& g, Eigen::Index cols) {
+  const int n = N > 0 ? N : p.n, ne = NE > 0 ? NE : p.ne, nq = n + ne;
+  const bool identity = N > 0 || p.identity;
+  thread_local std::vector<double> tmp;
+  tmp.resize(static_cast<std::size_t>(n));
+  // θ-rows of one column: y − Φ_δ d (then Φ_θ⁻¹ of it unless Φ_θ = I), d below.
+  const auto column = [&](const double* y, const double* d, double* out) {
+    double* t = identity ? out : tmp.data();
+    for (int i = 0; i < n; ++i) {
+      double s = 0.0;
+      for (int k = 0; k < ne; ++k) s += p.phi_delta[i + k * n] * d[k];
+      t[i] = y[i] - s;
+    }
+    if (!identity)
+      for (int i = 0; i < n; ++i) {
+        double s = 0.0;
+        for (int k = 0; k < n; ++k) s += p.phi_theta_inv[i + k * n] * t[k];
+        out[i] = s;
+      }
+    for (int k = 0; k < ne; ++k) out[n + k] = d[k];
+  };
+  for (Eigen::Index j = 0; j < cols; ++j) {
+    double* qj = g.q + j * nq;
+    double* qdj = g.qd + j * nq;
+    column(g.y + j * n, g.d + j * ne, qj);
+    column(g.y_dot + j * n, g.d_dot + j * ne, qdj);
+    column(g.y_ddot + j * n, g.d_ddot + j * ne, g.qdd + j * nq);
+    double* ej = g.e + j * ne;
+    for (int r = 0; r < ne; ++r) {
+      double s = 0.0;
+      for (int c = 0; c < nq; ++c) s += p.a_stiffness[r + c * ne] * qj[c];
+      double sd = 0.0;
+      for (int c = 0; c < nq; ++c) sd += p.a_damping[r + c * ne] * qdj[c];
+      ej[r] = s + sd;
+    }
+  }
 }
 
 }  // namespace
@@ -163,32 +218,28 @@ MatrixXd DeformationDynamics::residuals(const TipGrid& tips, const MatrixXd& del
   detail::require_size("tips.y cols", tips.y.cols(), cols);
   detail::require_size("tips.y_dot cols", tips.y_dot.cols(), cols);
   detail::require_size("tips.y_ddot cols", tips.y_ddot.cols(), cols);
+  detail::require_size("tips.y_dot rows", tips.y_dot.rows(), n);
+  detail::require_size("tips.y_ddot rows", tips.y_ddot.rows(), n);
   detail::require_size("delta rows", delta.rows(), ne);
+  detail::require_size("delta_dot rows", delta_dot.rows(), ne);
+  detail::require_size("delta_ddot rows", delta_ddot.rows(), ne);
   detail::require_size("delta_dot cols", delta_dot.cols(), cols);
   detail::require_size("delta_ddot cols", delta_ddot.cols(), cols);
-  // Coefficient-based products throughout: the factors are N × N or N_e × dofs
-  // against thousands of columns, too thin for GEMM's packing to pay off.
+  // One fused pass over the samples on plain doubles: q, q̇, q̈ of every
+  // column (eq. (7)) and the linear part A K q + A D q̇ of e. The factors are
+  // N × N_e and N_e × dofs against thousands of columns, far too thin for
+  // GEMM; Eigen's dynamic-size coefficient products cost about three times
+  // this loop (session 6 profile).
   MatrixXd q(nq, cols), qd(nq, cols), qdd(nq, cols);
-  MatrixXd tmp(phi_theta_identity_ ? 0 : n, cols);
-  const auto joints_of = [&](const MatrixXd& y, const MatrixXd& d, MatrixXd& out) {
-    if (phi_theta_identity_) {  // y = θ + Φ_δ δ (the seed models): no product by Φ_θ⁻¹
-      out.topRows(n) = y;
-      out.topRows(n).noalias() -= phi_delta_.lazyProduct(d);
-      return;
-    }
-    tmp = y;
-    tmp.noalias() -= phi_delta_.lazyProduct(d);
-    out.topRows(n).noalias() = phi_theta_inv_.lazyProduct(tmp);
-  };
-  joints_of(tips.y, delta, q);
-  joints_of(tips.y_dot, delta_dot, qd);
-  joints_of(tips.y_ddot, delta_ddot, qdd);
-  q.bottomRows(ne) = delta;
-  qd.bottomRows(ne) = delta_dot;
-  qdd.bottomRows(ne) = delta_ddot;
   MatrixXd e(ne, cols);
-  e.noalias() = a_stiffness_.lazyProduct(q);
-  e.noalias() += a_damping_.lazyProduct(qd);
+  const LinearPass pass{phi_delta_.data(), phi_theta_inv_.data(), a_stiffness_.data(), a_damping_.data(),
+                        phi_theta_identity_, n, ne};
+  const GridRefs g{tips.y.data(), tips.y_dot.data(), tips.y_ddot.data(), delta.data(), delta_dot.data(),
+                   delta_ddot.data(), q.data(), qd.data(), qdd.data(), e.data()};
+  if (n == 2 && ne == 2 && phi_theta_identity_)  // FLEXARM and the two-link arms: fixed sizes, unrolled
+    linear_pass<2, 2>(pass, g, cols);
+  else
+    linear_pass<0, 0>(pass, g, cols);
   if (unactuated_forces_) {
     unactuated_forces_(q, qd, qdd, annihilator_, e);
     return e;
@@ -207,7 +258,20 @@ MatrixXd DeformationDynamics::residuals(const TipGrid& tips, const MatrixXd& del
 double DeformationDynamics::max_tip_deflection(const MatrixXd& delta) const {
   detail::require_size("delta rows", delta.rows(), deformations());
   if (delta.cols() == 0) return 0.0;
-  return phi_delta_.lazyProduct(delta).lpNorm<Eigen::Infinity>();
+  // max_j ‖Φ_δ δ_j‖∞ column by column (no product grid formed).
+  const Eigen::Index n = phi_delta_.rows(), ne = phi_delta_.cols();
+  const double* p = phi_delta_.data();
+  double worst = 0.0;
+  for (Eigen::Index j = 0; j < delta.cols(); ++j) {
+    const double* d = delta.data() + j * ne;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      double s = 0.0;
+      for (Eigen::Index k = 0; k < ne; ++k) s += p[i + k * n] * d[k];
+      if (!(std::abs(s) <= worst)) worst = std::isnan(s) ? std::numeric_limits<double>::quiet_NaN() : std::abs(s);
+      if (std::isnan(worst)) return worst;
+    }
+  }
+  return worst;
 }
 
 VectorXd DeformationDynamics::torque(const TipSample& y, const DeformationSample& d) const {

@@ -29,6 +29,8 @@ Eigen::FFT<double>& fft_engine() {
   thread_local Eigen::FFT<double> fft = [] {
     Eigen::FFT<double> f;
     f.SetFlag(Eigen::FFT<double>::HalfSpectrum);
+    // inverse_dft applies 1/N while copying the result out (no extra pass).
+    f.SetFlag(Eigen::FFT<double>::Unscaled);
     return f;
   }();
   return fft;
@@ -89,12 +91,40 @@ MatrixXd inverse_dft(const CMatrixXd& x, Eigen::Index n, int order = 0, double w
     }
     in[static_cast<std::size_t>(n / 2)] = Complex(0.0, 0.0);
     fft.inv(out.data(), in.data(), n);
-    for (Eigen::Index j = 0; j < n; ++j) samples(r, j) = out[static_cast<std::size_t>(j)];
+    const double scale = 1.0 / double(n);  // the factor Eigen::FFT applies unless Unscaled
+    for (Eigen::Index j = 0; j < n; ++j) samples(r, j) = out[static_cast<std::size_t>(j)] * scale;
   }
   return samples;
 }
 
 double omega(const Window& w, Eigen::Index k) { return 2.0 * std::numbers::pi * double(k) / w.period(); }
+
+// H(ω_k)⁻¹ for k = 0..N/2−1 into `inverse` (N_e × N_e N/2, H(ω_k)⁻¹ in
+// columns k N_e …), by Gauss–Jordan with partial pivoting in one workspace
+// (no allocation per ω_k); NE = Eigen::Dynamic or the fixed N_e.
+template <int NE>
+void factor_operator(const LinearDeformation& lin, const Window& window, CMatrixXd& inverse) {
+  using Small = Eigen::Matrix<Complex, NE, NE>;
+  const Eigen::Index ne = lin.stiffness.rows();
+  const int half = window.samples / 2;
+  Small h(ne, ne), work(ne, ne), inv(ne, ne);
+  for (int j = 0; j < half; ++j) {
+    const double w = omega(window, j);
+    for (Eigen::Index c = 0; c < ne; ++c)
+      for (Eigen::Index r = 0; r < ne; ++r)
+        h(r, c) = Complex(lin.stiffness(r, c) - w * w * lin.mass(r, c), w * lin.damping(r, c));
+    work = h;
+    const bool regular = detail::gauss_jordan_inverse(work, inv);
+    // The exact reciprocal 1-norm condition 1/(‖H‖₁ ‖H⁻¹‖₁) from the inverse
+    // just formed (never above an LU estimate of it, so never less strict).
+    const double rcond = regular ? detail::reciprocal_condition(h, inv) : 0.0;
+    flexinv::detail::require<NotApplicable>(
+        rcond > 1e-13, "the deformation operator K̄ − ω² B̄ + iω D̄ is singular at ω = ", w,
+        " rad/s (a resonance of the linearized deformation dynamics on the FFT grid); the "
+        "frequency-domain method needs damping or a non-resonant tip output");
+    inverse.middleCols(j * ne, ne) = inv;
+  }
+}
 
 
 }  // namespace
@@ -209,26 +239,11 @@ PeriodicOperator::PeriodicOperator(const LinearDeformation& lin, const Window& w
   ne_ = lin.stiffness.rows();
   flexinv::detail::require_size("linearization.mass rows", lin.mass.rows(), ne_);
   flexinv::detail::require_size("linearization.damping rows", lin.damping.rows(), ne_);
-  const int half = window.samples / 2;
-  inverse_.resize(ne_, ne_ * half);
-  // One workspace for every frequency (no allocation per ω_k).
-  CMatrixXd h(ne_, ne_), work(ne_, ne_);
-  for (int j = 0; j < half; ++j) {
-    const double w = omega(window, j);
-    for (Eigen::Index c = 0; c < ne_; ++c)
-      for (Eigen::Index r = 0; r < ne_; ++r)
-        h(r, c) = Complex(lin.stiffness(r, c) - w * w * lin.mass(r, c), w * lin.damping(r, c));
-    auto inv = inverse_.middleCols(j * ne_, ne_);
-    work = h;
-    const bool regular = detail::gauss_jordan_inverse(work, inv);
-    // The exact reciprocal 1-norm condition 1/(‖H‖₁ ‖H⁻¹‖₁) from the inverse
-    // just formed (never above an LU estimate of it, so never less strict).
-    const double rcond = regular ? detail::reciprocal_condition(h, inv) : 0.0;
-    flexinv::detail::require<NotApplicable>(
-        rcond > 1e-13, "the deformation operator K̄ − ω² B̄ + iω D̄ is singular at ω = ", w,
-        " rad/s (a resonance of the linearized deformation dynamics on the FFT grid); the "
-        "frequency-domain method needs damping or a non-resonant tip output");
-  }
+  inverse_.resize(ne_, ne_ * (window.samples / 2));
+  if (ne_ == 2)  // the two-link arms: fixed-size workspaces, the same arithmetic
+    factor_operator<2>(lin, window, inverse_);
+  else
+    factor_operator<Eigen::Dynamic>(lin, window, inverse_);
 }
 
 PeriodicSignal PeriodicOperator::solve(const MatrixXd& forcing) const {
@@ -241,6 +256,27 @@ PeriodicSignal PeriodicOperator::solve(const MatrixXd& forcing) const {
     x.col(j) = tmp;
   }
   return PeriodicSignal::from_spectrum(window_, x);
+}
+
+PeriodicSignal PeriodicOperator::correct(const PeriodicSignal& x, const MatrixXd& residual) const {
+  flexinv::detail::require_size("residual.rows()", residual.rows(), ne_);
+  flexinv::detail::require_size("residual.cols()", residual.cols(), window_.samples);
+  flexinv::detail::require_size("x.channels()", x.channels(), ne_);
+  flexinv::detail::require_size("x samples", x.window().samples, window_.samples);
+  const CMatrixXd r = one_sided_dft(residual);
+  CMatrixXd next = x.spectrum();
+  const Eigen::Index ne = ne_;
+  for (Eigen::Index j = 0; j < r.cols(); ++j) {
+    const Complex* h = inverse_.data() + j * ne * ne;  // H(ω_j)⁻¹, column-major
+    const Complex* rj = r.data() + j * ne;
+    Complex* xj = next.data() + j * ne;
+    for (Eigen::Index i = 0; i < ne; ++i) {
+      Complex s(0.0, 0.0);
+      for (Eigen::Index c = 0; c < ne; ++c) s += h[i + c * ne] * rj[c];
+      xj[i] -= s;
+    }
+  }
+  return PeriodicSignal::from_spectrum(window_, next);
 }
 
 PeriodicSignal solve_periodic(const LinearDeformation& lin, const Window& window,
@@ -389,7 +425,6 @@ FftResult invert_fft(const DeformationDynamics& dyn, const TipPath& path, double
   const PeriodicOperator op(lin, window);
 
   PeriodicSignal delta(window, MatrixXd::Zero(ne, n));
-  MatrixXd forcing(ne, n);
   MatrixXd e_delta;  // e(δ) of the current iterate (eq. (5))
   bool have_residual = false;
   double first_step = 0.0;
@@ -403,12 +438,11 @@ FftResult invert_fft(const DeformationDynamics& dyn, const TipPath& path, double
     const MatrixXd& d2 = delta.grid_derivative(2);
     e_delta = dyn.residuals(setup.tips, d0, d1, d2);
     have_residual = true;
-    // Coefficient-based products: N_e × N_e times N_e × N is far too thin for GEMM's packing.
-    forcing = -e_delta;
-    forcing.noalias() += lin.mass.lazyProduct(d2);
-    forcing.noalias() += lin.damping.lazyProduct(d1);
-    forcing.noalias() += lin.stiffness.lazyProduct(d0);
-    PeriodicSignal next = op.solve(forcing);  // eq. (13)
+    // eq. (13), B̄ δ̈^(k+1) + D̄ δ̇^(k+1) + K̄ δ^(k+1) = −f^(k), in the frequency
+    // domain: the linear part of f^(k) transforms to H(ω) X^(k) exactly (δ^(k)
+    // is a trigonometric interpolant), so X^(k+1) = X^(k) − H(ω)⁻¹ E^(k) and
+    // only the residual is transformed.
+    PeriodicSignal next = op.correct(delta, e_delta);
     const MatrixXd change = next.samples() - delta.samples();
     const double step = change.allFinite() ? change.lpNorm<Eigen::Infinity>() : std::numeric_limits<double>::infinity();
     res.residual_history.push_back(step);

@@ -31,6 +31,39 @@ CMatrixXd operator_at(const LinearDeformation& lin, double om) {
 // |1/(1 + iω/ω_c)|² = 1/(1 + ω²/ω_c²), taps (ω_c/2) e^{−ω_c |t|}.
 double low_pass_gain(double om, double wc) { return 1.0 / (1.0 + om * om / (wc * wc)); }
 
+// K̄ F(ω_q), F = (Hᴴ H + μ I)⁻¹ Hᴴ: the regularized inverse of the damped
+// operator, entry (r, c) into spec(r + N_e c, q); NE = Eigen::Dynamic or the
+// fixed N_e (workspaces shared by every frequency, no allocation per ω_q).
+template <int NE>
+void model_inverse_spectrum(const IlcSettings& s, const LinearDeformation& lin, const Window& w, CMatrixXd& spec) {
+  using Small = Eigen::Matrix<Complex, NE, NE>;
+  const int ne = static_cast<int>(lin.stiffness.rows());
+  const int n = w.samples;
+  const double mu = std::pow(s.regularization * lin.stiffness.operatorNorm(), 2);
+  const Small k = lin.stiffness.cast<Complex>();
+  Small h(ne, ne), normal(ne, ne), work(ne, ne), inv(ne, ne), f(ne, ne);
+  for (int q = 0; q < n / 2; ++q) {
+    const double om = omega_k(w, q);
+    for (int c = 0; c < ne; ++c)
+      for (int r = 0; r < ne; ++r)
+        h(r, c) = Complex(lin.stiffness(r, c) - om * om * lin.mass(r, c), om * lin.damping(r, c));
+    normal.noalias() = h.adjoint().lazyProduct(h);
+    normal.diagonal().array() += mu;
+    work = normal;
+    const bool regular = detail::gauss_jordan_inverse(work, inv);
+    // exact 1/(‖N‖₁ ‖N⁻¹‖₁), never above the LU estimate: never less strict
+    flexinv::detail::require<NotApplicable>(
+        regular && detail::reciprocal_condition(normal, inv) > 1e-15,
+        "the deformation operator K̄ − ω² B̄ + iω D̄ is singular at ω = ", om,
+        " rad/s and ilc.regularization is 0: the model_inverse filter does not exist; set "
+        "ilc.regularization > 0");
+    work.noalias() = inv.lazyProduct(h.adjoint());
+    f.noalias() = k.lazyProduct(work);
+    for (int c = 0; c < ne; ++c)
+      for (int r = 0; r < ne; ++r) spec(r + ne * c, q) = f(r, c);
+  }
+}
+
 // FIR spectrum (Ne² rows, entry (r, c) at row r + Ne c; N/2 one-sided
 // columns) of the learning filter, after truncating its taps.
 CMatrixXd filter_spectrum(const IlcSettings& s, const LinearDeformation& lin, const Window& w, double wc,
@@ -39,31 +72,10 @@ CMatrixXd filter_spectrum(const IlcSettings& s, const LinearDeformation& lin, co
   const int n = w.samples;
   CMatrixXd spec = CMatrixXd::Zero(ne * ne, n / 2);
   if (s.filter == LearningFilter::model_inverse) {
-    // K̄ F(ω), F = (Hᴴ H + μ I)⁻¹ Hᴴ: the regularized inverse of the damped operator.
-    const double mu = std::pow(s.regularization * lin.stiffness.operatorNorm(), 2);
-    const CMatrixXd k = lin.stiffness.cast<Complex>();
-    // Workspaces shared by every frequency (no allocation per ω_q).
-    CMatrixXd h(ne, ne), normal(ne, ne), work(ne, ne), inv(ne, ne), f(ne, ne);
-    for (int q = 0; q < n / 2; ++q) {
-      const double om = omega_k(w, q);
-      for (int c = 0; c < ne; ++c)
-        for (int r = 0; r < ne; ++r)
-          h(r, c) = Complex(lin.stiffness(r, c) - om * om * lin.mass(r, c), om * lin.damping(r, c));
-      normal.noalias() = h.adjoint().lazyProduct(h);
-      normal.diagonal().array() += mu;
-      work = normal;
-      const bool regular = detail::gauss_jordan_inverse(work, inv);
-      // exact 1/(‖N‖₁ ‖N⁻¹‖₁), never above the LU estimate: never less strict
-      flexinv::detail::require<NotApplicable>(
-          regular && detail::reciprocal_condition(normal, inv) > 1e-15,
-          "the deformation operator K̄ − ω² B̄ + iω D̄ is singular at ω = ", om,
-          " rad/s and ilc.regularization is 0: the model_inverse filter does not exist; set "
-          "ilc.regularization > 0");
-      work.noalias() = inv.lazyProduct(h.adjoint());
-      f.noalias() = k.lazyProduct(work);
-      for (int c = 0; c < ne; ++c)
-        for (int r = 0; r < ne; ++r) spec(r + ne * c, q) = f(r, c);
-    }
+    if (ne == 2)  // the two-link arms: fixed-size workspaces, the same arithmetic
+      model_inverse_spectrum<2>(s, lin, w, spec);
+    else
+      model_inverse_spectrum<Eigen::Dynamic>(s, lin, w, spec);
   } else {
     for (int q = 0; q < n / 2; ++q) {
       const double g = low_pass_gain(omega_k(w, q), wc);
@@ -85,33 +97,39 @@ CMatrixXd filter_spectrum(const IlcSettings& s, const LinearDeformation& lin, co
   return PeriodicSignal::spectrum_of(w, taps);
 }
 
-// W_q: the update δ_q −= W_q e_q at grid frequency q, (gain_p + iω gain_d) K̄⁻¹ FIR_q.
-std::vector<CMatrixXd> update_operators(const CMatrixXd& fir, const MatrixXd& k_inv, double gp, double gd,
-                                        const Window& w) {
+// W_q: the update δ_q −= W_q e_q at grid frequency q, (gain_p + iω gain_d) K̄⁻¹ FIR_q,
+// side by side in one contiguous matrix (W_q in columns q N_e … q N_e + N_e − 1,
+// so the update loop reads them in order, with no allocation per frequency).
+CMatrixXd update_operators(const CMatrixXd& fir, const MatrixXd& k_inv, double gp, double gd, const Window& w) {
   const Eigen::Index ne = k_inv.rows();
-  std::vector<CMatrixXd> ops(static_cast<std::size_t>(fir.cols()));
-  CMatrixXd f(ne, ne);
-  const CMatrixXd ki = k_inv.cast<Complex>();
+  CMatrixXd ops(ne, ne * fir.cols());
   for (Eigen::Index q = 0; q < fir.cols(); ++q) {
+    const Complex g(gp, omega_k(w, static_cast<int>(q)) * gd);
+    Complex* wq = ops.data() + q * ne * ne;
+    // FIR_q entry (r, c) is fir(r + ne c, q).
     for (Eigen::Index c = 0; c < ne; ++c)
-      for (Eigen::Index r = 0; r < ne; ++r) f(r, c) = fir(r + ne * c, q);
-    ops[static_cast<std::size_t>(q)] = Complex(gp, omega_k(w, static_cast<int>(q)) * gd) * (ki * f);
+      for (Eigen::Index r = 0; r < ne; ++r) {
+        Complex s(0.0, 0.0);
+        for (Eigen::Index m = 0; m < ne; ++m) s += k_inv(r, m) * fir(m + ne * c, q);
+        wq[r + c * ne] = g * s;
+      }
   }
   return ops;
 }
 
 // Worst linear contraction max |eig(I − W_q H_q)| over the frequencies where
 // the update acts (‖W_q K̄‖ >= 1e-3 gain_p), and where it occurs.
-void worst_contraction(const std::vector<CMatrixXd>& ops, const LinearDeformation& lin, const Window& w,
+void worst_contraction(const CMatrixXd& ops, const LinearDeformation& lin, const Window& w,
                        double gp, double& worst, double& at) {
   worst = 0.0;
   at = 0.0;
   const Eigen::Index ne = lin.stiffness.rows();
   const CMatrixXd k = lin.stiffness.cast<Complex>();
-  for (std::size_t q = 0; q < ops.size(); ++q) {
-    if ((ops[q] * k).norm() < 1e-3 * std::max(gp, 1e-12)) continue;
+  for (Eigen::Index q = 0; q < ops.cols() / ne; ++q) {
+    const CMatrixXd wq = ops.middleCols(q * ne, ne);
+    if ((wq * k).norm() < 1e-3 * std::max(gp, 1e-12)) continue;
     const double om = omega_k(w, static_cast<int>(q));
-    const CMatrixXd m = CMatrixXd::Identity(ne, ne) - ops[q] * operator_at(lin, om);
+    const CMatrixXd m = CMatrixXd::Identity(ne, ne) - wq * operator_at(lin, om);
     Eigen::ComplexEigenSolver<CMatrixXd> es(m, false);
     const double r = es.eigenvalues().cwiseAbs().maxCoeff();
     if (r > worst) {
@@ -204,11 +222,7 @@ IlcResult invert_ilc(const DeformationDynamics& dyn, const TipPath& path, double
     res.gain_p = settings.gain_p > 0 ? settings.gain_p : 0.9;
   }
   const CMatrixXd fir = filter_spectrum(settings, lin, window, res.cutoff, res.fir_half_length);
-  const std::vector<CMatrixXd> ops = update_operators(fir, k_inv, res.gain_p, res.gain_d, window);
-  // The same operators side by side (W_q in columns q N_e … q N_e + N_e − 1),
-  // for the update loop: contiguous, no pointer per frequency.
-  CMatrixXd packed(ne, ne * (n / 2));
-  for (int q = 0; q < n / 2; ++q) packed.middleCols(q * ne, ne) = ops[static_cast<std::size_t>(q)];
+  const CMatrixXd packed = update_operators(fir, k_inv, res.gain_p, res.gain_d, window);
 
   PeriodicSignal delta(window, MatrixXd::Zero(ne, n));
   MatrixXd e(ne, n);
@@ -255,7 +269,7 @@ IlcResult invert_ilc(const DeformationDynamics& dyn, const TipPath& path, double
 
   if (res.status != DeformationStatus::converged) {
     // Name the cause, and only suggest what would change the outcome.
-    worst_contraction(ops, lin, window, res.gain_p, res.worst_contraction, res.worst_frequency);
+    worst_contraction(packed, lin, window, res.gain_p, res.worst_contraction, res.worst_frequency);
     const std::string head = res.status == DeformationStatus::diverged
                                  ? res.message
                                  : flexinv::detail::message("max_t ‖e‖ = ", res.residual_history.back(),

@@ -140,7 +140,19 @@ class DeformationDynamics {
         if (model.recursive_forces_apply()) {
           thread_local MatrixXd forces;
           model.recursive_forces_grid(q, qd, qdd, forces);
-          e.noalias() += a.lazyProduct(forces);
+          // e += A F column by column on plain doubles (A is N_e × dofs, a
+          // thin factor against the grid: no GEMM, no dynamic-size kernel).
+          const Eigen::Index rows = a.rows(), inner = a.cols();
+          const double* pa = a.data();
+          for (Eigen::Index j = 0; j < forces.cols(); ++j) {
+            const double* fj = forces.data() + j * inner;
+            double* ej = e.data() + j * rows;
+            for (Eigen::Index r = 0; r < rows; ++r) {
+              double s = 0.0;
+              for (Eigen::Index c = 0; c < inner; ++c) s += pa[r + c * rows] * fj[c];
+              ej[r] += s;
+            }
+          }
           return;
         }
       }

@@ -94,6 +94,11 @@ class PeriodicOperator {
   const Window& window() const { return window_; }
   /// Periodic x̄ with B̄ x̄'' + D̄ x̄' + K̄ x̄ = forcing (channels × N).
   PeriodicSignal solve(const MatrixXd& forcing) const;
+  /// One step of eq. (13) from x: the periodic x̄ with
+  /// B̄ x̄'' + D̄ x̄' + K̄ x̄ = B̄ x'' + D̄ x' + K̄ x − residual, i.e. the spectrum
+  /// X − H(ω)⁻¹ R: one FFT per channel of the residual (channels × N), the
+  /// linear part of x needs none. Equal to solve() of that right-hand side.
+  PeriodicSignal correct(const PeriodicSignal& x, const MatrixXd& residual) const;
 
  private:
   Window window_;
