@@ -152,6 +152,103 @@ struct CvodeHolder {
   }
 };
 
+// Hot N_Vector operations on the serial vectors of one integration. CVODE
+// does about 25 of them per step on a state of a few entries, so the call
+// through N_VLinearSum_Serial's own dispatch is a visible part of a step.
+// These write the serial vector's data directly and take exactly the same
+// branches and arithmetic as SUNDIALS 6.4's nvector_serial.c (the special
+// cases a = ±1, b = ±1, a = b, a = −b change the rounding), so results are
+// bit for bit those of the stock operations (tests/sim/cvode.cpp checks a run
+// against the stock vectors).
+inline double* vdata(N_Vector v) { return N_VGetArrayPointer_Serial(v); }
+inline sunindextype vlen(N_Vector v) { return N_VGetLength_Serial(v); }
+
+void fast_linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
+  const sunindextype n = vlen(x);
+  const double* xd = vdata(x);
+  const double* yd = vdata(y);
+  double* zd = vdata(z);
+  const auto axpy = [n](double c, const double* u, double* w) {  // w += c u
+    if (c == 1.0) {
+      for (sunindextype i = 0; i < n; ++i) w[i] += u[i];
+    } else if (c == -1.0) {
+      for (sunindextype i = 0; i < n; ++i) w[i] -= u[i];
+    } else {
+      for (sunindextype i = 0; i < n; ++i) w[i] += c * u[i];
+    }
+  };
+  if (b == 1.0 && z == y) return axpy(a, xd, zd);
+  if (a == 1.0 && z == x) return axpy(b, yd, zd);
+  if (a == 1.0 && b == 1.0) {
+    for (sunindextype i = 0; i < n; ++i) zd[i] = xd[i] + yd[i];
+    return;
+  }
+  if (bool t = (a == 1.0 && b == -1.0); t || (a == -1.0 && b == 1.0)) {
+    const double* v1 = t ? yd : xd;
+    const double* v2 = t ? xd : yd;
+    for (sunindextype i = 0; i < n; ++i) zd[i] = v2[i] - v1[i];
+    return;
+  }
+  if (bool t = (a == 1.0); t || b == 1.0) {
+    const double c = t ? b : a;
+    const double* v1 = t ? yd : xd;
+    const double* v2 = t ? xd : yd;
+    for (sunindextype i = 0; i < n; ++i) zd[i] = (c * v1[i]) + v2[i];
+    return;
+  }
+  if (bool t = (a == -1.0); t || b == -1.0) {
+    const double c = t ? b : a;
+    const double* v1 = t ? yd : xd;
+    const double* v2 = t ? xd : yd;
+    for (sunindextype i = 0; i < n; ++i) zd[i] = (c * v1[i]) - v2[i];
+    return;
+  }
+  if (a == b) {
+    for (sunindextype i = 0; i < n; ++i) zd[i] = a * (xd[i] + yd[i]);
+    return;
+  }
+  if (a == -b) {
+    for (sunindextype i = 0; i < n; ++i) zd[i] = a * (xd[i] - yd[i]);
+    return;
+  }
+  for (sunindextype i = 0; i < n; ++i) zd[i] = (a * xd[i]) + (b * yd[i]);
+}
+
+void fast_scale(realtype c, N_Vector x, N_Vector z) {
+  // Stock: z = x ⇒ x *= c; c = 1 copy; c = −1 negate; else c x: all equal c x bit for bit.
+  const sunindextype n = vlen(x);
+  const double* xd = vdata(x);
+  double* zd = vdata(z);
+  for (sunindextype i = 0; i < n; ++i) zd[i] = c * xd[i];
+}
+
+void fast_const(realtype c, N_Vector z) {
+  const sunindextype n = vlen(z);
+  double* zd = vdata(z);
+  for (sunindextype i = 0; i < n; ++i) zd[i] = c;
+}
+
+realtype fast_wrms_norm(N_Vector x, N_Vector w) {
+  const sunindextype n = vlen(x);
+  const double* xd = vdata(x);
+  const double* wd = vdata(w);
+  double sum = 0.0;
+  for (sunindextype i = 0; i < n; ++i) {
+    const double p = xd[i] * wd[i];
+    sum += p * p;
+  }
+  const double mean = sum / static_cast<double>(n);
+  return mean <= 0.0 ? 0.0 : std::sqrt(mean);  // SUNRsqrt
+}
+
+// The error weights w_i = 1 / (rtol |y_i| + atol_i) of CVODE's scalar and
+// vector tolerance modes (cvEwtSetSS / cvEwtSetSV: |y|, × rtol, + atol, 1/·),
+// in one pass instead of four vector operations; −1 (CVODE then stops) if a
+// denominator is not positive, as CVODE's own check.
+struct Tolerances {
+  double rtol = 0.0, atol = 0.0;
+  const double* atol_per_state = nullptr;  // null: the scalar atol
+};
 // Data shared with the C callbacks.
 struct CallbackData {
   const OdeRhs* f = nullptr;
@@ -160,7 +257,21 @@ struct CallbackData {
   MatrixXd J;
   std::exception_ptr error;  // first exception thrown by f
   std::string last_message;  // last message of CVODE's error handler
+  Tolerances tolerances;     // for error_weights
 };
+
+int error_weights(N_Vector y, N_Vector w, void* user_data) {
+  const Tolerances* tol = &static_cast<const CallbackData*>(user_data)->tolerances;
+  const sunindextype n = vlen(y);
+  const double* yd = vdata(y);
+  double* wd = vdata(w);
+  for (sunindextype i = 0; i < n; ++i) {
+    const double d = (tol->rtol * std::abs(yd[i])) + (tol->atol_per_state ? tol->atol_per_state[i] : tol->atol);
+    if (d <= 0.0) return -1;
+    wd[i] = 1.0 / d;
+  }
+  return 0;
+}
 
 int rhs_callback(realtype t, N_Vector y, N_Vector ydot, void* user_data) {
   auto* data = static_cast<CallbackData*>(user_data);
@@ -296,22 +407,24 @@ CvodeResult integrate(const OdeRhs& f, const OdeJacobian& jac, double t0, const 
   y.v = N_VNew_Serial(n, ctx.ctx);
   check_null(y.v, "N_VNew_Serial");
   Eigen::Map<VectorXd>(N_VGetArrayPointer_Serial(y.v), x0.size()) = x0;
+  // Every vector CVODE clones from y inherits these operations (see fast_linear_sum).
+  y.v->ops->nvlinearsum = fast_linear_sum;
+  y.v->ops->nvscale = fast_scale;
+  y.v->ops->nvconst = fast_const;
+  y.v->ops->nvwrmsnorm = fast_wrms_norm;
 
   CvodeHolder cv;
   cv.mem = CVodeCreate(settings.method == Method::bdf ? CV_BDF : CV_ADAMS, ctx.ctx);
   check_null(cv.mem, "CVodeCreate");
   check(CVodeSetErrHandlerFn(cv.mem, error_handler, &data), "CVodeSetErrHandlerFn", t0, data);
   check(CVodeInit(cv.mem, rhs_callback, t0, y.v), "CVodeInit", t0, data);
-  VectorHolder atol;
-  if (settings.atol_per_state.size() != 0) {
-    atol.v = N_VNew_Serial(n, ctx.ctx);
-    check_null(atol.v, "N_VNew_Serial");
-    Eigen::Map<VectorXd>(N_VGetArrayPointer_Serial(atol.v), x0.size()) = settings.atol_per_state;
-    check(CVodeSVtolerances(cv.mem, settings.rtol, atol.v), "CVodeSVtolerances", t0, data);
-  } else {
-    check(CVodeSStolerances(cv.mem, settings.rtol, settings.atol), "CVodeSStolerances", t0, data);
-  }
   check(CVodeSetUserData(cv.mem, &data), "CVodeSetUserData", t0, data);
+  // rtol |y| + atol (scalar or per state) through error_weights: the weights
+  // of CVodeSStolerances / CVodeSVtolerances, bit for bit, in one pass.
+  data.tolerances.rtol = settings.rtol;
+  data.tolerances.atol = settings.atol;
+  if (settings.atol_per_state.size() != 0) data.tolerances.atol_per_state = settings.atol_per_state.data();
+  check(CVodeWFtolerances(cv.mem, error_weights), "CVodeWFtolerances", t0, data);
 
   const bool with_ls = settings.nonlinear_solver == NonlinearSolver::newton;
   MatrixHolder a;

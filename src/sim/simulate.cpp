@@ -249,10 +249,22 @@ Trajectory simulate(const model::FlexibleModel& model, const PdLoop& loop, const
            loop.F_D * (eval(loop.theta_dot_d, t, N, "theta_dot_d") - H * qd);
   };
   RhsWork w(n);
+  VectorXd err(N);  // θ_d − H q, then θ̇_d − H q̇
+  // control() in place: u = τ_d + F_P (θ_d − H q) + F_D (θ̇_d − H q̇), the same
+  // operations without a temporary per term.
+  auto control_into = [&](double t, const VectorXd& q, const VectorXd& qd, VectorXd& u) {
+    u = eval(loop.tau_d, t, m, "tau_d");
+    err = eval(loop.theta_d, t, N, "theta_d");
+    err.noalias() -= H * q;
+    u.noalias() += loop.F_P * err;
+    err = eval(loop.theta_dot_d, t, N, "theta_dot_d");
+    err.noalias() -= H * qd;
+    u.noalias() += loop.F_D * err;
+  };
   auto rhs = [&](double t, const VectorXd& x, VectorXd& xdot) {
     w.q = x.head(n);
     w.qd = x.tail(n);
-    w.u = control(t, w.q, w.qd);
+    control_into(t, w.q, w.qd, w.u);
     w.accelerations(model, G, D, K);
     xdot.head(n) = w.qd;
     xdot.tail(n) = w.qdd;
