@@ -41,6 +41,11 @@ foreach(src IN LISTS FLEXINV_TEST_SOURCES)
   endif()
 endforeach()
 
+# tests/sim/cvode.cpp runs stock CVODE beside sim::integrate (bit-for-bit check
+# of the wrapper's own error weights and N_Vector operations).
+target_link_libraries(test_sim_cvode PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial
+                      SUNDIALS::sunlinsoldense SUNDIALS::sunmatrixdense)
+
 # The installed package, used by an outside project (tests/consumer).
 add_test(NAME consumer_find_package
   COMMAND ${CMAKE_COMMAND}

@@ -228,8 +228,8 @@ MatrixXd DeformationDynamics::residuals(const TipGrid& tips, const MatrixXd& del
   // One fused pass over the samples on plain doubles: q, q̇, q̈ of every
   // column (eq. (7)) and the linear part A K q + A D q̇ of e. The factors are
   // N × N_e and N_e × dofs against thousands of columns, far too thin for
-  // GEMM; Eigen's dynamic-size coefficient products cost about three times
-  // this loop (session 6 profile).
+  // GEMM; with Eigen's dynamic-size coefficient products this part took
+  // about three times as long (perf of BM_ilc, session 6: 22 % → 7.7 %).
   MatrixXd q(nq, cols), qd(nq, cols), qdd(nq, cols);
   MatrixXd e(ne, cols);
   const LinearPass pass{phi_delta_.data(), phi_theta_inv_.data(), a_stiffness_.data(), a_damping_.data(),
@@ -255,22 +255,55 @@ MatrixXd DeformationDynamics::residuals(const TipGrid& tips, const MatrixXd& del
   return e;
 }
 
+namespace {
+template <int R, int C>
+void thin_product(const double* a, const double* f, double* e, Eigen::Index rows_rt, Eigen::Index inner_rt,
+                  Eigen::Index cols) {
+  const Eigen::Index rows = R > 0 ? R : rows_rt, inner = C > 0 ? C : inner_rt;
+  for (Eigen::Index j = 0; j < cols; ++j) {
+    const double* fj = f + j * inner;
+    double* ej = e + j * rows;
+    for (Eigen::Index r = 0; r < rows; ++r) {
+      double s = 0.0;
+      for (Eigen::Index c = 0; c < inner; ++c) s += a[r + c * rows] * fj[c];
+      ej[r] += s;
+    }
+  }
+}
+}  // namespace
+
+}  // namespace flexinv::inversion
+
+void flexinv::detail::add_thin_product(const MatrixXd& a, const MatrixXd& f, MatrixXd& e) {
+  require_size("thin product: f rows", f.rows(), a.cols());
+  require_size("thin product: e rows", e.rows(), a.rows());
+  require_size("thin product: e cols", e.cols(), f.cols());
+  if (a.rows() == 2 && a.cols() == 4)
+    flexinv::inversion::thin_product<2, 4>(a.data(), f.data(), e.data(), 2, 4, f.cols());
+  else
+    flexinv::inversion::thin_product<0, 0>(a.data(), f.data(), e.data(), a.rows(), a.cols(), f.cols());
+}
+
+namespace flexinv::inversion {
+
 double DeformationDynamics::max_tip_deflection(const MatrixXd& delta) const {
   detail::require_size("delta rows", delta.rows(), deformations());
   if (delta.cols() == 0) return 0.0;
-  // max_j ‖Φ_δ δ_j‖∞ column by column (no product grid formed).
+  // max_j ‖Φ_δ δ_j‖∞ column by column (no product grid formed); NaN if any entry is.
   const Eigen::Index n = phi_delta_.rows(), ne = phi_delta_.cols();
   const double* p = phi_delta_.data();
   double worst = 0.0;
+  bool nan = false;
   for (Eigen::Index j = 0; j < delta.cols(); ++j) {
     const double* d = delta.data() + j * ne;
     for (Eigen::Index i = 0; i < n; ++i) {
       double s = 0.0;
       for (Eigen::Index k = 0; k < ne; ++k) s += p[i + k * n] * d[k];
-      if (!(std::abs(s) <= worst)) worst = std::isnan(s) ? std::numeric_limits<double>::quiet_NaN() : std::abs(s);
-      if (std::isnan(worst)) return worst;
+      nan |= std::isnan(s);
+      worst = std::max(worst, std::abs(s));
     }
   }
+  if (nan) return std::numeric_limits<double>::quiet_NaN();
   return worst;
 }
 

@@ -74,19 +74,23 @@ Trajectory assemble(const model::FlexibleModel& m, const VectorXd& times, Matrix
 }
 
 // Workspace of one right-hand side: q̈ = B⁻¹ (G u − c − D q̇ − K q) with the
-// vectors and the LDLᵀ factor kept between calls (no allocation for them per
-// step; the model's inertia() and bias() still return new objects).
+// vectors, B and the LDLᵀ factor kept between calls, and B and c written in
+// place by the model (inertia_into, bias_into): no allocation per step for
+// the library's models beyond the user's signals.
 struct RhsWork {
-  VectorXd q, qd, u, f, qdd;
+  VectorXd q, qd, u, f, c, qdd;
+  MatrixXd b;
   Eigen::LDLT<MatrixXd> ldlt;
-  explicit RhsWork(int n) : q(n), qd(n), f(n), qdd(n), ldlt(n) {}
+  explicit RhsWork(int n) : q(n), qd(n), f(n), c(n), qdd(n), b(n, n), ldlt(n) {}
   void accelerations(const model::FlexibleModel& model, const MatrixXd& G, const MatrixXd& D,
                      const MatrixXd& K) {
     f.noalias() = G * u;
-    f -= model.bias(q, qd);
+    model.bias_into(q, qd, c);  // in place for the library's models
+    f -= c;
     f.noalias() -= D * qd;
     f.noalias() -= K * q;
-    ldlt.compute(model.inertia(q));
+    model.inertia_into(q, b);
+    ldlt.compute(b);
     qdd = ldlt.solve(f);
   }
 };

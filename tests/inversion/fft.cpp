@@ -403,6 +403,79 @@ TEST_CASE("the periodic operator: planted solutions of random 4-channel systems,
   CHECK_NOTHROW(PeriodicOperator(res, w));
 }
 
+TEST_CASE("one spectral step X − H⁻¹R lands on a planted periodic solution (2 and 3 channels)") {
+  // PeriodicOperator::correct(x, r) must be the periodic x̄ with
+  // L x̄ = L x − r, L = B̄ d²/dt² + D̄ d/dt + K̄. Planted: x and x̄ are random
+  // trigonometric polynomials with analytic derivatives, r = L x − L x̄ is
+  // formed from those in the time domain (no FFT), and the step must return
+  // x̄ and its derivatives on the grid. Two channels run the fixed-size 2 × 2
+  // set-up, three the dynamic one.
+  const Window w{-0.5, 2.5, 256};
+  const double w0 = 2 * std::numbers::pi / w.period();
+  std::mt19937_64 rng(6102026);
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  std::uniform_int_distribution<int> harmonic(0, 40);
+  for (int c = 0; c < 6; ++c) {
+    const int ne = 2 + c % 2;
+    LinearDeformation lin;
+    lin.mass = MatrixXd::NullaryExpr(ne, ne, [&] { return 0.2 * u(rng); });
+    lin.mass.diagonal().array() += 1.0;
+    lin.damping = MatrixXd::NullaryExpr(ne, ne, [&] { return 0.5 * u(rng); });
+    lin.stiffness = MatrixXd::NullaryExpr(ne, ne, [&] { return 80.0 * u(rng); });
+    lin.stiffness.diagonal().array() += 900.0;
+    // three harmonics per channel for each signal, random amplitude and phase
+    struct Term {
+      int k;
+      double a, ph;
+    };
+    auto draw = [&] {
+      std::vector<std::vector<Term>> terms(static_cast<std::size_t>(ne));
+      for (auto& ch : terms)
+        for (int m = 0; m < 3; ++m) ch.push_back({harmonic(rng), 0.01 * u(rng), 3.0 * u(rng)});
+      return terms;
+    };
+    const auto tx = draw(), tbar = draw();
+    auto eval = [&](const std::vector<std::vector<Term>>& terms, double t, int order) {
+      VectorXd v = VectorXd::Zero(ne);
+      for (int i = 0; i < ne; ++i)
+        for (const Term& term : terms[static_cast<std::size_t>(i)]) {
+          const double om = term.k * w0, arg = om * t + term.ph;
+          v[i] += term.a * (order == 0 ? std::cos(arg) : order == 1 ? -om * std::sin(arg) : -om * om * std::cos(arg));
+        }
+      return v;
+    };
+    MatrixXd x(ne, w.samples), r(ne, w.samples), xbar[3] = {MatrixXd(ne, w.samples), MatrixXd(ne, w.samples),
+                                                            MatrixXd(ne, w.samples)};
+    for (int j = 0; j < w.samples; ++j) {
+      const double t = w.time(j);
+      x.col(j) = eval(tx, t, 0);
+      for (int o = 0; o < 3; ++o) xbar[o].col(j) = eval(tbar, t, o);
+      r.col(j) = lin.mass * (eval(tx, t, 2) - xbar[2].col(j)) + lin.damping * (eval(tx, t, 1) - xbar[1].col(j)) +
+                 lin.stiffness * (x.col(j) - xbar[0].col(j));
+    }
+    const PeriodicOperator op(lin, w);
+    const PeriodicSignal got = op.correct(PeriodicSignal(w, x), r);
+    CAPTURE(c, ne);
+    const double scale = xbar[0].cwiseAbs().maxCoeff();
+    CHECK((got.samples() - xbar[0]).cwiseAbs().maxCoeff() < 1e-12 * std::max(1.0, scale) + 1e-14);
+    CHECK((got.grid_derivative(1) - xbar[1]).cwiseAbs().maxCoeff() < 1e-10 * (40 * w0) * 0.03 + 1e-13);
+    CHECK((got.grid_derivative(2) - xbar[2]).cwiseAbs().maxCoeff() < 1e-10 * (40 * w0) * (40 * w0) * 0.03 + 1e-12);
+    // the same as solving the full right-hand side L x − r
+    MatrixXd rhs(ne, w.samples);
+    for (int j = 0; j < w.samples; ++j)
+      rhs.col(j) = lin.mass * eval(tx, w.time(j), 2) + lin.damping * eval(tx, w.time(j), 1) +
+                   lin.stiffness * x.col(j) - r.col(j);
+    CHECK((op.solve(rhs).samples() - got.samples()).cwiseAbs().maxCoeff() < 1e-14);
+  }
+  LinearDeformation l2;
+  l2.mass = MatrixXd::Identity(2, 2);
+  l2.damping = MatrixXd::Identity(2, 2);
+  l2.stiffness = 400 * MatrixXd::Identity(2, 2);
+  const PeriodicOperator op2(l2, w);
+  CHECK_THROWS_WITH(op2.correct(PeriodicSignal(w, MatrixXd::Zero(2, w.samples)), MatrixXd::Zero(3, w.samples)),
+                    Catch::Contains("residual.rows()"));
+}
+
 TEST_CASE("FFT progress callback: one call per iteration with the step, results unchanged") {
   test::TwoLinkFlexibleForearm m(1.0, 0.0);
   DeformationDynamics dyn(m);

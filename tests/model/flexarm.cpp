@@ -317,3 +317,31 @@ TEST_CASE("FLEXARM: written-out, energy-route and Christoffel forces; exact deri
     }
   }
 }
+
+TEST_CASE("FLEXARM: inertia_into and bias_into write B and c in place, equal to inertia() and bias()") {
+  // The simulator's right-hand side calls the in-place forms at every step;
+  // they must be the same numbers as the allocating ones (which the tests
+  // above check against the Christoffel form and Euler–Lagrange), whatever
+  // the output buffers held, and must check q like them.
+  const auto seed = ft::seed();
+  CAPTURE(seed);
+  ft::Rng rng(seed);
+  for (InertiaForm form : {InertiaForm::full, InertiaForm::undeformed}) {
+    const LumpedArm arm = flexarm(form);
+    const flexinv::model::FlexibleModel& base = arm;
+    MatrixXd b = MatrixXd::Constant(7, 3, 99.0);  // wrong size and stale values
+    VectorXd c = VectorXd::Constant(2, -5.0);
+    for (int trial = 0; trial < ft::count(100); ++trial) {
+      const VectorXd q = random_q(rng, arm.dofs()), qd = random_q(rng, arm.dofs());
+      CAPTURE(trial);
+      base.inertia_into(q, b);
+      base.bias_into(q, qd, c);
+      CHECK((b - arm.inertia(q)).cwiseAbs().maxCoeff() == 0.0);
+      CHECK((c - arm.bias(q, qd)).cwiseAbs().maxCoeff() == 0.0);
+    }
+    VectorXd bad = VectorXd::Zero(4);
+    bad(2) = std::nan("");
+    CHECK_THROWS_AS(base.inertia_into(bad, b), flexinv::InvalidArgument);
+    CHECK_THROWS_AS(base.bias_into(VectorXd::Zero(4), bad, c), flexinv::InvalidArgument);
+  }
+}

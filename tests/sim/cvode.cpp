@@ -1,11 +1,16 @@
 // The CVODE wrapper: accuracy against closed forms, statistics, every failure
 // as SolverError (flag name + time), exceptions from the RHS rethrown, bad
-// settings and grids rejected before CVODE runs.
+// settings and grids rejected before CVODE runs, and bit-for-bit equality with
+// a stock CVODE run (this file links SUNDIALS itself, tests/CMakeLists.txt).
 
 #include "flexinv/error.hpp"
 #include "flexinv/sim/cvode.hpp"
 
 #include <catch2/catch.hpp>
+#include <cvode/cvode.h>
+#include <nvector/nvector_serial.h>
+#include <sunlinsol/sunlinsol_dense.h>
+#include <sunmatrix/sunmatrix_dense.h>
 
 #include <algorithm>
 #include <cmath>
@@ -450,4 +455,87 @@ TEST_CASE("fixed-point iteration (no Jacobian, no linear solve) on a non-stiff p
   CHECK(r.stats.jacobian_evaluations == 0);
   CHECK(r.stats.restarts == 1);
   CHECK(to_string(NonlinearSolver::fixed_point) == "fixed_point");
+}
+
+// integrate() runs CVODE with its own one-pass error weights and serial
+// N_Vector operations (src/sim/cvode.cpp); they must give exactly the stock
+// SUNDIALS run: the same program written directly against CVODE with
+// N_VNew_Serial and CVodeSStolerances / CVodeSVtolerances, compared bit for
+// bit (a nonlinear, damped 4-state system; difference-quotient Jacobian, so
+// CVODE's own dense DQ Jacobian also runs through the replaced operations).
+namespace {
+int stock_rhs(realtype, N_Vector y, N_Vector ydot, void*) {
+  const double* x = N_VGetArrayPointer_Serial(y);
+  double* xd = N_VGetArrayPointer_Serial(ydot);
+  xd[0] = x[1];
+  xd[1] = -40.0 * std::sin(x[0]) - 0.3 * x[1] + 5.0 * (x[2] - x[0]);
+  xd[2] = x[3];
+  xd[3] = -900.0 * x[2] - 0.8 * x[3] + 30.0 * std::cos(x[0]) * x[1] * x[1];
+  return 0;
+}
+MatrixXd stock_run(int method, const VectorXd& x0, const VectorXd& times, double rtol, double atol,
+                   const VectorXd& atol_vec, long& steps) {
+  SUNContext ctx = nullptr;
+  REQUIRE(SUNContext_Create(nullptr, &ctx) == 0);
+  const auto n = static_cast<sunindextype>(x0.size());
+  N_Vector y = N_VNew_Serial(n, ctx);
+  for (sunindextype i = 0; i < n; ++i) N_VGetArrayPointer_Serial(y)[i] = x0(i);
+  void* mem = CVodeCreate(method, ctx);
+  REQUIRE(CVodeInit(mem, stock_rhs, 0.0, y) == 0);
+  N_Vector av = nullptr;
+  if (atol_vec.size() != 0) {
+    av = N_VNew_Serial(n, ctx);
+    for (sunindextype i = 0; i < n; ++i) N_VGetArrayPointer_Serial(av)[i] = atol_vec(i);
+    REQUIRE(CVodeSVtolerances(mem, rtol, av) == 0);
+  } else {
+    REQUIRE(CVodeSStolerances(mem, rtol, atol) == 0);
+  }
+  SUNMatrix a = SUNDenseMatrix(n, n, ctx);
+  SUNLinearSolver ls = SUNLinSol_Dense(y, a, ctx);
+  REQUIRE(CVodeSetLinearSolver(mem, ls, a) == 0);
+  REQUIRE(CVodeSetMaxNumSteps(mem, CvodeSettings{}.max_steps) == 0);
+  MatrixXd out(x0.size(), times.size());
+  realtype t = 0;
+  for (Eigen::Index k = 0; k < times.size(); ++k) {
+    REQUIRE(CVode(mem, times(k), y, &t, CV_NORMAL) >= 0);
+    for (sunindextype i = 0; i < n; ++i) out(i, k) = N_VGetArrayPointer_Serial(y)[i];
+  }
+  CVodeGetNumSteps(mem, &steps);
+  CVodeFree(&mem);
+  SUNLinSolFree(ls);
+  SUNMatDestroy(a);
+  if (av) N_VDestroy(av);
+  N_VDestroy(y);
+  SUNContext_Free(&ctx);
+  return out;
+}
+}  // namespace
+
+TEST_CASE("integrate equals a stock CVODE run bit for bit (error weights, vector operations)", "[sim][cvode]") {
+  const OdeRhs f = [](double t, const VectorXd& x, VectorXd& xd) {
+    (void)t;
+    xd(0) = x(1);
+    xd(1) = -40.0 * std::sin(x(0)) - 0.3 * x(1) + 5.0 * (x(2) - x(0));
+    xd(2) = x(3);
+    xd(3) = -900.0 * x(2) - 0.8 * x(3) + 30.0 * std::cos(x(0)) * x(1) * x(1);
+  };
+  const VectorXd x0 = (VectorXd(4) << 1.2, -0.5, 0.01, 0.3).finished();
+  const VectorXd times = VectorXd::LinSpaced(97, 0.013, 4.0);
+  for (const int method : {CV_BDF, CV_ADAMS}) {
+    for (const bool per_state : {false, true}) {
+      CvodeSettings s;
+      s.method = method == CV_BDF ? Method::bdf : Method::adams;
+      s.jacobian = JacobianMode::finite_difference;
+      s.rtol = 1e-9;
+      s.atol = 1e-11;
+      if (per_state) s.atol_per_state = (VectorXd(4) << 1e-10, 1e-9, 1e-13, 3e-11).finished();
+      long steps = 0;
+      const MatrixXd stock = stock_run(method, x0, times, s.rtol, s.atol, s.atol_per_state, steps);
+      const CvodeResult r = integrate(f, 0.0, x0, times, s);
+      CAPTURE(method, per_state, steps, r.stats.steps);
+      CHECK(r.stats.steps == steps);
+      CHECK(steps > 500);  // a real workout of the step and order control
+      CHECK((r.x - stock).cwiseAbs().maxCoeff() == 0.0);
+    }
+  }
 }

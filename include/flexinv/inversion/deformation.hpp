@@ -112,6 +112,17 @@ using StopReason = DeformationStatus;
 /// "converged", "diverged" or "max_iterations".
 const char* to_string(DeformationStatus status);
 
+}  // namespace flexinv::inversion
+
+namespace flexinv::detail {
+/// e += a f for a thin a (rows × inner, a few entries) against a grid f
+/// (inner × samples), column by column on plain doubles: no GEMM packing, no
+/// dynamic-size kernel; fixed sizes for a 2 × 4 a (the two-link arms).
+void add_thin_product(const MatrixXd& a, const MatrixXd& f, MatrixXd& e);
+}  // namespace flexinv::detail
+
+namespace flexinv::inversion {
+
 /// The deformation dynamics of one model. Invariant: the model outlives this
 /// object; outputs() == joints() == inputs(); Φ_θ is invertible and G has
 /// full column rank.
@@ -140,19 +151,7 @@ class DeformationDynamics {
         if (model.recursive_forces_apply()) {
           thread_local MatrixXd forces;
           model.recursive_forces_grid(q, qd, qdd, forces);
-          // e += A F column by column on plain doubles (A is N_e × dofs, a
-          // thin factor against the grid: no GEMM, no dynamic-size kernel).
-          const Eigen::Index rows = a.rows(), inner = a.cols();
-          const double* pa = a.data();
-          for (Eigen::Index j = 0; j < forces.cols(); ++j) {
-            const double* fj = forces.data() + j * inner;
-            double* ej = e.data() + j * rows;
-            for (Eigen::Index r = 0; r < rows; ++r) {
-              double s = 0.0;
-              for (Eigen::Index c = 0; c < inner; ++c) s += pa[r + c * rows] * fj[c];
-              ej[r] += s;
-            }
-          }
+          flexinv::detail::add_thin_product(a, forces, e);  // e += A F
           return;
         }
       }

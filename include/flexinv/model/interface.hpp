@@ -39,6 +39,12 @@ class FlexibleModel {
   virtual MatrixXd inertia(const VectorXd& q) const = 0;
   /// Coriolis and centrifugal forces c(q, q̇) (and gravity, if any), dofs().
   virtual VectorXd bias(const VectorXd& q, const VectorXd& qdot) const = 0;
+  /// inertia(q) written into b (resized to dofs() × dofs()); models that
+  /// override it write in place, without allocating once b has that size
+  /// (the simulator's right-hand side calls it at every step).
+  virtual void inertia_into(const VectorXd& q, MatrixXd& b) const { b = inertia(q); }
+  /// bias(q, q̇) written into c (resized to dofs()); in place where overridden.
+  virtual void bias_into(const VectorXd& q, const VectorXd& qdot, VectorXd& c) const { c = bias(q, qdot); }
   /// Stiffness K, dofs() × dofs() (zero rows/columns on rigid joints).
   virtual MatrixXd stiffness() const = 0;
   /// Viscous damping D, dofs() × dofs().

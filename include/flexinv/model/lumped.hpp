@@ -88,6 +88,26 @@ class TwoLinkLumpedArm : public detail::LagrangianModel<TwoLinkLumpedArm> {
     return b;
   }
 
+  /// inertia_t<double>(q) written into b (no allocation once b is dofs × dofs).
+  void inertia_into(const VectorXd& q, MatrixXd& b) const override {
+    check_q("q", q);
+    const Eigen::Index n = dofs();
+    const double c2 = std::cos(q(1)), s2 = std::sin(q(1));
+    double hd = 0.0;
+    if (p_.inertia_form == InertiaForm::full)
+      for (int i = 0; i < p_.modes(); ++i) hd += p_.h(i) * q(2 + i);
+    b.setZero(n, n);
+    b(0, 0) = p_.J1 + p_.J2 + 2.0 * p_.h3 * c2 - 2.0 * hd * s2;
+    b(0, 1) = p_.J2 + p_.h3 * c2 - hd * s2;
+    b(1, 0) = b(0, 1);
+    b(1, 1) = p_.J2;
+    for (int i = 0; i < p_.modes(); ++i) {
+      b(0, 2 + i) = p_.h(i) * c2;
+      b(2 + i, 0) = b(0, 2 + i);
+      b(2 + i, 2 + i) = 1.0;
+    }
+  }
+
   /// Kinetic energy T = ½ q̇ᵀ B(q) q̇ on any Scalar, written out from the
   /// entries of B (file comment) without forming it; bias_t takes the
   /// Euler–Lagrange forces from it.

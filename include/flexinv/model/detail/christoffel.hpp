@@ -253,6 +253,9 @@ class LagrangianModel : public FlexibleModel {
   MatrixXd inertia(const VectorXd& q) const override;
   /// c(q, q̇) from the Christoffel symbols of B.
   VectorXd bias(const VectorXd& q, const VectorXd& qdot) const override;
+  /// bias(q, q̇) into c: in place through Derived's recursive_forces_into at
+  /// q̈ = 0 when it has one (the same operations as bias()).
+  void bias_into(const VectorXd& q, const VectorXd& qdot, VectorXd& c) const override;
   /// c(q, q̇) on any Scalar (e.g. duals, to differentiate c itself):
   /// forces_t at q̈ = 0 when Derived has a recursion or a kinetic energy, else
   /// the Christoffel symbols of B.
@@ -328,6 +331,24 @@ VectorXd LagrangianModel<Derived>::bias(const VectorXd& q, const VectorXd& qdot)
   check_q("q", q);
   check_q("qdot", qdot);
   return bias_t<double>(q, qdot);
+}
+
+template <class Derived>
+void LagrangianModel<Derived>::bias_into(const VectorXd& q, const VectorXd& qdot, VectorXd& c) const {
+  if constexpr (HasRecursiveForces<Derived> &&
+                requires(const Derived& m, const VectorXd& x, VectorXd& out) {
+                  m.recursive_forces_into(x, x, x, out);
+                }) {
+    if (self().recursive_forces_apply()) {
+      check_q("q", q);
+      check_q("qdot", qdot);
+      thread_local VectorXd zero;
+      if (zero.size() != q.size()) zero = VectorXd::Zero(q.size());
+      self().recursive_forces_into(q, qdot, zero, c);
+      return;
+    }
+  }
+  c = bias(q, qdot);
 }
 
 template <class Derived>
