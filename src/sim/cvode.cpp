@@ -160,8 +160,9 @@ struct CvodeHolder {
 // cases a = ±1, b = ±1, a = b, a = −b change the rounding), so results are
 // bit for bit those of the stock operations (tests/sim/cvode.cpp checks a run
 // against the stock vectors).
-inline double* vdata(N_Vector v) { return N_VGetArrayPointer_Serial(v); }
-inline sunindextype vlen(N_Vector v) { return N_VGetLength_Serial(v); }
+// The serial content directly (NV_DATA_S / NV_LENGTH_S): no call per access.
+inline double* vdata(N_Vector v) { return NV_DATA_S(v); }
+inline sunindextype vlen(N_Vector v) { return NV_LENGTH_S(v); }
 
 void fast_linear_sum(realtype a, N_Vector x, realtype b, N_Vector y, N_Vector z) {
   const sunindextype n = vlen(x);

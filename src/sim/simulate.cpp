@@ -84,11 +84,13 @@ struct RhsWork {
   explicit RhsWork(int n) : q(n), qd(n), f(n), c(n), qdd(n), b(n, n), ldlt(n) {}
   void accelerations(const model::FlexibleModel& model, const MatrixXd& G, const MatrixXd& D,
                      const MatrixXd& K) {
-    f.noalias() = G * u;
+    // Coefficient-based products: dofs × dofs or dofs × inputs against one
+    // vector is far below what GEMV's kernel pays off for.
+    f.noalias() = G.lazyProduct(u);
     model.bias_into(q, qd, c);  // in place for the library's models
     f -= c;
-    f.noalias() -= D * qd;
-    f.noalias() -= K * q;
+    f.noalias() -= D.lazyProduct(qd);
+    f.noalias() -= K.lazyProduct(q);
     model.inertia_into(q, b);
     ldlt.compute(b);
     qdd = ldlt.solve(f);
@@ -259,11 +261,11 @@ Trajectory simulate(const model::FlexibleModel& model, const PdLoop& loop, const
   auto control_into = [&](double t, const VectorXd& q, const VectorXd& qd, VectorXd& u) {
     u = eval(loop.tau_d, t, m, "tau_d");
     err = eval(loop.theta_d, t, N, "theta_d");
-    err.noalias() -= H * q;
-    u.noalias() += loop.F_P * err;
+    err.noalias() -= H.lazyProduct(q);
+    u.noalias() += loop.F_P.lazyProduct(err);
     err = eval(loop.theta_dot_d, t, N, "theta_dot_d");
-    err.noalias() -= H * qd;
-    u.noalias() += loop.F_D * err;
+    err.noalias() -= H.lazyProduct(qd);
+    u.noalias() += loop.F_D.lazyProduct(err);
   };
   auto rhs = [&](double t, const VectorXd& x, VectorXd& xdot) {
     w.q = x.head(n);
