@@ -294,13 +294,26 @@ double DeformationDynamics::max_tip_deflection(const MatrixXd& delta) const {
   const double* p = phi_delta_.data();
   double worst = 0.0;
   bool nan = false;
-  for (Eigen::Index j = 0; j < delta.cols(); ++j) {
-    const double* d = delta.data() + j * ne;
-    for (Eigen::Index i = 0; i < n; ++i) {
-      double s = 0.0;
-      for (Eigen::Index k = 0; k < ne; ++k) s += p[i + k * n] * d[k];
-      nan |= std::isnan(s);
-      worst = std::max(worst, std::abs(s));
+  if (n == 2 && ne == 2) {  // the two-link arms: unrolled, one running maximum per row
+    const double p00 = p[0], p10 = p[1], p01 = p[2], p11 = p[3];
+    double w0 = 0.0, w1 = 0.0;
+    for (Eigen::Index j = 0; j < delta.cols(); ++j) {
+      const double* d = delta.data() + 2 * j;
+      const double s0 = p00 * d[0] + p01 * d[1], s1 = p10 * d[0] + p11 * d[1];
+      nan |= (s0 != s0) | (s1 != s1);
+      w0 = std::max(w0, std::abs(s0));
+      w1 = std::max(w1, std::abs(s1));
+    }
+    worst = std::max(w0, w1);
+  } else {
+    for (Eigen::Index j = 0; j < delta.cols(); ++j) {
+      const double* d = delta.data() + j * ne;
+      for (Eigen::Index i = 0; i < n; ++i) {
+        double s = 0.0;
+        for (Eigen::Index k = 0; k < ne; ++k) s += p[i + k * n] * d[k];
+        nan |= std::isnan(s);
+        worst = std::max(worst, std::abs(s));
+      }
     }
   }
   if (nan) return std::numeric_limits<double>::quiet_NaN();

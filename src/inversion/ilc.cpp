@@ -261,8 +261,15 @@ IlcResult invert_ilc(const DeformationDynamics& dyn, const TipPath& path, double
       const Complex* w = packed.data() + static_cast<Eigen::Index>(q) * ne * ne;  // W_q, column-major
       const Complex* eq = espec.data() + static_cast<Eigen::Index>(q) * ne;
       Complex* dq = dspec.data() + static_cast<Eigen::Index>(q) * ne;
-      for (int c = 0; c < ne; ++c)
-        for (int r = 0; r < ne; ++r) dq[r] -= w[r + c * ne] * eq[c];
+      // (a + ib)(c + id) written out: the arithmetic of std::complex's
+      // product without its NaN-recovery branch (finite inputs here).
+      for (int c = 0; c < ne; ++c) {
+        const double er = eq[c].real(), ei = eq[c].imag();
+        for (int r = 0; r < ne; ++r) {
+          const double wr = w[r + c * ne].real(), wi = w[r + c * ne].imag();
+          dq[r] -= Complex(wr * er - wi * ei, wr * ei + wi * er);
+        }
+      }
     }
     delta = PeriodicSignal::from_spectrum(window, dspec);
   }
