@@ -74,19 +74,25 @@ Trajectory assemble(const model::FlexibleModel& m, const VectorXd& times, Matrix
 }
 
 // Workspace of one right-hand side: q̈ = B⁻¹ (G u − c − D q̇ − K q) with the
-// vectors and the LDLᵀ factor kept between calls (no allocation for them per
-// step; the model's inertia() and bias() still return new objects).
+// vectors, B and the LDLᵀ factor kept between calls, and B and c written in
+// place by the model (inertia_into, bias_into): no allocation per step for
+// the library's models beyond the user's signals.
 struct RhsWork {
-  VectorXd q, qd, u, f, qdd;
+  VectorXd q, qd, u, f, c, qdd;
+  MatrixXd b;
   Eigen::LDLT<MatrixXd> ldlt;
-  explicit RhsWork(int n) : q(n), qd(n), f(n), qdd(n), ldlt(n) {}
+  explicit RhsWork(int n) : q(n), qd(n), f(n), c(n), qdd(n), b(n, n), ldlt(n) {}
   void accelerations(const model::FlexibleModel& model, const MatrixXd& G, const MatrixXd& D,
                      const MatrixXd& K) {
-    f.noalias() = G * u;
-    f -= model.bias(q, qd);
-    f.noalias() -= D * qd;
-    f.noalias() -= K * q;
-    ldlt.compute(model.inertia(q));
+    // Coefficient-based products: dofs × dofs or dofs × inputs against one
+    // vector is far below what GEMV's kernel pays off for.
+    f.noalias() = G.lazyProduct(u);
+    model.bias_into(q, qd, c);  // in place for the library's models
+    f -= c;
+    f.noalias() -= D.lazyProduct(qd);
+    f.noalias() -= K.lazyProduct(q);
+    model.inertia_into(q, b);
+    ldlt.compute(b);
     qdd = ldlt.solve(f);
   }
 };
@@ -249,10 +255,22 @@ Trajectory simulate(const model::FlexibleModel& model, const PdLoop& loop, const
            loop.F_D * (eval(loop.theta_dot_d, t, N, "theta_dot_d") - H * qd);
   };
   RhsWork w(n);
+  VectorXd err(N);  // θ_d − H q, then θ̇_d − H q̇
+  // control() in place: u = τ_d + F_P (θ_d − H q) + F_D (θ̇_d − H q̇), the same
+  // operations without a temporary per term.
+  auto control_into = [&](double t, const VectorXd& q, const VectorXd& qd, VectorXd& u) {
+    u = eval(loop.tau_d, t, m, "tau_d");
+    err = eval(loop.theta_d, t, N, "theta_d");
+    err.noalias() -= H.lazyProduct(q);
+    u.noalias() += loop.F_P.lazyProduct(err);
+    err = eval(loop.theta_dot_d, t, N, "theta_dot_d");
+    err.noalias() -= H.lazyProduct(qd);
+    u.noalias() += loop.F_D.lazyProduct(err);
+  };
   auto rhs = [&](double t, const VectorXd& x, VectorXd& xdot) {
     w.q = x.head(n);
     w.qd = x.tail(n);
-    w.u = control(t, w.q, w.qd);
+    control_into(t, w.q, w.qd, w.u);
     w.accelerations(model, G, D, K);
     xdot.head(n) = w.qd;
     xdot.tail(n) = w.qdd;
