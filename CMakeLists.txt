@@ -44,6 +44,20 @@ endif()
 file(GLOB_RECURSE FLEXINV_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
 add_library(flexinv ${FLEXINV_SOURCES})
 add_library(flexinv::flexinv ALIAS flexinv)
+# The FFT inversion (kissfft butterflies in fft.cpp) and the ILC (complex 2x2
+# inverses in ilc.cpp) spend their time in std::complex products and quotients.
+# Under default flags GCC follows C99 Annex G: every product/quotient checks for
+# a NaN result and falls back to __muldc3/__divdc3 to recover infinities.
+# -fcx-fortran-rules drops only that NaN/inf recovery; division keeps Smith's
+# range reduction (unlike -fcx-limited-range) and nothing else in IEEE semantics
+# changes (no -ffast-math, other units keep the default). Products with finite
+# results round as before; the inputs are checked finite before these units.
+# Measured 5-7 % on the FLEXARM FFT/ILC benchmarks with bit-identical outputs
+# (docs/manipulator_inversion.md, "Speed").
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  set_source_files_properties(src/inversion/fft.cpp src/inversion/ilc.cpp
+                              PROPERTIES COMPILE_OPTIONS -fcx-fortran-rules)
+endif()
 target_compile_features(flexinv PUBLIC cxx_std_20)
 set_target_properties(flexinv PROPERTIES POSITION_INDEPENDENT_CODE ON
                       VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
