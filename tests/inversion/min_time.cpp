@@ -309,7 +309,10 @@ TEST_CASE("hub limits have no defaults: a missing one is named") {
 TEST_CASE("an undecided check reaches the status, a predicted inaccuracy reaches it too") {
   const auto e = InverseExpansion<double>::from_plant(testing::piazzi_visioli_design_plant());
   MinTimeSettings<double> s;
-  s.extrema.min_cell = 0.3;  // cells may not be split: near τ* the checks cannot decide
+  // 16 cells of 1/16 that may not be split: near τ* the checks cannot decide (far from it
+  // they can; the search's default of 4 initial cells could decide nothing with these)
+  s.extrema.initial_cells = 16;
+  s.extrema.min_cell = 0.3;
   const auto r = minimum_time(e, 2, 0.1, paper_limits, s);
   CAPTURE(r.tau_star, r.message);
   CHECK(r.status == MinTimeResult<double>::Status::undecided);

@@ -35,6 +35,18 @@ constexpr Scalar rounding_gamma(double k) {
   return ku / (Scalar(1) - ku);
 }
 
+/// |z| for the running error bounds: √(x² + y²) where neither overflow nor underflow can
+/// occur (|x|, |y| ≤ 1e150 and max ≥ 1e-150; relative error ≤ 2u against hypot's 1u, a
+/// second-order change of every bound it feeds, which carry (1 + γ) factors), std::abs
+/// (hypot) otherwise. About 4× cheaper than hypot on the hot paths of the checks.
+template <class Scalar>
+inline Scalar modulus(const std::complex<Scalar>& z) {
+  const Scalar x = std::abs(std::real(z)), y = std::abs(std::imag(z));
+  const Scalar m = std::max(x, y);
+  if (m >= Scalar(1e-150) && m <= Scalar(1e150)) return std::sqrt(x * x + y * y);
+  return std::abs(z);
+}
+
 /// A SISO plant G(s) = gain · Π(s − zᵢ) / Π(s − pⱼ) in zero-pole-gain form.
 /// Non-real zeros / poles come in conjugate pairs (checked by validate()).
 template <class Scalar = double>
@@ -348,13 +360,21 @@ Scalar poly_derivative_with_error(const Vector<Scalar>& c, const Vector<Scalar>&
   const Scalar u = std::numeric_limits<Scalar>::epsilon() / 2;
   Scalar acc = 0, mu = 0, aabs = 0, aerr = 0;
   const Scalar ax = std::abs(x);
+  // fall = j (j − 1) … (j − d + 1), updated as fall · (j − d)/j where that is exact (every
+  // product an integer below 2⁵³ and the quotient an integer); the product afresh otherwise
+  Scalar fall = 1;
+  for (int m = 0; m < d; ++m) fall *= Scalar(n - 1 - m);
+  const bool exact = fall * Scalar(n) < Scalar(9e15);
   for (Eigen::Index j = n - 1; j >= d; --j) {
-    Scalar fall = 1;
-    for (int m = 0; m < d; ++m) fall *= Scalar(j - m);
+    if (!exact) {
+      fall = 1;
+      for (int m = 0; m < d; ++m) fall *= Scalar(j - m);
+    }
     acc = acc * x + c[j] * fall;
     mu = mu * ax + std::abs(acc);
     aabs = aabs * ax + std::abs(c[j]) * fall;
     aerr = aerr * ax + (ce.size() > j ? ce[j] : Scalar(0)) * fall;
+    if (exact && j > d) fall = fall * Scalar(j - d) / Scalar(j);
   }
   err = (u * (2 * mu + aabs) + aerr) * (1 + rounding_gamma<Scalar>(2.0 * double(n) + 4.0));
   return acc;
@@ -394,9 +414,10 @@ struct ExpPolyRegion {
       v += term;
       Scalar rd = t.weight;
       for (int k = 0; k < d; ++k) rd *= t.abs_rate;
-      const Scalar m = rd * std::abs(ex);
-      mag += m * std::abs(t.coefficient);
-      err += m * (t.error + std::abs(t.coefficient) * gd * (Scalar(1) + t.abs_rate * (std::abs(x) + 1)));
+      const Scalar m = rd * modulus(ex);
+      const Scalar ac = modulus(t.coefficient);
+      mag += m * ac;
+      err += m * (t.error + ac * gd * (Scalar(1) + t.abs_rate * (std::abs(x) + 1)));
     }
     err += rounding_gamma<Scalar>(double(terms.size()) + 4.0) * mag;
     err *= Scalar(1) + rounding_gamma<Scalar>(64.0);
@@ -761,25 +782,25 @@ class ExactInversion {
   };
   static CE add(const CE& a, const CE& b) {
     const Complex v = a.v + b.v;
-    return {v, a.e + b.e + unit() * std::abs(v)};
+    return {v, a.e + b.e + unit() * modulus(v)};
   }
   static CE sub(const CE& a, const CE& b) {
     const Complex v = a.v - b.v;
-    return {v, a.e + b.e + unit() * std::abs(v)};
+    return {v, a.e + b.e + unit() * modulus(v)};
   }
   static CE neg(const CE& a) { return {-a.v, a.e}; }
   static CE scale(const CE& a, Scalar r) {
     const Complex v = a.v * r;
-    return {v, std::abs(r) * a.e + unit() * std::abs(v)};
+    return {v, std::abs(r) * a.e + unit() * modulus(v)};
   }
   static CE mul(const CE& a, const CE& b) {
     const Complex v = a.v * b.v;
-    return {v, std::abs(a.v) * b.e + std::abs(b.v) * a.e + a.e * b.e + 3 * unit() * std::abs(v)};
+    return {v, modulus(a.v) * b.e + modulus(b.v) * a.e + a.e * b.e + 3 * unit() * modulus(v)};
   }
   static CE div(const CE& a, const CE& b) {
     const Complex v = a.v / b.v;
-    const Scalar bb = std::abs(b.v) - b.e;
-    const Scalar e = bb > 0 ? (a.e + std::abs(v) * b.e) / bb + 6 * unit() * std::abs(v)
+    const Scalar av = modulus(v), bb = modulus(b.v) - b.e;
+    const Scalar e = bb > 0 ? (a.e + av * b.e) / bb + 6 * unit() * av
                             : std::numeric_limits<Scalar>::infinity();
     return {v, e};
   }
@@ -791,7 +812,7 @@ class ExactInversion {
   }
   static CE cexp(const CE& a) {
     const Complex v = std::exp(a.v);
-    return {v, std::abs(v) * (std::expm1(a.e) * (1 + 4 * unit()) + 8 * unit())};
+    return {v, modulus(v) * (std::expm1(a.e) * (1 + 4 * unit()) + 8 * unit())};
   }
 
   /// Whether the mode with λ = zτ uses the Taylor form on [0, 1] (see taylor_threshold).
@@ -839,10 +860,10 @@ class ExactInversion {
     for (Eigen::Index n = 0; n < taylor_max_terms; ++n) {
       const CE qn = n < N ? q[std::size_t(n)] : CE{Complex(0), 0};
       const CE next = scale(add(mul(lam, x.back()), qn), Scalar(1) / Scalar(n + 1));
-      x.push_back(CE{next.v, next.e + unit() * std::abs(next.v)});  // (1/(n+1) rounded)
-      biggest = std::max(biggest, std::abs(next.v));
-      if (n + 1 >= N && std::abs(next.v) <= Scalar(1e-18) * biggest &&
-          std::abs(lam.v) / Scalar(n + 2) < Scalar(0.5))
+      const Scalar anext = modulus(next.v);
+      x.push_back(CE{next.v, next.e + unit() * anext});  // (1/(n+1) rounded)
+      biggest = std::max(biggest, anext);
+      if (n + 1 >= N && anext <= Scalar(1e-18) * biggest && alam / Scalar(n + 2) < Scalar(0.5))
         break;
     }
     // the series beyond the last term L: |x_{L+j}| ≤ |x_L| 2^{-j} (ratio |λ|/(L+1) < 1/2

@@ -10,6 +10,7 @@
 #include "flexinv/lti/piecewise.hpp"
 #include "flexinv/progress.hpp"
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -63,7 +64,11 @@ struct MinTimeSettings {
   /// The result's status becomes Inaccurate when the predicted tip error of the
   /// inversion at τ* (InversionAccuracy::relative_tip_error) exceeds this; default 1e-6.
   Scalar max_relative_tip_error = Scalar(1e-6);
-  ExtremaSettings<Scalar> extrema{};  ///< settings of every certified check
+  /// Settings of every certified check; default ExtremaSettings' except initial_cells = 4
+  /// (not 16): the adaptive splitting puts cells where a limit is near, and a constraint far
+  /// from its limit is then proved with 5 evaluations per span instead of 17 (the decisions
+  /// are certified either way: the same τ*, about half the evaluations per feasible τ).
+  ExtremaSettings<Scalar> extrema{.initial_cells = 4};
   /// Called after every feasibility check (stages "bracket", "bisection") and every
   /// certificate step ("certificate"), figure = the τ checked (s); default: none.
   ProgressCallback progress{};
@@ -179,15 +184,75 @@ std::pair<Scalar, Scalar> constraint_window(const HubLimits<Scalar>& lim, int d)
   return {-lim.symmetric(d), lim.symmetric(d)};
 }
 
+namespace detail {
+
+/// Where d^dθ/ds^d of region R has a critical point near s0: up to 4 Newton steps on
+/// f^(d+1) (f^(d+2) as the slope), kept inside [lo, hi] (the region's closure); s0 when a
+/// step fails. Plain evaluations (no error bound): it only chooses where to look.
+template <class Scalar>
+Scalar nearby_extremum(const ExpPolyRegion<Scalar>& R, int d, Scalar s0, Scalar lo, Scalar hi, long& evaluations) {
+  Scalar s = s0;
+  for (int it = 0; it < 4; ++it) {
+    const Scalar f1 = R.derivative(s, d + 1), f2 = R.derivative(s, d + 2);
+    evaluations += 2;
+    if (!(f2 != 0) || std::isnan(f1)) break;
+    const Scalar next = std::clamp(s - f1 / f2, lo, hi);
+    if (std::isnan(next)) break;
+    const bool done = std::abs(next - s) <= Scalar(1e-13) * (1 + std::abs(s));
+    s = next;
+    if (done) break;
+  }
+  return s;
+}
+
+/// The closure [lo, hi] in s of the region holding s (left (−∞, 0], middle [0, 1], right [1, ∞)).
+template <class Scalar>
+std::pair<Scalar, Scalar> region_span(const ExactInversion<Scalar>& inv, Scalar s) {
+  const Scalar inf = std::numeric_limits<Scalar>::infinity();
+  const auto& R = inv.region_at(s);
+  if (&R == &inv.left()) return {-inf, Scalar(0)};
+  if (&R == &inv.middle()) return {Scalar(0), Scalar(1)};
+  return {Scalar(1), inf};
+}
+
+/// A certain violation of lo ≤ θ^(d) ≤ hi near the normalized time s0 (a violation found at a
+/// nearby τ): the critical point of θ^(d) near s0 (nearby_extremum) is evaluated with its
+/// rounding bound and accepted only when it lies outside the outer window of check_bounds
+/// (the same test as check_bounds' Violated). Returns that s, or NaN when it proves nothing
+/// (the caller then runs check_bounds).
+template <class Scalar>
+Scalar probe_violation(const ExactInversion<Scalar>& inv, int d, Scalar lo, Scalar hi, Scalar s0, long& evaluations) {
+  const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
+  const Scalar scale = std::pow(inv.tau(), Scalar(-d));
+  if (!(scale > 0) || !(scale < std::numeric_limits<Scalar>::infinity())) return nan;
+  const Scalar ds = scale_rounding<Scalar>(d);
+  const Scalar los_out = outward(lo / scale, 2 * ds, false), his_out = outward(hi / scale, 2 * ds, true);
+  const auto& R = inv.region_at(s0);
+  const auto [a, b] = region_span(inv, s0);
+  const Scalar s = nearby_extremum(R, d, s0, a, b, evaluations);
+  Scalar err;
+  const Scalar v = R.derivative(s, d, err);
+  ++evaluations;
+  if (std::isnan(v) || std::isnan(err)) return nan;
+  return (v - err > his_out || v + err < los_out) ? s : nan;
+}
+
+}  // namespace detail
+
 /// Certified check of every constraint at τ; returns the failing derivative
 /// orders (empty: feasible). `undecided` is set when a check could not decide
 /// (counted as failing; also counted in stats.undecided_checks). With `all` false it
-/// stops at the first failure.
+/// stops at the first failure. `hints` (optional, 4 normalized times, NaN = none): where
+/// each constraint was last violated (at a nearby τ); a certain violation there (probed
+/// at the nearby extremum, detail::probe_violation) decides that constraint without the
+/// cell search, and every violation found updates its hint. The outcome is that of the
+/// checks without hints, except that a probe can turn an Undecided into a certain violation.
 template <class Scalar>
 std::vector<int> failing_constraints(const InverseExpansion<Scalar>& e, int order, Scalar y1,
                                      const HubLimits<Scalar>& lim, Scalar tau,
                                      const ExtremaSettings<Scalar>& es, bool all,
-                                     MinTimeResult<Scalar>& stats, bool* undecided = nullptr) {
+                                     MinTimeResult<Scalar>& stats, bool* undecided = nullptr,
+                                     Scalar* hints = nullptr) {
   const ExactInversion<Scalar> inv(e, traj::TransitionPolynomial<Scalar>(order, y1, tau));
   std::vector<int> fail;
   const int nd = lim.has_jerk() ? 4 : 3;
@@ -198,7 +263,21 @@ std::vector<int> failing_constraints(const InverseExpansion<Scalar>& e, int orde
     if (d >= nd) continue;
     const auto [lo, hi] = constraint_window(lim, d);
     ++stats.constraint_checks;
-    const BoundCheck c = check_bounds(inv, d, lo, hi, es, &stats.evaluations);
+    if (hints && !std::isnan(hints[d])) {
+      const Scalar at = detail::probe_violation(inv, d, lo, hi, hints[d], stats.evaluations);
+      if (!std::isnan(at)) {
+        hints[d] = at;
+        fail.push_back(d);
+        if (!all) break;
+        continue;
+      }
+    }
+    Scalar at = std::numeric_limits<Scalar>::quiet_NaN();
+    const BoundCheck c = check_bounds(inv, d, lo, hi, es, &stats.evaluations, &at);
+    if (hints && c == BoundCheck::Violated && !std::isnan(at)) {
+      const auto [a, b] = detail::region_span(inv, at);
+      hints[d] = detail::nearby_extremum(inv.region_at(at), d, at, a, b, stats.evaluations);
+    }
     if (c == BoundCheck::Holds) continue;
     if (c == BoundCheck::Undecided) {
       ++stats.undecided_checks;
@@ -293,11 +372,29 @@ template <class Scalar>
 Scalar tau_curvature(const CertificatePlant<Scalar>& P, const CertificateConstants<Scalar>& K, Scalar y1,
                      int d, Scalar s, Scalar a, Scalar b) {
   const Scalar inf = std::numeric_limits<Scalar>::infinity();
-  auto powmax = [&](int ex) { return std::max(std::pow(a, Scalar(ex)), std::pow(b, Scalar(ex))); };
+  // max(a^ex, b^ex) for 0 < a ≤ b: b^ex for ex ≥ 0, a^ex below, by products (a table of
+  // (1/a)^n; ≤ n + 1 roundings each, covered by the factor γ(E + 2) at the end) instead of pow
+  const int E = int(K.A.size()) + int(P.P_up.size()) + d + 4;  // largest −ex used below
+  constexpr int cap = 96;
+  Scalar ia[cap], bp[3];
+  const int En = std::min(E, cap - 1);
+  ia[0] = 1;
+  const Scalar inv_a = 1 / a;
+  for (int n = 1; n <= En; ++n) ia[n] = ia[n - 1] * inv_a;
+  bp[0] = 1; bp[1] = b; bp[2] = b * b;
+  // |p^(k)(s)| bounds, k = d .. l + 1 (each used by the direct part and by every mode)
+  Scalar pabs[cap];
+  const int nk = std::min(int(K.A.size()), cap);
+  for (int k = d; k < nk; ++k) pabs[k] = K.abs_at(s, k);
+  auto abs_at = [&](int k) { return k < nk ? pabs[k] : K.abs_at(s, k); };
+  auto powmax = [&](int ex) {
+    if (ex >= 0) return ex <= 2 ? bp[ex] : std::pow(b, Scalar(ex));
+    return -ex <= En ? ia[-ex] : std::pow(a, Scalar(ex));
+  };
   Scalar M = 0;
   for (std::size_t j = 0; j < P.P_up.size(); ++j) {
     const int k = int(j) + d;
-    M += P.P_up[j] * Scalar(k) * Scalar(k + 1) * powmax(-(k + 2)) * K.abs_at(s, k);
+    M += P.P_up[j] * Scalar(k) * Scalar(k + 1) * powmax(-(k + 2)) * abs_at(k);
   }
   for (std::size_t i = 0; i < P.rho_up.size(); ++i) {
     const Scalar re = P.re_z[i], az = P.abs_z[i];
@@ -322,9 +419,12 @@ Scalar tau_curvature(const CertificatePlant<Scalar>& P, const CertificateConstan
       const Scalar g0 = rl > 0 ? 1 / rl : inf, g1 = rl > 0 ? 1 / (rl * rl) : inf, g2 = rl > 0 ? 2 / (rl * rl * rl) : inf;
       const Scalar gam[3] = {g0, u0 * g0 + g1, u0 * u0 * g0 + 2 * u0 * g1 + g2};
       Scalar Bk[3];
+      Scalar p1 = u1, p0 = u0;  // u1^(q+1), u0^(q+1)
       for (int q = 0; q < 3; ++q) {
-        const Scalar span = u1 < inf ? (std::pow(u1, Scalar(q + 1)) - std::pow(u0, Scalar(q + 1))) / Scalar(q + 1) : inf;
+        const Scalar span = u1 < inf ? (p1 - p0) / Scalar(q + 1) : inf;
         Bk[q] = K.A[std::size_t(k)] * decay * std::min(gam[q], span);
+        p1 *= u1;
+        p0 *= u0;
       }
       return c * (std::abs(Scalar(m * (m - 1))) * powmax(m - 2) * Bk[0] +
                   2 * std::abs(Scalar(m)) * powmax(m - 1) * az * Bk[1] + powmax(m) * az * az * Bk[2]);
@@ -339,12 +439,13 @@ Scalar tau_curvature(const CertificatePlant<Scalar>& P, const CertificateConstan
     for (int k = 1; k <= kmax; ++k) {
       c *= iz;  // |ρ|/|z|^k
       const int j = k - 1;
-      poly += c * Scalar(d + j) * Scalar(d + j + 1) * powmax(-d - j - 2) * K.abs_at(s, d + j);
+      poly += c * Scalar(d + j) * Scalar(d + j + 1) * powmax(-d - j - 2) * abs_at(d + j);
       best = std::min(best, form(c, 1 - d - k, d + k) + poly);
     }
     M += best;
   }
-  return M * std::abs(y1) * (1 + rounding_gamma<Scalar>(4.0 * double(P.P_up.size() + P.rho_up.size()) + 64.0));
+  return M * std::abs(y1) *
+         (1 + rounding_gamma<Scalar>(4.0 * double(P.P_up.size() + P.rho_up.size()) + 64.0 + double(E) + 2.0));
 }
 
 /// Certified margin by which θ^(d)(sτ) of `inv` lies above hi (side > 0) or below lo (side < 0)
@@ -427,8 +528,11 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
   bool undecided = false;
   long steps = 0;
   const char* stage = "bracket";
+  // where each constraint was last violated (normalized time): the next checks probe there first
+  Scalar hints[4];
+  std::fill(hints, hints + 4, std::numeric_limits<Scalar>::quiet_NaN());
   auto feasible = [&](Scalar tau) {
-    const bool ok = failing_constraints(e, order, y1, lim, tau, s.extrema, false, r, &undecided).empty();
+    const bool ok = failing_constraints(e, order, y1, lim, tau, s.extrema, false, r, &undecided, hints).empty();
     flexinv::detail::report_progress(s.progress, stage, ++steps, 0, double(tau), start);
     return ok;
   };
@@ -567,7 +671,7 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
         if (w.d < 0) {
           // no witness: decide b itself
           bool und = false;
-          if (failing_constraints(e, order, y1, lim, b, s.extrema, false, r, &und).empty()) {
+          if (failing_constraints(e, order, y1, lim, b, s.extrema, false, r, &und, hints).empty()) {
             // an earlier feasible island: bisect below it and certify again from there
             ++r.restarts;
             std::tie(lo, hi) = bisect(floor, b);
@@ -591,7 +695,7 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
       // steps below the tolerance: closing on a feasible island's upper end? probe ε/2 below
       if (delta < eps_c / 4 && b - eps_c / 2 > floor) {
         bool und = false;
-        if (failing_constraints(e, order, y1, lim, b - eps_c / 2, s.extrema, false, r, &und).empty()) {
+        if (failing_constraints(e, order, y1, lim, b - eps_c / 2, s.extrema, false, r, &und, hints).empty()) {
           ++r.restarts;
           std::tie(lo, hi) = bisect(floor, b - eps_c / 2);
           b = start_point(lo, hi);
@@ -636,7 +740,7 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
       // a quarter of it; a feasible a is an earlier island
       if (!(mu_a > 0)) {
         bool und = false;
-        if (failing_constraints(e, order, y1, lim, a, s.extrema, false, r, &und).empty()) {
+        if (failing_constraints(e, order, y1, lim, a, s.extrema, false, r, &und, hints).empty()) {
           ++r.restarts;
           std::tie(lo, hi) = bisect(floor, a);
           b = start_point(lo, hi);
@@ -683,7 +787,7 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
   r.tau_infeasible = lo;
   bool undecided_end = false;
   if (lo > 0) {
-    const auto fail = failing_constraints(e, order, y1, lim, lo, s.extrema, true, r, &undecided_end);
+    const auto fail = failing_constraints(e, order, y1, lim, lo, s.extrema, true, r, &undecided_end, hints);
     for (int d : fail) r.violated_below.push_back(constraint_names[std::size_t(d)]);
     if (!fail.empty()) r.active_constraint = constraint_names[std::size_t(fail.front())];
   }
