@@ -7,6 +7,8 @@
 #include "flexinv/inversion/verify.hpp"
 #include "inversion/random_plants.hpp"
 
+#include <boost/multiprecision/cpp_bin_float.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -220,4 +222,29 @@ TEST_CASE("accuracy() bounds the tip error of forward simulation, within 100x in
               ratios.empty() ? 0.0 : ratios[ratios.size() / 2], ratios.empty() ? 0.0 : ratios.back(), within);
   for (double q : ratios) CHECK(q >= 1);
   CHECK(2 * within >= int(ratios.size()));  // at least half within 100x
+}
+
+TEST_CASE("the Taylor form's tail factor: closed form bounds the series summed in 50 digits, tightly") {
+  // detail::geometric_tail_sums(L)[d] ≥ Σ_{j≥1} 2^{−j} (L+j)!/(L+j−d)!, summed term by term in
+  // 50 digits up to j = 3000 (the rest is below 1e-300 of the sum for L ≤ 200, d < 24)
+  using Mp = boost::multiprecision::cpp_bin_float_50;
+  double worst = 0;
+  for (long L : {2L, 3L, 7L, 10L, 25L, 40L, 77L, 120L, 150L, 151L}) {
+    const auto sums = inversion::detail::geometric_tail_sums<double, 24>(L);
+    for (int d = 0; d < 24; ++d) {
+      Mp total = 0, pw = 1;
+      for (long j = 1; j <= 3000; ++j) {
+        pw /= 2;
+        Mp fall = pw;
+        for (int k = 0; k < d; ++k) fall *= Mp(L + j - k);
+        total += fall;
+      }
+      CAPTURE(L, d, sums[std::size_t(d)], double(total));
+      CHECK(Mp(sums[std::size_t(d)]) >= total);
+      const double rel = double(Mp(sums[std::size_t(d)]) / total - 1);
+      CHECK(rel <= 1e-13);
+      worst = std::max(worst, rel);
+    }
+  }
+  std::printf("geometric_tail_sums: largest relative excess over the 50-digit sum %.2e\n", worst);
 }

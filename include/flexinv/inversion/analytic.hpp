@@ -47,6 +47,30 @@ inline Scalar modulus(const std::complex<Scalar>& z) {
   return std::abs(z);
 }
 
+namespace detail {
+
+/// sums[d] ≥ Σ_{j≥1} 2^{−j} (L+j)!/(L+j−d)! for d < D (the factor of the truncated Taylor
+/// series' tail in ExactInversion): in closed form d! Σ_{k=0..d} C(L+1, k) (the d-th
+/// derivative of x^{L+1}/(1 − x) at x = 1/2, Leibniz), rounded up by γ(4d + 8) (each entry
+/// takes at most 3d + 3 roundings from the recurrences below).
+template <class Scalar, std::size_t D>
+std::array<Scalar, D> geometric_tail_sums(long L) {
+  std::array<Scalar, D> sums{};
+  Scalar binom = 1, partial = 0, fact = 1;  // C(L+1, k), Σ_{i≤k} C(L+1, i), k!
+  for (std::size_t d = 0; d < D; ++d) {
+    const long k = long(d);
+    if (k > 0) {
+      binom = k <= L + 1 ? binom * Scalar(L + 2 - k) / Scalar(k) : Scalar(0);
+      fact *= Scalar(k);
+    }
+    partial += binom;
+    sums[d] = fact * partial * (1 + rounding_gamma<Scalar>(4.0 * double(d) + 8.0));
+  }
+  return sums;
+}
+
+}  // namespace detail
+
 /// A SISO plant G(s) = gain · Π(s − zᵢ) / Π(s − pⱼ) in zero-pole-gain form.
 /// Non-real zeros / poles come in conjugate pairs (checked by validate()).
 template <class Scalar = double>
@@ -874,21 +898,9 @@ class ExactInversion {
     const Scalar xl = (std::abs(x.back().v) + x.back().e) * (1 + rounding_gamma<Scalar>(4.0));
     const Scalar arho = (std::abs(rho.v) + rho.e) * mode.weight;
     {
-      // sums[d] = Σ_{j=1..160} 2^{-j} (L+j)!/(L+j−d)! (all d in one pass; the terms past
-      // j = 160 are below 1e-20 of the largest for d < 24 and L ≥ N ≥ 2)
-      std::array<Scalar, 24> sums{};
-      Scalar pw = 1;
-      for (int j = 1; j <= 160; ++j) {
-        pw /= 2;
-        Scalar fall = pw;
-        for (std::size_t d = 0; d < sums.size(); ++d) {
-          sums[d] += fall;
-          fall *= Scalar(L + j - Eigen::Index(d));
-        }
-      }
+      const std::array<Scalar, 24> sums = detail::geometric_tail_sums<Scalar, 24>(L);
       for (std::size_t d = 0; d < middle_.series_error.size(); ++d)
-        middle_.series_error[d] += converged ? arho * xl * sums[d] * (1 + Scalar(1e-12))
-                                             : std::numeric_limits<Scalar>::infinity();
+        middle_.series_error[d] += converged ? arho * xl * sums[d] : std::numeric_limits<Scalar>::infinity();
     }
     const Scalar tail_abs = converged ? (std::abs(rho.v) + rho.e) * xl : std::numeric_limits<Scalar>::infinity();
     // ρ·x in the series variable, then Taylor-shifted to σ = s − 1/2 (by +1/2 from s,
