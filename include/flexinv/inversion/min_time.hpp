@@ -630,29 +630,38 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
       return delta;
     };
     // every constraint: the sampled witness with the largest step
+    // (sampled witnesses of every constraint first; the cell search, which can find a
+    // violation too narrow for the samples, only when no constraint has one: a constraint
+    // that holds would cost a whole proof)
     auto full_search = [&](const Inv& inv, Scalar b) {
       Wit best;
       Scalar best_step = 0;
-      for (int d = 0; d < nd; ++d) {
+      auto consider = [&](int d, const Witness<Scalar>& w) {
+        if (!(w.margin > 0)) return;
         const auto [clo, chi] = constraint_window(lim, d);
-        Witness<Scalar> w = violation_witness(inv, d, clo, chi, 24);
-        r.evaluations += w.evaluations;
-        if (!(w.margin > 0)) {
-          // the check's own violating sample, refined locally
-          Scalar at = 0;
-          ++r.constraint_checks;
-          if (check_bounds(inv, d, clo, chi, s.extrema, &r.evaluations, &at) == BoundCheck::Violated) {
-            w = local_witness(inv, d, clo, chi, at, Scalar(1) / 4096);
-            r.evaluations += w.evaluations;
-          }
-        }
-        if (!(w.margin > 0)) continue;
         // the side of the limit the witness lies beyond (the margin is the larger of the two)
         const int side = detail::margin_at(inv, d, clo, chi, w.at, 1) > 0 ? 1 : -1;
         const Wit c{d, side, w.at, detail::margin_at(inv, d, clo, chi, w.at, side)};
-        if (!(c.mu > 0)) continue;
+        if (!(c.mu > 0)) return;
         const Scalar st = step_for(c, b);
         if (st > best_step) { best_step = st; best = c; }
+      };
+      for (int d = 0; d < nd; ++d) {
+        const auto [clo, chi] = constraint_window(lim, d);
+        const Witness<Scalar> w = violation_witness(inv, d, clo, chi, 24);
+        r.evaluations += w.evaluations;
+        consider(d, w);
+      }
+      for (int d = 0; d < nd && best.d < 0; ++d) {
+        // the check's own violating sample, refined locally
+        const auto [clo, chi] = constraint_window(lim, d);
+        Scalar at = 0;
+        ++r.constraint_checks;
+        if (check_bounds(inv, d, clo, chi, s.extrema, &r.evaluations, &at) == BoundCheck::Violated) {
+          const Witness<Scalar> w = local_witness(inv, d, clo, chi, at, Scalar(1) / 4096);
+          r.evaluations += w.evaluations;
+          consider(d, w);
+        }
       }
       return best;
     };
