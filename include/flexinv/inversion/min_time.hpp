@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -325,6 +326,17 @@ struct CertificateConstants {
       a.push_back(best);
     }
   }
+  /// The constants of order l (0 ≤ l ≤ traj::max_transition_order), built once per process
+  /// and order (they depend on l only; about 17 µs at l = 2, 1 ms at l = 12) and shared by
+  /// every search (thread-safe: one std::call_once per order).
+  static const CertificateConstants& cached(int l) {
+    traj::TransitionPolynomial<Scalar>::validate_order(l);
+    constexpr std::size_t n = std::size_t(traj::max_transition_order) + 1;
+    static std::array<std::once_flag, n> once;
+    static std::array<std::optional<CertificateConstants>, n> table;
+    std::call_once(once[std::size_t(l)], [&] { table[std::size_t(l)].emplace(l); });
+    return *table[std::size_t(l)];
+  }
   /// Upper bound of |p^(k)(s)| at one s (p ≡ 0 before 0 and ≡ 1 after 1).
   Scalar abs_at(Scalar s, int k) const {
     if (s < 0) return 0;
@@ -537,7 +549,7 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
     return ok;
   };
   // small-τ floor: every τ ≤ floor violates a symmetric constraint (a bound, no search)
-  const detail::CertificateConstants<Scalar> K(order);
+  const detail::CertificateConstants<Scalar>& K = detail::CertificateConstants<Scalar>::cached(order);
   const detail::CertificatePlant<Scalar> P(e);
   Scalar floor = 0;
   for (int d = 1; d <= (lim.has_jerk() ? 3 : 2); ++d)
@@ -729,11 +741,29 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
         cap = 0;
         if (!(b > floor)) break;
         // the witness at a: refined locally; a full search when its margin fell
-        const Witness<Scalar> loc = local_witness(inv_a, w.d, clo, chi, w.s, Scalar(1) / 64);
-        r.evaluations += loc.evaluations + 1;
+        // (Newton to the nearby extremum first, ~5 plain evaluations; the golden-section
+        // search of local_witness, ~15 certified ones, only when that does not raise the margin)
         const Scalar mu_prev = w.mu;
-        const Scalar mu_loc = loc.margin > mu_a ? detail::margin_at(inv_a, w.d, clo, chi, loc.at, w.side) : mu_a;
-        if (mu_loc > mu_a) w = Wit{w.d, w.side, loc.at, mu_loc};
+        Scalar s_loc = w.s, mu_loc = mu_a;
+        {
+          const auto [ra, rb] = detail::region_span(inv_a, w.s);
+          const Scalar sn = detail::nearby_extremum(inv_a.region_at(w.s), w.d, w.s, std::max(ra, w.s - Scalar(1) / 64),
+                                                    std::min(rb, w.s + Scalar(1) / 64), r.evaluations);
+          if (sn != w.s) {
+            const Scalar mn = detail::margin_at(inv_a, w.d, clo, chi, sn, w.side);
+            ++r.evaluations;
+            if (mn > mu_loc) { s_loc = sn; mu_loc = mn; }
+          }
+        }
+        if (!(mu_loc > mu_a)) {
+          const Witness<Scalar> loc = local_witness(inv_a, w.d, clo, chi, w.s, Scalar(1) / 64);
+          r.evaluations += loc.evaluations + 1;
+          if (loc.margin > mu_a) {
+            const Scalar ml = detail::margin_at(inv_a, w.d, clo, chi, loc.at, w.side);
+            if (ml > mu_loc) { s_loc = loc.at; mu_loc = ml; }
+          }
+        }
+        if (mu_loc > mu_a) w = Wit{w.d, w.side, s_loc, mu_loc};
         else w.mu = mu_a;
         inv_b.emplace(std::move(inv_a));
         // another peak may have taken over: a full search when the margin fell, and every
