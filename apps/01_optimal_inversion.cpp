@@ -135,8 +135,9 @@ int run(const std::string& scenario_path, std::string out_dir) {
   inversion::MinTimeSettings<double> ms_progress = ms;  // the first call reports progress, the timed repeats do not
   ms_progress.progress = flexinv::apps::progress_line(kApp);
   const auto r = inversion::minimum_time(e, order, y1, lim, ms_progress);
-  // no feasible τ: nothing to verify or write; ends the run as a bad scenario does
-  if (r.status == inversion::MinTimeStatus::infeasible) throw Infeasible(r.message);
+  // no feasible τ (infeasible, or undecided with no certified feasible τ): nothing to verify
+  // or write; ends the run as a bad scenario does
+  if (r.status == inversion::MinTimeStatus::infeasible || std::isnan(r.tau_star)) throw Infeasible(r.message);
   // repeat the search to time it without first-call effects
   double best = r.wall_time_s;
   for (int i = 0; i < 20; ++i) best = std::min(best, inversion::minimum_time(e, order, y1, lim, ms).wall_time_s);

@@ -189,7 +189,8 @@ Command exact_inversion_command(const inversion::ZpkPlant<double>& design, doubl
                                 const ExactInversionSettings& st, ExactInversionInfo* info) {
   const auto e = inversion::InverseExpansion<double>::from_plant(design);
   const auto r = inversion::minimum_time(e, st.order, y1, lim, st.search);
-  if (r.status == inversion::MinTimeStatus::infeasible) throw NotApplicable("exact_inversion: " + r.message);
+  if (r.status == inversion::MinTimeStatus::infeasible || std::isnan(r.tau_star))
+    throw NotApplicable("exact_inversion: " + r.message);
   const inversion::ExactInversion<double> inv(e, traj::TransitionPolynomial<double>(st.order, y1, r.tau_star));
   const auto tr = inversion::truncate(inv, st.eps0, st.eps1);
   Command c;

@@ -318,11 +318,54 @@ TEST_CASE("an undecided check reaches the status, a predicted inaccuracy reaches
   CHECK(r.status == MinTimeResult<double>::Status::undecided);
   CHECK(r.undecided_checks > 0);
   CHECK_THAT(r.message, Catch::Contains("could not decide"));
+  CHECK_THAT(r.message, Catch::Contains("extrema.min_cell = 0.3"));  // the hint (applied in the next test)
   MinTimeSettings<double> strict;
   strict.max_relative_tip_error = 1e-300;
   const auto q = minimum_time(e, 2, 0.1, paper_limits, strict);
   CHECK(q.status == MinTimeResult<double>::Status::inaccurate);
   CHECK_THAT(q.message, Catch::Contains("predicted tip error"));
+}
+
+TEST_CASE("every check undecided is status undecided, not infeasible; its hint, applied, certifies tau*") {
+  // cells of 1/4 that may not be split (min_cell 0.3): no check can decide at any τ, so the
+  // bracket runs to tau_cap without a certified feasible τ — and without a proof of infeasibility
+  const auto g = testing::piazzi_visioli_design_plant();
+  const auto e = InverseExpansion<double>::from_plant(g);
+  MinTimeSettings<double> s;
+  s.extrema.initial_cells = 4;
+  s.extrema.min_cell = 0.3;
+  const auto r = minimum_time(e, 2, 0.1, paper_limits, s);
+  CAPTURE(r.message, r.tau_infeasible, r.bracket_steps);
+  CHECK(r.status == MinTimeStatus::undecided);
+  CHECK(std::string(to_string(r.status)) == "undecided");
+  CHECK_FALSE(r.ok());
+  CHECK(std::isnan(r.tau_star));
+  CHECK(r.undecided_checks > 0);
+  CHECK_THAT(r.message, Catch::Contains("could not decide"));
+  CHECK_THAT(r.message, Catch::Contains("extrema.min_cell = 0.3"));
+  CHECK_THAT(r.message, Catch::Contains("lower it"));
+  CHECK_THAT(r.message, !Catch::Contains("relax the limits"));
+  // the first τ tried (tau_initial = 1 s) is feasible in 50 digits: the search met it and
+  // could not decide it, so "infeasible" would have been wrong
+  CHECK(r.tau_infeasible >= s.tau_initial);
+  CHECK(mp_violation(g, 2, 0.1, s.tau_initial, paper_limits, -3.0, 4.0) < 0);
+  // the hint applied (min_cell back to the ExtremaSettings default), for this case and for the
+  // one of the test above (16 cells), gives a solved, certified τ*: feasible in 50 digits at
+  // τ*, infeasible at the reported infeasible end
+  for (const int cells : {4, 16}) {
+    MinTimeSettings<double> fixed = s;
+    fixed.extrema.initial_cells = cells;
+    fixed.extrema.min_cell = ExtremaSettings<double>{}.min_cell;
+    const auto q = minimum_time(e, 2, 0.1, paper_limits, fixed);
+    CAPTURE(cells, q.message, q.tau_star, q.tau_infeasible);
+    CHECK(q.status == MinTimeStatus::solved);
+    CHECK(q.minimality == Minimality::Certified);
+    CHECK(q.undecided_checks == 0);
+    CHECK(q.message.empty());
+    CHECK(q.tau_star - q.tau_infeasible <= fixed.tau_tolerance);
+    CHECK(mp_violation(g, 2, 0.1, q.tau_star, paper_limits, -3.0, 4.0) <= 0);
+    CHECK(mp_violation(g, 2, 0.1, q.tau_infeasible, paper_limits, -3.0, 4.0) > 0);
+  }
 }
 
 TEST_CASE("truncation: |theta| <= eps0 before t_s, |theta - theta_f| <= eps1 after t_f, tight") {

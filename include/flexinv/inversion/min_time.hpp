@@ -93,7 +93,9 @@ enum class MinTimeStatus {
   /// τ* feasible (certified) and τ* − ε infeasible (certified).
   solved,
   /// Some check during the search could not decide (rounding or cells below min_cell;
-  /// counted as infeasible); τ* is still certified feasible.
+  /// counted as infeasible); τ* is certified feasible, or NaN when no τ ≤ tau_cap was
+  /// (then tau_infeasible is the largest τ tried, as for infeasible, but nothing is proved
+  /// infeasible). The message says which setting to change (MinTimeSettings.extrema.min_cell).
   undecided,
   /// The inversion at τ* is predicted to miss the tip by more than
   /// max_relative_tip_error (see accuracy and message); τ* is certified feasible.
@@ -543,6 +545,20 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
   // where each constraint was last violated (normalized time): the next checks probe there first
   Scalar hints[4];
   std::fill(hints, hints + 4, std::numeric_limits<Scalar>::quiet_NaN());
+  // what to change when a check could not decide: only a setting that lets the cells split
+  // (min_cell above the ExtremaSettings default); at the default, rounding decides nothing more
+  auto undecided_message = [&]() {
+    const Scalar default_min_cell = ExtremaSettings<Scalar>{}.min_cell;
+    std::string m = std::to_string(r.undecided_checks) + " certified check(s) could not decide (counted as infeasible): ";
+    if (s.extrema.min_cell > default_min_cell)
+      m += flexinv::detail::message("cells may not be split below MinTimeSettings.extrema.min_cell = ", s.extrema.min_cell,
+                                    "; lower it (the ExtremaSettings default is ", default_min_cell, ")");
+    else
+      m += flexinv::detail::message("rounding of the closed form dominates (extrema.min_cell = ", s.extrema.min_cell,
+                                    " is already at most the default ", default_min_cell,
+                                    "): no extrema setting decides these checks");
+    return m;
+  };
   auto feasible = [&](Scalar tau) {
     const bool ok = failing_constraints(e, order, y1, lim, tau, s.extrema, false, r, &undecided, hints).empty();
     flexinv::detail::report_progress(s.progress, stage, ++steps, 0, double(tau), start);
@@ -563,17 +579,25 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
     tmax *= s.growth;
     ++r.bracket_steps;
     if (tmax > s.tau_cap) {
-      r.status = MinTimeStatus::infeasible;
       r.tau_star = std::numeric_limits<Scalar>::quiet_NaN();
       r.tau_infeasible = tmin;
-      r.message = flexinv::detail::message(
-          "no transition time τ <= tau_cap = ", s.tau_cap,
-          " s satisfies the hub limits (θ_p = ", lim.theta_min, ", θ_n = ", lim.theta_max,
-          ", θ̇max = ", lim.theta_dot_max, ", θ̈max = ", lim.theta_ddot_max,
-          "); relax the limits or raise MinTimeSettings.tau_cap");
-      const auto fail = failing_constraints(e, order, y1, lim, tmin, s.extrema, true, r);
+      const auto fail = failing_constraints(e, order, y1, lim, tmin, s.extrema, true, r, &undecided);
       for (int d : fail) r.violated_below.push_back(constraint_names[std::size_t(d)]);
       if (!fail.empty()) r.active_constraint = constraint_names[std::size_t(fail.front())];
+      if (undecided) {
+        // an undecided τ is not a proof of infeasibility: say so, and what to change
+        r.status = MinTimeStatus::undecided;
+        r.message = flexinv::detail::message("no transition time τ <= tau_cap = ", s.tau_cap,
+                                             " s was certified feasible, and that proves no infeasibility: ") +
+                    undecided_message();
+      } else {
+        r.status = MinTimeStatus::infeasible;
+        r.message = flexinv::detail::message(
+            "no transition time τ <= tau_cap = ", s.tau_cap,
+            " s satisfies the hub limits (θ_p = ", lim.theta_min, ", θ_n = ", lim.theta_max,
+            ", θ̇max = ", lim.theta_dot_max, ", θ̈max = ", lim.theta_ddot_max,
+            "); relax the limits or raise MinTimeSettings.tau_cap");
+      }
       r.minimality = Minimality::BisectionOnly;
       r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       return r;
@@ -832,8 +856,7 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
   }
   if (undecided_end || undecided) {
     r.status = MinTimeStatus::undecided;
-    r.message += std::string(r.message.empty() ? "" : "; ") + std::to_string(r.undecided_checks) +
-                 " certified check(s) could not decide (counted as infeasible): rounding or min_cell";
+    r.message += std::string(r.message.empty() ? "" : "; ") + undecided_message();
   }
   // predicted accuracy of the inversion at τ*
   {
