@@ -10,10 +10,12 @@
 #include "flexinv/lti/piecewise.hpp"
 #include "flexinv/progress.hpp"
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <mutex>
 #include <optional>
 #include <string>
 #include <vector>
@@ -63,7 +65,11 @@ struct MinTimeSettings {
   /// The result's status becomes Inaccurate when the predicted tip error of the
   /// inversion at τ* (InversionAccuracy::relative_tip_error) exceeds this; default 1e-6.
   Scalar max_relative_tip_error = Scalar(1e-6);
-  ExtremaSettings<Scalar> extrema{};  ///< settings of every certified check
+  /// Settings of every certified check; default ExtremaSettings' except initial_cells = 4
+  /// (not 16): the adaptive splitting puts cells where a limit is near, and a constraint far
+  /// from its limit is then proved with 5 evaluations per span instead of 17 (the decisions
+  /// are certified either way: the same τ*, about half the evaluations per feasible τ).
+  ExtremaSettings<Scalar> extrema{.initial_cells = 4};
   /// Called after every feasibility check (stages "bracket", "bisection") and every
   /// certificate step ("certificate"), figure = the τ checked (s); default: none.
   ProgressCallback progress{};
@@ -87,7 +93,9 @@ enum class MinTimeStatus {
   /// τ* feasible (certified) and τ* − ε infeasible (certified).
   solved,
   /// Some check during the search could not decide (rounding or cells below min_cell;
-  /// counted as infeasible); τ* is still certified feasible.
+  /// counted as infeasible); τ* is certified feasible, or NaN when no τ ≤ tau_cap was
+  /// (then tau_infeasible is the largest τ tried, as for infeasible, but nothing is proved
+  /// infeasible). The message says which setting to change (MinTimeSettings.extrema.min_cell).
   undecided,
   /// The inversion at τ* is predicted to miss the tip by more than
   /// max_relative_tip_error (see accuracy and message); τ* is certified feasible.
@@ -179,15 +187,75 @@ std::pair<Scalar, Scalar> constraint_window(const HubLimits<Scalar>& lim, int d)
   return {-lim.symmetric(d), lim.symmetric(d)};
 }
 
+namespace detail {
+
+/// Where d^dθ/ds^d of region R has a critical point near s0: up to 4 Newton steps on
+/// f^(d+1) (f^(d+2) as the slope), kept inside [lo, hi] (the region's closure); s0 when a
+/// step fails. Plain evaluations (no error bound): it only chooses where to look.
+template <class Scalar>
+Scalar nearby_extremum(const ExpPolyRegion<Scalar>& R, int d, Scalar s0, Scalar lo, Scalar hi, long& evaluations) {
+  Scalar s = s0;
+  for (int it = 0; it < 4; ++it) {
+    const Scalar f1 = R.derivative(s, d + 1), f2 = R.derivative(s, d + 2);
+    evaluations += 2;
+    if (!(f2 != 0) || std::isnan(f1)) break;
+    const Scalar next = std::clamp(s - f1 / f2, lo, hi);
+    if (std::isnan(next)) break;
+    const bool done = std::abs(next - s) <= Scalar(1e-13) * (1 + std::abs(s));
+    s = next;
+    if (done) break;
+  }
+  return s;
+}
+
+/// The closure [lo, hi] in s of the region holding s (left (−∞, 0], middle [0, 1], right [1, ∞)).
+template <class Scalar>
+std::pair<Scalar, Scalar> region_span(const ExactInversion<Scalar>& inv, Scalar s) {
+  const Scalar inf = std::numeric_limits<Scalar>::infinity();
+  const auto& R = inv.region_at(s);
+  if (&R == &inv.left()) return {-inf, Scalar(0)};
+  if (&R == &inv.middle()) return {Scalar(0), Scalar(1)};
+  return {Scalar(1), inf};
+}
+
+/// A certain violation of lo ≤ θ^(d) ≤ hi near the normalized time s0 (a violation found at a
+/// nearby τ): the critical point of θ^(d) near s0 (nearby_extremum) is evaluated with its
+/// rounding bound and accepted only when it lies outside the outer window of check_bounds
+/// (the same test as check_bounds' Violated). Returns that s, or NaN when it proves nothing
+/// (the caller then runs check_bounds).
+template <class Scalar>
+Scalar probe_violation(const ExactInversion<Scalar>& inv, int d, Scalar lo, Scalar hi, Scalar s0, long& evaluations) {
+  const Scalar nan = std::numeric_limits<Scalar>::quiet_NaN();
+  const Scalar scale = std::pow(inv.tau(), Scalar(-d));
+  if (!(scale > 0) || !(scale < std::numeric_limits<Scalar>::infinity())) return nan;
+  const Scalar ds = scale_rounding<Scalar>(d);
+  const Scalar los_out = outward(lo / scale, 2 * ds, false), his_out = outward(hi / scale, 2 * ds, true);
+  const auto& R = inv.region_at(s0);
+  const auto [a, b] = region_span(inv, s0);
+  const Scalar s = nearby_extremum(R, d, s0, a, b, evaluations);
+  Scalar err;
+  const Scalar v = R.derivative(s, d, err);
+  ++evaluations;
+  if (std::isnan(v) || std::isnan(err)) return nan;
+  return (v - err > his_out || v + err < los_out) ? s : nan;
+}
+
+}  // namespace detail
+
 /// Certified check of every constraint at τ; returns the failing derivative
 /// orders (empty: feasible). `undecided` is set when a check could not decide
 /// (counted as failing; also counted in stats.undecided_checks). With `all` false it
-/// stops at the first failure.
+/// stops at the first failure. `hints` (optional, 4 normalized times, NaN = none): where
+/// each constraint was last violated (at a nearby τ); a certain violation there (probed
+/// at the nearby extremum, detail::probe_violation) decides that constraint without the
+/// cell search, and every violation found updates its hint. The outcome is that of the
+/// checks without hints, except that a probe can turn an Undecided into a certain violation.
 template <class Scalar>
 std::vector<int> failing_constraints(const InverseExpansion<Scalar>& e, int order, Scalar y1,
                                      const HubLimits<Scalar>& lim, Scalar tau,
                                      const ExtremaSettings<Scalar>& es, bool all,
-                                     MinTimeResult<Scalar>& stats, bool* undecided = nullptr) {
+                                     MinTimeResult<Scalar>& stats, bool* undecided = nullptr,
+                                     Scalar* hints = nullptr) {
   const ExactInversion<Scalar> inv(e, traj::TransitionPolynomial<Scalar>(order, y1, tau));
   std::vector<int> fail;
   const int nd = lim.has_jerk() ? 4 : 3;
@@ -198,7 +266,21 @@ std::vector<int> failing_constraints(const InverseExpansion<Scalar>& e, int orde
     if (d >= nd) continue;
     const auto [lo, hi] = constraint_window(lim, d);
     ++stats.constraint_checks;
-    const BoundCheck c = check_bounds(inv, d, lo, hi, es, &stats.evaluations);
+    if (hints && !std::isnan(hints[d])) {
+      const Scalar at = detail::probe_violation(inv, d, lo, hi, hints[d], stats.evaluations);
+      if (!std::isnan(at)) {
+        hints[d] = at;
+        fail.push_back(d);
+        if (!all) break;
+        continue;
+      }
+    }
+    Scalar at = std::numeric_limits<Scalar>::quiet_NaN();
+    const BoundCheck c = check_bounds(inv, d, lo, hi, es, &stats.evaluations, &at);
+    if (hints && c == BoundCheck::Violated && !std::isnan(at)) {
+      const auto [a, b] = detail::region_span(inv, at);
+      hints[d] = detail::nearby_extremum(inv.region_at(at), d, at, a, b, stats.evaluations);
+    }
     if (c == BoundCheck::Holds) continue;
     if (c == BoundCheck::Undecided) {
       ++stats.undecided_checks;
@@ -245,6 +327,17 @@ struct CertificateConstants {
       }
       a.push_back(best);
     }
+  }
+  /// The constants of order l (0 ≤ l ≤ traj::max_transition_order), built once per process
+  /// and order (they depend on l only; about 17 µs at l = 2, 1 ms at l = 12) and shared by
+  /// every search (thread-safe: one std::call_once per order).
+  static const CertificateConstants& cached(int l) {
+    traj::TransitionPolynomial<Scalar>::validate_order(l);
+    constexpr std::size_t n = std::size_t(traj::max_transition_order) + 1;
+    static std::array<std::once_flag, n> once;
+    static std::array<std::optional<CertificateConstants>, n> table;
+    std::call_once(once[std::size_t(l)], [&] { table[std::size_t(l)].emplace(l); });
+    return *table[std::size_t(l)];
   }
   /// Upper bound of |p^(k)(s)| at one s (p ≡ 0 before 0 and ≡ 1 after 1).
   Scalar abs_at(Scalar s, int k) const {
@@ -293,11 +386,29 @@ template <class Scalar>
 Scalar tau_curvature(const CertificatePlant<Scalar>& P, const CertificateConstants<Scalar>& K, Scalar y1,
                      int d, Scalar s, Scalar a, Scalar b) {
   const Scalar inf = std::numeric_limits<Scalar>::infinity();
-  auto powmax = [&](int ex) { return std::max(std::pow(a, Scalar(ex)), std::pow(b, Scalar(ex))); };
+  // max(a^ex, b^ex) for 0 < a ≤ b: b^ex for ex ≥ 0, a^ex below, by products (a table of
+  // (1/a)^n; ≤ n + 1 roundings each, covered by the factor γ(E + 2) at the end) instead of pow
+  const int E = int(K.A.size()) + int(P.P_up.size()) + d + 4;  // largest −ex used below
+  constexpr int cap = 96;
+  Scalar ia[cap], bp[3];
+  const int En = std::min(E, cap - 1);
+  ia[0] = 1;
+  const Scalar inv_a = 1 / a;
+  for (int n = 1; n <= En; ++n) ia[n] = ia[n - 1] * inv_a;
+  bp[0] = 1; bp[1] = b; bp[2] = b * b;
+  // |p^(k)(s)| bounds, k = d .. l + 1 (each used by the direct part and by every mode)
+  Scalar pabs[cap];
+  const int nk = std::min(int(K.A.size()), cap);
+  for (int k = d; k < nk; ++k) pabs[k] = K.abs_at(s, k);
+  auto abs_at = [&](int k) { return k < nk ? pabs[k] : K.abs_at(s, k); };
+  auto powmax = [&](int ex) {
+    if (ex >= 0) return ex <= 2 ? bp[ex] : std::pow(b, Scalar(ex));
+    return -ex <= En ? ia[-ex] : std::pow(a, Scalar(ex));
+  };
   Scalar M = 0;
   for (std::size_t j = 0; j < P.P_up.size(); ++j) {
     const int k = int(j) + d;
-    M += P.P_up[j] * Scalar(k) * Scalar(k + 1) * powmax(-(k + 2)) * K.abs_at(s, k);
+    M += P.P_up[j] * Scalar(k) * Scalar(k + 1) * powmax(-(k + 2)) * abs_at(k);
   }
   for (std::size_t i = 0; i < P.rho_up.size(); ++i) {
     const Scalar re = P.re_z[i], az = P.abs_z[i];
@@ -322,9 +433,12 @@ Scalar tau_curvature(const CertificatePlant<Scalar>& P, const CertificateConstan
       const Scalar g0 = rl > 0 ? 1 / rl : inf, g1 = rl > 0 ? 1 / (rl * rl) : inf, g2 = rl > 0 ? 2 / (rl * rl * rl) : inf;
       const Scalar gam[3] = {g0, u0 * g0 + g1, u0 * u0 * g0 + 2 * u0 * g1 + g2};
       Scalar Bk[3];
+      Scalar p1 = u1, p0 = u0;  // u1^(q+1), u0^(q+1)
       for (int q = 0; q < 3; ++q) {
-        const Scalar span = u1 < inf ? (std::pow(u1, Scalar(q + 1)) - std::pow(u0, Scalar(q + 1))) / Scalar(q + 1) : inf;
+        const Scalar span = u1 < inf ? (p1 - p0) / Scalar(q + 1) : inf;
         Bk[q] = K.A[std::size_t(k)] * decay * std::min(gam[q], span);
+        p1 *= u1;
+        p0 *= u0;
       }
       return c * (std::abs(Scalar(m * (m - 1))) * powmax(m - 2) * Bk[0] +
                   2 * std::abs(Scalar(m)) * powmax(m - 1) * az * Bk[1] + powmax(m) * az * az * Bk[2]);
@@ -339,12 +453,13 @@ Scalar tau_curvature(const CertificatePlant<Scalar>& P, const CertificateConstan
     for (int k = 1; k <= kmax; ++k) {
       c *= iz;  // |ρ|/|z|^k
       const int j = k - 1;
-      poly += c * Scalar(d + j) * Scalar(d + j + 1) * powmax(-d - j - 2) * K.abs_at(s, d + j);
+      poly += c * Scalar(d + j) * Scalar(d + j + 1) * powmax(-d - j - 2) * abs_at(d + j);
       best = std::min(best, form(c, 1 - d - k, d + k) + poly);
     }
     M += best;
   }
-  return M * std::abs(y1) * (1 + rounding_gamma<Scalar>(4.0 * double(P.P_up.size() + P.rho_up.size()) + 64.0));
+  return M * std::abs(y1) *
+         (1 + rounding_gamma<Scalar>(4.0 * double(P.P_up.size() + P.rho_up.size()) + 64.0 + double(E) + 2.0));
 }
 
 /// Certified margin by which θ^(d)(sτ) of `inv` lies above hi (side > 0) or below lo (side < 0)
@@ -427,13 +542,30 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
   bool undecided = false;
   long steps = 0;
   const char* stage = "bracket";
+  // where each constraint was last violated (normalized time): the next checks probe there first
+  Scalar hints[4];
+  std::fill(hints, hints + 4, std::numeric_limits<Scalar>::quiet_NaN());
+  // what to change when a check could not decide: only a setting that lets the cells split
+  // (min_cell above the ExtremaSettings default); at the default, rounding decides nothing more
+  auto undecided_message = [&]() {
+    const Scalar default_min_cell = ExtremaSettings<Scalar>{}.min_cell;
+    std::string m = std::to_string(r.undecided_checks) + " certified check(s) could not decide (counted as infeasible): ";
+    if (s.extrema.min_cell > default_min_cell)
+      m += flexinv::detail::message("cells may not be split below MinTimeSettings.extrema.min_cell = ", s.extrema.min_cell,
+                                    "; lower it (the ExtremaSettings default is ", default_min_cell, ")");
+    else
+      m += flexinv::detail::message("rounding of the closed form dominates (extrema.min_cell = ", s.extrema.min_cell,
+                                    " is already at most the default ", default_min_cell,
+                                    "): no extrema setting decides these checks");
+    return m;
+  };
   auto feasible = [&](Scalar tau) {
-    const bool ok = failing_constraints(e, order, y1, lim, tau, s.extrema, false, r, &undecided).empty();
+    const bool ok = failing_constraints(e, order, y1, lim, tau, s.extrema, false, r, &undecided, hints).empty();
     flexinv::detail::report_progress(s.progress, stage, ++steps, 0, double(tau), start);
     return ok;
   };
   // small-τ floor: every τ ≤ floor violates a symmetric constraint (a bound, no search)
-  const detail::CertificateConstants<Scalar> K(order);
+  const detail::CertificateConstants<Scalar>& K = detail::CertificateConstants<Scalar>::cached(order);
   const detail::CertificatePlant<Scalar> P(e);
   Scalar floor = 0;
   for (int d = 1; d <= (lim.has_jerk() ? 3 : 2); ++d)
@@ -447,17 +579,25 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
     tmax *= s.growth;
     ++r.bracket_steps;
     if (tmax > s.tau_cap) {
-      r.status = MinTimeStatus::infeasible;
       r.tau_star = std::numeric_limits<Scalar>::quiet_NaN();
       r.tau_infeasible = tmin;
-      r.message = flexinv::detail::message(
-          "no transition time τ <= tau_cap = ", s.tau_cap,
-          " s satisfies the hub limits (θ_p = ", lim.theta_min, ", θ_n = ", lim.theta_max,
-          ", θ̇max = ", lim.theta_dot_max, ", θ̈max = ", lim.theta_ddot_max,
-          "); relax the limits or raise MinTimeSettings.tau_cap");
-      const auto fail = failing_constraints(e, order, y1, lim, tmin, s.extrema, true, r);
+      const auto fail = failing_constraints(e, order, y1, lim, tmin, s.extrema, true, r, &undecided);
       for (int d : fail) r.violated_below.push_back(constraint_names[std::size_t(d)]);
       if (!fail.empty()) r.active_constraint = constraint_names[std::size_t(fail.front())];
+      if (undecided) {
+        // an undecided τ is not a proof of infeasibility: say so, and what to change
+        r.status = MinTimeStatus::undecided;
+        r.message = flexinv::detail::message("no transition time τ <= tau_cap = ", s.tau_cap,
+                                             " s was certified feasible, and that proves no infeasibility: ") +
+                    undecided_message();
+      } else {
+        r.status = MinTimeStatus::infeasible;
+        r.message = flexinv::detail::message(
+            "no transition time τ <= tau_cap = ", s.tau_cap,
+            " s satisfies the hub limits (θ_p = ", lim.theta_min, ", θ_n = ", lim.theta_max,
+            ", θ̇max = ", lim.theta_dot_max, ", θ̈max = ", lim.theta_ddot_max,
+            "); relax the limits or raise MinTimeSettings.tau_cap");
+      }
       r.minimality = Minimality::BisectionOnly;
       r.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       return r;
@@ -526,29 +666,38 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
       return delta;
     };
     // every constraint: the sampled witness with the largest step
+    // (sampled witnesses of every constraint first; the cell search, which can find a
+    // violation too narrow for the samples, only when no constraint has one: a constraint
+    // that holds would cost a whole proof)
     auto full_search = [&](const Inv& inv, Scalar b) {
       Wit best;
       Scalar best_step = 0;
-      for (int d = 0; d < nd; ++d) {
+      auto consider = [&](int d, const Witness<Scalar>& w) {
+        if (!(w.margin > 0)) return;
         const auto [clo, chi] = constraint_window(lim, d);
-        Witness<Scalar> w = violation_witness(inv, d, clo, chi, 24);
-        r.evaluations += w.evaluations;
-        if (!(w.margin > 0)) {
-          // the check's own violating sample, refined locally
-          Scalar at = 0;
-          ++r.constraint_checks;
-          if (check_bounds(inv, d, clo, chi, s.extrema, &r.evaluations, &at) == BoundCheck::Violated) {
-            w = local_witness(inv, d, clo, chi, at, Scalar(1) / 4096);
-            r.evaluations += w.evaluations;
-          }
-        }
-        if (!(w.margin > 0)) continue;
         // the side of the limit the witness lies beyond (the margin is the larger of the two)
         const int side = detail::margin_at(inv, d, clo, chi, w.at, 1) > 0 ? 1 : -1;
         const Wit c{d, side, w.at, detail::margin_at(inv, d, clo, chi, w.at, side)};
-        if (!(c.mu > 0)) continue;
+        if (!(c.mu > 0)) return;
         const Scalar st = step_for(c, b);
         if (st > best_step) { best_step = st; best = c; }
+      };
+      for (int d = 0; d < nd; ++d) {
+        const auto [clo, chi] = constraint_window(lim, d);
+        const Witness<Scalar> w = violation_witness(inv, d, clo, chi, 24);
+        r.evaluations += w.evaluations;
+        consider(d, w);
+      }
+      for (int d = 0; d < nd && best.d < 0; ++d) {
+        // the check's own violating sample, refined locally
+        const auto [clo, chi] = constraint_window(lim, d);
+        Scalar at = 0;
+        ++r.constraint_checks;
+        if (check_bounds(inv, d, clo, chi, s.extrema, &r.evaluations, &at) == BoundCheck::Violated) {
+          const Witness<Scalar> w = local_witness(inv, d, clo, chi, at, Scalar(1) / 4096);
+          r.evaluations += w.evaluations;
+          consider(d, w);
+        }
       }
       return best;
     };
@@ -567,7 +716,7 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
         if (w.d < 0) {
           // no witness: decide b itself
           bool und = false;
-          if (failing_constraints(e, order, y1, lim, b, s.extrema, false, r, &und).empty()) {
+          if (failing_constraints(e, order, y1, lim, b, s.extrema, false, r, &und, hints).empty()) {
             // an earlier feasible island: bisect below it and certify again from there
             ++r.restarts;
             std::tie(lo, hi) = bisect(floor, b);
@@ -591,7 +740,7 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
       // steps below the tolerance: closing on a feasible island's upper end? probe ε/2 below
       if (delta < eps_c / 4 && b - eps_c / 2 > floor) {
         bool und = false;
-        if (failing_constraints(e, order, y1, lim, b - eps_c / 2, s.extrema, false, r, &und).empty()) {
+        if (failing_constraints(e, order, y1, lim, b - eps_c / 2, s.extrema, false, r, &und, hints).empty()) {
           ++r.restarts;
           std::tie(lo, hi) = bisect(floor, b - eps_c / 2);
           b = start_point(lo, hi);
@@ -616,11 +765,29 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
         cap = 0;
         if (!(b > floor)) break;
         // the witness at a: refined locally; a full search when its margin fell
-        const Witness<Scalar> loc = local_witness(inv_a, w.d, clo, chi, w.s, Scalar(1) / 64);
-        r.evaluations += loc.evaluations + 1;
+        // (Newton to the nearby extremum first, ~5 plain evaluations; the golden-section
+        // search of local_witness, ~15 certified ones, only when that does not raise the margin)
         const Scalar mu_prev = w.mu;
-        const Scalar mu_loc = loc.margin > mu_a ? detail::margin_at(inv_a, w.d, clo, chi, loc.at, w.side) : mu_a;
-        if (mu_loc > mu_a) w = Wit{w.d, w.side, loc.at, mu_loc};
+        Scalar s_loc = w.s, mu_loc = mu_a;
+        {
+          const auto [ra, rb] = detail::region_span(inv_a, w.s);
+          const Scalar sn = detail::nearby_extremum(inv_a.region_at(w.s), w.d, w.s, std::max(ra, w.s - Scalar(1) / 64),
+                                                    std::min(rb, w.s + Scalar(1) / 64), r.evaluations);
+          if (sn != w.s) {
+            const Scalar mn = detail::margin_at(inv_a, w.d, clo, chi, sn, w.side);
+            ++r.evaluations;
+            if (mn > mu_loc) { s_loc = sn; mu_loc = mn; }
+          }
+        }
+        if (!(mu_loc > mu_a)) {
+          const Witness<Scalar> loc = local_witness(inv_a, w.d, clo, chi, w.s, Scalar(1) / 64);
+          r.evaluations += loc.evaluations + 1;
+          if (loc.margin > mu_a) {
+            const Scalar ml = detail::margin_at(inv_a, w.d, clo, chi, loc.at, w.side);
+            if (ml > mu_loc) { s_loc = loc.at; mu_loc = ml; }
+          }
+        }
+        if (mu_loc > mu_a) w = Wit{w.d, w.side, s_loc, mu_loc};
         else w.mu = mu_a;
         inv_b.emplace(std::move(inv_a));
         // another peak may have taken over: a full search when the margin fell, and every
@@ -636,7 +803,7 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
       // a quarter of it; a feasible a is an earlier island
       if (!(mu_a > 0)) {
         bool und = false;
-        if (failing_constraints(e, order, y1, lim, a, s.extrema, false, r, &und).empty()) {
+        if (failing_constraints(e, order, y1, lim, a, s.extrema, false, r, &und, hints).empty()) {
           ++r.restarts;
           std::tie(lo, hi) = bisect(floor, a);
           b = start_point(lo, hi);
@@ -683,14 +850,13 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
   r.tau_infeasible = lo;
   bool undecided_end = false;
   if (lo > 0) {
-    const auto fail = failing_constraints(e, order, y1, lim, lo, s.extrema, true, r, &undecided_end);
+    const auto fail = failing_constraints(e, order, y1, lim, lo, s.extrema, true, r, &undecided_end, hints);
     for (int d : fail) r.violated_below.push_back(constraint_names[std::size_t(d)]);
     if (!fail.empty()) r.active_constraint = constraint_names[std::size_t(fail.front())];
   }
   if (undecided_end || undecided) {
     r.status = MinTimeStatus::undecided;
-    r.message += std::string(r.message.empty() ? "" : "; ") + std::to_string(r.undecided_checks) +
-                 " certified check(s) could not decide (counted as infeasible): rounding or min_cell";
+    r.message += std::string(r.message.empty() ? "" : "; ") + undecided_message();
   }
   // predicted accuracy of the inversion at τ*
   {
