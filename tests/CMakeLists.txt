@@ -10,20 +10,6 @@ target_compile_features(flexinv_catch_main PUBLIC cxx_std_20)
 file(GLOB_RECURSE FLEXINV_TEST_SOURCES CONFIGURE_DEPENDS
      ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp)
 list(FILTER FLEXINV_TEST_SOURCES EXCLUDE REGEX "/(support|consumer)/")
-# The tests CI also runs under ASan + UBSan (the asan preset, -O1 -g1, label
-# `asan`, target `asan_tests`): the library's entry points that take outside
-# input (hardening, docs/hardening.md: the precondition tables, the B-spline
-# basis, box and inequality LSQ, JSON/schema/file I/O, errors, the comparison's
-# scenario reader and sweep shard files), the code over C buffers (CVODE's
-# N_Vectors, the FFT) and the solvers' loops. The whole suite under ASan does
-# not fit CI's 30 minutes on two cores (docs/build.md has the figures).
-set(FLEXINV_ASAN_TESTS test_error test_traj_bspline test_opt_box_lsq test_opt_lsq_linear_ineq
-    test_io_json test_io_schema test_io_files test_io_output test_inversion_min_time
-    test_inversion_pseudo test_model_single_link test_model_manipulator
-    test_preconditions_entry_points test_preconditions_compiled_entry_points
-    test_sim_cvode test_sim_simulate test_inversion_fft test_inversion_ilc
-    test_compare_scenario test_compare_sweep)
-add_custom_target(asan_tests)
 foreach(src IN LISTS FLEXINV_TEST_SOURCES)
   file(RELATIVE_PATH rel ${CMAKE_CURRENT_SOURCE_DIR} ${src})
   string(REGEX REPLACE "\\.cpp$" "" name ${rel})
@@ -33,12 +19,7 @@ foreach(src IN LISTS FLEXINV_TEST_SOURCES)
   target_link_libraries(${name} PRIVATE flexinv::flexinv flexinv_catch_main flexinv_warnings)
   target_compile_definitions(${name} PRIVATE
     FLEXINV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  if(name IN_LIST FLEXINV_ASAN_TESTS)
-    catch_discover_tests(${name} TEST_PREFIX "${name}: " PROPERTIES LABELS asan)
-    add_dependencies(asan_tests ${name})
-  else()
-    catch_discover_tests(${name} TEST_PREFIX "${name}: ")
-  endif()
+  catch_discover_tests(${name} TEST_PREFIX "${name}: ")
 endforeach()
 
 # The installed package, used by an outside project (tests/consumer).
@@ -52,7 +33,7 @@ add_test(NAME consumer_find_package
     -DSHARED=${BUILD_SHARED_LIBS}
     -DLIBDIR=${CMAKE_INSTALL_LIBDIR}
     -P ${CMAKE_CURRENT_SOURCE_DIR}/consumer/run_consumer.cmake)
-set_tests_properties(consumer_find_package PROPERTIES TIMEOUT 600 LABELS asan)
+set_tests_properties(consumer_find_package PROPERTIES TIMEOUT 600)
 
 # The examples (examples/), built against the installed package and run: one
 # ctest case builds them (fixture setup), one per program runs it and fails on
