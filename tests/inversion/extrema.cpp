@@ -129,8 +129,12 @@ TEST_CASE("a bracket that rounding keeps wide says so, and check_bounds never de
   const double peak = double(truth.max), lo = double(truth.min) - 1.0;
   for (double rel : {-1e-2, -1e-4, -1e-6, 1e-6, 1e-4, 1e-2}) {
     const double hi = peak * (1 + rel);
-    const BoundCheck c = check_bounds(inv, 2, lo, hi);
-    CAPTURE(rel, int(c));
+    const ExtremaSettings<double> es;
+    long evaluations = 0;
+    const BoundCheck c = check_bounds(inv, 2, lo, hi, es, &evaluations);
+    CAPTURE(rel, int(c), evaluations);
+    // the evaluation budget holds (overshoot at most one span's initial grid)
+    CHECK(evaluations <= es.max_evaluations + es.initial_cells + 1);
     if (c == BoundCheck::Holds) CHECK(rel > 0);
     if (c == BoundCheck::Violated) CHECK(rel < 0);
   }
@@ -140,4 +144,8 @@ TEST_CASE("a bracket that rounding keeps wide says so, and check_bounds never de
   const double pk = double(testing::mp_extreme(mpg, 2, -3.0, 4.0, 700).max);
   CHECK(check_bounds(good, 2, -100.0, pk * (1 + 1e-6)) == BoundCheck::Holds);
   CHECK(check_bounds(good, 2, -100.0, pk * (1 - 1e-6)) == BoundCheck::Violated);
+  // a budget too small to prove the bound says Undecided, never Holds
+  ExtremaSettings<double> tiny;
+  tiny.max_evaluations = 1;
+  CHECK(check_bounds(good, 2, -100.0, pk * (1 + 1e-6), tiny) == BoundCheck::Undecided);
 }

@@ -368,6 +368,33 @@ TEST_CASE("every check undecided is status undecided, not infeasible; its hint, 
   }
 }
 
+TEST_CASE("a spent evaluation budget is status undecided naming max_evaluations; raised, tau* is certified") {
+  // 20 closed-form evaluations per check: the initial grid (17) fits, the first split does not,
+  // so no check that needs refinement can decide
+  const auto g = testing::piazzi_visioli_design_plant();
+  const auto e = InverseExpansion<double>::from_plant(g);
+  MinTimeSettings<double> s;
+  s.extrema.max_evaluations = 20;
+  s.extrema.initial_cells = 16;
+  const auto r = minimum_time(e, 2, 0.1, paper_limits, s);
+  CAPTURE(r.message, r.undecided_checks, r.budget_limited_checks);
+  CHECK_FALSE(r.status == MinTimeStatus::solved);
+  CHECK(r.budget_limited_checks > 0);
+  CHECK(r.budget_limited_checks <= r.undecided_checks);
+  CHECK_THAT(r.message, Catch::Contains("extrema.max_evaluations = 20"));
+  CHECK_THAT(r.message, Catch::Contains("raise it"));
+  // the hint applied: the default budget solves and certifies, feasible in 50 digits at τ*
+  MinTimeSettings<double> fixed = s;
+  fixed.extrema.max_evaluations = ExtremaSettings<double>{}.max_evaluations;
+  const auto q = minimum_time(e, 2, 0.1, paper_limits, fixed);
+  CAPTURE(q.message);
+  CHECK(q.status == MinTimeStatus::solved);
+  CHECK(q.minimality == Minimality::Certified);
+  CHECK(q.budget_limited_checks == 0);
+  CHECK(mp_violation(g, 2, 0.1, q.tau_star, paper_limits, -3.0, 4.0) <= 0);
+  CHECK(mp_violation(g, 2, 0.1, q.tau_infeasible, paper_limits, -3.0, 4.0) > 0);
+}
+
 TEST_CASE("truncation: |theta| <= eps0 before t_s, |theta - theta_f| <= eps1 after t_f, tight") {
   testing::Rng rng(testing::seed(5));
   for (int k = 0; k < 8; ++k) {

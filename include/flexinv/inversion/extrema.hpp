@@ -41,7 +41,7 @@ struct ExtremaSettings {
   /// check that still cannot decide there reports Undecided. Default 1e-10.
   Scalar min_cell = Scalar(1e-10);
   /// certified_extrema stops splitting after this many evaluations (the bracket stays
-  /// valid, status CellLimited). Default 50000.
+  /// valid, status CellLimited); check_bounds stops and reports Undecided. Default 50000.
   long max_evaluations = 50000;
 };
 
@@ -246,7 +246,9 @@ Extrema<Scalar> certified_extrema(const ExactInversion<Scalar>& inv, int d,
 /// Certified decision of lo ≤ d^dθ/dt^d ≤ hi over (−∞, ∞) for the exact closed form.
 /// Violated only when a sample is outside by more than its rounding bound (then
 /// certain); Undecided when a cell narrower than settings.min_cell, or one whose
-/// rounding bound dominates, still straddles a limit, or an evaluation overflows.
+/// rounding bound dominates, still straddles a limit, or an evaluation overflows, and
+/// when settings.max_evaluations are spent before a decision (a rounding-limited case
+/// would otherwise split every straddling cell down to min_cell: seconds, not ms).
 /// `evaluations` (if given) is incremented by the closed-form evaluations used;
 /// `violation_at` (if given) receives the s = t/τ of a certain violation.
 template <class Scalar>
@@ -322,6 +324,8 @@ BoundCheck check_bounds(const ExactInversion<Scalar>& inv, int d, Scalar lo, Sca
         result = BoundCheck::Undecided;
         continue;
       }
+      // the budget spent before a decision: no certain violation found, so Undecided
+      if (evals >= settings.max_evaluations) return finish(BoundCheck::Undecided);
       const Scalar m = (c.a + c.b) / 2;
       Scalar em;
       const Scalar fm = R.derivative(m, d, em);

@@ -134,6 +134,7 @@ struct MinTimeResult {
   long certificate_steps = 0;   ///< τ-intervals of the branch and bound
   int restarts = 0;             ///< earlier feasible islands found (by scan or certificate)
   long undecided_checks = 0;    ///< certified checks that could not decide
+  long budget_limited_checks = 0;  ///< of those, checks that spent extrema.max_evaluations
   Scalar scan_spacing = 0;      ///< spacing of the optional scan grid below τ* (s)
   bool scan_moved = false;      ///< the scan found an earlier feasible island
   int bracket_steps = 0;        ///< growth steps for the initial τ_max
@@ -276,6 +277,7 @@ std::vector<int> failing_constraints(const InverseExpansion<Scalar>& e, int orde
       }
     }
     Scalar at = std::numeric_limits<Scalar>::quiet_NaN();
+    const long before = stats.evaluations;
     const BoundCheck c = check_bounds(inv, d, lo, hi, es, &stats.evaluations, &at);
     if (hints && c == BoundCheck::Violated && !std::isnan(at)) {
       const auto [a, b] = detail::region_span(inv, at);
@@ -284,6 +286,7 @@ std::vector<int> failing_constraints(const InverseExpansion<Scalar>& e, int orde
     if (c == BoundCheck::Holds) continue;
     if (c == BoundCheck::Undecided) {
       ++stats.undecided_checks;
+      if (stats.evaluations - before >= es.max_evaluations) ++stats.budget_limited_checks;
       if (undecided) *undecided = true;
     }
     fail.push_back(d);
@@ -546,11 +549,15 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
   Scalar hints[4];
   std::fill(hints, hints + 4, std::numeric_limits<Scalar>::quiet_NaN());
   // what to change when a check could not decide: only a setting that lets the cells split
-  // (min_cell above the ExtremaSettings default); at the default, rounding decides nothing more
+  // (a spent evaluation budget, or min_cell above the ExtremaSettings default); otherwise
+  // rounding decides nothing more
   auto undecided_message = [&]() {
     const Scalar default_min_cell = ExtremaSettings<Scalar>{}.min_cell;
     std::string m = std::to_string(r.undecided_checks) + " certified check(s) could not decide (counted as infeasible): ";
-    if (s.extrema.min_cell > default_min_cell)
+    if (r.budget_limited_checks > 0)
+      m += flexinv::detail::message(r.budget_limited_checks, " of them spent their evaluation budget MinTimeSettings.extrema.max_evaluations = ",
+                                    s.extrema.max_evaluations, "; raise it");
+    else if (s.extrema.min_cell > default_min_cell)
       m += flexinv::detail::message("cells may not be split below MinTimeSettings.extrema.min_cell = ", s.extrema.min_cell,
                                     "; lower it (the ExtremaSettings default is ", default_min_cell, ")");
     else
