@@ -4,6 +4,8 @@
 // Skipped (with a warning) when the apps are not built next to the tests.
 #include <catch2/catch.hpp>
 
+#include "support/files.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <chrono>
@@ -27,10 +29,7 @@ using Json = nlohmann::json;
 namespace {
 const std::string kSource = FLEXINV_SOURCE_DIR;
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
+using flexinv::testing::slurp;
 
 fs::path app(const std::string& name) {
   return fs::canonical("/proc/self/exe").parent_path().parent_path() / "apps" / name;

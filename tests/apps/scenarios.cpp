@@ -7,6 +7,7 @@
 #include "../../apps/bspline_pseudoinversion_scenario.hpp"
 #include "../../apps/manipulator_inversion_scenario.hpp"
 #include "../../apps/optimal_inversion_scenario.hpp"
+#include "support/files.hpp"
 
 #include <filesystem>
 #include <fstream>
@@ -22,10 +23,7 @@ namespace fs = std::filesystem;
 namespace {
 const std::string kSource = FLEXINV_SOURCE_DIR;
 
-std::string slurp(const std::string& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
+using flexinv::testing::slurp;
 
 std::string base_file(const std::string& app) {
   if (app == "optimal") return kSource + "/scenarios/piazzi-visioli.json";

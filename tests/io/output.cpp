@@ -2,6 +2,8 @@
 // abandoned run leaves the previous files intact and no new file or folder.
 #include <catch2/catch.hpp>
 
+#include "support/files.hpp"
+
 #include <flexinv/io/json.hpp>
 #include <flexinv/io/output.hpp>
 
@@ -19,10 +21,7 @@ fs::path fresh(const std::string& name) {
   fs::remove_all(d);
   return d;
 }
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
+using flexinv::testing::slurp;
 std::size_t entries(const fs::path& d) {
   return static_cast<std::size_t>(std::distance(fs::directory_iterator(d), fs::directory_iterator{}));
 }
