@@ -2,6 +2,7 @@
 // feedforward torques through the PD loop, measured by CVODE on the true arm.
 
 #include "flexinv/compare/arm.hpp"
+#include "flexinv/compare/schema.hpp"
 
 #include "flexinv/inversion/closed_loop.hpp"
 #include "flexinv/inversion/fft.hpp"
@@ -10,6 +11,7 @@
 #include "flexinv/inversion/regulation.hpp"
 #include "flexinv/inversion/tip_path.hpp"
 #include "flexinv/io/csv.hpp"
+#include "flexinv/version.hpp"
 #include "flexinv/model/linearize.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -470,7 +472,11 @@ std::vector<ArmCommand> arm_commands(const CompareScenario& sc, const std::share
       notes.push_back(detail::message(shaping::name(s.type), ": not run (the design failed)"));
       continue;
     }
-    cmds.push_back(profile_command(shaping::name(s.type), &s.design.shaper, sc, *models->design));
+    try {
+      cmds.push_back(profile_command(shaping::name(s.type), &s.design.shaper, sc, *models->design));
+    } catch (const NotApplicable& e) {
+      notes.push_back(detail::message(shaping::name(s.type), ": not run: ", e.what()));
+    }
   }
   for (const auto& m : sc.arm.inversion_methods) {
     bool ok = false;
@@ -657,6 +663,8 @@ Json arm_summary_json(const ArmComparison& c, const SweepData* sweep, const std:
   Json j;
   j["app"] = app;
   j["scenario"] = sc.name;
+  j["flexinv_version"] = flexinv::version();
+  j["schema"] = scenario_schema().version;
   j["description"] = sc.description;
   j["settle_band"] = sc.settle_band;
   j["arm"] = Json{{"start", vec(a.start)},

@@ -126,8 +126,16 @@ Command rigid_command(double theta_f, const HubLimits& lim) {
 Command shaped_command(const std::string& name, const shaping::ImpulseSequence<double>& shaper, double theta_f,
                        const HubLimits& lim, const ShapedSettings& st) {
   shaper.validate("shaped_command: shaper");
-  detail::require(shaper.min_amplitude() > 0, "shaped_command: shaper '", name,
-                  "' has a non-positive amplitude; the limit argument needs positive shapers");
+  detail::require<NotApplicable>(shaper.min_amplitude() > 0, "shaped_command: shaper '", name,
+                                 "' has an amplitude ", shaper.min_amplitude(), " <= 0 (a mode damped so heavily, zeta ",
+                                 "near 1, that an impulse underflows, or a shaper with negative impulses); the time ",
+                                 "scaling under the limits needs positive amplitudes: shape only the lightly damped modes");
+  detail::require(std::isfinite(st.max_duration) && st.max_duration > 0,
+                  "shaped_command: max_duration must be finite and > 0 (got ", st.max_duration, ")");
+  detail::require<NotApplicable>(shaper.duration() <= st.max_duration, "shaped_command: the shaper ", name, " lasts ",
+                                 shaper.duration(), " s, longer than max_duration = ", st.max_duration,
+                                 " s; shape only the modes that matter, or raise max_duration "
+                                 "(ShapedSettings::max_duration; shaping.max_duration in a comparison scenario)");
   const int dims = lim.has_jerk() ? 3 : 2;
   auto build = [&](const std::vector<double>& s) {
     return shaping::apply(shaper, traj::rest_to_rest(theta_f, rigid_limits(lim, s)).position);
@@ -239,12 +247,22 @@ Command input_bounded_command(const std::string& name, const shaping::ImpulseSeq
   };
   auto peak = [&](double sigma) { return input_peak(bound, build(sigma)).value; };
   detail::require_positive("input_bounded_command: min_duration", bound.min_duration);
-  // the rigid move's duration is T(1)/σ: σ_max makes it min_duration
-  const double smax = traj::rest_to_rest(r_f, rigid_limits(shape, {1, 1, 1})).duration / bound.min_duration;
-  double lo = std::min(1.0, smax), hi = lo;
+  detail::require(std::isfinite(bound.max_duration) && bound.max_duration > bound.min_duration,
+                  "input_bounded_command: max_duration must be finite and > min_duration = ", bound.min_duration,
+                  " (got ", bound.max_duration, ")");
+  if (shaper)
+    detail::require<NotApplicable>(shaper->duration() <= bound.max_duration, "input_bounded_command: the shaper ",
+                                   name, " lasts ", shaper->duration(), " s, longer than max_duration = ",
+                                   bound.max_duration, " s; shape only the modes that matter, or raise max_duration "
+                                   "(InputBound::max_duration; closed_loop.max_duration in a comparison scenario)");
+  // the rigid move's duration is T(1)/σ: σ_max makes it min_duration, σ_min max_duration
+  const double t1 = traj::rest_to_rest(r_f, rigid_limits(shape, {1, 1, 1})).duration;
+  const double smax = t1 / bound.min_duration, smin = t1 / bound.max_duration;
+  double lo = std::clamp(1.0, smin, smax), hi = lo;
+  double plo = peak(lo);
   bool capped = false;
-  if (peak(lo) <= bound.bound) {
-    for (int i = 0; i < 80 && peak(hi) <= bound.bound; ++i) {
+  if (plo <= bound.bound) {
+    for (int i = 0; i < 80 && (hi == lo ? plo : peak(hi)) <= bound.bound; ++i) {
       lo = hi;
       if (hi >= smax) {
         capped = true;
@@ -253,12 +271,20 @@ Command input_bounded_command(const std::string& name, const shaping::ImpulseSeq
       hi = std::min(2 * hi, smax);
     }
   } else {
-    // at most 10 halvings (a move 1024 times slower): the peak's sampling cost grows with the duration
-    for (int i = 0; i < 10 && peak(lo) > bound.bound; ++i) hi = lo, lo /= 2;
+    // halvings down to the slowest reference considered: the peak's sampling cost grows with
+    // the duration, so max_duration bounds the work (at most log2(σ/σ_min) + 1 halvings)
+    while (plo > bound.bound && lo > smin) {
+      hi = lo;
+      lo = std::max(lo / 2, smin);
+      plo = peak(lo);
+    }
   }
-  detail::require<NotApplicable>(peak(lo) <= bound.bound, "input_bounded_command: even the reference slowed to ",
-                                 lo, " of its shape's speed needs |u| = ", peak(lo), " > ", bound.bound,
-                                 "; is the steady input above the bound? raise input_bound or slow reference_shape");
+  detail::require<NotApplicable>(plo <= bound.bound, "input_bounded_command: even the reference slowed to ", lo,
+                                 " of its shape's speed (the rigid move lasting ", t1 / lo, " s, at most max_duration = ",
+                                 bound.max_duration, " s) needs |u| = ", plo, " > ", bound.bound,
+                                 "; is the steady input above the bound? raise input_bound, slow reference_shape, or "
+                                 "allow a slower move (InputBound::max_duration; closed_loop.max_duration in a "
+                                 "comparison scenario)");
   for (int it = 0; !capped && it < 200 && hi / lo - 1 > rel_tol; ++it) {
     const double mid = std::sqrt(lo * hi);
     (peak(mid) <= bound.bound ? lo : hi) = mid;

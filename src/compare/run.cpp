@@ -1,8 +1,10 @@
 // The comparison driver: every method, measured the same way.
 
 #include "flexinv/compare/run.hpp"
+#include "flexinv/compare/schema.hpp"
 
 #include "flexinv/io/csv.hpp"
+#include "flexinv/version.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -59,6 +61,7 @@ Comparison run_comparison(const CompareScenario& sc) {
     ib.bound = cl.input_bound;
     ib.step = cl.peak_step;
     ib.min_duration = cl.min_duration;
+    ib.max_duration = cl.max_duration;
     double slow = std::numeric_limits<double>::infinity();
     for (Eigen::Index i = 0; i < cl.to_input.poles.size(); ++i) slow = std::min(slow, -std::real(cl.to_input.poles[i]));
     ib.tail = cl.peak_tail > 0 ? cl.peak_tail : 8 / slow;
@@ -79,8 +82,12 @@ Comparison run_comparison(const CompareScenario& sc) {
       c.notes.push_back(detail::message(shaping::name(s.type), ": not run (the design failed)"));
       continue;
     }
-    cmds.push_back(cl.enabled ? input_bounded_command(shaping::name(s.type), &s.design.shaper, theta_f, sc.limits, ib)
-                              : shaped_command(shaping::name(s.type), s.design.shaper, theta_f, sc.limits, sc.shaped));
+    try {
+      cmds.push_back(cl.enabled ? input_bounded_command(shaping::name(s.type), &s.design.shaper, theta_f, sc.limits, ib)
+                                : shaped_command(shaping::name(s.type), s.design.shaper, theta_f, sc.limits, sc.shaped));
+    } catch (const NotApplicable& e) {
+      c.notes.push_back(detail::message(shaping::name(s.type), ": not run: ", e.what()));
+    }
   }
   if (sc.exact_inversion) {
     try {
@@ -153,6 +160,8 @@ Json summary_json(const Comparison& c, const SweepData* sweep, const std::string
   Json j;
   j["app"] = app;
   j["scenario"] = sc.name;
+  j["flexinv_version"] = flexinv::version();
+  j["schema"] = scenario_schema().version;
   j["description"] = sc.description;
   j["y1"] = sc.y1;
   j["theta_f"] = sc.theta_f();

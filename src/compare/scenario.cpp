@@ -5,6 +5,7 @@
 
 #include "flexinv/compare/arm.hpp"
 #include "flexinv/compare/schema.hpp"
+#include "flexinv/inversion/analytic.hpp"
 #include "flexinv/model/flexarm.hpp"
 
 #include "flexinv/lti/balance.hpp"
@@ -18,6 +19,7 @@
 #include <filesystem>
 #include <initializer_list>
 #include <limits>
+#include <optional>
 
 namespace flexinv::compare {
 
@@ -427,6 +429,7 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
     cl.peak_step = positive(cj, "peak_step", cl.peak_step, w);
     cl.peak_tail = number_or(cj, "peak_tail", 0, w);
     cl.min_duration = positive(cj, "min_duration", cl.min_duration, w);
+    cl.max_duration = positive(cj, "max_duration", cl.max_duration, w);
     if (cl.peak_tail < 0) throw ScenarioError(detail::message(w, ": peak_tail must be >= 0 (got ", cl.peak_tail, ")"));
     try {
       s.design = close_loop(cl);
@@ -520,6 +523,7 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
       throw ScenarioError(detail::message(w, ": tolerance must be in (0, 0.5) (got ", s.shaping.ei.tolerance, ")"));
     s.shaped.rescale_rigid_limits = boolean_or(sh, "rescale_rigid_limits", true, w);
     s.shaped.grid = int(integer_or(sh, "grid", s.shaped.grid, 2, w));
+    s.shaped.max_duration = positive(sh, "max_duration", s.shaped.max_duration, w);
     const Json modes = sh.contains("modes") ? sh.at("modes") : Json(s.arm.enabled ? "design_arm" : "design_plant");
     if (s.arm.enabled && modes.is_string()) {
       if (modes.get<std::string>() != "design_arm")
@@ -562,6 +566,24 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
     const std::string w = where + ": exact_inversion";
     s.exact_inversion = boolean_or(ei, "enabled", true, w);
     s.inversion.order = int(integer_or(ei, "order", 2, 1, w));
+    if (s.exact_inversion && !s.arm.enabled) {
+      // Proposition 1 of Piazzi & Visioli: θ ∈ C^(l − r), so the acceleration (jerk) limit needs
+      // l ≥ r + 2 (+ 3); checked here, before any work, where the inversion applies at all
+      std::optional<inversion::InverseExpansion<double>> e;
+      try {
+        e.emplace(inversion::InverseExpansion<double>::from_plant(s.design));
+      } catch (const NotApplicable&) {
+        // the run notes that the exact inversion does not apply (zeros on the imaginary axis, ...)
+      }
+      const int need = e ? e->relative_degree + (s.limits.has_jerk() ? 3 : 2) : 0;
+      if (e && s.inversion.order < need)
+        throw ScenarioError(detail::message(where, ": exact_inversion.order = ", s.inversion.order,
+                                            ": too low: the design plant has relative degree ", e->relative_degree,
+                                            ", so the ", s.limits.has_jerk() ? "jerk" : "acceleration",
+                                            " limit needs order >= ", need,
+                                            " (Piazzi & Visioli, Proposition 1); set it to ", need,
+                                            " or more, or exact_inversion.enabled = false"));
+    }
     s.inversion.eps0 = positive(ei, "eps0", 2e-4, w);
     s.inversion.eps1 = positive(ei, "eps1", 2e-4, w);
     s.inversion.hermite_step = positive(ei, "hermite_step", 1e-3, w);

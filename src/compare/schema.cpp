@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <complex>
 #include <limits>
 #include <string>
 
@@ -157,6 +158,7 @@ io::Schema build() {
   s.add(Key("shaping.modes[].omega", T::number, "natural frequency").req().above(0, 1e6).with_unit("rad/s"));
   s.add(Key("shaping.modes[].zeta", T::number, "damping ratio").req().below(1, 0));
   s.add(Key("shaping.rescale_rigid_limits", T::boolean, "raise the rigid profile's limits as far as the shaped command respects the real ones").def(true));
+  s.add(Key("shaping.max_duration", T::number, "longest shaper taken; a longer one (a very slow mode) is not run, with a note (closed_loop: closed_loop.max_duration)").above(0, 1e4).def(60.0).with_unit("s"));
   s.add(Key("shaping.grid", T::integer, "grid points per factor of that rescaling").in(2, 1000).def(12));
   section(s, "exact_inversion", "Piazzi & Visioli's minimum-time exact inversion (plant scenarios)");
   s.add(Key("exact_inversion.enabled", T::boolean, "run it").def(true));
@@ -182,6 +184,7 @@ io::Schema build() {
   s.add(Key("closed_loop.peak_step", T::number, "sampling step of the input's peak").in(1e-5, 1).def(1e-3).with_unit("s"));
   s.add(Key("closed_loop.peak_tail", T::number, "u sampled this long after the command (0: 8 time constants of the slowest pole)").in(0, 1e4).def(0.0).with_unit("s"));
   s.add(Key("closed_loop.min_duration", T::number, "shortest rigid reference the time scaling considers").above(0, 1e3).def(1e-2).with_unit("s"));
+  s.add(Key("closed_loop.max_duration", T::number, "longest rigid reference the time scaling considers (> min_duration; (max_duration + peak tail) / peak_step <= 1e7)").above(0, 1e4).def(60.0).with_unit("s"));
   section(s, "pseudo_inversion", "Jetto, Orsini & Romagnoli's constrained B-spline pseudo-inversion (needs closed_loop)");
   s.add(Key("pseudo_inversion.enabled", T::boolean, "run it").def(true));
   s.add(Key("pseudo_inversion.control_points", T::integer, "control points l (>= degree + 2); (t_t / t_s') x l <= 5e6").req().in(4, 1000));
@@ -271,13 +274,32 @@ void check_scenario(const io::Json& j, const std::string& file) {
              "the placed poles must lie in the open left half-plane (a stable loop)");
       slowest = std::min(slowest, -re);
     }
+    // distinct: a repeated placed pole is a defective eigenvalue of the loop, computed as a
+    // pair split by about sqrt(eps) (a spurious slow "mode" and residues near 1/sqrt(eps))
+    auto pole = [&](std::size_t i) {
+      return poles[i].is_number() ? std::complex<double>(poles[i].get<double>(), 0)
+                                  : std::complex<double>(poles[i][0].get<double>(), poles[i][1].get<double>());
+    };
+    for (std::size_t i = 0; i < poles.size(); ++i)
+      for (std::size_t k = 0; k < i; ++k)
+        if (std::abs(pole(i) - pole(k)) <= 1e-6 * std::max(1.0, std::abs(pole(i))))
+          fail(detail::message("closed_loop.controller.poles[", i, "]"), poles[i],
+               detail::message("repeats poles[", k, "] (within 1e-6 relative): the placed poles must be distinct ",
+                               "(the modal measurement needs simple poles); move one of them"));
     const double step = cl.contains("peak_step") ? cl.at("peak_step").get<double>() : 1e-3;
     const double tail = cl.contains("peak_tail") && cl.at("peak_tail").get<double>() > 0 ? cl.at("peak_tail").get<double>()
                                                                                         : 8 / slowest;
-    if (!(tail / step <= 1e7))
+    const double dmin = cl.contains("min_duration") ? cl.at("min_duration").get<double>() : 1e-2;
+    const double dmax = cl.contains("max_duration") ? cl.at("max_duration").get<double>() : 60;
+    if (!(dmax > dmin))
+      fail("closed_loop.max_duration", io::Json(dmax),
+           detail::message("must be > closed_loop.min_duration (", dmin, ")"));
+    // every peak evaluation of the time scaling samples the slowest reference considered plus the tail
+    if (!((dmax + tail) / step <= 1e7))
       fail("closed_loop.peak_step", io::Json(step),
-           detail::message("the input's peak sampled over ", tail, " s (peak_tail, or 8 time constants of the slowest ",
-                           "placed pole) at this step is ", tail / step, " samples: at most 1e7"));
+           detail::message("the input's peak sampled over ", dmax + tail, " s (max_duration ", dmax,
+                           " s of the slowest reference considered, plus peak_tail or 8 time constants of the ",
+                           "slowest placed pole) at this step is ", (dmax + tail) / step, " samples: at most 1e7"));
   }
   if (j.contains("exact_inversion")) {
     const io::Json& e = j.at("exact_inversion");

@@ -5,6 +5,8 @@
 // Skipped (with a warning) when the app is not built next to the tests.
 #include <catch2/catch.hpp>
 
+#include "support/files.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
@@ -37,10 +39,7 @@ fs::path scratch() {
   return d;
 }
 
-std::string slurp(const fs::path& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
+using flexinv::testing::slurp;
 
 /// Columns of a CSV by header name (the " [unit]" suffix kept in the key).
 std::map<std::string, std::vector<double>> read_csv(const fs::path& p) {
@@ -77,7 +76,15 @@ fs::path run_app(const std::string& file, long runs) {
   return out;
 }
 
+/// The fields every app's summary.json carries (docs/output.md).
+void check_provenance(const Json& j) {
+  CHECK(j["app"] == "flexinv-compare");
+  CHECK(j["flexinv_version"].get<std::string>().rfind("0.", 0) == 0);
+  CHECK(j["schema"] == "1");
+}
+
 void check_contract(const Json& j, const std::vector<std::string>& methods) {
+  check_provenance(j);
   for (const char* k : {"zv", "zvd", "zvdd", "ei", "ei2", "ei3", "mzv"}) {
     CAPTURE(k);
     for (const char* f : {"times_s", "amplitudes", "insensitivity"}) CHECK(j["shapers"][k].contains(f));
@@ -179,6 +186,7 @@ TEST_CASE("flexinv-compare on compare-flexarm: the contract, and the torque boun
   });
   const Json j = Json::parse(slurp(out / "summary.json"));
   const std::vector<std::string> methods{"unshaped", "zv", "zvd", "zvdd", "ei", "ei2", "ei3", "mzv", "fft", "ilc", "regulation"};
+  check_provenance(j);
   for (const char* k : {"zv", "zvd", "zvdd", "ei", "ei2", "ei3", "mzv"})
     for (const char* f : {"times_s", "amplitudes", "insensitivity"}) CHECK(j["shapers"][k].contains(f));
   REQUIRE(j["methods"].size() == methods.size());

@@ -108,6 +108,32 @@ TEST_CASE("shaped commands respect the limits (sampled) and raising the rigid li
   CHECK(c.rigid_scale[1] == Approx(1 / zv.amplitudes[0]).epsilon(1e-3));
 }
 
+TEST_CASE("shaped_command refuses a shaper with an amplitude <= 0 or one longer than max_duration") {
+  const HubLimits lim = pv_limits();
+  // ZV of a pole pair -1.16 +/- 1e-6i (zeta = 1 - 4e-13): K = exp(-zeta pi / sqrt(1 - zeta^2)) underflows
+  const auto flat = shaping::zv(shaping::Mode<double>::from_pole(std::complex<double>(-1.16, 1e-6)));
+  REQUIRE(flat.min_amplitude() == 0);
+  CHECK_THROWS_AS(shaped_command("zv", flat, 0.083, lim), NotApplicable);
+  CHECK_THROWS_WITH(shaped_command("zv", flat, 0.083, lim), Catch::Contains("amplitude 0 <= 0"));
+  // a lightly damped mode at 0.01 rad/s: its ZV lasts about 314 s
+  const auto slow = shaping::zv(shaping::Mode<double>{0.01, 0.05});
+  REQUIRE(slow.duration() > 300);
+  CHECK_THROWS_AS(shaped_command("zv", slow, 0.083, lim), NotApplicable);
+  CHECK_THROWS_WITH(shaped_command("zv", slow, 0.083, lim), Catch::Contains("max_duration = 60"));
+  // raised as the message says, it runs: the shaped command ends at rest at theta_f inside the limits
+  ShapedSettings st;
+  st.max_duration = 400;
+  const Command c = shaped_command("zv", slow, 0.083, lim, st);
+  CHECK(c.limits_respected);
+  const auto sc = sample(c.u);
+  CHECK(sc.v <= lim.theta_dot_max * (1 + 1e-9));
+  CHECK(sc.a <= lim.theta_ddot_max * (1 + 1e-9));
+  CHECK(c.u.derivative_value(c.u.breakpoints().back() + 1, 0)(0) == Approx(0.083).epsilon(1e-13));
+  CHECK(c.duration >= slow.duration());
+  st.max_duration = 0;
+  CHECK_THROWS_AS(shaped_command("zv", slow, 0.083, lim, st), InvalidArgument);
+}
+
 TEST_CASE("exact inversion command: minimum time feasible under the same limits, preaction before 0") {
   CVector<double> z(2), p(2);
   z << 9.31, -6.93;
@@ -187,4 +213,60 @@ TEST_CASE("input_bounded_command: the fastest time scale whose input stays insid
       CHECK(sim_peak(sh ? shaping::apply(*sh, faster.position) : faster.position) > b.bound);
     }
   }
+}
+
+TEST_CASE("input_bounded_command: no move slower than max_duration is considered; a longer one or shaper is refused") {
+  // the channel of the case above with fixed numbers: a lightly damped pair at 5 rad/s, a real pole at -1,
+  // zeros at 0 and -2 (u(∞) = 0), so a slower move always lowers |u|
+  const double w = 5, z = 0.1;
+  CVector<double> zeros(2), poles(3);
+  zeros << std::complex<double>(0, 0), std::complex<double>(-2, 0);
+  poles << std::complex<double>(-z * w, w * std::sqrt(1 - z * z)), std::complex<double>(-z * w, -w * std::sqrt(1 - z * z)),
+      std::complex<double>(-1, 0);
+  const ModalPlant mu(inversion::ZpkPlant<double>{zeros, poles, 2 * w * w});
+  HubLimits shape;
+  shape.theta_min = -1e300;
+  shape.theta_max = 1e300;
+  shape.theta_dot_max = 1;
+  shape.theta_ddot_max = 10;
+  const double rf = 1;
+  const double t1 = traj::rest_to_rest(rf, traj::RestToRestLimits<double>{1.0, 10.0, std::numeric_limits<double>::infinity()}).duration;
+  InputBound b;
+  b.to_input = &mu;
+  b.tail = 8 / (z * w);
+  b.max_duration = 1e3;
+  b.bound = 0.01 * input_peak(b, traj::rest_to_rest(rf, traj::RestToRestLimits<double>{1.0, 10.0, std::numeric_limits<double>::infinity()}).position).value;
+  // the fastest move for a bound 100 times below the shape's own peak: several halvings below sigma = 1
+  const Command c = input_bounded_command("c", nullptr, rf, shape, b);
+  const double sigma = c.rigid_scale.at(0), dstar = t1 / sigma;
+  CAPTURE(sigma, dstar);
+  REQUIRE(sigma < 0.1);
+  CHECK(c.limits_respected);
+  CHECK(c.duration == Approx(dstar).epsilon(1e-12));  // unshaped: the command is the rigid move
+  // a cap above that duration does not bind: the same time scale
+  b.max_duration = 2 * dstar;
+  CHECK(input_bounded_command("c", nullptr, rf, shape, b).rigid_scale.at(0) == Approx(sigma).epsilon(1e-8));
+  // a cap below it: refused, naming the setting that would change the outcome
+  b.max_duration = dstar / 2;
+  try {
+    (void)input_bounded_command("c", nullptr, rf, shape, b);
+    FAIL("accepted a bound that needs a move longer than max_duration");
+  } catch (const NotApplicable& e) {
+    const std::string what = e.what();
+    CAPTURE(what);
+    CHECK(what.find("max_duration = " + detail::message(dstar / 2)) != std::string::npos);
+    CHECK(what.find("closed_loop.max_duration") != std::string::npos);
+  }
+  // raising the cap as the message says gives the answer back
+  b.max_duration = 1.5 * dstar;
+  CHECK(input_bounded_command("c", nullptr, rf, shape, b).rigid_scale.at(0) == Approx(sigma).epsilon(1e-8));
+  // a shaper for a 1e-3 rad/s mode lasts about 3142 s: refused before any sampling
+  b.max_duration = 60;
+  const auto slow = shaping::zv(shaping::Mode<double>{1e-3, 0.1});
+  REQUIRE(slow.duration() > 3000);
+  CHECK_THROWS_AS(input_bounded_command("zv", &slow, rf, shape, b), NotApplicable);
+  CHECK_THROWS_WITH(input_bounded_command("zv", &slow, rf, shape, b), Catch::Contains("lasts") && Catch::Contains("max_duration = 60"));
+  // a cap not above min_duration is a bad argument
+  b.max_duration = b.min_duration;
+  CHECK_THROWS_AS(input_bounded_command("c", nullptr, rf, shape, b), InvalidArgument);
 }

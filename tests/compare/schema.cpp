@@ -7,8 +7,10 @@
 // default the table documents; docs/scenario_schema.md holds the table.
 #include <catch2/catch.hpp>
 
+#include "flexinv/compare/commands.hpp"
 #include "flexinv/compare/scenario.hpp"
 #include "flexinv/compare/schema.hpp"
+#include "support/files.hpp"
 
 #include <filesystem>
 #include <fstream>
@@ -25,10 +27,7 @@ namespace fs = std::filesystem;
 namespace {
 const std::string kSource = FLEXINV_SOURCE_DIR;
 
-std::string slurp(const std::string& p) {
-  std::ifstream in(p, std::ios::binary);
-  return {std::istreambuf_iterator<char>(in), {}};
-}
+using flexinv::testing::slurp;
 
 Json shipped(const std::string& kind) { return io::read_json(kSource + "/scenarios/compare-" + kind + ".json"); }
 
@@ -133,6 +132,20 @@ TEST_CASE("bad comparison inputs name the file, the key, the value and the allow
           {"closed_loop.controller.poles[0] = [5e-324,0]", "open left half-plane"});
   refused("jetto", [](Json& j) { j["closed_loop"]["controller"]["poles"][5][0] = -1e-5; },
           {"closed_loop.peak_step = 0.001", "at most 1e7"});
+  // a repeated placed pole: the loop's defective eigenvalue came out as -1 +/- 8e-6i, a "mode" whose
+  // ZV shaper lasted 389157 s (the run did not end in 75 s)
+  refused("jetto", [](Json& j) { j["closed_loop"]["controller"]["poles"][0] = Json::array({-1, 0}); },
+          {"closed_loop.controller.poles[6] = [-1,0]", "repeats poles[0]", "distinct"});
+  refused("jetto", [](Json& j) { j["closed_loop"]["controller"]["poles"][4] = Json::array({-3.445, 3.456 * (1 + 1e-7)}); },
+          {"closed_loop.controller.poles[4]", "repeats poles[3]"});
+  refused("jetto", [](Json& j) { j["closed_loop"]["max_duration"] = 0.01; },
+          {"closed_loop.max_duration = 0.01", "must be > closed_loop.min_duration (0.01)"});
+  refused("jetto", [](Json& j) { j["closed_loop"]["max_duration"] = 9999; j["closed_loop"]["peak_step"] = 1e-5; },
+          {"closed_loop.peak_step = 1e-05", "max_duration 9999", "at most 1e7"});
+  // the plant's zeros removed: relative degree 2 needs a transition order >= 4 (was a library message
+  // "transition order l = 2 too low" that named no key)
+  refused("piazzi-visioli", [](Json& j) { j["plant"]["zeros"] = Json::array(); },
+          {"exact_inversion.order = 2", "relative degree 2", "order >= 4", "exact_inversion.enabled = false"});
   refused("piazzi-visioli", [](Json& j) { j["shaping"]["tolerance"] = 5e-324; },  // was "ei_shaper: internal: ..."
           {"shaping.tolerance = 5e-324", "[1e-06, 0.5)"});
   refused("piazzi-visioli", [](Json& j) { j["y1"] = 2147483647; }, {"y1 = 2147483647", "[-1000, 1000] (m)"});  // was std::bad_alloc
@@ -220,10 +233,13 @@ TEST_CASE("a key left out reads as the default the schema documents") {
   Json c = shipped("jetto");
   c["closed_loop"].erase("peak_step");
   c["closed_loop"].erase("min_duration");
+  c["closed_loop"].erase("max_duration");
   c["pseudo_inversion"].erase("degree");
   const CompareScenario q = parse_scenario(c, "defaults-loop.json");
   CHECK(q.closed_loop.peak_step == row("closed_loop.peak_step").default_value.get<double>());
   CHECK(q.closed_loop.min_duration == row("closed_loop.min_duration").default_value.get<double>());
+  CHECK(q.closed_loop.max_duration == row("closed_loop.max_duration").default_value.get<double>());
+  CHECK(InputBound{}.max_duration == q.closed_loop.max_duration);  // the library's default is the schema's
   CHECK(q.closed_loop.peak_tail == row("closed_loop.peak_tail").default_value.get<double>());
   CHECK(q.pseudo.settings.degree == row("pseudo_inversion.degree").default_value.get<int>());
   CHECK(q.pseudo.tighten_rounds == row("pseudo_inversion.tighten_rounds").default_value.get<int>());

@@ -65,6 +65,10 @@ struct InputBound {
   /// The shortest rigid reference considered (s): when even that one keeps
   /// |u| ≤ bound (a step is the limit), it is the time-optimal one.
   double min_duration = 1e-2;
+  /// The longest rigid reference considered (s): a bound that only a slower one
+  /// keeps is refused (NotApplicable), so every peak evaluation samples at most
+  /// (max_duration + shaper + tail) / step points. Default 60.
+  double max_duration = 60;
 };
 
 /// The peak of |W_ru r| (response_peak with the bound's step and tail).
@@ -76,7 +80,8 @@ ResponsePeak input_peak(const InputBound& b, const lti::PiecewisePolynomial<doub
 /// whose command keeps max |u| ≤ bound, σ at most the one that makes the rigid
 /// move last bound.min_duration: found by doubling/halving then bisection on
 /// log σ to rel_tol (it takes the peak as increasing in σ). Throws
-/// NotApplicable when even σ = 2⁻¹⁰ (from min(1, σ_max)) exceeds the bound.
+/// NotApplicable when even the slowest reference considered (the rigid move
+/// lasting bound.max_duration) exceeds the bound.
 Command input_bounded_command(const std::string& name, const shaping::ImpulseSequence<double>* shaper,
                               double r_f, const HubLimits& shape, const InputBound& bound,
                               double rel_tol = 1e-9);
@@ -110,9 +115,16 @@ struct ShapedSettings {
   bool rescale_rigid_limits = true;
   int grid = 12;       ///< grid points per factor on [1, 1/min Aᵢ] (log spaced); default 12
   int refine = 40;     ///< pattern-search halvings after the grid; default 40
+  /// The longest shaper taken (s): a longer one (a very slow mode) is refused
+  /// (NotApplicable), since the measurement samples the command at its fastest
+  /// mode's rate. Default 60.
+  double max_duration = 60;
 };
 
-/// The rigid time-optimal profile convolved with `shaper`.
+/// The rigid time-optimal profile convolved with `shaper`. Throws
+/// NotApplicable for a shaper with an amplitude ≤ 0 (e.g. ZV of a mode with
+/// ζ → 1, whose second impulse underflows to 0) or one longer than
+/// settings.max_duration.
 Command shaped_command(const std::string& name, const shaping::ImpulseSequence<double>& shaper,
                        double theta_f, const HubLimits& lim, const ShapedSettings& st = {});
 

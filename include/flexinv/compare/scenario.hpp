@@ -81,6 +81,8 @@ struct ClosedLoopSpec {
   double peak_tail = 0;
   /// The shortest rigid reference the time scaling considers (s); default 0.01.
   double min_duration = 1e-2;
+  /// The longest rigid reference the time scaling considers (s); default 60.
+  double max_duration = 60;
 };
 
 /// Jetto, Orsini & Romagnoli's constrained (CA) B-spline pseudo-inversion of
