@@ -159,49 +159,162 @@ TEST_CASE("slow zeros (|z tau| small) keep their accuracy through the Taylor for
   }
 }
 
-TEST_CASE("accuracy() bounds the tip error of forward simulation, within 100x in most cases, and flags lost digits") {
-  // sweep: random plants up to relative degree 10 and l = 12, nearly coincident zeros,
-  // slow zeros (|zτ| small); measured: the double forward simulation's tip error
+namespace {
+
+/// The tip error of the double inversion θ̃, measured by forward simulation: θ̃ as the cubic
+/// Hermite input of simulate_tip (θ̃, θ̃' at the nodes, its default piece width) through the
+/// plant's modal realization by the lti core's exact forced response (matrix exponentials),
+/// in long double, against the desired transition polynomial. In double (simulate_tip's path,
+/// run too) the response's own rounding (states rounded at each of ~2e5 steps, times the modal
+/// output's cancellation Σ|cⱼxⱼ| ≫ |y|) reached 2e-2 on the clustered-pole plant; the floor
+/// counts the double response's departure from the long-double one scaled by 2^-11 (11 more
+/// bits) × 16, plus plant_l1 times the Hermite interpolation bound of θ.
+struct TipMeasurement {
+  double error = 0;         ///< max over the grid of |y − y_d| (long-double response)
+  double double_error = 0;  ///< the same with the double response
+  double floor = 0;         ///< what the measurement cannot resolve
+};
+
+TipMeasurement measure_tip(const ZpkPlant<double>& g, const InverseExpansion<double>& e,
+                           const ExactInversion<double>& inv) {
+  using L = long double;
+  const auto tr = truncate(inv, 1e-13, 1e-13);
+  const double tau = inv.tau();
+  // simulate_tip's input (its default piece width)
+  double h = std::min(tau * 1e-3, (tr.t_f - tr.preaction_start) / 20000);
+  if (!(h > 0)) h = tau * 1e-3;
+  double bound = 0;
+  const auto u = hermite_command(inv, tr, h, &bound);
+  // the grid: the whole window and the motion itself (slow zeros make the window long), each
+  // time moved to the next piece boundary (whole pieces are steps of few distinct lengths,
+  // whose exponentials the responder caches), then 2 s after t_f
+  std::vector<double> nodes, t;
+  for (Eigen::Index k = 0; k < u.pieces(); ++k) nodes.push_back(u.breakpoint(k));
+  auto snap = [&](double v) { t.push_back(*std::lower_bound(nodes.begin(), nodes.end() - 1, v)); };
+  for (double v : uniform_grid(tr.preaction_start, tr.t_f, 1500)) snap(v);
+  for (double v : uniform_grid(std::max(tr.preaction_start, -0.5 * tau), std::min(1.5 * tau, tr.t_f), 500)) snap(v);
+  for (int k = 1; k <= 200; ++k) t.push_back(tr.t_f + 0.01 * k);
+  std::sort(t.begin(), t.end());
+  t.erase(std::unique(t.begin(), t.end()), t.end());
+  const Vector<double> grid = Eigen::Map<const Vector<double>>(t.data(), Eigen::Index(t.size()));
+  lti::ForcedResponder<double> responder(modal_realization(g));
+  const auto resp = responder(u, Vector<double>(), tr.preaction_start, grid);
+  // the same input in long double
+  std::vector<L> breaks;
+  std::vector<Vector<L>> coeffs;
+  for (Eigen::Index k = 0; k < u.pieces(); ++k) {
+    breaks.push_back(L(u.breakpoint(k)));
+    coeffs.push_back(u.coefficients(k).col(0).cast<L>());
+  }
+  ZpkPlant<L> gl;
+  gl.zeros = g.zeros.cast<std::complex<L>>();
+  gl.poles = g.poles.cast<std::complex<L>>();
+  gl.gain = L(g.gain);
+  lti::ForcedResponder<L> responder_l(modal_realization(gl));
+  const Vector<L> grid_l = grid.cast<L>();
+  const auto resp_l = responder_l(lti::PiecewisePolynomial<L>::from_pieces(breaks, coeffs), Vector<L>(),
+                                  L(tr.preaction_start), grid_l);
+  const traj::TransitionPolynomial<L> yd(inv.order(), L(inv.amplitude()), L(tau));
+  TipMeasurement m;
+  L departure = 0;
+  for (Eigen::Index i = 0; i < grid.size(); ++i) {
+    const L want = yd(grid_l[i]);
+    m.error = std::max(m.error, double(std::abs(resp_l.y(0, i) - want)));
+    m.double_error = std::max(m.double_error, double(std::abs(L(resp.y(0, i)) - want)));
+    departure = std::max(departure, std::abs(resp_l.y(0, i) - L(resp.y(0, i))));
+  }
+  m.floor = e.plant_l1 * bound + double(departure) * 16 / 2048 + 1e-15;
+  return m;
+}
+
+struct Distribution {
+  std::vector<double> q;
+  void add(double v) { q.push_back(v); }
+  double at(double f) {
+    std::sort(q.begin(), q.end());
+    return q.empty() ? 0.0 : q[std::min(q.size() - 1, std::size_t(f * double(q.size())))];
+  }
+  int within(double k) const { return int(std::count_if(q.begin(), q.end(), [&](double v) { return v <= k; })); }
+};
+
+}  // namespace
+
+TEST_CASE("estimate_accuracy() is >= the tip error of forward simulation, within 100x in most cases, and flags lost digits") {
+  // sweep (fixed seed): random plants up to relative degree 10 and l = 12, nearly coincident
+  // zeros (1e-3 ... 1e-6 apart, real and complex), lightly damped zeros, zeros near the origin
+  // (slow modes), and one zero with nine poles over -1..-4; measured: measure_tip above
   testing::Rng rng(testing::seed(61));
-  std::vector<double> ratios, rigorous;
-  int cases = 0, flagged = 0;
+  Distribution estimate, rigorous;
+  int cases = 0, flagged = 0, resolved = 0;
   auto run = [&](const ZpkPlant<double>& g, int l, double tau, const char* what) {
     const auto e = InverseExpansion<double>::from_plant(g);
     const ExactInversion<double> inv(e, traj::TransitionPolynomial<double>(l, 1.0, tau));
     const auto acc = estimate_accuracy(e, inv);
-    const auto tr = truncate(inv, 1e-13, 1e-13);
-    const auto chk = simulate_tip(g, inv, tr, uniform_grid(tr.preaction_start, tr.t_f + 2.0, 1500));
-    // the simulation's own floor: the Hermite input error through G, and rounding of the response
-    const double floor = e.plant_l1 * chk.input_bound + 1e-10;  // (double forward simulation, y1 = 1)
-    CAPTURE(what, l, tau, g.zeros, g.poles, acc.tip_error, acc.tip_error_estimate, acc.theta_error, chk.tip_error, floor);
-    CHECK(acc.tip_error + floor >= chk.tip_error);           // rigorous
-    CHECK(acc.tip_error_estimate + floor >= chk.tip_error);  // sharp estimate
+    const auto m = measure_tip(g, e, inv);
+    CAPTURE(what, cases, l, tau, g.zeros, g.poles, acc.tip_error, acc.tip_error_estimate, acc.tip_error_smooth,
+            acc.tip_error_rounding, m.error, m.double_error, m.floor);
+    CHECK(acc.tip_error + m.floor >= m.error);           // rigorous
+    CHECK(acc.tip_error_estimate + m.floor >= m.error);  // the estimate, every case
     CHECK(acc.tip_error_estimate <= acc.tip_error * 1.0001 + 1e-30);
     ++cases;
-    if (chk.tip_error > 100 * floor) {
-      ratios.push_back(acc.tip_error_estimate / chk.tip_error);
-      rigorous.push_back(acc.tip_error / chk.tip_error);
+    if (m.error > 10 * m.floor) {  // the measurement resolves the error to 10 %
+      ++resolved;
+      CHECK(acc.tip_error_estimate >= m.error);
+      estimate.add(acc.tip_error_estimate / m.error);
+      rigorous.add(acc.tip_error / m.error);
     }
     if (acc.relative_tip_error > InversionAccuracy<double>::warn_relative) {
       ++flagged;
       CHECK(acc.status != AccuracyStatus::accurate);
     }
-    // a measured loss above a threshold is never reported below it
-    if (chk.tip_error > InversionAccuracy<double>::refuse_relative) CHECK(acc.status == AccuracyStatus::unreliable);
-    if (chk.tip_error > InversionAccuracy<double>::warn_relative) CHECK(acc.status != AccuracyStatus::accurate);
+    // a measured loss above a threshold is never reported below it (y1 = 1)
+    const double proven = m.error - m.floor;  // the loss the measurement proves
+    if (proven > InversionAccuracy<double>::refuse_relative) CHECK(acc.status == AccuracyStatus::unreliable);
+    if (proven > InversionAccuracy<double>::warn_relative) CHECK(acc.status != AccuracyStatus::accurate);
   };
-  for (int k = 0; k < 16; ++k) {
+  using C = std::complex<double>;
+  for (int k = 0; k < 24; ++k) {
     const int r = 2 + k % 9;  // 2..10
     const int m = int(testing::uniform(rng, 1, 3.999));
     const auto g = testing::random_plant(rng, r + m, m);
     const int l = std::min(12, r + 2 + int(testing::uniform(rng, 0, 2.999)));
     run(g, l, testing::uniform(rng, 0.5, 2.0), "random, high relative degree");
   }
-  for (double sep : {1e-3, 1e-4, 1e-5}) {
+  for (double sep : {1e-3, 1e-4, 1e-5, 1e-6}) {
     CVector<double> z(2), p(4);
     z << 2.0, 2.0 + sep;
     p << -1.0, -2.0, -3.0, -4.0;
     for (double tau : {1.0, 3.0}) run(ZpkPlant<double>::with_dc_gain(z, p, 1.0), 4, tau, "nearly coincident zeros");
+  }
+  for (double sep : {1e-3, 1e-5}) {
+    CVector<double> z(2), p(5);
+    z << -2.0, -2.0 - sep;  // stable
+    p << -1.0, C(-1.5, 4.0), C(-1.5, -4.0), -3.0, -6.0;
+    run(ZpkPlant<double>::with_dc_gain(z, p, 1.0), 5, 1.5, "nearly coincident stable zeros");
+  }
+  for (double sep : {1e-3, 1e-4}) {
+    CVector<double> z(4), p(6);
+    z << C(1.5, 2.0), C(1.5, -2.0), C(1.5 + sep, 2.0), C(1.5 + sep, -2.0);
+    p << -1.0, C(-0.8, 3.0), C(-0.8, -3.0), -2.5, C(-2.0, 6.0), C(-2.0, -6.0);
+    run(ZpkPlant<double>::with_dc_gain(z, p, 1.0), 4, 2.0, "nearly coincident complex pairs");
+  }
+  for (int k = 0; k < 6; ++k) {
+    // lightly damped zeros: ζ = 0.02 or 0.05, stable or unstable, ω 5..10
+    const double zeta = k % 2 == 0 ? 0.02 : 0.05, w = testing::uniform(rng, 5.0, 10.0);
+    const double re = (k % 3 == 0 ? 1.0 : -1.0) * zeta * w, im = w * std::sqrt(1 - zeta * zeta);
+    const int r = 4 + 2 * (k % 3);  // 4, 6, 8 with the two zeros
+    const auto base = testing::random_plant(rng, r + 2, 0);
+    CVector<double> z(2);
+    z << C(re, im), C(re, -im);
+    run(ZpkPlant<double>::with_dc_gain(z, base.poles, 1.0), r + 2, testing::uniform(rng, 1.0, 2.0),
+        "lightly damped zeros");
+  }
+  for (double z0 : {0.05, -0.05, 0.1, -0.2}) {
+    // a zero near the origin (a slow mode: the Taylor form on [0, 1]) beside a fast one
+    const auto base = testing::random_plant(rng, 8, 0);
+    CVector<double> z(2);
+    z << z0, 6.0;
+    run(ZpkPlant<double>::with_dc_gain(z, base.poles, 1.0), 8, testing::uniform(rng, 1.0, 2.0), "zero near the origin");
   }
   {
     CVector<double> z(1), p(9);
@@ -209,19 +322,16 @@ TEST_CASE("accuracy() bounds the tip error of forward simulation, within 100x in
     p << -1.0, -1.4, -1.8, -2.2, -2.6, -3.0, -3.4, -3.7, -4.0;  // relative degree 8
     for (double tau : {0.5, 1.0, 2.0}) run(ZpkPlant<double>::with_dc_gain(z, p, 1.0), 10, tau, "one zero, poles over -1..-4");
   }
-  std::sort(ratios.begin(), ratios.end());
-  std::sort(rigorous.begin(), rigorous.end());
-  if (!rigorous.empty())
-    std::printf("rigorous accuracy() tip bound / measured: min %.3g, median %.3g, max %.3g\n", rigorous.front(),
-                rigorous[rigorous.size() / 2], rigorous.back());
-  int within = 0;
-  for (double q : ratios) within += q <= 100;
-  std::printf("estimate_accuracy(): %d cases, %d flagged; predicted/measured tip error over %zu cases above the simulation floor: "
-              "min %.3g, median %.3g, max %.3g, within 100x: %d\n",
-              cases, flagged, ratios.size(), ratios.empty() ? 0.0 : ratios.front(),
-              ratios.empty() ? 0.0 : ratios[ratios.size() / 2], ratios.empty() ? 0.0 : ratios.back(), within);
-  for (double q : ratios) CHECK(q >= 1);
-  CHECK(2 * within >= int(ratios.size()));  // at least half within 100x
+  const int n = int(estimate.q.size());
+  std::printf("estimate_accuracy(): %d cases, %d flagged, %d resolved by the measurement (error > 10 x its floor); "
+              "predicted / measured tip error: min %.3g, median %.3g, 90th percentile %.3g, max %.3g; "
+              "within 10x: %d, within 100x: %d of %d\n",
+              cases, flagged, resolved, estimate.at(0), estimate.at(0.5), estimate.at(0.9), estimate.at(1.0),
+              estimate.within(10), estimate.within(100), n);
+  std::printf("rigorous accuracy() tip bound / measured over the same cases: min %.3g, median %.3g, max %.3g\n",
+              rigorous.at(0), rigorous.at(0.5), rigorous.at(1.0));
+  CHECK(n >= 16);                                // a fraction over fewer cases says little
+  CHECK(10 * estimate.within(100) >= 8 * n);     // at least 80 % within 100x
 }
 
 TEST_CASE("the Taylor form's tail factor: closed form bounds the series summed in 50 digits, tightly") {

@@ -572,11 +572,16 @@ struct InversionAccuracy {
   Scalar theta_error = 0;  ///< rigorous bound of sup_t |θ̃(t) − θ(t)| (rad), θ̃ as evaluated
   Scalar tip_error = 0;    ///< plant_l1 · theta_error: bound of the tip error θ̃ causes (m)
   Scalar relative_tip_error = 0;  ///< tip_error / |y1| (the status uses this)
-  /// estimate_accuracy only (0 otherwise): 4 · max over a grid of |θ̃ − θ| against a
-  /// long-double evaluation of the same plant (plus that one's own rigorous bound) ...
+  /// estimate_accuracy only (0 otherwise): max over its samples of |θ̃ − θ_ld|, θ_ld the same
+  /// inversion built in long double (an estimate of sup_t |θ̃ − θ|) ...
   Scalar theta_error_estimate = 0;
-  /// ... and plant_l1 times it: the predictor of the tip error (tighter than tip_error).
+  /// ... and the predictor of the tip error: θ̃ − θ_ld taken through G (≤ tip_error).
   Scalar tip_error_estimate = 0;
+  /// estimate_accuracy only: the part of tip_error_estimate from the coefficient errors
+  /// (with the interpolation term) ...
+  Scalar tip_error_smooth = 0;
+  /// ... and from the evaluation's rounding noise.
+  Scalar tip_error_rounding = 0;
   /// Default warning threshold (relative to |y1|).
   static constexpr Scalar warn_relative = Scalar(1e-8);
   /// Default refusal threshold (relative to |y1|).
@@ -955,14 +960,137 @@ class ExactInversion {
   ExpPolyRegion<Scalar> left_, middle_, right_;
 };
 
-/// Predicted accuracy of `inv` with a sharp estimate: θ̃ is compared with the same inversion
-/// built in long double from e.plant on `samples` points per region (tails out to where the
-/// exponentials fall below 1e-17 of their size) — the largest difference times 4 (the
-/// difference is partly rounding noise between the samples), plus the
-/// long-double evaluation's rigorous bound, is theta_error_estimate; times InverseExpansion::
-/// plant_l1 it is tip_error_estimate, which then sets relative_tip_error and the status. The
-/// rigorous theta_error / tip_error of accuracy() stay in the result. Falls back to accuracy()
-/// when long double carries no more digits than Scalar.
+namespace detail {
+
+/// The exact response of G(s) = D + Σⱼ rⱼ/(s − pⱼ) (simple stable poles; a conjugate pair kept
+/// once, weight 2, real part) to a piecewise-linear input, carried in long double: per step of
+/// length h, xⱼ ← e^{pⱼh} xⱼ + h (u₀ φ₁(pⱼh) + (u₁ − u₀) φ₂(pⱼh)) with φ₁(q) = (e^q − 1)/q,
+/// φ₂(q) = (e^q − 1 − q)/q² (series for |q| < 1/2). estimate_accuracy takes θ̃ − θ through it.
+struct ModalPropagator {
+  using L = long double;
+  using CL = std::complex<L>;
+  std::vector<CL> poles, residues, x, e, f1, f2;
+  std::vector<L> weight;
+  L direct = 0, step_length = -1;
+
+  /// From the plant (false when a pole is repeated or not strictly stable: no such form).
+  template <class Scalar>
+  bool build(const ZpkPlant<Scalar>& g) {
+    const Eigen::Index m = g.zeros.size(), n = g.poles.size();
+    direct = m == n ? L(g.gain) : L(0);
+    for (Eigen::Index i = 0; i < n; ++i) {
+      const CL p(L(std::real(g.poles[i])), L(std::imag(g.poles[i])));
+      if (!(std::real(p) < 0)) return false;
+      if (std::imag(p) < 0) continue;
+      CL r(L(g.gain));
+      for (Eigen::Index j = 0; j < m; ++j) r *= p - CL(L(std::real(g.zeros[j])), L(std::imag(g.zeros[j])));
+      for (Eigen::Index j = 0; j < n; ++j) {
+        if (j == i) continue;
+        const CL q = p - CL(L(std::real(g.poles[j])), L(std::imag(g.poles[j])));
+        if (std::abs(q) <= L(Tolerances<Scalar>::root_merge) * std::max(L(1), std::abs(p))) return false;
+        r /= q;
+      }
+      poles.push_back(p);
+      residues.push_back(r);
+      weight.push_back(std::imag(p) == 0 ? L(1) : L(2));
+    }
+    x.assign(poles.size(), CL(0));
+    e = f1 = f2 = x;
+    return true;
+  }
+  /// Sets the step length h (t units).
+  void set_step(L h) {
+    if (h == step_length) return;
+    step_length = h;
+    for (std::size_t j = 0; j < poles.size(); ++j) {
+      const CL q = poles[j] * h;
+      e[j] = std::exp(q);
+      if (std::abs(q) < L(0.5)) {
+        CL a1(0), a2(0), t(1);
+        L fact = 1;  // k!
+        for (int k = 0; k < 28; ++k) {
+          a1 += t / (fact * L(k + 1));
+          a2 += t / (fact * L(k + 1) * L(k + 2));
+          t *= q;
+          fact *= L(k + 1);
+        }
+        f1[j] = a1;
+        f2[j] = a2;
+      } else {
+        f1[j] = (e[j] - L(1)) / q;
+        f2[j] = (e[j] - L(1) - q) / (q * q);
+      }
+    }
+  }
+  /// One step with the input going linearly from u0 to u1 (real arithmetic written out: the
+  /// library's complex long double product checks for infinities and is several times slower).
+  void step(L u0, L u1) {
+    const L a = step_length * u0, b = step_length * (u1 - u0);
+    for (std::size_t j = 0; j < poles.size(); ++j) {
+      const L xr = std::real(x[j]), xi = std::imag(x[j]), er = std::real(e[j]), ei = std::imag(e[j]);
+      x[j] = CL(er * xr - ei * xi + a * std::real(f1[j]) + b * std::real(f2[j]),
+                er * xi + ei * xr + a * std::imag(f1[j]) + b * std::imag(f2[j]));
+    }
+  }
+  /// y = D u + Σ w Re(r x) for the current input value u.
+  L output(L u) const {
+    L y = direct * u;
+    for (std::size_t j = 0; j < poles.size(); ++j)
+      y += weight[j] * (std::real(residues[j]) * std::real(x[j]) - std::imag(residues[j]) * std::imag(x[j]));
+    return y;
+  }
+  /// Bound of |y| from here on with the input held at u: the steady output G(0) u plus
+  /// Σ w |r| |x − x_ss| (x_ss = −u/p; the departure from it decays, |e^{pt}| ≤ 1).
+  L hold_bound(L u) const {
+    L b = direct * u, free = 0;
+    for (std::size_t j = 0; j < poles.size(); ++j) {
+      b -= weight[j] * std::real(residues[j] * u / poles[j]);
+      free += weight[j] * std::abs(residues[j]) * std::abs(x[j] + u / poles[j]);
+    }
+    return std::abs(b) + free;
+  }
+};
+
+/// The region of `inv` (left, middle, right) with its coefficients converted to long double
+/// (exactly): evaluated in long double it is the double closed form without its evaluation
+/// rounding.
+template <class Scalar>
+ExpPolyRegion<long double> widened(const ExpPolyRegion<Scalar>& r) {
+  using L = long double;
+  ExpPolyRegion<L> o;
+  o.poly = r.poly.template cast<L>();
+  o.center = L(r.center);
+  for (const auto& t : r.terms) {
+    ExpTerm<L> u{std::complex<L>(L(std::real(t.rate)), L(std::imag(t.rate))),
+                 std::complex<L>(L(std::real(t.coefficient)), L(std::imag(t.coefficient))), L(t.anchor),
+                 L(t.weight)};
+    u.finalize();
+    o.terms.push_back(u);
+  }
+  return o;
+}
+
+}  // namespace detail
+
+/// Predicted accuracy of `inv` with a sharp estimate of the tip error θ̃ causes through G: the
+/// error Δθ = θ̃ − θ is split into its smooth part S (the double closed form's coefficient and
+/// rate errors: that closed form evaluated in long double minus the same inversion built in
+/// long double from e.plant) and its rounding noise N (θ̃ as evaluated in double minus that
+/// closed form in long double), both sampled on `samples` uniform points per region (more in
+/// a region whose exponentials turn faster, ≤ 1/10 rad per sample; tails out to where they fall
+/// below e^-40), and both
+/// taken through the plant by its exact response to the piecewise-linear interpolant, in long
+/// double (detail::ModalPropagator; the same samples at half the rate give the interpolation
+/// error of S, Richardson). tip_error_estimate = (1 + 1/32) · (max|G S| + |interpolation
+/// term| + min(8 · max|G N|, plant_l1 · max|N|)), the maxima including the time after the last
+/// sample (the input held: 40 time constants of the slowest pole or 1024 steps of 1/(2|p|max),
+/// then a bound of the free response), capped by the rigorous accuracy() bound; theta_error_estimate = max over the samples of |θ̃ − θ_ld|. The
+/// factor 8 on the noise's response covers another realization sampled up to 16× more
+/// coarsely (the response of independent roundings grows like √spacing) and the spread of
+/// the maximum; 1/32 the long-double reference's own error (the same algorithm with 11 more
+/// bits, about 2^-11 of θ̃'s). Falls back to accuracy() (rigorous, no estimate) when long
+/// double carries no more digits than Scalar, and the estimate is the rigorous bound when G
+/// has a repeated or unstable pole. docs/optimal_inversion.md, "Accuracy predictor".
 template <class Scalar>
 InversionAccuracy<Scalar> estimate_accuracy(const InverseExpansion<Scalar>& e, const ExactInversion<Scalar>& inv,
                                             int samples = 2048,
@@ -973,6 +1101,7 @@ InversionAccuracy<Scalar> estimate_accuracy(const InverseExpansion<Scalar>& e, c
   if (std::numeric_limits<L>::digits <= std::numeric_limits<Scalar>::digits || e.plant.poles.size() == 0 ||
       samples < 2)
     return a;
+  samples += samples % 2;  // even: the half-rate pass lands on the region ends
   const auto& g = e.plant;
   ZpkPlant<L> gl;
   gl.zeros = g.zeros.template cast<std::complex<L>>();
@@ -980,6 +1109,12 @@ InversionAccuracy<Scalar> estimate_accuracy(const InverseExpansion<Scalar>& e, c
   gl.gain = L(g.gain);
   const InverseExpansion<L> el = InverseExpansion<L>::from_plant(gl);
   const ExactInversion<L> il(el, traj::TransitionPolynomial<L>(inv.order(), L(inv.amplitude()), L(inv.tau())));
+  const ExpPolyRegion<L> wl = detail::widened(inv.left()), wm = detail::widened(inv.middle()),
+                         wr = detail::widened(inv.right());
+  detail::ModalPropagator fine_s, coarse_s, fine_n;
+  const bool modal = fine_s.build(g) && std::isfinite(e.plant_l1);
+  if (modal) coarse_s = fine_n = fine_s;
+  // tail extent (e^{μ s} below e^-40) and the fastest |λ| of a region's exponentials
   auto extent = [](const auto& region) {
     double S = 0;
     for (const auto& t : region.terms) {
@@ -988,24 +1123,91 @@ InversionAccuracy<Scalar> estimate_accuracy(const InverseExpansion<Scalar>& e, c
     }
     return std::min(S, 1e6);
   };
-  const double SL = extent(inv.left()), SR = extent(inv.right());
+  auto fastest = [](const auto& region) {
+    double f = 0;
+    for (const auto& t : region.terms) f = std::max(f, double(std::abs(t.rate)));
+    return f;
+  };
+  const L tau = L(inv.tau());
   Scalar worst = 0;
-  auto scan = [&](double a0, double b0) {
-    for (int k = 0; k <= samples; ++k) {
-      const double sd = a0 + (b0 - a0) * k / samples;
+  L sup_n = 0, ys = 0, yn = 0, yinterp = 0, last_s = 0, last_n = 0;
+  bool started = false, bad = false;
+  auto scan = [&](double a0, double b0, const ExpPolyRegion<Scalar>& R, const ExpPolyRegion<L>& W,
+                  const ExpPolyRegion<L>& RL, double rate) {
+    // at most 1/10 rad of the fastest exponential per sample, within 16× samples
+    long n = std::max<long>(samples, long(std::ceil((b0 - a0) * rate * 10.0)));
+    n = std::min<long>(n, 16L * samples);
+    n += n % 2;
+    const L h = tau * (L(b0) - L(a0)) / L(n);
+    if (modal) {
+      fine_s.set_step(h);
+      fine_n.set_step(h);
+      coarse_s.set_step(2 * h);
+    }
+    L prev2_s = last_s;  // S at the last even sample (the coarse pass's node)
+    for (long k = started ? 1 : 0; k <= n; ++k) {
+      const double sd = a0 + (b0 - a0) * double(k) / double(n);
       const Scalar s(sd);
-      const Scalar v = inv.region_at(s).derivative(s, 0);
-      const L w = il.region_at(L(s)).derivative(L(s), 0);
+      const Scalar v = R.derivative(s, 0);
+      const L c = W.derivative(L(s), 0), w = RL.derivative(L(s), 0);
+      const L S = c - w, N = L(v) - c;
       const Scalar diff = Scalar(std::abs(L(v) - w));
-      if (!(diff <= worst)) worst = diff;  // (NaN propagates as +inf below)
+      if (!(diff <= worst)) worst = diff;
+      if (!std::isfinite(double(S)) || !std::isfinite(double(N))) bad = true;
+      sup_n = std::max(sup_n, std::abs(N));
+      if (modal && started) {
+        fine_s.step(last_s, S);
+        fine_n.step(last_n, N);
+        const L yf = fine_s.output(S);
+        ys = std::max(ys, std::abs(yf));
+        yn = std::max(yn, std::abs(fine_n.output(N)));
+        if (k % 2 == 0) {
+          coarse_s.step(prev2_s, S);
+          yinterp = std::max(yinterp, std::abs(coarse_s.output(S) - yf));
+          prev2_s = S;
+        }
+      }
+      if (!started) prev2_s = S;
+      started = true;
+      last_s = S;
+      last_n = N;
     }
   };
-  if (SL > 0) scan(-SL, 0);
-  scan(0, 1);
-  if (SR > 0) scan(1, 1 + SR);
-  if (std::isnan(worst)) worst = std::numeric_limits<Scalar>::infinity();
-  a.theta_error_estimate = 4 * worst + Scalar(il.error_bound(0));
-  a.tip_error_estimate = e.plant_l1 * a.theta_error_estimate;
+  const double SL = extent(inv.left()), SR = extent(inv.right());
+  if (SL > 0) scan(-SL, 0, inv.left(), wl, il.left(), fastest(inv.left()));
+  scan(0, 1, inv.middle(), wm, il.middle(), fastest(inv.middle()));
+  scan(1, 1 + std::max(SR, 1.0), inv.right(), wr, il.right(), fastest(inv.right()));
+  if (std::isnan(worst) || bad) worst = std::numeric_limits<Scalar>::infinity();
+  a.theta_error_estimate = worst;
+  if (!modal || !std::isfinite(worst)) {
+    a.tip_error_estimate = a.tip_error;  // no sharper form: the rigorous bound
+  } else {
+    // after the last sample the input stays at its last values (S, N constant: the right
+    // region's constant parts): the plant settles, from its state, to G(0) times them. Carry
+    // it on for 40 time constants of the slowest pole (≤ 1024 steps), then bound the rest.
+    L slow = std::numeric_limits<L>::infinity(), fast = 0;
+    for (const auto& p : fine_s.poles) {
+      slow = std::min(slow, -std::real(p));
+      fast = std::max(fast, std::abs(p));
+    }
+    const L T = std::min(L(40) / slow, L(1024) * L(0.5) / fast);
+    const L dt = T / L(1024);
+    fine_s.set_step(dt);
+    fine_n.set_step(dt);
+    for (int k = 0; k < 1024; ++k) {
+      fine_s.step(last_s, last_s);
+      fine_n.step(last_n, last_n);
+      ys = std::max(ys, std::abs(fine_s.output(last_s)));
+      yn = std::max(yn, std::abs(fine_n.output(last_n)));
+    }
+    ys = std::max(ys, fine_s.hold_bound(last_s));
+    yn = std::max(yn, fine_n.hold_bound(last_n));
+    const L noise = std::min(L(8) * yn, L(e.plant_l1) * sup_n);
+    const L est = (L(1) + L(1) / L(32)) * (ys + yinterp + noise);
+    a.tip_error_estimate = std::min(Scalar(est), a.tip_error);
+    a.tip_error_smooth = Scalar(ys + yinterp);
+    a.tip_error_rounding = Scalar(noise);
+  }
   a.relative_tip_error = a.tip_error_estimate / std::abs(inv.amplitude());
   using S = typename InversionAccuracy<Scalar>::Status;
   a.status = !(a.relative_tip_error <= refuse_relative) ? S::unreliable

@@ -131,7 +131,9 @@ lti::PiecewisePolynomial<Scalar> hermite_command(const ExactInversion<Scalar>& i
       worst = std::max(worst, m4 * hh * hh * hh * hh / Scalar(384));
     }
   }
-  breaks.push_back(std::max(tr.t_f, breaks.empty() ? tr.t_f : breaks.back() + h));
+  // the constant θ_f starts where the last cell ends (t_f): a cell narrower than h must not
+  // be extended (its cubic extrapolated past t_f reached 0.1 rad on a relative-degree-5 plant)
+  breaks.push_back(tr.t_f);
   coeffs.push_back(Vector<Scalar>::Constant(1, inv.theta_f()));
   if (bound) *bound = std::max(worst, tr.jump_bound);
   return lti::PiecewisePolynomial<Scalar>::from_pieces(breaks, coeffs);
