@@ -3,7 +3,7 @@
 // plant (Table II) and on an 8th-order plant; Arg(1): with the certificate, Arg(0):
 // bisection only. Counters: constraint checks, closed-form evaluations, certificate
 // τ-intervals. Targets (issue 11): whole search incl. certificate ≤ 100 µs (paper
-// plant) and ≤ 1 ms (8th order).
+// plant) and ≤ 1 ms (8th order). Below: the cost of estimate_accuracy().
 #include <benchmark/benchmark.h>
 
 #include "flexinv/inversion/min_time.hpp"
@@ -62,5 +62,40 @@ void BM_certified_extrema_seed000(benchmark::State& state) {
   state.counters["evaluations_last"] = double(evals);
 }
 BENCHMARK(BM_certified_extrema_seed000)->Unit(benchmark::kMicrosecond);
+
+// estimate_accuracy(), which minimum_time calls when accuracy() exceeds max_relative_tip_error:
+// Arg(0) the seed-000 plant (l = 2, τ = 0.82 s), Arg(1) the 8th-order plant (l = 4, τ = 1 s),
+// Arg(2) one zero and nine poles over −1…−4 (relative degree 8, l = 10, τ = 1 s). Counter:
+// the predicted tip error.
+void BM_estimate_accuracy(benchmark::State& state) {
+  using C = std::complex<double>;
+  ZpkPlant<double> g;
+  int l = 2;
+  double tau = 0.82;
+  if (state.range(0) == 0) {
+    g = testing::piazzi_visioli_design_plant();
+  } else if (state.range(0) == 1) {
+    g = testing::eighth_order_plant();
+    l = 4;
+    tau = 1.0;
+  } else {
+    CVector<double> z(1), p(9);
+    z << C(-1.5, 0);
+    p << -1.0, -1.4, -1.8, -2.2, -2.6, -3.0, -3.4, -3.7, -4.0;
+    g = ZpkPlant<double>::with_dc_gain(z, p, 1.0);
+    l = 10;
+    tau = 1.0;
+  }
+  const auto e = InverseExpansion<double>::from_plant(g);
+  const ExactInversion<double> inv(e, traj::TransitionPolynomial<double>(l, 1.0, tau));
+  double estimate = 0;
+  for (auto _ : state) {
+    const auto a = estimate_accuracy(e, inv);
+    estimate = a.tip_error_estimate;
+    benchmark::ClobberMemory();
+  }
+  state.counters["tip_error_estimate"] = benchmark::Counter(estimate);
+}
+BENCHMARK(BM_estimate_accuracy)->DenseRange(0, 2)->Unit(benchmark::kMillisecond);
 
 }  // namespace
