@@ -31,8 +31,14 @@ void bind_results(nb::module_& m) {
       .def_ro("theta_error", &InversionAccuracy<double>::theta_error, "rigorous bound of sup |θ̃ − θ| (rad)")
       .def_ro("tip_error", &InversionAccuracy<double>::tip_error, "bound of the tip error θ̃ causes (m)")
       .def_ro("relative_tip_error", &InversionAccuracy<double>::relative_tip_error, "tip_error / |y1|")
-      .def_ro("theta_error_estimate", &InversionAccuracy<double>::theta_error_estimate)
-      .def_ro("tip_error_estimate", &InversionAccuracy<double>::tip_error_estimate);
+      .def_ro("theta_error_estimate", &InversionAccuracy<double>::theta_error_estimate,
+              "estimate_accuracy only: max |θ̃ − θ_ld| over its samples (rad)")
+      .def_ro("tip_error_estimate", &InversionAccuracy<double>::tip_error_estimate,
+              "estimate_accuracy only: θ̃ − θ_ld taken through G, the predictor of the tip error (m)")
+      .def_ro("tip_error_smooth", &InversionAccuracy<double>::tip_error_smooth,
+              "estimate_accuracy only: the part of tip_error_estimate from the coefficient errors (m)")
+      .def_ro("tip_error_rounding", &InversionAccuracy<double>::tip_error_rounding,
+              "estimate_accuracy only: the part from the evaluation's rounding noise (m)");
 
   nb::enum_<Minimality>(m, "Minimality", "How far the minimality of τ* is proved.")
       .value("CERTIFIED", Minimality::Certified)
