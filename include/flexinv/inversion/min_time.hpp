@@ -234,11 +234,30 @@ Scalar probe_violation(const ExactInversion<Scalar>& inv, int d, Scalar lo, Scal
   const auto& R = inv.region_at(s0);
   const auto [a, b] = region_span(inv, s0);
   const Scalar s = nearby_extremum(R, d, s0, a, b, evaluations);
-  Scalar err;
-  const Scalar v = R.derivative(s, d, err);
-  ++evaluations;
-  if (std::isnan(v) || std::isnan(err)) return nan;
-  return (v - err > his_out || v + err < los_out) ? s : nan;
+  auto violates = [&](Scalar at) {
+    Scalar err;
+    const Scalar v = R.derivative(at, d, err);
+    ++evaluations;
+    return !std::isnan(v) && !std::isnan(err) && (v - err > his_out || v + err < los_out);
+  };
+  if (violates(s)) return s;
+  // a peak at a region's end (θ^(d+1) jumps there) is no critical point: s0 itself
+  return s != s0 && violates(s0) ? s0 : nan;
+}
+
+/// Where to look for the violation next time: the critical point of θ^(d) near s0
+/// (nearby_extremum), or s0 itself when its plain excess max(f − hi, lo − f) is larger there
+/// (a peak at a region's end). Plain evaluations: it only chooses where to look.
+template <class Scalar>
+Scalar peak_near(const ExactInversion<Scalar>& inv, int d, Scalar lo, Scalar hi, Scalar s0, long& evaluations) {
+  const auto [a, b] = region_span(inv, s0);
+  const auto& R = inv.region_at(s0);
+  const Scalar s = nearby_extremum(R, d, s0, a, b, evaluations);
+  if (s == s0) return s;
+  const Scalar sc = std::pow(inv.tau(), Scalar(-d));
+  const Scalar v0 = R.derivative(s0, d) * sc, v1 = R.derivative(s, d) * sc;
+  evaluations += 2;
+  return std::max(v1 - hi, lo - v1) >= std::max(v0 - hi, lo - v0) ? s : s0;
 }
 
 }  // namespace detail
@@ -252,12 +271,10 @@ Scalar probe_violation(const ExactInversion<Scalar>& inv, int d, Scalar lo, Scal
 /// cell search, and every violation found updates its hint. The outcome is that of the
 /// checks without hints, except that a probe can turn an Undecided into a certain violation.
 template <class Scalar>
-std::vector<int> failing_constraints(const InverseExpansion<Scalar>& e, int order, Scalar y1,
-                                     const HubLimits<Scalar>& lim, Scalar tau,
+std::vector<int> failing_constraints(const ExactInversion<Scalar>& inv, const HubLimits<Scalar>& lim,
                                      const ExtremaSettings<Scalar>& es, bool all,
                                      MinTimeResult<Scalar>& stats, bool* undecided = nullptr,
                                      Scalar* hints = nullptr) {
-  const ExactInversion<Scalar> inv(e, traj::TransitionPolynomial<Scalar>(order, y1, tau));
   std::vector<int> fail;
   const int nd = lim.has_jerk() ? 4 : 3;
   // acceleration first: it is the usual active constraint (cheap early exit)
@@ -279,10 +296,8 @@ std::vector<int> failing_constraints(const InverseExpansion<Scalar>& e, int orde
     Scalar at = std::numeric_limits<Scalar>::quiet_NaN();
     const long before = stats.evaluations;
     const BoundCheck c = check_bounds(inv, d, lo, hi, es, &stats.evaluations, &at);
-    if (hints && c == BoundCheck::Violated && !std::isnan(at)) {
-      const auto [a, b] = detail::region_span(inv, at);
-      hints[d] = detail::nearby_extremum(inv.region_at(at), d, at, a, b, stats.evaluations);
-    }
+    if (hints && c == BoundCheck::Violated && !std::isnan(at))
+      hints[d] = detail::peak_near(inv, d, lo, hi, at, stats.evaluations);
     if (c == BoundCheck::Holds) continue;
     if (c == BoundCheck::Undecided) {
       ++stats.undecided_checks;
@@ -293,6 +308,17 @@ std::vector<int> failing_constraints(const InverseExpansion<Scalar>& e, int orde
     if (!all) break;
   }
   return fail;
+}
+
+/// The same check of the inversion at τ, built from the expansion (see above).
+template <class Scalar>
+std::vector<int> failing_constraints(const InverseExpansion<Scalar>& e, int order, Scalar y1,
+                                     const HubLimits<Scalar>& lim, Scalar tau,
+                                     const ExtremaSettings<Scalar>& es, bool all,
+                                     MinTimeResult<Scalar>& stats, bool* undecided = nullptr,
+                                     Scalar* hints = nullptr) {
+  const ExactInversion<Scalar> inv(e, traj::TransitionPolynomial<Scalar>(order, y1, tau));
+  return failing_constraints(inv, lim, es, all, stats, undecided, hints);
 }
 
 namespace detail {
@@ -566,8 +592,62 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
                                     "): no extrema setting decides these checks");
     return m;
   };
+  // Steering of the bisection (it chooses where to check next and decides nothing): the
+  // peaks of θ^(d) where a constraint was once violated (up to 4 per constraint, normalized
+  // times), followed to their nearby extremum at each τ checked; g(τ) = the largest relative
+  // excess max(θ^(d) − hi, lo − θ^(d))/max(|lo|, |hi|) over them (plain evaluations), > 0 where
+  // a known peak violates, ≤ 0 where none does. Every peak found keeps steering, so a peak that
+  // decides near τ* is followed even after another one was violated last.
+  const int n_constraints = lim.has_jerk() ? 4 : 3;
+  constexpr int peaks_per_constraint = 4;
+  Scalar peaks[4][peaks_per_constraint];
+  for (auto& row : peaks) std::fill(row, row + peaks_per_constraint, std::numeric_limits<Scalar>::quiet_NaN());
+  auto steering = [&](const ExactInversion<Scalar>& inv) {
+    Scalar g = -std::numeric_limits<Scalar>::infinity();
+    for (int d = 0; d < n_constraints; ++d) {
+      // a new violation point joins the peaks (unless one is within 1/256 in s)
+      if (!std::isnan(hints[d])) {
+        int k = 0;
+        while (k < peaks_per_constraint && !std::isnan(peaks[d][k]) && std::abs(peaks[d][k] - hints[d]) > Scalar(1) / 256) ++k;
+        if (k < peaks_per_constraint && std::isnan(peaks[d][k])) peaks[d][k] = hints[d];
+      }
+      const auto [clo, chi] = constraint_window(lim, d);
+      const Scalar H = std::max(std::abs(clo), std::abs(chi)), scale = std::pow(inv.tau(), Scalar(-d));
+      for (int k = 0; k < peaks_per_constraint && !std::isnan(peaks[d][k]); ++k) {
+        const auto [a, b] = detail::region_span(inv, peaks[d][k]);
+        const auto& R = inv.region_at(peaks[d][k]);
+        // the nearby extremum, or the point itself when larger (a peak at a region's end,
+        // where θ^(d+1) jumps, is no critical point)
+        const Scalar at = detail::nearby_extremum(R, d, peaks[d][k], a, b, r.evaluations);
+        const Scalar v0 = R.derivative(peaks[d][k], d) * scale, v1 = R.derivative(at, d) * scale;
+        r.evaluations += 2;
+        const Scalar g0 = std::max(v0 - chi, clo - v0) / H, g1 = std::max(v1 - chi, clo - v1) / H;
+        if (g1 > g0) peaks[d][k] = at;
+        if (!std::isnan(g0)) g = std::max(g, g0);
+        if (!std::isnan(g1)) g = std::max(g, g1);
+        // two peaks that met are one
+        for (int q = 0; q < k; ++q)
+          if (std::abs(peaks[d][q] - peaks[d][k]) <= Scalar(1) / 256) {
+            std::copy(peaks[d] + k + 1, peaks[d] + peaks_per_constraint, peaks[d] + k);
+            peaks[d][peaks_per_constraint - 1] = std::numeric_limits<Scalar>::quiet_NaN();
+            --k;
+            break;
+          }
+      }
+    }
+    return g;
+  };
+  // (τ, g(τ)) of every check, for the steering at the bracket's ends
+  std::vector<std::pair<Scalar, Scalar>> steered;
+  auto steering_at = [&](Scalar tau) {
+    for (auto it = steered.rbegin(); it != steered.rend(); ++it)
+      if (it->first == tau) return it->second;
+    return std::numeric_limits<Scalar>::quiet_NaN();
+  };
   auto feasible = [&](Scalar tau) {
-    const bool ok = failing_constraints(e, order, y1, lim, tau, s.extrema, false, r, &undecided, hints).empty();
+    const ExactInversion<Scalar> inv(e, traj::TransitionPolynomial<Scalar>(order, y1, tau));
+    const bool ok = failing_constraints(inv, lim, s.extrema, false, r, &undecided, hints).empty();
+    steered.emplace_back(tau, steering(inv));
     flexinv::detail::report_progress(s.progress, stage, ++steps, 0, double(tau), start);
     return ok;
   };
@@ -621,14 +701,39 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
   }
   // bisection; stops at the tolerance or when no double lies strictly between the ends
   // (≤ 2100 halvings of a double interval)
+  // Safeguarded bisection (ITP: interpolate, truncate, project; Oliveira & Takahashi, ACM TOMS
+  // 47 (2021) 5): the next τ is the regula-falsi root of the steering g between the ends,
+  // nudged towards the midpoint by κ1 w² (so that both ends move) and kept within r_j of the
+  // midpoint, r_j = ε 2^(n_max − j) − w/2 (n_max = n_½ + 1, n_½ the bisection's count): never
+  // more than one check beyond plain bisection, far fewer where g is smooth near τ*. Plain
+  // midpoints while g is unknown at an end or does not change sign (g > 0 at the infeasible
+  // end, ≤ 0 at the feasible one). Each check is the certified one; only its place changes.
+  // Stops at the tolerance or when no double lies strictly between the ends (≤ 2100 steps).
   auto bisect = [&](Scalar lo, Scalar hi) {
     stage = "bisection";
-    while (hi - lo > s.tau_tolerance) {
-      const Scalar mid = lo + (hi - lo) / 2;
+    const Scalar eps = s.tau_tolerance / 2, w0 = hi - lo;
+    const Scalar n_half = std::ceil(std::log2(w0 / s.tau_tolerance));
+    const int n_max = (n_half >= 0 && n_half < 4000) ? int(n_half) + 1 : -1;  // -1: plain bisection
+    const Scalar kappa1 = Scalar(0.2) / w0;
+    Scalar glo = steering_at(lo), ghi = steering_at(hi);
+    for (int j = 0; hi - lo > s.tau_tolerance; ++j) {
+      const Scalar w = hi - lo, mid = lo + w / 2;
       if (!(mid > lo && mid < hi)) break;
+      Scalar x = mid;
+      if (n_max >= 0 && glo > 0 && ghi <= 0 && std::isfinite(glo) && std::isfinite(ghi)) {
+        const Scalar xf = lo + w * glo / (glo - ghi);  // regula falsi (g(lo) > 0 ≥ g(hi))
+        const Scalar sigma = mid >= xf ? Scalar(1) : Scalar(-1);
+        // (at least ε/2 of nudge: the ends then stay ≈ ε/2 clear of the crossing, where the
+        // certified checks still decide, instead of closing in on it at rounding level)
+        const Scalar delta = std::max(kappa1 * w * w, eps / 2);
+        const Scalar xt = delta <= std::abs(mid - xf) ? xf + sigma * delta : mid;
+        const Scalar rj = std::max(Scalar(0), std::ldexp(eps, std::max(0, n_max - j)) - w / 2);
+        const Scalar xp = std::abs(xt - mid) <= rj ? xt : mid - sigma * rj;
+        if (xp > lo && xp < hi) x = xp;
+      }
       ++r.iterations;
-      if (feasible(mid)) hi = mid;
-      else lo = mid;
+      if (feasible(x)) { hi = x; ghi = steered.back().second; }
+      else { lo = x; glo = steered.back().second; }
     }
     return std::pair<Scalar, Scalar>(lo, hi);
   };
