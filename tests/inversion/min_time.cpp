@@ -247,6 +247,101 @@ TEST_CASE("the certificate's tau-curvature bound holds against 50-digit second d
               ratios.front(), ratios[ratios.size() / 2], ratios.back(), ratios.size());
 }
 
+TEST_CASE("the certificate's third tau-derivative bound holds against 50-digit third differences at fixed s") {
+  // detail::tau_third_derivative bounds |∂³θ^(d)(sτ; τ)/∂τ³| over [a, b]; checked by central
+  // third differences of the 50-digit oracle (h = 1e-4 τ: the difference's own error ≈ h²·θ^(5)/4
+  // is far below the bounds), same plants, points and seed as the second-order test above
+  testing::Rng rng(testing::seed(41));
+  std::vector<std::pair<ZpkPlant<double>, double>> plants = {{testing::piazzi_visioli_design_plant(), 0.1},
+                                                             {testing::piazzi_visioli_table1_plant(), 0.1},
+                                                             {testing::eighth_order_plant(), 0.1}};
+  for (int k = 0; k < 4; ++k) plants.push_back({testing::random_plant(rng, 2 + 2 * k, 2 * k), 1.0});
+  std::vector<double> ratios;
+  for (const auto& [g, y1] : plants) {
+    const auto e = InverseExpansion<double>::from_plant(g);
+    const int l = g.relative_degree() + 2;
+    const inversion::detail::CertificateConstants<double> K(l);
+    const inversion::detail::CertificatePlant<double> P(e);
+    for (int rep = 0; rep < 3; ++rep) {
+      const double a = testing::uniform(rng, 0.2, 2.0), b = a * testing::uniform(rng, 1.01, 1.3);
+      for (double s : {-0.7, 0.0, 0.3, 0.9, 1.0, 1.6}) {
+        for (int d = 0; d <= 2; ++d) {
+          const double M3 = inversion::detail::tau_third_derivative(P, K, y1, d, s, a, b);
+          for (int i = 0; i < 3; ++i) {
+            const double tau = a + (b - a) * (0.2 + 0.3 * i), h = 1e-4 * tau;
+            auto G = [&](double t) { return testing::MpInversion(g, l, y1, t).derivative_s(testing::Mp(s), d); };
+            const testing::Mp mh(h);
+            const double third = double((G(tau + 1.5 * h) - 3 * G(tau + 0.5 * h) + 3 * G(tau - 0.5 * h) - G(tau - 1.5 * h)) /
+                                        (mh * mh * mh));
+            CAPTURE(g.zeros, d, s, a, b, tau, M3, third);
+            CHECK(std::abs(third) <= M3);
+            if (std::abs(third) > 1e-9 * M3) ratios.push_back(M3 / std::abs(third));
+          }
+        }
+      }
+    }
+  }
+  std::sort(ratios.begin(), ratios.end());
+  REQUIRE(!ratios.empty());
+  std::printf("tau_third_derivative / |50-digit third difference|: min %.3g, median %.3g, max %.3g (%zu cases)\n",
+              ratios.front(), ratios[ratios.size() / 2], ratios.back(), ratios.size());
+}
+
+TEST_CASE("the certificate's quadratic tau-interpolation bound lies below the 50-digit margin on the whole interval") {
+  // detail::quadratic_margin_bound, from double enclosures at a, (a + b)/2, b and the third-order
+  // bound, claims a lower bound of θ^(d)(sτ; τ) − hi (side +1) or lo − θ^(d)(sτ; τ) (side −1) over
+  // τ ∈ [a, b]; here hi = lo = 0, so it bounds θ^(d) itself from below (above), and the 50-digit
+  // oracle is scanned at 41 τ of [a, b]. Short intervals (b/a − 1 from 1e-3 to 0.1, the
+  // certificate's range) make the bound sharp, so a wrong remainder or gap would show.
+  testing::Rng rng(testing::seed(47));
+  std::vector<std::pair<ZpkPlant<double>, double>> plants = {{testing::piazzi_visioli_design_plant(), 0.1},
+                                                             {testing::eighth_order_plant(), 0.1}};
+  for (int k = 0; k < 3; ++k) plants.push_back({testing::random_plant(rng, 2 + 2 * k, 2 * k), 1.0});
+  std::vector<double> slack;
+  long positive = 0, cases = 0;
+  for (const auto& [g, y1] : plants) {
+    const auto e = InverseExpansion<double>::from_plant(g);
+    const int l = g.relative_degree() + 2;
+    const inversion::detail::CertificateConstants<double> K(l);
+    const inversion::detail::CertificatePlant<double> P(e);
+    for (int rep = 0; rep < 4; ++rep) {
+      const double a = testing::uniform(rng, 0.1, 2.0), b = a * (1 + std::pow(10.0, testing::uniform(rng, -3.0, -1.0)));
+      const ExactInversion<double> ia(e, traj::TransitionPolynomial<double>(l, y1, a)),
+          im(e, traj::TransitionPolynomial<double>(l, y1, a + (b - a) / 2)), ib(e, traj::TransitionPolynomial<double>(l, y1, b));
+      for (double s : {-0.4, 0.0, 0.15, 0.5, 0.85, 1.0, 1.3}) {
+        for (int d = 0; d <= 2; ++d) {
+          const double M3 = inversion::detail::tau_third_derivative(P, K, y1, d, s, a, b);
+          std::vector<double> exact;  // 50-digit θ^(d)(sτ; τ) over [a, b]
+          for (int i = 0; i <= 40; ++i)
+            exact.push_back(double(testing::MpInversion(g, l, y1, a + (b - a) * i / 40.0).derivative_s(testing::Mp(s), d)));
+          const double range = *std::max_element(exact.begin(), exact.end()) - *std::min_element(exact.begin(), exact.end());
+          for (int side : {1, -1}) {
+            double ga, gb;
+            const double ma = inversion::detail::margin_with_gap(ia, d, 0.0, 0.0, s, side, ga);
+            const double mb = inversion::detail::margin_with_gap(ib, d, 0.0, 0.0, s, side, gb);
+            const double mm = inversion::detail::margin_at(im, d, 0.0, 0.0, s, side);
+            const double L = inversion::detail::quadratic_margin_bound(ma, ga, mm, mb, gb, M3, b - a);
+            double lowest = 1e300;
+            for (double v : exact) lowest = std::min(lowest, side * v);
+            CAPTURE(g.zeros, d, s, a, b, side, L, lowest, M3, ga, gb);
+            CHECK(L <= lowest);
+            ++cases;
+            if (std::abs(lowest) > 0 && L > lowest - 0.5 * std::abs(lowest)) ++positive;
+            if (range > 0) slack.push_back((lowest - L) / range);
+          }
+        }
+      }
+    }
+  }
+  std::sort(slack.begin(), slack.end());
+  REQUIRE(!slack.empty());
+  // sharp in most cases: within half of |the extremum| of it (else the check would prove nothing)
+  CHECK(positive > cases / 2);
+  std::printf("quadratic tau-bound: %ld cases, %ld within 50%% of the 50-digit extremum; (exact − bound)/range over "
+              "[a, b]: min %.3g, median %.3g, max %.3g\n",
+              cases, positive, slack.front(), slack[slack.size() / 2], slack.back());
+}
+
 TEST_CASE("every loop of the search terminates for any finite setting") {
   const auto e = InverseExpansion<double>::from_plant(testing::piazzi_visioli_design_plant());
   SECTION("tau_tolerance far below the resolution of doubles: bisection stops at adjacent doubles") {

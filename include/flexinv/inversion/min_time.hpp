@@ -491,6 +491,94 @@ Scalar tau_curvature(const CertificatePlant<Scalar>& P, const CertificateConstan
          (1 + rounding_gamma<Scalar>(4.0 * double(P.P_up.size() + P.rho_up.size()) + 64.0 + double(E) + 2.0));
 }
 
+/// Upper bound of sup over τ ∈ [a, b] (0 < a ≤ b) of |∂³/∂τ³ θ^(d)(sτ; τ)| at a fixed normalized
+/// time s: tau_curvature's bound one order higher (the remainder of the certificate's quadratic
+/// interpolation in τ). Term by term as there: the direct part P_j τ^−(j+d) p^(j+d)(s) gives
+/// (k)(k+1)(k+2) τ^−(k+3) |P_j p^(k)(s)| (k = j + d); a mode's form c τ^m X_k(zτ) gives
+/// Σ_i C(3, i) |(m)_(3−i)| τ^(m−3+i) |z|^i |∂_λ^i X_k| ((m)_j the falling factorial) with
+/// |∂_λ^i X_k| ≤ A_k e^{−c u0} min((u1^(i+1) − u0^(i+1))/(i+1), Σ_q C(i, q) u0^(i−q) q!/c^(q+1)),
+/// c = |Re z| a; the polynomial terms (ρ/z^(j+1)) τ^(−d−j) p^(d+j)(s) of the forms k ≥ 1 give
+/// (d+j)(d+j+1)(d+j+2) τ^−(d+j+3). Each mode takes the smallest of its forms; the sum is rounded
+/// up by γ. Checked against 50-digit third differences (test_inversion_min_time).
+template <class Scalar>
+Scalar tau_third_derivative(const CertificatePlant<Scalar>& P, const CertificateConstants<Scalar>& K, Scalar y1,
+                            int d, Scalar s, Scalar a, Scalar b) {
+  const Scalar inf = std::numeric_limits<Scalar>::infinity();
+  const int E = int(K.A.size()) + int(P.P_up.size()) + d + 6;  // largest −ex used below
+  constexpr int cap = 96;
+  Scalar ia[cap];
+  const int En = std::min(E, cap - 1);
+  ia[0] = 1;
+  const Scalar inv_a = 1 / a;
+  for (int n = 1; n <= En; ++n) ia[n] = ia[n - 1] * inv_a;
+  Scalar pabs[cap];
+  const int nk = std::min(int(K.A.size()), cap);
+  for (int k = d; k < nk; ++k) pabs[k] = K.abs_at(s, k);
+  auto abs_at = [&](int k) { return k < nk ? pabs[k] : K.abs_at(s, k); };
+  auto powmax = [&](int ex) {  // max(a^ex, b^ex)
+    if (ex >= 0) return std::pow(b, Scalar(ex));
+    return -ex <= En ? ia[-ex] : std::pow(a, Scalar(ex));
+  };
+  auto rising3 = [](int k) { return Scalar(k) * Scalar(k + 1) * Scalar(k + 2); };
+  Scalar M = 0;
+  for (std::size_t j = 0; j < P.P_up.size(); ++j) {
+    const int k = int(j) + d;
+    M += P.P_up[j] * rising3(k) * powmax(-(k + 3)) * abs_at(k);
+  }
+  for (std::size_t i = 0; i < P.rho_up.size(); ++i) {
+    const Scalar re = P.re_z[i], az = P.abs_z[i];
+    auto form = [&](Scalar c, int m, int k) {
+      Scalar u0 = 0, u1 = inf;
+      if (!P.unstable[i]) {
+        if (s <= 0) return Scalar(0);
+        u1 = s;
+        if (k >= 1) u0 = std::max(Scalar(0), s - 1);
+      } else {
+        if (k >= 1) {
+          if (s >= 1) return Scalar(0);
+          u1 = 1 - s;
+        }
+        u0 = std::max(Scalar(0), -s);
+      }
+      const Scalar rl = re * a, decay = std::exp(-rl * u0);
+      // ∫_{u0}^∞ u^q e^{−rl u} du · e^{rl u0} = Σ_i C(q, i) u0^(q−i) i!/rl^(i+1), q = 0..3
+      Scalar g[4] = {inf, inf, inf, inf};
+      if (rl > 0) {
+        const Scalar f0 = 1 / rl, f1 = f0 / rl, f2 = 2 * f1 / rl, f3 = 3 * f2 / rl;  // i!/rl^(i+1)
+        g[0] = f0;
+        g[1] = u0 * f0 + f1;
+        g[2] = u0 * u0 * f0 + 2 * u0 * f1 + f2;
+        g[3] = u0 * u0 * u0 * f0 + 3 * u0 * u0 * f1 + 3 * u0 * f2 + f3;
+      }
+      Scalar Bk[4];
+      Scalar p1 = u1, p0 = u0;
+      for (int q = 0; q < 4; ++q) {
+        const Scalar span = u1 < inf ? (p1 - p0) / Scalar(q + 1) : inf;
+        Bk[q] = K.A[std::size_t(k)] * decay * std::min(g[q], span);
+        p1 *= u1;
+        p0 *= u0;
+      }
+      // ∂³(τ^m X(zτ)) = Σ_i C(3, i) (m)_(3−i) τ^(m−3+i) z^i X^(i)(zτ)
+      const Scalar mm = Scalar(m);
+      const Scalar f3 = std::abs(mm * (mm - 1) * (mm - 2)), f2 = std::abs(mm * (mm - 1)), f1 = std::abs(mm);
+      return c * (f3 * powmax(m - 3) * Bk[0] + 3 * f2 * powmax(m - 2) * az * Bk[1] +
+                  3 * f1 * powmax(m - 1) * az * az * Bk[2] + powmax(m) * az * az * az * Bk[3]);
+    };
+    const Scalar iz = (1 + rounding_gamma<Scalar>(4.0)) / (az * (1 - rounding_gamma<Scalar>(4.0)));  // ≥ 1/|z|
+    const int kmax = int(K.A.size()) - 1 - d;
+    Scalar best = form(P.rho_up[i], 1 - d, d), c = P.rho_up[i], poly = 0;
+    for (int k = 1; k <= kmax; ++k) {
+      c *= iz;
+      const int j = k - 1;
+      poly += c * rising3(d + j) * powmax(-d - j - 3) * abs_at(d + j);
+      best = std::min(best, form(c, 1 - d - k, d + k) + poly);
+    }
+    M += best;
+  }
+  return M * std::abs(y1) *
+         (1 + rounding_gamma<Scalar>(4.0 * double(P.P_up.size() + P.rho_up.size()) + 80.0 + double(E) + 2.0));
+}
+
 /// Certified margin by which θ^(d)(sτ) of `inv` lies above hi (side > 0) or below lo (side < 0)
 /// at the normalized time s (> 0: certainly outside; rounding bound of the evaluation and of
 /// τ^(−d) taken off).
@@ -505,6 +593,40 @@ Scalar margin_at(const ExactInversion<Scalar>& inv, int d, Scalar lo, Scalar hi,
   const Scalar dn = outward((v - err) * scale, 2 * ds, false);
   return (side > 0 ? dn - hi : lo - up) -
          std::numeric_limits<Scalar>::epsilon() * (std::abs(hi) + std::abs(lo) + std::abs(v * scale));
+}
+
+/// margin_at's certified margin μ̃ together with `gap` ≥ μ − μ̃ (μ the exact margin): the
+/// exact margin lies in [μ̃, μ̃ + gap] (the width of the evaluation's enclosure plus the
+/// roundings of the subtractions). The quadratic interpolation of the certificate needs both
+/// sides, its Lagrange weights being negative in places.
+template <class Scalar>
+Scalar margin_with_gap(const ExactInversion<Scalar>& inv, int d, Scalar lo, Scalar hi, Scalar s, int side, Scalar& gap) {
+  const Scalar scale = std::pow(inv.tau(), Scalar(-d));
+  const Scalar ds = scale_rounding<Scalar>(d);
+  Scalar err;
+  const Scalar v = inv.region_at(s).derivative(s, d, err);
+  gap = std::numeric_limits<Scalar>::infinity();
+  if (std::isnan(v) || std::isnan(err)) return -std::numeric_limits<Scalar>::infinity();
+  const Scalar up = outward((v + err) * scale, 2 * ds, true);
+  const Scalar dn = outward((v - err) * scale, 2 * ds, false);
+  const Scalar S = std::abs(hi) + std::abs(lo) + std::abs(v * scale);
+  gap = (up - dn) * (1 + 2 * std::numeric_limits<Scalar>::epsilon()) + 4 * std::numeric_limits<Scalar>::epsilon() * S;
+  return (side > 0 ? dn - hi : lo - up) - std::numeric_limits<Scalar>::epsilon() * S;
+}
+
+/// A certified lower bound of the exact margin μ over [a, b] from its enclosures at a, the
+/// midpoint m and b (μ ∈ [μ̃_i, μ̃_i + g_i]) and M3 ≥ sup |μ‴| on [a, b]: μ ≥ p − R with p the
+/// quadratic through the exact values and |R| ≤ M3/6 · max|(τ − a)(τ − m)(τ − b)| =
+/// M3 h³/(72√3) (h = b − a); p ≥ p̃ − (g_a + g_b)/8 (p̃ through the μ̃_i: the end weights of
+/// the Lagrange basis are ≥ −1/8 on [a, b], the middle one ≥ 0); min p̃ from its ends and its
+/// vertex, less 1e-13 of the data's magnitude for the rounding of that minimum (≤ 80ε of it).
+template <class Scalar>
+Scalar quadratic_margin_bound(Scalar mu_a, Scalar g_a, Scalar mu_m, Scalar mu_b, Scalar g_b, Scalar M3, Scalar h) {
+  const Scalar B = -3 * mu_a + 4 * mu_m - mu_b, C = 2 * mu_a - 4 * mu_m + 2 * mu_b;
+  Scalar low = std::min(mu_a, mu_b);
+  if (C > 0 && -B > 0 && -B < 2 * C) low = std::min(low, mu_a - B * B / (4 * C));
+  const Scalar slack = Scalar(1e-13) * (std::abs(mu_a) + std::abs(mu_m) + std::abs(mu_b));
+  return low - slack - (g_a + g_b) / 8 - M3 * h * h * h * Scalar(0.0080188) * (1 + Scalar(1e-12));
 }
 
 /// The largest τ_floor (found by bisection, certified at the returned value) such that
@@ -777,6 +899,18 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
       }
       return delta;
     };
+    // the same from the third-order bound: (b − a)³ · 0.00802 M3(a, b) < μ (quadratic
+    // interpolation through a, the midpoint and b; detail::quadratic_margin_bound)
+    auto step_for3 = [&](const Wit& w, Scalar b) {
+      Scalar delta = b / 2;
+      for (int it = 0; it < 6; ++it) {
+        const Scalar M3 = detail::tau_third_derivative(P, K, y1, w.d, w.s, b - delta, b);
+        const Scalar next = Scalar(0.9) * std::cbrt(w.mu / (Scalar(0.0080188) * M3));
+        if (!(next < delta)) break;
+        delta = next;
+      }
+      return delta;
+    };
     // every constraint: the sampled witness with the largest step
     // (sampled witnesses of every constraint first; the cell search, which can find a
     // violation too narrow for the samples, only when no constraint has one: a constraint
@@ -847,7 +981,14 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
       }
       ++r.certificate_steps;
       flexinv::detail::report_progress(s.progress, "certificate", ++steps, 0, double(b), start);
+      // the second-order step (one inversion, at a), or the third-order one (two, at a and the
+      // midpoint) when it is more than 1.5 times as long
       Scalar delta = step_for(w, b);
+      bool third = false;
+      {
+        const Scalar delta3 = step_for3(w, b);
+        if (delta3 > Scalar(1.5) * delta) { delta = delta3; third = true; }
+      }
       if (cap > 0) delta = std::min(delta, cap);
       // steps below the tolerance: closing on a feasible island's upper end? probe ε/2 below
       if (delta < eps_c / 4 && b - eps_c / 2 > floor) {
@@ -871,7 +1012,18 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
       const Scalar mu_a = detail::margin_at(inv_a, w.d, clo, chi, w.s, w.side);
       const Scalar M = detail::tau_curvature(P, K, y1, w.d, w.s, a, b);
       const Scalar h = b - a;
-      if (std::min(mu_a, w.mu) > h * h / 8 * M * (1 + Scalar(1e-12))) {
+      bool closed = std::min(mu_a, w.mu) > h * h / 8 * M * (1 + Scalar(1e-12));
+      if (!closed && third && mu_a > 0) {
+        Scalar g_a, g_b;
+        const Scalar mu_a2 = detail::margin_with_gap(inv_a, w.d, clo, chi, w.s, w.side, g_a);
+        const Scalar mu_b2 = detail::margin_with_gap(*inv_b, w.d, clo, chi, w.s, w.side, g_b);
+        const Inv inv_m = make(a + h / 2);
+        const Scalar mu_m = detail::margin_at(inv_m, w.d, clo, chi, w.s, w.side);
+        r.evaluations += 3;
+        const Scalar M3 = detail::tau_third_derivative(P, K, y1, w.d, w.s, a, b);
+        closed = detail::quadratic_margin_bound(mu_a2, g_a, mu_m, mu_b2, g_b, M3, h) > 0;
+      }
+      if (closed) {
         // [a, b] closed: θ^(w.d)(w.s τ; τ) stays outside its limit on the whole interval
         b = a;
         cap = 0;
@@ -903,8 +1055,9 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
         else w.mu = mu_a;
         inv_b.emplace(std::move(inv_a));
         // another peak may have taken over: a full search when the margin fell, and every
-        // 8th step while the steps are short
-        if (w.mu < Scalar(0.5) * mu_prev || (++since_full >= 8 && h < b / 8)) {
+        // 8th step while the steps are short (below b/32: with the third-order steps a search
+        // every 8th step of 1–10 % of τ cost more than the witnesses it found saved)
+        if (w.mu < Scalar(0.5) * mu_prev || (++since_full >= 8 && h < b / 32)) {
           since_full = 0;
           const Wit f = full_search(*inv_b, b);
           if (f.d >= 0 && step_for(f, b) > step_for(w, b)) w = f;
@@ -947,7 +1100,7 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
           break;
         }
       } else {
-        cap = std::min(h / 2, Scalar(0.9) * std::sqrt(8 * std::min(mu_a, w.mu) / M));
+        cap = third ? h / 2 : std::min(h / 2, Scalar(0.9) * std::sqrt(8 * std::min(mu_a, w.mu) / M));
       }
     }
     if (!why.empty()) {
