@@ -659,13 +659,16 @@ Scalar small_tau_floor(const CertificatePlant<Scalar>& P, const CertificateConst
 
 }  // namespace detail
 
-/// τ* of problem (14)–(17) by bracket growth and bisection (section III.B), then (by
+/// τ* of problem (14)–(17) by bracket growth and a safeguarded bisection (section III.B;
+/// steered by the known peaks' excess, ITP, every τ decided by the certified check), then (by
 /// default) a certificate of minimality: every τ below τ* − ε_c is proved infeasible —
 /// below certificate_floor by a bound of the direct part, above it by branch and bound
 /// on τ: a witness (constraint d, normalized time s, side of the limit) outside its limit
 /// by certified margins μ(a), μ(b) at both ends of [a, b] stays outside on all of it when
 /// min(μ(a), μ(b)) > (b − a)²/8 · M₂, M₂ a rigorous bound of |∂²θ^(d)(sτ; τ)/∂τ²| on [a, b]
-/// (detail::tau_curvature; docs/optimal_inversion.md). A feasible τ met on the way restarts
+/// (detail::tau_curvature), or, with the margin at the midpoint too, when the quadratic
+/// interpolant less M₃(b − a)³/(72√3) stays positive (detail::quadratic_margin_bound,
+/// detail::tau_third_derivative; docs/optimal_inversion.md). A feasible τ met on the way restarts
 /// the bisection below it. No τ ≤ tau_cap feasible:
 /// status infeasible (not an exception: it depends on the data). Bad arguments throw
 /// InvalidArgument / NotApplicable (validate_problem and the settings' ranges).
@@ -825,11 +828,12 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
   // (≤ 2100 halvings of a double interval)
   // Safeguarded bisection (ITP: interpolate, truncate, project; Oliveira & Takahashi, ACM TOMS
   // 47 (2021) 5): the next τ is the regula-falsi root of the steering g between the ends,
-  // nudged towards the midpoint by κ1 w² (so that both ends move) and kept within r_j of the
-  // midpoint, r_j = ε 2^(n_max − j) − w/2 (n_max = n_½ + 1, n_½ the bisection's count): never
-  // more than one check beyond plain bisection, far fewer where g is smooth near τ*. Plain
-  // midpoints while g is unknown at an end or does not change sign (g > 0 at the infeasible
-  // end, ≤ 0 at the feasible one). Each check is the certified one; only its place changes.
+  // nudged towards the midpoint by max(κ1 w², ε/4) (so that both ends move) and kept within
+  // r_j of the midpoint, r_j = (ε/2) 2^(n_max − j) − w/2 (ε = tau_tolerance, n_max = n_½ + 1,
+  // n_½ the bisection's count): never more than one check beyond plain bisection, far fewer
+  // where g is smooth near τ*. Plain midpoints while g is unknown at an end or does not change
+  // sign (g > 0 at the infeasible end, ≤ 0 at the feasible one), and after an interpolated step
+  // that did not halve the bracket. Each check is the certified one; only its place changes.
   // Stops at the tolerance or when no double lies strictly between the ends (≤ 2100 steps).
   auto bisect = [&](Scalar lo, Scalar hi) {
     stage = "bisection";
@@ -838,14 +842,19 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
     const int n_max = (n_half >= 0 && n_half < 4000) ? int(n_half) + 1 : -1;  // -1: plain bisection
     const Scalar kappa1 = Scalar(0.2) / w0;
     Scalar glo = steering_at(lo), ghi = steering_at(hi);
+    bool slow = false;
     for (int j = 0; hi - lo > s.tau_tolerance; ++j) {
       const Scalar w = hi - lo, mid = lo + w / 2;
       if (!(mid > lo && mid < hi)) break;
       Scalar x = mid;
-      if (n_max >= 0 && glo > 0 && ghi <= 0 && std::isfinite(glo) && std::isfinite(ghi)) {
+      // (a midpoint after an interpolated step that did not halve the bracket: g is then not
+      // what decides near τ*, e.g. another peak not met yet)
+      const bool interpolate = !slow;
+      slow = false;
+      if (interpolate && n_max >= 0 && glo > 0 && ghi <= 0 && std::isfinite(glo) && std::isfinite(ghi)) {
         const Scalar xf = lo + w * glo / (glo - ghi);  // regula falsi (g(lo) > 0 ≥ g(hi))
         const Scalar sigma = mid >= xf ? Scalar(1) : Scalar(-1);
-        // (at least ε/2 of nudge: the ends then stay ≈ ε/2 clear of the crossing, where the
+        // (at least ε/4 of nudge: the ends then stay ≈ ε/4 clear of the crossing, where the
         // certified checks still decide, instead of closing in on it at rounding level)
         const Scalar delta = std::max(kappa1 * w * w, eps / 2);
         const Scalar xt = delta <= std::abs(mid - xf) ? xf + sigma * delta : mid;
@@ -856,6 +865,7 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
       ++r.iterations;
       if (feasible(x)) { hi = x; ghi = steered.back().second; }
       else { lo = x; glo = steered.back().second; }
+      if (x != mid && hi - lo > w / 2) slow = true;
     }
     return std::pair<Scalar, Scalar>(lo, hi);
   };
