@@ -879,7 +879,9 @@ class ExactInversion {
       for (Eigen::Index k = 0; k < N; ++k) q[std::size_t(k)] = CE{Complex(c[k]), ce[k]};
     }
     const CE x0 = mode.unstable ? neg(div(CE{Complex(1), 0}, lam)) : CE{Complex(0), 0};
-    std::vector<CE> x{x0};
+    std::vector<CE> x;
+    x.reserve(std::size_t(taylor_max_terms) + 1);  // (one allocation: 6 % of the 8th-order search)
+    x.push_back(x0);
     Scalar biggest = std::abs(x0.v);
     for (Eigen::Index n = 0; n < taylor_max_terms; ++n) {
       const CE qn = n < N ? q[std::size_t(n)] : CE{Complex(0), 0};
