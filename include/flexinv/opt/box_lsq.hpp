@@ -256,12 +256,15 @@ class BoxLsqSchur {
     // them: W and S = G_BB − WᵀW then cost ≈ n³/3 instead of n³ each. Which order
     // of U is cheaper is decided from the zeros themselves (a dense G_UB keeps U).
     std::vector<Eigen::Index> first(static_cast<size_t>(nb), nu), last(static_cast<size_t>(nb), -1);
-    for (Eigen::Index c = 0; c < nb; ++c)
-      for (Eigen::Index r = 0; r < nu; ++r)
-        if (G_(U_[r], B_[c]) != 0) {
-          first[static_cast<size_t>(c)] = std::min(first[static_cast<size_t>(c)], r);
-          last[static_cast<size_t>(c)] = r;
-        }
+    for (Eigen::Index c = 0; c < nb; ++c) {  // scans from both ends, stops at the first nonzero
+      Eigen::Index r = 0;
+      while (r < nu && G_(U_[r], B_[c]) == 0) ++r;
+      if (r == nu) continue;  // an all-zero column: first = nu, last = -1
+      first[static_cast<size_t>(c)] = r;
+      r = nu - 1;
+      while (G_(U_[r], B_[c]) == 0) --r;
+      last[static_cast<size_t>(c)] = r;
+    }
     double cost_fwd = 0, cost_rev = 0;
     for (Eigen::Index c = 0; c < nb; ++c) {
       const double kf = double(nu - first[static_cast<size_t>(c)]), kr = double(last[static_cast<size_t>(c)] + 1);
@@ -280,52 +283,90 @@ class BoxLsqSchur {
                      [&](Eigen::Index a, Eigen::Index b) { return r0[static_cast<size_t>(a)] < r0[static_cast<size_t>(b)]; });
     std::vector<Eigen::Index> r0s(static_cast<size_t>(nb));
     for (Eigen::Index c = 0; c < nb; ++c) r0s[static_cast<size_t>(c)] = std::min(r0[static_cast<size_t>(perm[static_cast<size_t>(c)])], nu);
-    Matrix<Scalar> Guu(nu, nu), Gub(nu, nb);  // Gub: columns in the order perm
-    Matrix<Scalar> Sp(nb, nb);                // G_BB, then S, in the order perm
-    for (Eigen::Index c = 0; c < nu; ++c)
-      for (Eigen::Index r = 0; r < nu; ++r) Guu(r, c) = G_(U_[r], U_[c]);
-    for (Eigen::Index c = 0; c < nb; ++c) {
-      const int bc = B_[static_cast<size_t>(perm[static_cast<size_t>(c)])];
-      for (Eigen::Index r = 0; r < nu; ++r) Gub(r, c) = G_(U_[r], bc);
-      for (Eigen::Index r = 0; r < nb; ++r) Sp(r, c) = G_(B_[static_cast<size_t>(perm[static_cast<size_t>(r)])], bc);
+    // Gather G_UU (order of U), G_UB (columns in the order perm) and G_BB (order
+    // perm). When U and B are index ranges (the pseudo-inversion's layout) and perm
+    // keeps B's order, these are block copies (reversed when U is); else gathers.
+    auto step_of = [](const std::vector<int>& v) -> int {  // +1 / -1: consecutive up / down; 0: neither
+      if (v.size() < 2) return 1;
+      const int s = v[1] - v[0];
+      if (s != 1 && s != -1) return 0;
+      for (size_t i = 1; i < v.size(); ++i)
+        if (v[i] - v[i - 1] != s) return 0;
+      return s;
+    };
+    bool perm_id = true;
+    for (Eigen::Index c = 0; c < nb; ++c) perm_id = perm_id && perm[static_cast<size_t>(c)] == c;
+    const int su = step_of(U_), sb = step_of(B_);
+    const Eigen::Index u0 = nu > 0 ? std::min(U_.front(), U_.back()) : 0, b0 = nb > 0 ? B_.front() : 0;
+    Matrix<Scalar> Guu, Gub, Sp;  // Gub: columns in the order perm; Sp: G_BB, then S, in the order perm
+    if (su == 1)
+      Guu = G_.block(u0, u0, nu, nu);
+    else if (su == -1)
+      Guu = G_.block(u0, u0, nu, nu).reverse();
+    else
+      Guu = G_(U_, U_);
+    if (perm_id && sb == 1) {
+      Sp = G_.block(b0, b0, nb, nb);
+      if (su == 1)
+        Gub = G_.block(u0, b0, nu, nb);
+      else if (su == -1)
+        Gub = G_.block(u0, b0, nu, nb).colwise().reverse();
+      else
+        Gub = G_(U_, B_);
+    } else {
+      std::vector<int> Bp(static_cast<size_t>(nb));
+      for (Eigen::Index c = 0; c < nb; ++c) Bp[static_cast<size_t>(c)] = B_[static_cast<size_t>(perm[static_cast<size_t>(c)])];
+      Gub = G_(U_, Bp);
+      Sp = G_(Bp, Bp);
     }
-    auto first_bad_pivot = [&](const Matrix<Scalar>& L, const Matrix<Scalar>& A) -> Eigen::Index {
+    auto first_bad_pivot = [&](const Matrix<Scalar>& L, const Vector<Scalar>& a) -> Eigen::Index {
       for (Eigen::Index j = 0; j < L.rows(); ++j)
-        if (!(L(j, j) * L(j, j) > tol_ * A(j, j))) return j;
+        if (!(L(j, j) * L(j, j) > tol_ * a(j))) return j;
       return -1;
     };
-    auto rank_error = [&](const std::vector<int>& idx, Eigen::Index j, const Matrix<Scalar>& L, const Matrix<Scalar>& A) {
-      const Scalar ratio = j >= 0 ? L(j, j) * L(j, j) / A(j, j) : Scalar(0);
+    auto rank_error = [&](const std::vector<int>& idx, Eigen::Index j, const Matrix<Scalar>& L, const Vector<Scalar>& a) {
+      const Scalar ratio = j >= 0 ? L(j, j) * L(j, j) / a(j) : Scalar(0);
       return InvalidArgument(::flexinv::detail::message(
           "D is rank deficient: the Cholesky pivot of D^T D at unknown ", j >= 0 ? idx[static_cast<size_t>(j)] : -1,
           " is ", ratio, " of its diagonal, below rank_tolerance = ", tol_,
           ": the least-squares solution is not unique; remove dependent columns, add regularization, or set "
           "BoxLsqSettings::allow_rank_deficient"));
     };
+    // The Cholesky factors are computed in place (only their lower triangles are
+    // read afterwards); the diagonals they are checked against are kept first.
     if (nu > 0) {
-      Eigen::LLT<Matrix<Scalar>> llt(Guu);
-      if (llt.info() != Eigen::Success) throw rank_error(U_, -1, Guu, Guu);
-      Luu_ = llt.matrixL();
-      if (const auto j = first_bad_pivot(Luu_, Guu); j >= 0) throw rank_error(U_, j, Luu_, Guu);
+      const Vector<Scalar> duu = Guu.diagonal();
+      Luu_ = std::move(Guu);
+      Eigen::LLT<Eigen::Ref<Matrix<Scalar>>> llt(Luu_);
+      if (llt.info() != Eigen::Success) throw rank_error(U_, -1, Luu_, duu);
+      if (const auto j = first_bad_pivot(Luu_, duu); j >= 0) throw rank_error(U_, j, Luu_, duu);
       if (nb > 0) {  // (Eigen's triangular solve does not accept zero right-hand sides)
         detail::lower_solve_profile<Scalar>(Luu_, Gub, r0s);  // W = L⁻¹ G_UB
         detail::subtract_gram_profile<Scalar>(Sp, Gub, r0s);  // S = G_BB − WᵀW
       }
-      W_.resize(nu, nb);
-      for (Eigen::Index c = 0; c < nb; ++c) W_.col(perm[static_cast<size_t>(c)]) = Gub.col(c);
+      if (perm_id) {
+        W_ = std::move(Gub);
+      } else {
+        W_.resize(nu, nb);
+        for (Eigen::Index c = 0; c < nb; ++c) W_.col(perm[static_cast<size_t>(c)]) = Gub.col(c);
+      }
     } else {
       Luu_.resize(0, 0);
       W_ = Matrix<Scalar>::Zero(0, nb);
     }
-    S_.resize(nb, nb);
-    for (Eigen::Index c = 0; c < nb; ++c)
-      for (Eigen::Index r = 0; r < nb; ++r)
-        S_(perm[static_cast<size_t>(r)], perm[static_cast<size_t>(c)]) = Sp(r, c);
+    if (perm_id) {
+      Ls_ = std::move(Sp);
+    } else {  // S back in the order of B
+      Ls_.resize(nb, nb);
+      for (Eigen::Index c = 0; c < nb; ++c)
+        for (Eigen::Index r = 0; r < nb; ++r)
+          Ls_(perm[static_cast<size_t>(r)], perm[static_cast<size_t>(c)]) = Sp(r, c);
+    }
+    Sdiag_ = Ls_.diagonal();
     if (nb > 0) {
-      Eigen::LLT<Matrix<Scalar>> llt(S_);
-      if (llt.info() != Eigen::Success) throw rank_error(B_, -1, S_, S_);
-      Ls_ = llt.matrixL();
-      if (const auto j = first_bad_pivot(Ls_, S_); j >= 0) throw rank_error(B_, j, Ls_, S_);
+      Eigen::LLT<Eigen::Ref<Matrix<Scalar>>> llt(Ls_);
+      if (llt.info() != Eigen::Success) throw rank_error(B_, -1, Ls_, Sdiag_);
+      if (const auto j = first_bad_pivot(Ls_, Sdiag_); j >= 0) throw rank_error(B_, j, Ls_, Sdiag_);
       // S⁻¹ = L⁻ᵀ L⁻¹, both steps by triangular blocks
       Matrix<Scalar> Linv = Ls_;
       detail::invert_lower<Scalar>(Linv);
@@ -413,7 +454,7 @@ class BoxLsqSchur {
     detail::ActiveSetOutcome guess, bvls;
     bvls.converged = true;
     if (nb > 0) {
-      const Scalar gscale = gt.cwiseAbs().maxCoeff(), gdiag = S_.diagonal().maxCoeff();
+      const Scalar gscale = gt.cwiseAbs().maxCoeff(), gdiag = Sdiag_.maxCoeff();
       const Vector<Scalar> xu = solve_S(gt);
       std::vector<BoundState> start;
       if (warm.x.size() == n) {
@@ -525,7 +566,8 @@ class BoxLsqSchur {
   }
 
  private:
-  Matrix<Scalar> G_, Luu_, W_, S_, Ls_, Sinv_;
+  Matrix<Scalar> G_, Luu_, W_, Ls_, Sinv_;  ///< Luu_, Ls_: factors in their lower triangles (upper: stale)
+  Vector<Scalar> Sdiag_;                      ///< diagonal of the Schur complement S
   std::vector<int> U_, B_;
   Scalar tol_;
 };
