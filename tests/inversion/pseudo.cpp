@@ -289,6 +289,57 @@ TEST_CASE("structured products D f, D^T v and the Gram matrices equal the dense 
   }
 }
 
+TEST_CASE("Gram blocks with far pairs taken by panels equal the dense products entrywise; planted LS recovered") {
+  // SplineResponses::gram and cross_u take the pairs whose later column starts
+  // after the earlier one's tail has begun in panels of 32 columns (the started
+  // tails advanced once per panel, the panel's adjoints stepped back to it; tails
+  // that start inside a panel one by one). Reference: the dense D formed column by
+  // column. Every entry is compared relative to sqrt(G_ii G_jj), so the small far
+  // entries count as much as the diagonal. Random loops, l across 1..7 panels,
+  // degrees 2-4; then a planted problem b = D f* (f* strictly inside the box) is
+  // solved by the CA solver built on the structured Gram matrix.
+  flexinv::testing::Rng rng(flexinv::testing::seed() + 73);
+  struct Case { int ell, degree; };
+  for (const Case c : {Case{40, 3}, Case{97, 2}, Case{150, 3}, Case{210, 4}}) {
+    const auto sys = random_loop(rng);
+    PseudoSettings<double> s;
+    s.control_points = c.ell;
+    s.degree = c.degree;
+    s.transient_time = 6.0;
+    s.sample_step = 0.01;
+    s.q1 = 1.5;
+    s.q2 = 0.7;
+    s.u_min = -1e3;
+    s.u_max = 1e3;
+    s.pin_final = false;
+    CAPTURE(c.ell, c.degree);
+    const PseudoInverter<double> inv(sys, s);
+    const MatrixXd D = inv.design_matrix(Approach::constrained);
+    const MatrixXd G = D.transpose() * D, Gs = inv.gram(Approach::constrained);
+    const long n = G.rows();
+    double worst = 0;
+    for (long j = 0; j < n; ++j)
+      for (long i = 0; i < n; ++i) worst = std::max(worst, std::abs(Gs(i, j) - G(i, j)) / std::sqrt(G(i, i) * G(j, j)));
+    CAPTURE(worst);
+    CHECK(worst <= 1e-12);  // measured 1.9e-15 .. 2.9e-15
+    VectorXd fs(n);
+    for (long j = 0; j < n; ++j) fs(j) = flexinv::testing::uniform(rng, -1, 1);
+    const VectorXd b = D * fs;
+    VectorXd lo = VectorXd::Constant(n, -std::numeric_limits<double>::infinity()), hi = -lo;
+    lo.tail(c.ell).setConstant(-1e3);
+    hi.tail(c.ell).setConstant(1e3);
+    const auto pl = inv.ca_solver().solve(D.transpose() * b, b.squaredNorm(), lo, hi, s.box, {}, &D, &b);
+    REQUIRE(pl.status == flexinv::opt::BoxLsqStatus::optimal);
+    const double dpl = (pl.x - fs).cwiseAbs().maxCoeff();
+    CAPTURE(dpl);
+    CHECK(dpl <= 1e-9);  // measured 8.6e-15 .. 1.1e-13
+    char line[160];
+    std::snprintf(line, sizeof line, "far pairs by panels, l = %d, d = %d: max |G - D^T D| / sqrt(G_ii G_jj) %.2e, "
+                  "|x - x_planted| %.2e", c.ell, c.degree, worst, dpl);
+    WARN(line);
+  }
+}
+
 TEST_CASE("UA reproduces a planted output the closed loop can reach exactly (eq. (6))") {
   const auto sys = small_loop();
   PseudoSettings<double> s;

@@ -34,6 +34,7 @@
 #include <Eigen/LU>
 #include <Eigen/QR>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <functional>
@@ -505,6 +506,11 @@ opt::LinearIneqResult<Scalar> PseudoInverter<Scalar>::solve_samples(const Vector
   opt::LinearIneqResult<Scalar> r = opt::lsq_linear_ineq<Scalar>(Gr, gr, con, s_.ineq);
   Vector<Scalar> f = fpin;
   for (Index a = 0; a < nf; ++a) f(freev[a]) = r.x(a);
+  // The box of eq. (35) exactly: lsq_linear_ineq holds its rows within
+  // feasibility_tolerance (1e-12 relative), so a control point of û at its bound
+  // may sit that far outside; these rows are simple bounds, so project onto them
+  // (a move of at most that tolerance; the status and figures stay the solver's).
+  for (Index j = ell; j < nv; ++j) f(j) = std::min(std::max(f(j), lo(j)), hi(j));
   r.x = std::move(f);
   return r;
 }
@@ -583,12 +589,14 @@ void PseudoInverter<Scalar>::build() {
   w1_ = std::sqrt(s_.q1 * s_.sample_step);
   w2_ = std::sqrt(s_.q2 * s_.sample_step);
   // G_CA = [w1² RyᵀRy + w2² RuᵀRu, −w2² RuᵀBu; ·, w2² BuᵀBu] from the structure
+  // (each block written in place: no ℓ × ℓ temporaries)
   Matrix<Scalar> G(2 * ell, 2 * ell);
-  G.topLeftCorner(ell, ell) = resp_.gram(w1_ * w1_, w2_ * w2_);
-  const Matrix<Scalar> X = resp_.cross_u(bu_);
-  G.topRightCorner(ell, ell) = -(w2_ * w2_) * X;
-  G.bottomLeftCorner(ell, ell) = -(w2_ * w2_) * X.transpose();
-  G.bottomRightCorner(ell, ell) = (w2_ * w2_) * bu_.gram();
+  resp_.gram_into(w1_ * w1_, w2_ * w2_, G.topLeftCorner(ell, ell));
+  resp_.cross_u_into(bu_, G.topRightCorner(ell, ell));
+  G.topRightCorner(ell, ell) *= -(w2_ * w2_);
+  G.bottomLeftCorner(ell, ell) = G.topRightCorner(ell, ell).transpose();
+  bu_.gram_into(G.bottomRightCorner(ell, ell));
+  G.bottomRightCorner(ell, ell) *= w2_ * w2_;
   std::vector<char> always_free(static_cast<size_t>(2 * ell), 0);
   for (int i = 0; i < (s_.pin_final ? ell - 1 : ell); ++i) always_free[static_cast<size_t>(i)] = 1;
   schur_.emplace(std::move(G), always_free, s_.box.rank_tolerance);

@@ -10,7 +10,7 @@
 ///   - D f and Dᵀ v are a forward / adjoint recursion of one tail state that
 ///     steps from one tail start to the next with C Φ^s tables: O(m n + ℓ n²)
 ///     plus the explicit parts, instead of O(m ℓ);
-///   - the Gram blocks cost O(ℓ² n² + ℓ·support·n²): the part of a column pair
+///   - the Gram blocks cost O(ℓ² n + ℓ² n²/32 + ℓ·support·n²): the part of a column pair
 ///     that lies in the later column's tail is X_iᵀ ρ_j(k0_i), with ρ_j the
 ///     adjoint state of column j, itself started from the finite-horizon
 ///     observability Gramian W(k0_j) X_j;
@@ -104,11 +104,16 @@ class SampledBasis {
   }
   /// Σ_k B_i(t_k) B_j(t_k) (banded).
   Matrix<Scalar> gram() const {
-    Matrix<Scalar> G = Matrix<Scalar>::Zero(ell_, ell_);
+    Matrix<Scalar> G(ell_, ell_);
+    gram_into(G);
+    return G;
+  }
+  /// The same written into G (ℓ × ℓ, e.g. a block of a larger matrix).
+  void gram_into(Eigen::Ref<Matrix<Scalar>> G) const {
+    G.setZero();
     for (Eigen::Index k = 0; k < samples(); ++k)
       G.block(first_[static_cast<size_t>(k)], first_[static_cast<size_t>(k)], d_ + 1, d_ + 1).noalias() +=
           vals_.row(k).transpose() * vals_.row(k);
-    return G;
   }
   /// The dense m × ℓ matrix.
   Matrix<Scalar> dense() const {
@@ -287,7 +292,14 @@ class SplineResponses {
 
   /// Σ_k wy R_y(k,i) R_y(k,j) + wu R_u(k,i) R_u(k,j), ℓ × ℓ.
   Matrix<Scalar> gram(Scalar wy, Scalar wu) const {
-    Matrix<Scalar> G = Matrix<Scalar>::Zero(ell_, ell_);
+    Matrix<Scalar> G(ell_, ell_);
+    gram_into(wy, wu, G);
+    return G;
+  }
+
+  /// The same written into G (ℓ × ℓ, e.g. a block of a larger matrix).
+  void gram_into(Scalar wy, Scalar wu, Eigen::Ref<Matrix<Scalar>> G) const {
+    G.setZero();
     const Matrix<Scalar> Q = wy * cy_.transpose() * cy_ + wu * cu_.transpose() * cu_;
     MatrixPowers<Scalar> P(phi_);
     // ρ_j on [first_j, k0_j]: adjoint state of column j (started from W(k0_j) X_j).
@@ -333,19 +345,23 @@ class SplineResponses {
         G(i, j) = v;
       }
     }
-    // far pairs (k0_i <= first_j): Z_i(first_j)ᵀ ρ_j(first_j), Z_i(K) = Φ^{K-k0_i} X_i
-    walk_tails(P, [&](int j) { return first_[static_cast<size_t>(j)]; },
-               [&](int j, const Eigen::Ref<const Matrix<Scalar>>& Z) {
-                 const Index na = std::min<Index>(Z.cols(), j + 1);
-                 if (na > 0) G.col(j).head(na).noalias() = Z.leftCols(na).transpose() * R[static_cast<size_t>(j)].col(0);
-               });
+    // far pairs (k0_i <= first_j, i <= j): Z_i(first_j)ᵀ ρ_j(first_j), Z_i(K) = Φ^{K-k0_i} X_i
+    far_pairs(
+        P, [&](int j) { return first_[static_cast<size_t>(j)]; }, [](int j) { return Index(j) + 1; },
+        [&](int j) -> const auto& { return R[static_cast<size_t>(j)]; }, G);
     G.template triangularView<Eigen::StrictlyLower>() = G.transpose();
-    return G;
   }
 
   /// R_uᵀ Bu (ℓ × ℓ): responses' u rows against the sampled basis.
   Matrix<Scalar> cross_u(const SampledBasis<Scalar>& bu) const {
-    Matrix<Scalar> Cm = Matrix<Scalar>::Zero(ell_, ell_);
+    Matrix<Scalar> Cm(ell_, ell_);
+    cross_u_into(bu, Cm);
+    return Cm;
+  }
+
+  /// The same written into Cm (ℓ × ℓ, e.g. a block of a larger matrix).
+  void cross_u_into(const SampledBasis<Scalar>& bu, Eigen::Ref<Matrix<Scalar>> Cm) const {
+    Cm.setZero();
     MatrixPowers<Scalar> P(phi_);
     std::vector<Matrix<Scalar>> nu(static_cast<size_t>(ell_));  // ν_j on [r0_j, r1_j + 1]
     for (int j = 0; j < ell_; ++j) {
@@ -372,11 +388,9 @@ class SplineResponses {
       }
     }
     // far: k0_i <= r0_j
-    walk_tails(P, [&](int j) { return bu.last_row(j) < bu.first_row(j) ? Index(-1) : bu.first_row(j); },
-               [&](int j, const Eigen::Ref<const Matrix<Scalar>>& Z) {
-                 if (Z.cols() > 0) Cm.col(j).head(Z.cols()).noalias() = Z.transpose() * nu[static_cast<size_t>(j)].col(0);
-               });
-    return Cm;
+    far_pairs(
+        P, [&](int j) { return bu.last_row(j) < bu.first_row(j) ? Index(-1) : bu.first_row(j); },
+        [&](int) { return Index(ell_); }, [&](int j) -> const auto& { return nu[static_cast<size_t>(j)]; }, Cm);
   }
 
   /// Dense R_y (output 0) or R_u (output 1), m × ℓ.
@@ -437,31 +451,48 @@ class SplineResponses {
   }
 
  private:
-  /// Visits columns j in order, with Z = [Φ^{K-k0_i} X_i] for every column i
-  /// whose tail has started by K = event(j) (a prefix of the columns, since
-  /// k0 is non-decreasing); event(j) must be non-decreasing in j (< 0: skip).
-  template <class Event, class Visit>
-  void walk_tails(MatrixPowers<Scalar>& P, Event event, Visit visit) const {
-    Matrix<Scalar> Z(n_, ell_), T;
+  /// Far pairs by panels of columns: for every visited column j (event(j) ≥ 0,
+  /// non-decreasing in j) and every column i < limit(j) whose tail has started by
+  /// K = event(j) (k0_i ≤ K), sets M(i, j) = (Φ^{K−k0_i} X_i)ᵀ v_j with v_j the first
+  /// column of adjoint(j). Per panel of kFarPanel columns the started tails are advanced once
+  /// to the panel's first event K_p (Z_i = Φ^{K_p−k0_i} X_i) and the panel's
+  /// adjoints are stepped back to it (λ_j = Φ^{(K−K_p)ᵀ} v_j), so the bulk is one
+  /// product Zᵀ Λ; tails that start inside the panel are taken one by one.
+  /// O(ℓ² n + ℓ² n² / kFarPanel) instead of O(ℓ² n²) for one advance per column.
+  template <class Event, class Limit, class Adjoint>
+  void far_pairs(MatrixPowers<Scalar>& P, Event event, Limit limit, Adjoint adjoint, Eigen::Ref<Matrix<Scalar>> M) const {
+    constexpr int kFarPanel = 32;
+    Matrix<Scalar> Z(n_, ell_), T, Lam(n_, kFarPanel), Zp;
     Index pos = 0;
     int act = 0;
-    auto advance = [&](Index to) {
-      if (to > pos && act > 0) {
-        T.noalias() = P(to - pos) * Z.leftCols(act);
+    std::vector<int> cols;
+    cols.reserve(kFarPanel);
+    int j = 0;
+    while (j < ell_) {
+      cols.clear();
+      for (; j < ell_ && static_cast<int>(cols.size()) < kFarPanel; ++j)
+        if (event(j) >= 0) cols.push_back(j);
+      if (cols.empty()) break;
+      const Index Kp = event(cols.front());
+      if (act > 0 && Kp > pos) {  // the started tails, advanced once
+        T.noalias() = P(Kp - pos) * Z.leftCols(act);
         Z.leftCols(act) = T;
       }
-      pos = std::max(pos, to);
-    };
-    for (int j = 0; j < ell_; ++j) {
-      const Index K = event(j);
-      if (K < 0) continue;
-      while (act < ell_ && k0_[static_cast<size_t>(act)] <= K) {
-        advance(k0_[static_cast<size_t>(act)]);
-        Z.col(act) = X_.col(act);
-        ++act;
+      pos = std::max(pos, Kp);
+      for (; act < ell_ && k0_[static_cast<size_t>(act)] <= Kp; ++act)  // tails started since, each from X_i
+        Z.col(act).noalias() = P(pos - k0_[static_cast<size_t>(act)]) * X_.col(act);
+      const Index w = static_cast<Index>(cols.size());
+      for (Index c = 0; c < w; ++c)
+        Lam.col(c).noalias() = P(event(cols[static_cast<size_t>(c)]) - pos).transpose() * adjoint(cols[static_cast<size_t>(c)]).col(0);
+      if (act > 0) T.noalias() = Z.leftCols(act).transpose() * Lam.leftCols(w);
+      for (Index c = 0; c < w; ++c) {
+        const int jc = cols[static_cast<size_t>(c)];
+        const Index K = event(jc), lim = std::min<Index>(limit(jc), ell_);
+        const Index na = std::min<Index>(act, lim);
+        if (na > 0) M.col(jc).head(na) = T.col(c).head(na);
+        for (Index i = act; i < lim && k0_[static_cast<size_t>(i)] <= K; ++i)  // tails started inside the panel
+          M(i, jc) = (P(K - k0_[static_cast<size_t>(i)]) * X_.col(i)).dot(adjoint(jc).col(0));
       }
-      advance(K);
-      visit(j, Eigen::Ref<const Matrix<Scalar>>(Z.leftCols(act)));
     }
   }
 
