@@ -289,7 +289,7 @@ TEST_CASE("structured products D f, D^T v and the Gram matrices equal the dense 
   }
 }
 
-TEST_CASE("Gram blocks with far pairs taken by panels equal the dense products entrywise; planted LS recovered") {
+TEST_CASE("Gram blocks with far pairs taken by panels equal the dense products entrywise, a planted LS is recovered") {
   // SplineResponses::gram and cross_u take the pairs whose later column starts
   // after the earlier one's tail has begun in panels of 32 columns (the started
   // tails advanced once per panel, the panel's adjoints stepped back to it; tails

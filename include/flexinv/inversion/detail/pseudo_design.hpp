@@ -453,16 +453,16 @@ class SplineResponses {
  private:
   /// Far pairs by panels of columns: for every visited column j (event(j) ≥ 0,
   /// non-decreasing in j) and every column i < limit(j) whose tail has started by
-  /// K = event(j) (k0_i ≤ K), sets M(i, j) = (Φ^{K−k0_i} X_i)ᵀ v_j with v_j the first
-  /// column of adjoint(j). Per panel of kFarPanel columns the started tails are advanced once
-  /// to the panel's first event K_p (Z_i = Φ^{K_p−k0_i} X_i) and the panel's
+  /// K = event(j) (k0_i ≤ K), sets M(i, j) = (Φ^{K−k0_i} X_i)ᵀ v_j with v_j the
+  /// first column of adjoint(j). Per panel of kFarPanel columns the started tails
+  /// are advanced once to the panel's first event K_p (Z_i = Φ^{K_p−k0_i} X_i) and the panel's
   /// adjoints are stepped back to it (λ_j = Φ^{(K−K_p)ᵀ} v_j), so the bulk is one
   /// product Zᵀ Λ; tails that start inside the panel are taken one by one.
   /// O(ℓ² n + ℓ² n² / kFarPanel) instead of O(ℓ² n²) for one advance per column.
   template <class Event, class Limit, class Adjoint>
   void far_pairs(MatrixPowers<Scalar>& P, Event event, Limit limit, Adjoint adjoint, Eigen::Ref<Matrix<Scalar>> M) const {
     constexpr int kFarPanel = 32;
-    Matrix<Scalar> Z(n_, ell_), T, Lam(n_, kFarPanel), Zp;
+    Matrix<Scalar> Z(n_, ell_), T, Lam(n_, kFarPanel);
     Index pos = 0;
     int act = 0;
     std::vector<int> cols;
@@ -482,8 +482,10 @@ class SplineResponses {
       for (; act < ell_ && k0_[static_cast<size_t>(act)] <= Kp; ++act)  // tails started since, each from X_i
         Z.col(act).noalias() = P(pos - k0_[static_cast<size_t>(act)]) * X_.col(act);
       const Index w = static_cast<Index>(cols.size());
-      for (Index c = 0; c < w; ++c)
-        Lam.col(c).noalias() = P(event(cols[static_cast<size_t>(c)]) - pos).transpose() * adjoint(cols[static_cast<size_t>(c)]).col(0);
+      for (Index c = 0; c < w; ++c) {  // the panel's adjoints, stepped back to K_p
+        const int jc = cols[static_cast<size_t>(c)];
+        Lam.col(c).noalias() = P(event(jc) - pos).transpose() * adjoint(jc).col(0);
+      }
       if (act > 0) T.noalias() = Z.leftCols(act).transpose() * Lam.leftCols(w);
       for (Index c = 0; c < w; ++c) {
         const int jc = cols[static_cast<size_t>(c)];
