@@ -19,7 +19,9 @@ foreach(src IN LISTS FLEXINV_TEST_SOURCES)
   target_link_libraries(${name} PRIVATE flexinv::flexinv flexinv_catch_main flexinv_warnings)
   target_compile_definitions(${name} PRIVATE
     FLEXINV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  catch_discover_tests(${name} TEST_PREFIX "${name}: ")
+  # --warn NoTests: a case whose name ctest cannot pass back to Catch (a ";" splits it)
+  # fails instead of passing with no test run
+  catch_discover_tests(${name} TEST_PREFIX "${name}: " EXTRA_ARGS --warn NoTests)
 endforeach()
 
 # tests/sim/cvode.cpp runs stock CVODE beside sim::integrate (bit-for-bit check

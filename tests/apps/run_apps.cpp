@@ -129,7 +129,7 @@ fs::path scenario(const std::string& name, const Json& s) {
 Json shipped(const std::string& file) { return Json::parse(slurp(kSource + "/scenarios/" + file)); }
 }  // namespace
 
-TEST_CASE("the --version and --check options; usage errors exit 2, not CLI11's 106") {
+TEST_CASE("the --version and --check options, usage errors exit 2, not CLI11's 106") {
   if (!have_apps()) return;
   for (const char* a : {"flexinv-optimal-inversion", "flexinv-bspline-pseudoinversion", "flexinv-manipulator-inversion"}) {
     CAPTURE(a);

@@ -215,7 +215,7 @@ TEST_CASE("input_bounded_command: the fastest time scale whose input stays insid
   }
 }
 
-TEST_CASE("input_bounded_command: no move slower than max_duration is considered; a longer one or shaper is refused") {
+TEST_CASE("input_bounded_command: no move slower than max_duration is considered, a longer one or shaper is refused") {
   // the channel of the case above with fixed numbers: a lightly damped pair at 5 rad/s, a real pole at -1,
   // zeros at 0 and -2 (u(∞) = 0), so a slower move always lowers |u|
   const double w = 5, z = 0.1;

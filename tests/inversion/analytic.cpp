@@ -18,7 +18,7 @@ using namespace flexinv;
 using namespace flexinv::inversion;
 using C = std::complex<double>;
 
-TEST_CASE("inversion of random plants reproduces y(t; tau) by forward simulation") {
+TEST_CASE("inversion of random plants reproduces y(t, tau) by forward simulation") {
   const auto seed = testing::seed();
   testing::Rng rng(seed);
   const int cases = testing::count(24);

@@ -193,7 +193,7 @@ TEST_CASE("method 3 as published: the PD-like rule (18) with a zero-phase FIR lo
                                         << to_string(rd.status) << " after " << rd.iterations << " trials; |delta - delta_fft| " << diff);
 }
 
-TEST_CASE("ILC on 3- and 4-link arms: both updates converge or name the cause; CVODE checks the result") {
+TEST_CASE("ILC on 3- and 4-link arms: both updates converge or name the cause, CVODE checks the result") {
   for (const test::ArmCase& c : test::arm_cases()) {
     CAPTURE(c.name);
     const model::Manipulator arm(c.parameters);

@@ -421,7 +421,7 @@ TEST_CASE("an undecided check reaches the status, a predicted inaccuracy reaches
   CHECK_THAT(q.message, Catch::Contains("predicted tip error"));
 }
 
-TEST_CASE("every check undecided is status undecided, not infeasible; its hint, applied, certifies tau*") {
+TEST_CASE("every check undecided is status undecided, not infeasible, its hint, applied, certifies tau*") {
   // cells of 1/4 that may not be split (min_cell 0.3): no check can decide at any τ, so the
   // bracket runs to tau_cap without a certified feasible τ — and without a proof of infeasibility
   const auto g = testing::piazzi_visioli_design_plant();
@@ -463,7 +463,7 @@ TEST_CASE("every check undecided is status undecided, not infeasible; its hint, 
   }
 }
 
-TEST_CASE("a spent evaluation budget is status undecided naming max_evaluations; raised, tau* is certified") {
+TEST_CASE("a spent evaluation budget is status undecided naming max_evaluations, raised, tau* is certified") {
   // 20 closed-form evaluations per check: the initial grid (17) fits, the first split does not,
   // so no check that needs refinement can decide
   const auto g = testing::piazzi_visioli_design_plant();

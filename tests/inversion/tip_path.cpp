@@ -36,7 +36,7 @@ TEST_CASE("order 3 is the 7th-order rest-to-rest polynomial, per output") {
   }
 }
 
-TEST_CASE("every order: at rest at y0 before 0 and at y1 after T; derivatives are the derivatives") {
+TEST_CASE("every order: at rest at y0 before 0 and at y1 after T, derivatives are the derivatives") {
   const VectorXd y0 = (VectorXd(2) << 0.2, -0.4).finished(), y1 = (VectorXd(2) << -0.7, 0.9).finished();
   const double T = 1.7;
   for (int order = 1; order <= 5; ++order) {

@@ -27,7 +27,7 @@ std::size_t entries(const fs::path& d) {
 }
 }  // namespace
 
-TEST_CASE("commit renames every file into place; nothing is visible before") {
+TEST_CASE("commit renames every file into place, nothing is visible before") {
   const auto d = fresh("commit");
   {
     io::OutputFolder out(d.string());
@@ -60,7 +60,7 @@ TEST_CASE("an abandoned run leaves the previous run's files intact and nothing n
   REQUIRE(entries(d) == 2);
 }
 
-TEST_CASE("folders created by an abandoned run are removed again; bad folders fail up front") {
+TEST_CASE("folders created by an abandoned run are removed again, bad folders fail up front") {
   const auto root = fresh("created");
   { io::OutputFolder out((root / "a" / "b").string()); }
   REQUIRE(!fs::exists(root));

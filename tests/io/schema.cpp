@@ -77,7 +77,7 @@ TEST_CASE("ranges: open and closed ends, tiny and huge values, array lengths") {
   CHECK_THROWS_WITH(check(R"({"y1": 1, "v": [{"name": "gamma"}]})"), Contains("v[0].name") && Contains("\"alpha\""));
 }
 
-TEST_CASE("unknown keys name the closest known key; missing keys and wrong sections are named") {
+TEST_CASE("unknown keys name the closest known key, missing keys and wrong sections are named") {
   CHECK_THROWS_WITH(check(R"({"y1": 1, "search": {"tau_tolerance_": 1e-6}})"),
                     Contains("unknown key 'search.tau_tolerance_'") && Contains("did you mean 'search.tau_tolerance'"));
   CHECK_THROWS_WITH(check(R"({"y1": 1, "serch": {}})"), Contains("did you mean 'search'"));

@@ -281,7 +281,7 @@ TEST_CASE("Lumped arm: bad parameters throw clear errors") {
                   flexinv::ScenarioError);
 }
 
-TEST_CASE("FLEXARM: written-out, energy-route and Christoffel forces; exact derivatives") {
+TEST_CASE("FLEXARM: written-out, energy-route and Christoffel forces, exact derivatives") {
   // B q̈ + c written out (the default), from the Euler–Lagrange equations of
   // the kinetic energy by nested duals, and from the Christoffel symbols of B
   // by dual numbers: three routes; the exact

@@ -181,7 +181,7 @@ TEST_CASE("tiny problems agree with brute force over all active sets") {
   }
 }
 
-TEST_CASE("fixed unknowns (lo == hi) stay fixed; one-sided bounds") {
+TEST_CASE("fixed unknowns (lo == hi) stay fixed, one-sided bounds") {
   Rng rng(flexinv::testing::seed() + 3);
   const MatrixXd D = random_matrix(rng, 20, 6);
   VectorXd b(20);
@@ -309,7 +309,7 @@ double kkt_violation(const MatrixXd& D, const VectorXd& b, const VectorXd& lo, c
 }
 }  // namespace
 
-TEST_CASE("status optimal carries a message; the dual active-set start leaves BVLS no change to make") {
+TEST_CASE("status optimal carries a message, the dual active-set start leaves BVLS no change to make") {
   Rng rng(flexinv::testing::seed() + 21);
   const int count = flexinv::testing::count(20);
   for (int rep = 0; rep < count; ++rep) {
@@ -328,7 +328,7 @@ TEST_CASE("status optimal carries a message; the dual active-set start leaves BV
   }
 }
 
-TEST_CASE("status max_iterations: the cap stops BVLS; a warm start from there finishes") {
+TEST_CASE("status max_iterations: the cap stops BVLS, a warm start from there finishes") {
   Rng rng(flexinv::testing::seed() + 22);
   const Boxed p = far_outside(rng, 60, 40);
   flexinv::opt::BoxLsqSettings<double> s;
@@ -376,7 +376,7 @@ TEST_CASE("status stuck_factorization: S passes the rank test, (S^-1)_BB does no
   CHECK(kkt_violation(D, b, lo, hi, ok.x) <= 1e-9 * (1 + b.norm()));
 }
 
-TEST_CASE("status rank_deficient: dependent columns with allow_rank_deficient; the minimum is the reduced one") {
+TEST_CASE("status rank_deficient: dependent columns with allow_rank_deficient, the minimum is the reduced one") {
   Rng rng(flexinv::testing::seed() + 23);
   for (int rep = 0; rep < 10; ++rep) {
     MatrixXd D = random_matrix(rng, 12, 4);

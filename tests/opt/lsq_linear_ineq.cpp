@@ -129,7 +129,7 @@ TEST_CASE("brute force over every active set on small problems") {
   }
 }
 
-TEST_CASE("inconsistent rows are reported as infeasible; bad input throws") {
+TEST_CASE("inconsistent rows are reported as infeasible, bad input throws") {
   MatrixXd G = MatrixXd::Identity(2, 2);
   VectorXd g(2);
   g << 1, 1;

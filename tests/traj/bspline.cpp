@@ -106,7 +106,7 @@ TEST_CASE("clamped spline starts at the first and ends at the last control point
   }
 }
 
-TEST_CASE("polynomial pieces reproduce the basis on each span; continuity order") {
+TEST_CASE("polynomial pieces reproduce the basis on each span, continuity order") {
   const int d = 3, ell = 10;
   const auto basis = BSplineBasis<double>::clamped_uniform(ell, d, 0.0, 7.0);
   const auto& k = basis.knots();
