@@ -209,10 +209,16 @@ TEST_CASE("8th-order plant (l = 4): the certificate completes, and a 50-digit sc
   CHECK(bad.empty());
 }
 
-TEST_CASE("the certificate's tau-curvature bound holds against 50-digit second differences at fixed s") {
-  // detail::tau_curvature bounds |∂²θ^(d)(sτ; τ)/∂τ²| over [a, b]; checked by central second
-  // differences of the 50-digit oracle (h = 1e-4 τ: the difference's own error ≈ h²·θ⁗ is far
-  // below the bounds) on the paper, Table I, 8th-order and random plants, d = 0..2, s in every region
+namespace {
+
+/// The fixed-s cases of the certificate's τ-derivative bounds (seed 41): the paper, Table I,
+/// 8th-order and 4 random plants, l = r + 2; three τ-intervals [a, b] each, s in every region,
+/// d = 0..2, three τ inside. bound(P, K, y1, d, s, a, b) is the bound under test,
+/// difference(G, tau, h) the 50-digit central difference of G(τ) = θ^(d)(sτ; τ) it must bound
+/// (h = 1e-4 τ). Checks |difference| ≤ bound at every point; returns the sorted ratios
+/// bound / |difference| where the difference is significant.
+template <class Bound, class Difference>
+std::vector<double> fixed_s_bound_ratios(const Bound& bound, const Difference& difference) {
   testing::Rng rng(testing::seed(41));
   std::vector<std::pair<ZpkPlant<double>, double>> plants = {{testing::piazzi_visioli_design_plant(), 0.1},
                                                              {testing::piazzi_visioli_table1_plant(), 0.1},
@@ -228,20 +234,36 @@ TEST_CASE("the certificate's tau-curvature bound holds against 50-digit second d
       const double a = testing::uniform(rng, 0.2, 2.0), b = a * testing::uniform(rng, 1.01, 1.3);
       for (double s : {-0.7, 0.0, 0.3, 0.9, 1.0, 1.6}) {
         for (int d = 0; d <= 2; ++d) {
-          const double M = inversion::detail::tau_curvature(P, K, y1, d, s, a, b);
+          const double M = bound(P, K, y1, d, s, a, b);
           for (int i = 0; i < 3; ++i) {
             const double tau = a + (b - a) * (0.2 + 0.3 * i), h = 1e-4 * tau;
             auto G = [&](double t) { return testing::MpInversion(g, l, y1, t).derivative_s(testing::Mp(s), d); };
-            const double second = double((G(tau + h) - 2 * G(tau) + G(tau - h)) / (testing::Mp(h) * testing::Mp(h)));
-            CAPTURE(g.zeros, d, s, a, b, tau, M, second);
-            CHECK(std::abs(second) <= M);
-            if (std::abs(second) > 1e-9 * M) ratios.push_back(M / std::abs(second));
+            const double diff = difference(G, tau, h);
+            CAPTURE(g.zeros, d, s, a, b, tau, M, diff);
+            CHECK(std::abs(diff) <= M);
+            if (std::abs(diff) > 1e-9 * M) ratios.push_back(M / std::abs(diff));
           }
         }
       }
     }
   }
   std::sort(ratios.begin(), ratios.end());
+  return ratios;
+}
+
+}  // namespace
+
+TEST_CASE("the certificate's tau-curvature bound holds against 50-digit second differences at fixed s") {
+  // detail::tau_curvature bounds |∂²θ^(d)(sτ; τ)/∂τ²| over [a, b]; checked by central second
+  // differences of the 50-digit oracle (h = 1e-4 τ: the difference's own error ≈ h²·θ⁗ is far
+  // below the bounds) on the paper, Table I, 8th-order and random plants, d = 0..2, s in every region
+  const auto ratios = fixed_s_bound_ratios(
+      [](const auto& P, const auto& K, double y1, int d, double s, double a, double b) {
+        return inversion::detail::tau_curvature(P, K, y1, d, s, a, b);
+      },
+      [](const auto& G, double tau, double h) {
+        return double((G(tau + h) - 2 * G(tau) + G(tau - h)) / (testing::Mp(h) * testing::Mp(h)));
+      });
   REQUIRE(!ratios.empty());
   std::printf("tau_curvature / |50-digit second difference|: min %.3g, median %.3g, max %.3g (%zu cases)\n",
               ratios.front(), ratios[ratios.size() / 2], ratios.back(), ratios.size());
@@ -251,37 +273,15 @@ TEST_CASE("the certificate's third tau-derivative bound holds against 50-digit t
   // detail::tau_third_derivative bounds |∂³θ^(d)(sτ; τ)/∂τ³| over [a, b]; checked by central
   // third differences of the 50-digit oracle (h = 1e-4 τ: the difference's own error ≈ h²·θ^(5)/4
   // is far below the bounds), same plants, points and seed as the second-order test above
-  testing::Rng rng(testing::seed(41));
-  std::vector<std::pair<ZpkPlant<double>, double>> plants = {{testing::piazzi_visioli_design_plant(), 0.1},
-                                                             {testing::piazzi_visioli_table1_plant(), 0.1},
-                                                             {testing::eighth_order_plant(), 0.1}};
-  for (int k = 0; k < 4; ++k) plants.push_back({testing::random_plant(rng, 2 + 2 * k, 2 * k), 1.0});
-  std::vector<double> ratios;
-  for (const auto& [g, y1] : plants) {
-    const auto e = InverseExpansion<double>::from_plant(g);
-    const int l = g.relative_degree() + 2;
-    const inversion::detail::CertificateConstants<double> K(l);
-    const inversion::detail::CertificatePlant<double> P(e);
-    for (int rep = 0; rep < 3; ++rep) {
-      const double a = testing::uniform(rng, 0.2, 2.0), b = a * testing::uniform(rng, 1.01, 1.3);
-      for (double s : {-0.7, 0.0, 0.3, 0.9, 1.0, 1.6}) {
-        for (int d = 0; d <= 2; ++d) {
-          const double M3 = inversion::detail::tau_third_derivative(P, K, y1, d, s, a, b);
-          for (int i = 0; i < 3; ++i) {
-            const double tau = a + (b - a) * (0.2 + 0.3 * i), h = 1e-4 * tau;
-            auto G = [&](double t) { return testing::MpInversion(g, l, y1, t).derivative_s(testing::Mp(s), d); };
-            const testing::Mp mh(h);
-            const double third = double((G(tau + 1.5 * h) - 3 * G(tau + 0.5 * h) + 3 * G(tau - 0.5 * h) - G(tau - 1.5 * h)) /
-                                        (mh * mh * mh));
-            CAPTURE(g.zeros, d, s, a, b, tau, M3, third);
-            CHECK(std::abs(third) <= M3);
-            if (std::abs(third) > 1e-9 * M3) ratios.push_back(M3 / std::abs(third));
-          }
-        }
-      }
-    }
-  }
-  std::sort(ratios.begin(), ratios.end());
+  const auto ratios = fixed_s_bound_ratios(
+      [](const auto& P, const auto& K, double y1, int d, double s, double a, double b) {
+        return inversion::detail::tau_third_derivative(P, K, y1, d, s, a, b);
+      },
+      [](const auto& G, double tau, double h) {
+        const testing::Mp mh(h);
+        return double((G(tau + 1.5 * h) - 3 * G(tau + 0.5 * h) + 3 * G(tau - 0.5 * h) - G(tau - 1.5 * h)) /
+                      (mh * mh * mh));
+      });
   REQUIRE(!ratios.empty());
   std::printf("tau_third_derivative / |50-digit third difference|: min %.3g, median %.3g, max %.3g (%zu cases)\n",
               ratios.front(), ratios[ratios.size() / 2], ratios.back(), ratios.size());
