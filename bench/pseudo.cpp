@@ -189,6 +189,19 @@ void BM_Pipeline(benchmark::State& state) {
   }
 }
 
+// The whole pipeline with the factorization forced (range 1: 0 dense, 1 staged):
+// where PseudoFactorization::automatic switches (ℓ ≥ 320).
+void BM_PipelineFactorization(benchmark::State& state) {
+  const auto loop = paper_loop();
+  auto s = paper_settings(int(state.range(0)), 3);
+  s.factorization = state.range(1) == 0 ? inversion::PseudoFactorization::dense : inversion::PseudoFactorization::staged;
+  for (auto _ : state) {
+    inversion::PseudoInverter<double> inv(loop, s);
+    auto sol = inv.solve(Approach::constrained, y_d, 1.0, 0.3);
+    benchmark::DoNotOptimize(sol.c_u.data());
+  }
+}
+
 // One CA transition on an inverter built once (b, Dᵀb and the solve): the
 // C++ side of PseudoInverter.solve called from Python (bench/python_overhead.py).
 void BM_SolveTransition(benchmark::State& state) {
@@ -208,3 +221,6 @@ BENCHMARK(BM_BoxSolveGeneric)->Args({120, 3})->Args({240, 3})->Args({480, 3})->U
 BENCHMARK(BM_BoxSolveWarm)->Args({120, 3})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SolveTransition)->Args({120, 3})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Pipeline)->Args({120, 3})->Args({240, 3})->Args({480, 3})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PipelineFactorization)
+    ->ArgsProduct({{120, 240, 320, 480}, {0, 1}})
+    ->Unit(benchmark::kMillisecond);

@@ -509,7 +509,7 @@ TEST_CASE("CA at l = 240 and 480: the structured Schur solve equals a dense refe
     const double xs = ca.x.cwiseAbs().maxCoeff();
     const double dref = (ca.x - xr).cwiseAbs().maxCoeff() / xs;
     CAPTURE(dref);
-    CHECK(dref <= 1e-9);  // measured 1.1e-11 (paper, cond S ≈ 1.8e10), 2e-14 (random loops)
+    CHECK(dref <= 1e-9);  // measured 8e-12 (paper, staged at l = 480, cond S ≈ 1.8e10), 2e-14 (random loops)
     CHECK(ca.objective == Approx(ref.objective).epsilon(1e-10));
     // planted: f* with a chosen active set on the effort points and multipliers
     // w* of the right signs (not the solver's structured Gram or Schur path)
@@ -547,6 +547,132 @@ TEST_CASE("CA at l = 240 and 480: the structured Schur solve equals a dense refe
     char line[200];
     std::snprintf(line, sizeof line, "l = %d%s: |x - x_dense| %.2e, |x - x_planted| %.2e (relative), %ld at bounds",
                   c.ell, c.paper ? " (paper)" : "", dref, dpl, at_bounds);
+    WARN(line);
+  }
+}
+
+TEST_CASE("staged normal equations: G^-1 g, G_UU^-1 g and (G^-1)_BB against a long-double dense reference") {
+  // detail::StagedNormalEquations factors G = DᵀD by time windows in square-root
+  // form (QR of D's rows, never DᵀD). Reference: the dense D of the same columns,
+  // G = DᵀD and its Cholesky in long double (64-bit mantissa). Errors are
+  // relative to the reference's largest entry; the double dense Cholesky of the
+  // same G is measured beside it.
+  using flexinv::inversion::detail::SampledBasis;
+  using flexinv::inversion::detail::SplineResponses;
+  using flexinv::inversion::detail::StagedColumn;
+  using flexinv::inversion::detail::StagedNormalEquations;
+  using ML = Eigen::Matrix<long double, -1, -1>;
+  using VL = Eigen::Matrix<long double, -1, 1>;
+  flexinv::testing::Rng rng(flexinv::testing::seed() + 97);
+  struct Case { int ell; bool paper; long window; };
+  for (const Case c : {Case{120, true, 101}, Case{240, true, 24}, Case{60, false, 16}, Case{150, false, 40}}) {
+    const auto sys = c.paper ? paper_loop() : random_loop(rng);
+    const double tt = c.paper ? 15.0 : 6.0, ts = 0.01, w1 = 0.1, w2 = 0.07;
+    const long N = std::lround(tt / ts);
+    const auto basis = flexinv::traj::BSplineBasis<double>::clamped_uniform(c.ell, 3, 0.0, tt);
+    VectorXd times(N + 1);
+    for (long k = 0; k <= N; ++k) times(k) = ts * double(k);
+    const SplineResponses<double> resp(sys.A, sys.B, sys.C, basis, N, ts);
+    const SampledBasis<double> bu(basis, times);
+    std::vector<StagedColumn<double>> cols;
+    resp.staged_columns(w1, w2, cols);
+    bu.staged_columns(-w2, cols);
+    const long ell = c.ell, n = 2 * ell, m = N + 1;
+    MatrixXd D(2 * m, n);
+    D << w1 * resp.dense(0), MatrixXd::Zero(m, ell), w2 * resp.dense(1), -w2 * bu.dense();
+    const MatrixXd G = D.transpose() * D;
+    const StagedNormalEquations<double> sne(resp.phi(), resp.output_map(w1, w2), cols, m, c.window);
+    std::vector<char> all(static_cast<size_t>(n), 1), U(static_cast<size_t>(n), 0), B(static_cast<size_t>(n), 0);
+    for (long j = 0; j < ell - 1; ++j) U[static_cast<size_t>(j)] = 1;
+    for (long j = ell - 1; j < n; ++j) B[static_cast<size_t>(j)] = 1;
+    const auto full = sne.factor(all, G.diagonal(), 1e-14), fu = sne.factor(U, G.diagonal(), 1e-14);
+    REQUIRE(full.status().ok);
+    REQUIRE(fu.status().ok);
+    VectorXd g(n);
+    for (long j = 0; j < n; ++j) g(j) = flexinv::testing::uniform(rng, -1, 1);
+    const ML GL = D.cast<long double>().transpose() * D.cast<long double>();
+    const Eigen::LLT<ML> lL(GL);
+    const VL xl = lL.solve(g.cast<long double>());
+    const ML Gi = lL.solve(ML::Identity(n, n));
+    const ML SiL = Gi.bottomRightCorner(ell + 1, ell + 1);
+    const VL xul = GL.topLeftCorner(ell - 1, ell - 1).llt().solve(g.head(ell - 1).cast<long double>());
+    auto rel = [](const auto& a, const auto& ref) {
+      return double((a.template cast<long double>() - ref).cwiseAbs().maxCoeff() / ref.cwiseAbs().maxCoeff());
+    };
+    const VectorXd x = sne.solve(full, g);
+    VectorXd gu = VectorXd::Zero(n);
+    gu.head(ell - 1) = g.head(ell - 1);
+    const VectorXd xu = sne.solve(fu, gu);
+    const MatrixXd Si = sne.covariance(full, B);
+    const double ex = rel(x, xl), eu = rel(VectorXd(xu.head(ell - 1)), xul), es = rel(Si, SiL);
+    const Eigen::LLT<MatrixXd> ld(G);
+    const double ex_dense = rel(VectorXd(ld.solve(g)), xl),
+                 es_dense = rel(MatrixXd(ld.solve(MatrixXd::Identity(n, n)).bottomRightCorner(ell + 1, ell + 1)), SiL);
+    CAPTURE(c.ell, c.paper, ex, eu, es, ex_dense, es_dense);
+    CHECK((xu.tail(ell + 1).array() == 0).all());  // the absent unknowns stay zero
+    CHECK(ex <= 1e-9);
+    CHECK(eu <= 1e-9);
+    CHECK(es <= 1e-8);
+    CHECK(ex <= 10 * ex_dense + 1e-12);  // never much worse than the dense Cholesky of G
+    char line[220];
+    std::snprintf(line, sizeof line,
+                  "staged l = %d%s (window %ld): G^-1 g %.2e, G_UU^-1 g %.2e, (G^-1)_BB %.2e; dense Cholesky of G "
+                  "%.2e, %.2e (relative to the long-double reference)",
+                  c.ell, c.paper ? " (paper)" : "", c.window, ex, eu, es, ex_dense, es_dense);
+    WARN(line);
+  }
+}
+
+TEST_CASE("CA staged and dense factorizations give the same solution (paper at l = 120, random loops)") {
+  // PseudoFactorization::staged against ::dense on one problem: the same active
+  // set, x to rounding, and the KKT conditions on the dense D for both.
+  flexinv::testing::Rng rng(flexinv::testing::seed() + 53);
+  for (int trial = 0; trial < 3; ++trial) {
+    const bool paper = trial == 0;
+    const auto sys = paper ? paper_loop() : random_loop(rng);
+    auto s = paper_settings();
+    if (!paper) s.transient_time = 8.0, s.control_points = 90;
+    const flexinv::traj::SCurve<double> yd(0.0, paper ? 0.3 : 0.2, 0.0, 1.0);
+    auto f = [&](double t) { return yd(t); };
+    if (!paper) {  // a box that binds: half the unconstrained effort's peak
+      s.factorization = flexinv::inversion::PseudoFactorization::dense;
+      const auto free = PseudoInverter<double>(sys, s).solve(Approach::constrained, f, 1.0, 0.3);
+      REQUIRE(free.ok());
+      s.u_max = 0.5 * free.c_u.cwiseAbs().maxCoeff();
+      s.u_min = -s.u_max;
+    }
+    s.factorization = flexinv::inversion::PseudoFactorization::dense;
+    const PseudoInverter<double> dense(sys, s);
+    s.factorization = flexinv::inversion::PseudoFactorization::staged;
+    const PseudoInverter<double> staged(sys, s);
+    const auto a = dense.solve(Approach::constrained, f, 1.0, 0.3), b = staged.solve(Approach::constrained, f, 1.0, 0.3);
+    REQUIRE(a.ok());
+    REQUIRE(b.ok());
+    const long n = a.box.x.size();
+    long differ = 0, bound = 0;
+    for (long j = 0; j < n; ++j) {
+      differ += a.box.state[static_cast<size_t>(j)] != b.box.state[static_cast<size_t>(j)];
+      bound += a.box.state[static_cast<size_t>(j)] != flexinv::opt::BoundState::free;
+    }
+    const double dx = (a.box.x - b.box.x).cwiseAbs().maxCoeff() / a.box.x.cwiseAbs().maxCoeff();
+    const MatrixXd D = dense.design_matrix(Approach::constrained);
+    const VectorXd rhs = dense.rhs(Approach::constrained, f);
+    VectorXd lo = VectorXd::Constant(n, -std::numeric_limits<double>::infinity()), hi = -lo;
+    const long ell = n / 2;
+    lo.tail(ell).setConstant(s.u_min);
+    hi.tail(ell).setConstant(s.u_max);
+    lo(ell - 1) = hi(ell - 1) = a.r_ss;
+    lo(n - 1) = hi(n - 1) = a.u_ss;
+    const double gs = (D.transpose() * rhs).cwiseAbs().maxCoeff();
+    const double ka = box_kkt_violation(D, rhs, a.box.x, lo, hi) / gs, kb = box_kkt_violation(D, rhs, b.box.x, lo, hi) / gs;
+    CAPTURE(trial, differ, bound, dx, ka, kb);
+    CHECK(differ == 0);
+    CHECK(bound >= 5);  // the box binds
+    CHECK(dx <= 1e-9);
+    CHECK(kb <= 1e-9);
+    char line[200];
+    std::snprintf(line, sizeof line, "staged vs dense%s: %ld at bounds, |dx| %.2e (relative), KKT on D %.2e / %.2e",
+                  paper ? " (paper, l = 120)" : "", bound, dx, ka, kb);
     WARN(line);
   }
 }

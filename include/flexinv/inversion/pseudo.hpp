@@ -39,6 +39,7 @@
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <numeric>
 #include <optional>
 #include <string>
@@ -56,6 +57,18 @@ enum class EffortBound {
   /// actual input: a least-squares problem under general linear inequalities,
   /// solved by opt::lsq_linear_ineq on the rows of D's structure.
   samples,
+};
+
+/// How the constrained approach factors its normal equations G = DᵀD.
+enum class PseudoFactorization {
+  /// staged for ℓ ≥ 320 control points, dense below (the measured crossover on
+  /// the section V loop: bench/pseudo.cpp, docs/benchmarks.md)
+  automatic,
+  /// dense Cholesky factors of G_UU and of the Schur complement S, and S⁻¹: O(ℓ³)
+  dense,
+  /// time stages on D's rows in square-root form (detail/pseudo_stages.hpp): O(ℓ² n),
+  /// no O(ℓ³) step, G never factored
+  staged,
 };
 
 /// Settings of the pseudo-inversion. The problem-dependent numbers (ℓ, t_t,
@@ -79,6 +92,8 @@ struct PseudoSettings {
   bool pin_final = true;
   /// |W_ry(0)| below this times ‖C‖‖A⁻¹B‖ counts as a zero at s = 0 (A2).
   Scalar dc_gain_tolerance = Scalar(1e-10);
+  /// How CA factors DᵀD (both give the same solution to rounding; staged is faster for large ℓ).
+  PseudoFactorization factorization = PseudoFactorization::automatic;
   opt::BoxLsqSettings<Scalar> box;         ///< settings of the box-constrained solver (EffortBound::control_points)
   opt::LinearIneqSettings<Scalar> ineq;    ///< settings of the inequality-constrained solver (EffortBound::samples)
 };
@@ -599,7 +614,49 @@ void PseudoInverter<Scalar>::build() {
   G.bottomRightCorner(ell, ell) *= w2_ * w2_;
   std::vector<char> always_free(static_cast<size_t>(2 * ell), 0);
   for (int i = 0; i < (s_.pin_final ? ell - 1 : ell); ++i) always_free[static_cast<size_t>(i)] = 1;
-  schur_.emplace(std::move(G), always_free, s_.box.rank_tolerance);
+  const bool staged = s_.factorization == PseudoFactorization::staged ||
+                      (s_.factorization == PseudoFactorization::automatic && ell >= 320);
+  if (!staged) {
+    schur_.emplace(std::move(G), always_free, s_.box.rank_tolerance);
+    return;
+  }
+  // G is not factored densely: the time-staged sweeps (detail/pseudo_stages.hpp)
+  // give G⁻¹, G_UU⁻¹ and S⁻¹ = (G⁻¹)_BB in O(ℓ² n), on D's rows (square-root form).
+  // Windows of about 8 knot spans: 8 new control points of each kind per stage.
+  std::vector<detail::StagedColumn<Scalar>> cols;
+  resp_.staged_columns(w1_, w2_, cols);
+  bu_.staged_columns(-w2_, cols);
+  const Scalar span_samples = s_.transient_time / Scalar(ell - d) / s_.sample_step;
+  const Index window = std::max<Index>(8, static_cast<Index>(std::ceil(8 * span_samples)));
+  using Staged = detail::StagedNormalEquations<Scalar>;
+  auto sne = std::make_shared<const Staged>(resp_.phi(), resp_.output_map(w1_, w2_), std::move(cols), m, window);
+  const Vector<Scalar> diag = G.diagonal();
+  const Scalar tol = s_.box.rank_tolerance;
+  auto factor = [&](const std::vector<char>& active) {
+    auto f = std::make_shared<const typename Staged::Factor>(sne->factor(active, diag, tol));
+    const auto& st = f->status();
+    if (!st.ok)
+      throw InvalidArgument(::flexinv::detail::message(
+          "D is rank deficient: the pivot of D^T D at unknown ", st.unknown, " is ", st.ratio,
+          " of its diagonal, below rank_tolerance = ", tol,
+          ": the least-squares solution is not unique; use fewer control points or a longer transient_time"));
+    return f;
+  };
+  std::vector<char> all(static_cast<size_t>(2 * ell), 1), bounded(static_cast<size_t>(2 * ell));
+  for (size_t j = 0; j < bounded.size(); ++j) bounded[j] = always_free[j] ? 0 : 1;
+  const auto full = factor(all), free = factor(always_free);
+  opt::SchurOperators<Scalar> ops;
+  ops.Sinv = sne->covariance(*full, bounded);
+  ops.solve = [sne, full](const Vector<Scalar>& h) { return sne->solve(*full, h); };
+  ops.solve_free = [sne, free](const Vector<Scalar>& r) { return sne->solve(*free, r); };
+  ops.solve_fixed = [sne, diag, tol](const Vector<Scalar>& h, const std::vector<char>& fixed) {
+    std::vector<char> active(fixed.size());
+    for (size_t j = 0; j < fixed.size(); ++j) active[j] = fixed[j] ? 0 : 1;
+    const auto f = sne->factor(active, diag, tol);
+    if (!f.status().ok) return Vector<Scalar>(Vector<Scalar>::Zero(h.size()));  // no step: the KKT check reports it
+    return sne->solve(f, h);
+  };
+  schur_.emplace(std::move(G), always_free, std::move(ops), tol);
 }
 
 /// The closed loop driven by a solution's r(t), evaluated exactly on a grid.

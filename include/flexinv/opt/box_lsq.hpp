@@ -217,6 +217,24 @@ void subtract_gram_profile(Eigen::Ref<Matrix<Scalar>> S, const Matrix<Scalar>& W
 template <class Scalar = double>
 using LsqResidual = std::function<Scalar(const Vector<Scalar>& x, Vector<Scalar>& h)>;
 
+/// What BoxLsqSchur needs of G when the caller factors it by its structure
+/// instead (the pseudo-inversion's time stages, inversion/detail/pseudo_stages.hpp):
+/// no dense factorization of G is then made. U: the always-free unknowns, B
+/// the others, both in increasing order of index.
+template <class Scalar = double>
+struct SchurOperators {
+  Matrix<Scalar> Sinv;  ///< S⁻¹ = (G⁻¹)_BB
+  /// G⁻¹ h (h and the result: one entry per unknown)
+  std::function<Vector<Scalar>(const Vector<Scalar>&)> solve;
+  /// G_UU⁻¹ r_U (r: one entry per unknown, the B entries ignored; the result
+  /// zero on B)
+  std::function<Vector<Scalar>(const Vector<Scalar>&)> solve_free;
+  /// G_FF⁻¹ h_F over the unknowns F with fixed[j] == 0 (the result zero on the
+  /// others); may be empty. Used by the refinement: the Newton step on the free
+  /// unknowns without the range-space projection's cancellation.
+  std::function<Vector<Scalar>(const Vector<Scalar>&, const std::vector<char>&)> solve_fixed;
+};
+
 /// Box-constrained least squares from the normal equations G = DᵀD, in which
 /// some unknowns may never be bounded (here: the control points of the
 /// reference r_t): those are eliminated once by a Schur complement of G, so each
@@ -376,6 +394,40 @@ class BoxLsqSchur {
     }
   }
 
+  /// The same problem with S⁻¹ and the solves with G and G_UU given by the
+  /// caller (SchurOperators): G is still checked (square, finite, symmetric,
+  /// positive diagonal) and used for products, never factored. The bounded
+  /// unknowns' scale for the multipliers is G_BB's diagonal (S's is not formed).
+  BoxLsqSchur(Matrix<Scalar> G, const std::vector<char>& always_free, SchurOperators<Scalar> ops,
+              Scalar rank_tolerance = Scalar(1e-14))
+      : G_(std::move(G)), tol_(rank_tolerance) {
+    const Eigen::Index n = G_.rows();
+    ::flexinv::detail::require<DimensionError>(G_.cols() == n, "G must be square (got ", G_.rows(), "x", G_.cols(), ")");
+    ::flexinv::detail::require<DimensionError>(n > 0, "G is 0x0: the problem has no unknowns; pass D with at least one column");
+    ::flexinv::detail::require_size("always_free", static_cast<long>(always_free.size()), n, "one flag per unknown");
+    ::flexinv::detail::require(rank_tolerance > 0 && rank_tolerance < 1, "rank_tolerance must be in (0, 1) (got ",
+                               rank_tolerance, ")");
+    if (!G_.allFinite()) ::flexinv::detail::require_all_finite("G (D^T D)", G_);
+    detail::check_symmetric("G (D^T D)", G_);
+    for (int j = 0; j < n; ++j) {
+      ::flexinv::detail::require(G_(j, j) > 0, "D is rank deficient: column ", j, " is zero (G(", j, ",", j, ") = ",
+                                 G_(j, j), "); remove that unknown");
+      (always_free[static_cast<size_t>(j)] ? U_ : B_).push_back(j);
+    }
+    const Eigen::Index nb = static_cast<Eigen::Index>(B_.size());
+    ::flexinv::detail::require<DimensionError>(ops.Sinv.rows() == nb && ops.Sinv.cols() == nb, "SchurOperators::Sinv must be ",
+                                               nb, "x", nb, " (one row per bounded unknown), got ", ops.Sinv.rows(), "x",
+                                               ops.Sinv.cols());
+    ::flexinv::detail::require(static_cast<bool>(ops.solve) && static_cast<bool>(ops.solve_free),
+                               "SchurOperators::solve and solve_free must both be set");
+    Sinv_ = std::move(ops.Sinv);
+    Sdiag_.resize(nb);
+    for (Eigen::Index i = 0; i < nb; ++i) Sdiag_(i) = G_(B_[static_cast<size_t>(i)], B_[static_cast<size_t>(i)]);
+    solve_ = std::move(ops.solve);
+    solve_free_ = std::move(ops.solve_free);
+    solve_fixed_ = std::move(ops.solve_fixed);
+  }
+
   /// Number of unknowns.
   Eigen::Index size() const { return G_.rows(); }
   /// G = DᵀD as given.
@@ -446,8 +498,42 @@ class BoxLsqSchur {
       Luu_.transpose().template triangularView<Eigen::Upper>().solveInPlace(t);
       return t;
     };
+    // with SchurOperators: G⁻¹ and G_UU⁻¹ from the caller; v then holds x_U of
+    // the free minimizer (G_UU⁻¹ g_U) and recover_u re-solves with G_UU
+    const bool ops = static_cast<bool>(solve_);
+    auto full_of = [&](const Vector<Scalar>& hu, const Vector<Scalar>& hb) {
+      Vector<Scalar> h(n);
+      for (Eigen::Index i = 0; i < nu; ++i) h(U_[i]) = hu(i);
+      for (Eigen::Index i = 0; i < nb; ++i) h(B_[i]) = hb(i);
+      return h;
+    };
+    auto ops_reduce = [&](const Vector<Scalar>& hu, const Vector<Scalar>& hb, Vector<Scalar>& vu) {
+      const Vector<Scalar> xf = solve_free_(full_of(hu, hb));  // zero on B
+      vu = hu;  // recover solves with G_UU from h_U itself
+      const Vector<Scalar> Gx = G_ * xf;
+      Vector<Scalar> ht(nb);
+      for (Eigen::Index i = 0; i < nb; ++i) ht(i) = hb(i) - Gx(B_[i]);
+      return ht;
+    };
+    auto ops_recover = [&](const Vector<Scalar>& hu, const Vector<Scalar>& xb_part) {  // G_UU⁻¹ (h_U − G_UB x_B)
+      Vector<Scalar> xfull = Vector<Scalar>::Zero(n);
+      for (Eigen::Index i = 0; i < nb; ++i) xfull(B_[i]) = xb_part(i);
+      const Vector<Scalar> Gx = G_ * xfull;
+      Vector<Scalar> r = Vector<Scalar>::Zero(n);
+      for (Eigen::Index i = 0; i < nu; ++i) r(U_[i]) = hu(i) - Gx(U_[i]);
+      const Vector<Scalar> xf = solve_free_(r);
+      Vector<Scalar> t(nu);
+      for (Eigen::Index i = 0; i < nu; ++i) t(i) = xf(U_[i]);
+      return t;
+    };
+    auto ops_solve_B = [&](const Vector<Scalar>& hu, const Vector<Scalar>& hb) {  // (G⁻¹ h)_B = S⁻¹ h̃
+      const Vector<Scalar> xf = solve_(full_of(hu, hb));
+      Vector<Scalar> t(nb);
+      for (Eigen::Index i = 0; i < nb; ++i) t(i) = xf(B_[i]);
+      return t;
+    };
     Vector<Scalar> v;
-    const Vector<Scalar> gt = reduce(gu, gb, v);
+    const Vector<Scalar> gt = ops ? ops_reduce(gu, gb, v) : reduce(gu, gb, v);
     detail::FreeCholesky<Scalar> chol(Sinv_, tol_);
     Vector<Scalar> xb(nb);
     std::vector<BoundState> stb;
@@ -455,7 +541,7 @@ class BoxLsqSchur {
     bvls.converged = true;
     if (nb > 0) {
       const Scalar gscale = gt.cwiseAbs().maxCoeff(), gdiag = Sdiag_.maxCoeff();
-      const Vector<Scalar> xu = solve_S(gt);
+      const Vector<Scalar> xu = ops ? ops_solve_B(gu, gb) : solve_S(gt);
       std::vector<BoundState> start;
       if (warm.x.size() == n) {
         for (Eigen::Index i = 0; i < nb; ++i) xb(i) = warm.x(B_[i]);
@@ -474,22 +560,44 @@ class BoxLsqSchur {
     Vector<Scalar> x(n);
     for (Eigen::Index i = 0; i < nb; ++i) x(B_[i]) = xb(i);
     if (nu > 0) {
-      const Vector<Scalar> xu = recover_u(v, xb);
+      const Vector<Scalar> xu = ops ? ops_recover(v, xb) : recover_u(v, xb);
       for (Eigen::Index i = 0; i < nu; ++i) x(U_[i]) = xu(i);
     }
     BoxLsqResult<Scalar> res;
     Vector<Scalar> h;
     if (residual) {
       // corrected semi-normal refinement: one Newton step on the free unknowns, on D itself
+      std::vector<char> fixed;
+      if (solve_fixed_) {  // the bound unknowns (and the pinned ones) stay where they are
+        fixed.assign(static_cast<size_t>(n), 0);
+        for (Eigen::Index i = 0; i < nb; ++i)
+          fixed[static_cast<size_t>(B_[i])] = stb[static_cast<size_t>(i)] != BoundState::free || lob(i) == hib(i);
+      }
       for (int step = 0; step < settings.refinement_steps; ++step) {
         residual(x, h);  // h = Dᵀ(b − D x)
         ::flexinv::detail::require_size("residual h", h.size(), n, "the residual operator must return D^T (b - D x)");
         ::flexinv::detail::require_all_finite("residual h (D^T (b - D x))", h);
+        if (solve_fixed_) {
+          const Vector<Scalar> dx = solve_fixed_(h, fixed);
+          for (Eigen::Index i = 0; i < nb; ++i) {
+            const Scalar moved = x(B_[i]) + dx(B_[i]), kept = std::min(std::max(moved, lob(i)), hib(i));
+            if (kept != moved) ++res.refinement_clipped;
+            x(B_[i]) = kept;
+          }
+          for (Eigen::Index i = 0; i < nu; ++i) x(U_[i]) += dx(U_[i]);
+          continue;
+        }
         Vector<Scalar> hu(nu), hb(nb), vu;
         for (Eigen::Index i = 0; i < nu; ++i) hu(i) = h(U_[i]);
         for (Eigen::Index i = 0; i < nb; ++i) hb(i) = h(B_[i]);
-        const Vector<Scalar> ht = reduce(hu, hb, vu);
-        Vector<Scalar> db = nb > 0 ? solve_S(ht) : Vector<Scalar>(0);
+        Vector<Scalar> db;
+        if (ops) {  // δ = S⁻¹ h̃ by the same S⁻¹ as the projection below: their roundings cancel
+          const Vector<Scalar> ht = ops_reduce(hu, hb, vu);
+          db = nb > 0 ? Vector<Scalar>(Sinv_ * ht) : Vector<Scalar>(0);
+        } else {
+          const Vector<Scalar> ht = reduce(hu, hb, vu);
+          db = nb > 0 ? solve_S(ht) : Vector<Scalar>(0);
+        }
         if (nb > 0 && !bvls.stuck) detail::project_to_free(Sinv_, chol, db);
         for (Eigen::Index i = 0; i < nb; ++i) {
           const Scalar moved = x(B_[i]) + db(i), kept = std::min(std::max(moved, lob(i)), hib(i));
@@ -498,7 +606,7 @@ class BoxLsqSchur {
           x(B_[i]) = kept;
         }
         if (nu > 0) {
-          const Vector<Scalar> du = recover_u(vu, db);
+          const Vector<Scalar> du = ops ? ops_recover(vu, db) : recover_u(vu, db);
           for (Eigen::Index i = 0; i < nu; ++i) x(U_[i]) += du(i);
         }
       }
@@ -567,7 +675,10 @@ class BoxLsqSchur {
 
  private:
   Matrix<Scalar> G_, Luu_, W_, Ls_, Sinv_;  ///< Luu_, Ls_: factors in their lower triangles (upper: stale)
-  Vector<Scalar> Sdiag_;                      ///< diagonal of the Schur complement S
+  Vector<Scalar> Sdiag_;                      ///< diagonal of the Schur complement S (with SchurOperators: of G_BB)
+  /// with SchurOperators: G⁻¹ and G_UU⁻¹ (empty: the dense factors above)
+  std::function<Vector<Scalar>(const Vector<Scalar>&)> solve_, solve_free_;
+  std::function<Vector<Scalar>(const Vector<Scalar>&, const std::vector<char>&)> solve_fixed_;
   std::vector<int> U_, B_;
   Scalar tol_;
 };

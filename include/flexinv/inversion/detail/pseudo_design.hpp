@@ -24,6 +24,7 @@
 
 #include "flexinv/common.hpp"
 #include "flexinv/error.hpp"
+#include "flexinv/inversion/detail/pseudo_stages.hpp"
 #include "flexinv/lti/expm.hpp"
 #include "flexinv/traj/bspline.hpp"
 
@@ -101,6 +102,19 @@ class SampledBasis {
     for (Eigen::Index k = 0; k < samples(); ++k)
       out.segment(first_[static_cast<size_t>(k)], d_ + 1) += v(k) * vals_.row(k).transpose();
     return out;
+  }
+  /// Appends the columns w [0; B] (output 0 zero, output 1 w B_j(t_k)) in
+  /// structured form (detail/pseudo_stages.hpp): explicit only, no tail.
+  void staged_columns(Scalar w, std::vector<StagedColumn<Scalar>>& out) const {
+    for (int j = 0; j < ell_; ++j) {
+      StagedColumn<Scalar> c;
+      const Eigen::Index r0 = r0_[static_cast<size_t>(j)], r1 = r1_[static_cast<size_t>(j)];
+      c.first = r1 < r0 ? 0 : r0;
+      c.end = r1 < r0 ? 0 : r1 + 1;
+      c.values = Matrix<Scalar>::Zero(2, c.end - c.first);
+      for (Eigen::Index k = c.first; k < c.end; ++k) c.values(1, k - c.first) = w * value(k, j);
+      out.push_back(std::move(c));
+    }
   }
   /// Σ_k B_i(t_k) B_j(t_k) (banded).
   Matrix<Scalar> gram() const {
@@ -249,6 +263,31 @@ class SplineResponses {
 
   /// Fine-grid factor q: the knots lie on the grid t_s'/q.
   Index fine_factor() const { return q_; }
+
+  /// Φ = e^{A t_s'}.
+  const Matrix<Scalar>& phi() const { return phi_; }
+  /// The two output rows of D for a tail state, [wy C_y; wu C_u] (2 × n).
+  Matrix<Scalar> output_map(Scalar wy, Scalar wu) const {
+    Matrix<Scalar> Ct(2, n_);
+    Ct.row(0) = wy * cy_;
+    Ct.row(1) = wu * cu_;
+    return Ct;
+  }
+  /// Appends the columns [wy R_y; wu R_u] in structured form (detail/pseudo_stages.hpp).
+  void staged_columns(Scalar wy, Scalar wu, std::vector<StagedColumn<Scalar>>& out) const {
+    for (int i = 0; i < ell_; ++i) {
+      StagedColumn<Scalar> c;
+      c.first = first_[static_cast<size_t>(i)];
+      const Index len = segy_[static_cast<size_t>(i)].size();
+      c.end = c.first + len;
+      c.values.resize(2, len);
+      c.values.row(0) = wy * segy_[static_cast<size_t>(i)].transpose();
+      c.values.row(1) = wu * segu_[static_cast<size_t>(i)].transpose();
+      c.tail = k0_[static_cast<size_t>(i)] < m_;
+      if (c.tail) c.X = X_.col(i);
+      out.push_back(std::move(c));
+    }
+  }
 
   /// y = R_y c and u = R_u c (forward recursion through the tails).
   void apply(const Vector<Scalar>& c, Vector<Scalar>& y, Vector<Scalar>& u) const {
