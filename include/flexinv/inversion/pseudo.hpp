@@ -218,7 +218,7 @@ class PseudoInverter {
   opt::LsqResidual<Scalar> residual(Approach a, Vector<Scalar> b) const;
   /// The CA box solver (reference control points eliminated by a Schur complement).
   const opt::BoxLsqSchur<Scalar>& ca_solver() const { return *schur_; }
-  /// DᵀD of design_matrix(a) (CA: the one the solver uses; UA: computed on request).
+  /// DᵀD of design_matrix(a) (CA: the one the dense factorization uses; staged and UA: computed on request).
   Matrix<Scalar> gram(Approach a) const;
 
   /// The weighted observation vector b of eq. (34) for y_d and x(0) = x0 (empty: 0).
@@ -248,6 +248,7 @@ class PseudoInverter {
   void validate();
 
   void build();
+  Matrix<Scalar> ca_gram() const;  ///< DᵀD of the CA design matrix from the structure
 
   lti::StateSpace<Scalar> sys_;
   PseudoSettings<Scalar> s_;
@@ -325,7 +326,8 @@ opt::LsqResidual<Scalar> PseudoInverter<Scalar>::residual(Approach a, Vector<Sca
 
 template <class Scalar>
 Matrix<Scalar> PseudoInverter<Scalar>::gram(Approach a) const {
-  return a == Approach::constrained ? schur_->gram() : resp_.gram(w1_ * w1_, Scalar(0));
+  if (a == Approach::unconstrained) return resp_.gram(w1_ * w1_, Scalar(0));
+  return schur_->gram().size() > 0 ? schur_->gram() : ca_gram();
 }
 
 template <class Scalar>
@@ -471,7 +473,7 @@ opt::LinearIneqResult<Scalar> PseudoInverter<Scalar>::solve_samples(const Vector
   std::vector<Index> freev, pinned;
   for (Index j = 0; j < nv; ++j) (lo(j) == hi(j) ? pinned : freev).push_back(j);
   const Index nf = static_cast<Index>(freev.size());
-  const Matrix<Scalar>& G = schur_->gram();
+  const Matrix<Scalar> G = gram(Approach::constrained);
   Vector<Scalar> fpin = Vector<Scalar>::Zero(nv);
   for (Index j : pinned) fpin(j) = lo(j);
   Matrix<Scalar> Gr(nf, nf);
@@ -603,26 +605,18 @@ void PseudoInverter<Scalar>::build() {
   bu_ = detail::SampledBasis<Scalar>(basis_, times_);
   w1_ = std::sqrt(s_.q1 * s_.sample_step);
   w2_ = std::sqrt(s_.q2 * s_.sample_step);
-  // G_CA = [w1² RyᵀRy + w2² RuᵀRu, −w2² RuᵀBu; ·, w2² BuᵀBu] from the structure
-  // (each block written in place: no ℓ × ℓ temporaries)
-  Matrix<Scalar> G(2 * ell, 2 * ell);
-  resp_.gram_into(w1_ * w1_, w2_ * w2_, G.topLeftCorner(ell, ell));
-  resp_.cross_u_into(bu_, G.topRightCorner(ell, ell));
-  G.topRightCorner(ell, ell) *= -(w2_ * w2_);
-  G.bottomLeftCorner(ell, ell) = G.topRightCorner(ell, ell).transpose();
-  bu_.gram_into(G.bottomRightCorner(ell, ell));
-  G.bottomRightCorner(ell, ell) *= w2_ * w2_;
   std::vector<char> always_free(static_cast<size_t>(2 * ell), 0);
   for (int i = 0; i < (s_.pin_final ? ell - 1 : ell); ++i) always_free[static_cast<size_t>(i)] = 1;
   const bool staged = s_.factorization == PseudoFactorization::staged ||
                       (s_.factorization == PseudoFactorization::automatic && ell >= 320);
   if (!staged) {
-    schur_.emplace(std::move(G), always_free, s_.box.rank_tolerance);
+    schur_.emplace(ca_gram(), always_free, s_.box.rank_tolerance);
     return;
   }
-  // G is not factored densely: the time-staged sweeps (detail/pseudo_stages.hpp)
-  // give G⁻¹, G_UU⁻¹ and S⁻¹ = (G⁻¹)_BB in O(ℓ² n), on D's rows (square-root form).
-  // Windows of about 8 knot spans: 8 new control points of each kind per stage.
+  // G is neither formed nor factored densely: the time-staged sweeps
+  // (detail/pseudo_stages.hpp) give G⁻¹, S⁻¹ = (G⁻¹)_BB in O(ℓ² n) and the free
+  // blocks' factors, on D's rows (square-root form). Windows of about 8 knot
+  // spans: 8 new control points of each kind per stage.
   std::vector<detail::StagedColumn<Scalar>> cols;
   resp_.staged_columns(w1_, w2_, cols);
   bu_.staged_columns(-w2_, cols);
@@ -630,33 +624,45 @@ void PseudoInverter<Scalar>::build() {
   const Index window = std::max<Index>(8, static_cast<Index>(std::ceil(8 * span_samples)));
   using Staged = detail::StagedNormalEquations<Scalar>;
   auto sne = std::make_shared<const Staged>(resp_.phi(), resp_.output_map(w1_, w2_), std::move(cols), m, window);
-  const Vector<Scalar> diag = G.diagonal();
   const Scalar tol = s_.box.rank_tolerance;
-  auto factor = [&](const std::vector<char>& active) {
-    auto f = std::make_shared<const typename Staged::Factor>(sne->factor(active, diag, tol));
-    const auto& st = f->status();
-    if (!st.ok)
-      throw InvalidArgument(::flexinv::detail::message(
-          "D is rank deficient: the pivot of D^T D at unknown ", st.unknown, " is ", st.ratio,
-          " of its diagonal, below rank_tolerance = ", tol,
-          ": the least-squares solution is not unique; use fewer control points or a longer transient_time"));
-    return f;
-  };
-  std::vector<char> all(static_cast<size_t>(2 * ell), 1), bounded(static_cast<size_t>(2 * ell));
-  for (size_t j = 0; j < bounded.size(); ++j) bounded[j] = always_free[j] ? 0 : 1;
-  const auto full = factor(all), free = factor(always_free);
   opt::SchurOperators<Scalar> ops;
+  ops.gram_diagonal = sne->gram_diagonal();
+  const auto full = std::make_shared<const typename Staged::Factor>(
+      sne->factor(std::vector<char>(static_cast<size_t>(2 * ell), 1), ops.gram_diagonal, tol));
+  if (const auto& st = full->status(); !st.ok)
+    throw InvalidArgument(::flexinv::detail::message(
+        "D is rank deficient: the pivot of D^T D at unknown ", st.unknown, " is ", st.ratio,
+        " of its diagonal, below rank_tolerance = ", tol,
+        ": the least-squares solution is not unique; use fewer control points or a longer transient_time"));
+  std::vector<char> bounded(static_cast<size_t>(2 * ell));
+  for (size_t j = 0; j < bounded.size(); ++j) bounded[j] = always_free[j] ? 0 : 1;
   ops.Sinv = sne->covariance(*full, bounded);
   ops.solve = [sne, full](const Vector<Scalar>& h) { return sne->solve(*full, h); };
-  ops.solve_free = [sne, free](const Vector<Scalar>& r) { return sne->solve(*free, r); };
-  ops.solve_fixed = [sne, diag, tol](const Vector<Scalar>& h, const std::vector<char>& fixed) {
+  ops.multiply = [sne](const Vector<Scalar>& v) { return sne->apply_transpose(sne->apply(v)); };
+  ops.factor_free = [sne, diag = ops.gram_diagonal, tol](const std::vector<char>& fixed)
+      -> std::function<Vector<Scalar>(const Vector<Scalar>&)> {
     std::vector<char> active(fixed.size());
     for (size_t j = 0; j < fixed.size(); ++j) active[j] = fixed[j] ? 0 : 1;
-    const auto f = sne->factor(active, diag, tol);
-    if (!f.status().ok) return Vector<Scalar>(Vector<Scalar>::Zero(h.size()));  // no step: the KKT check reports it
-    return sne->solve(f, h);
+    auto f = std::make_shared<const typename Staged::Factor>(sne->factor(active, diag, tol));
+    if (!f->status().ok) return {};
+    return [sne, f](const Vector<Scalar>& h) { return sne->solve(*f, h); };
   };
-  schur_.emplace(std::move(G), always_free, std::move(ops), tol);
+  schur_.emplace(2 * ell, always_free, std::move(ops), tol);
+}
+
+template <class Scalar>
+Matrix<Scalar> PseudoInverter<Scalar>::ca_gram() const {
+  // G_CA = [w1² RyᵀRy + w2² RuᵀRu, −w2² RuᵀBu; ·, w2² BuᵀBu] from the structure
+  // (each block written in place: no ℓ × ℓ temporaries)
+  const int ell = s_.control_points;
+  Matrix<Scalar> G(2 * ell, 2 * ell);
+  resp_.gram_into(w1_ * w1_, w2_ * w2_, G.topLeftCorner(ell, ell));
+  resp_.cross_u_into(bu_, G.topRightCorner(ell, ell));
+  G.topRightCorner(ell, ell) *= -(w2_ * w2_);
+  G.bottomLeftCorner(ell, ell) = G.topRightCorner(ell, ell).transpose();
+  bu_.gram_into(G.bottomRightCorner(ell, ell));
+  G.bottomRightCorner(ell, ell) *= w2_ * w2_;
+  return G;
 }
 
 /// The closed loop driven by a solution's r(t), evaluated exactly on a grid.

@@ -26,6 +26,7 @@
 #include <cstdint>
 #include <functional>
 #include <limits>
+#include <memory>
 #include <numeric>
 #include <string>
 #include <vector>
@@ -217,22 +218,22 @@ void subtract_gram_profile(Eigen::Ref<Matrix<Scalar>> S, const Matrix<Scalar>& W
 template <class Scalar = double>
 using LsqResidual = std::function<Scalar(const Vector<Scalar>& x, Vector<Scalar>& h)>;
 
-/// What BoxLsqSchur needs of G when the caller factors it by its structure
-/// instead (the pseudo-inversion's time stages, inversion/detail/pseudo_stages.hpp):
-/// no dense factorization of G is then made. U: the always-free unknowns, B
-/// the others, both in increasing order of index.
+/// What BoxLsqSchur needs of G = DᵀD when the caller factors it by its
+/// structure instead (the pseudo-inversion's time stages,
+/// inversion/detail/pseudo_stages.hpp): G is then neither formed nor factored
+/// densely. B: the unknowns not always free, in increasing order of index.
 template <class Scalar = double>
 struct SchurOperators {
-  Matrix<Scalar> Sinv;  ///< S⁻¹ = (G⁻¹)_BB
+  Vector<Scalar> gram_diagonal;  ///< G's diagonal (all > 0)
+  Matrix<Scalar> Sinv;           ///< S⁻¹ = (G⁻¹)_BB
   /// G⁻¹ h (h and the result: one entry per unknown)
   std::function<Vector<Scalar>(const Vector<Scalar>&)> solve;
-  /// G_UU⁻¹ r_U (r: one entry per unknown, the B entries ignored; the result
-  /// zero on B)
-  std::function<Vector<Scalar>(const Vector<Scalar>&)> solve_free;
-  /// G_FF⁻¹ h_F over the unknowns F with fixed[j] == 0 (the result zero on the
-  /// others); may be empty. Used by the refinement: the Newton step on the free
-  /// unknowns without the range-space projection's cancellation.
-  std::function<Vector<Scalar>(const Vector<Scalar>&, const std::vector<char>&)> solve_fixed;
+  /// G v
+  std::function<Vector<Scalar>(const Vector<Scalar>&)> multiply;
+  /// For the unknowns F with fixed[j] == 0: a solver of G_FF y_F = h_F (the
+  /// result zero off F), or an empty function when G_FF is numerically singular.
+  /// The final Newton steps on the free unknowns use it (no range-space projection).
+  std::function<std::function<Vector<Scalar>(const Vector<Scalar>&)>(const std::vector<char>& fixed)> factor_free;
 };
 
 /// Box-constrained least squares from the normal equations G = DᵀD, in which
@@ -252,7 +253,7 @@ class BoxLsqSchur {
   /// detail::gram_symmetry_tolerance, 1e-10 relative) or is singular (D rank
   /// deficient: a pivot below rank_tolerance, in (0, 1), times its diagonal).
   BoxLsqSchur(Matrix<Scalar> G, const std::vector<char>& always_free, Scalar rank_tolerance = Scalar(1e-14))
-      : G_(std::move(G)), tol_(rank_tolerance) {
+      : G_(std::move(G)), n_(G_.rows()), tol_(rank_tolerance) {
     const Eigen::Index n = G_.rows();
     ::flexinv::detail::require<DimensionError>(G_.cols() == n, "G must be square (got ", G_.rows(), "x", G_.cols(), ")");
     ::flexinv::detail::require<DimensionError>(n > 0, "G is 0x0: the problem has no unknowns; pass D with at least one column");
@@ -266,6 +267,7 @@ class BoxLsqSchur {
                                  G_(j, j), "); remove that unknown");
       (always_free[static_cast<size_t>(j)] ? U_ : B_).push_back(j);
     }
+    Gdiag_ = G_.diagonal();
     const Eigen::Index nu = static_cast<Eigen::Index>(U_.size()), nb = static_cast<Eigen::Index>(B_.size());
     // Profile of G_UB: column c is zero outside the rows [first, last] of U. When
     // the always-free unknowns are causal responses (a later unknown meets only
@@ -394,43 +396,39 @@ class BoxLsqSchur {
     }
   }
 
-  /// The same problem with S⁻¹ and the solves with G and G_UU given by the
-  /// caller (SchurOperators): G is still checked (square, finite, symmetric,
-  /// positive diagonal) and used for products, never factored. The bounded
-  /// unknowns' scale for the multipliers is G_BB's diagonal (S's is not formed).
-  BoxLsqSchur(Matrix<Scalar> G, const std::vector<char>& always_free, SchurOperators<Scalar> ops,
+  /// The same problem with G given through SchurOperators (n unknowns): S⁻¹,
+  /// the solves and the products come from the caller, nothing O(n³) is done
+  /// here and gram() is empty. The multipliers' scale in the active-set methods
+  /// is max |g| and max (G_BB)_jj (S itself is not formed).
+  BoxLsqSchur(Eigen::Index n, const std::vector<char>& always_free, SchurOperators<Scalar> ops,
               Scalar rank_tolerance = Scalar(1e-14))
-      : G_(std::move(G)), tol_(rank_tolerance) {
-    const Eigen::Index n = G_.rows();
-    ::flexinv::detail::require<DimensionError>(G_.cols() == n, "G must be square (got ", G_.rows(), "x", G_.cols(), ")");
-    ::flexinv::detail::require<DimensionError>(n > 0, "G is 0x0: the problem has no unknowns; pass D with at least one column");
+      : n_(n), tol_(rank_tolerance) {
+    ::flexinv::detail::require<DimensionError>(n > 0, "the problem has no unknowns (n = ", n, "); pass at least one");
     ::flexinv::detail::require_size("always_free", static_cast<long>(always_free.size()), n, "one flag per unknown");
+    ::flexinv::detail::require_size("SchurOperators::gram_diagonal", ops.gram_diagonal.size(), n, "G's diagonal");
     ::flexinv::detail::require(rank_tolerance > 0 && rank_tolerance < 1, "rank_tolerance must be in (0, 1) (got ",
                                rank_tolerance, ")");
-    if (!G_.allFinite()) ::flexinv::detail::require_all_finite("G (D^T D)", G_);
-    detail::check_symmetric("G (D^T D)", G_);
     for (int j = 0; j < n; ++j) {
-      ::flexinv::detail::require(G_(j, j) > 0, "D is rank deficient: column ", j, " is zero (G(", j, ",", j, ") = ",
-                                 G_(j, j), "); remove that unknown");
+      ::flexinv::detail::require(ops.gram_diagonal(j) > 0, "D is rank deficient: column ", j, " is zero (G(", j, ",", j,
+                                 ") = ", ops.gram_diagonal(j), "); remove that unknown");
       (always_free[static_cast<size_t>(j)] ? U_ : B_).push_back(j);
     }
     const Eigen::Index nb = static_cast<Eigen::Index>(B_.size());
     ::flexinv::detail::require<DimensionError>(ops.Sinv.rows() == nb && ops.Sinv.cols() == nb, "SchurOperators::Sinv must be ",
                                                nb, "x", nb, " (one row per bounded unknown), got ", ops.Sinv.rows(), "x",
                                                ops.Sinv.cols());
-    ::flexinv::detail::require(static_cast<bool>(ops.solve) && static_cast<bool>(ops.solve_free),
-                               "SchurOperators::solve and solve_free must both be set");
+    ::flexinv::detail::require(ops.solve && ops.multiply && ops.factor_free,
+                               "SchurOperators::solve, multiply and factor_free must all be set");
+    Gdiag_ = std::move(ops.gram_diagonal);
     Sinv_ = std::move(ops.Sinv);
     Sdiag_.resize(nb);
-    for (Eigen::Index i = 0; i < nb; ++i) Sdiag_(i) = G_(B_[static_cast<size_t>(i)], B_[static_cast<size_t>(i)]);
-    solve_ = std::move(ops.solve);
-    solve_free_ = std::move(ops.solve_free);
-    solve_fixed_ = std::move(ops.solve_fixed);
+    for (Eigen::Index i = 0; i < nb; ++i) Sdiag_(i) = Gdiag_(B_[static_cast<size_t>(i)]);
+    ops_ = std::make_shared<const SchurOperators<Scalar>>(std::move(ops));
   }
 
   /// Number of unknowns.
-  Eigen::Index size() const { return G_.rows(); }
-  /// G = DᵀD as given.
+  Eigen::Index size() const { return n_; }
+  /// G = DᵀD as given (empty when built from SchurOperators).
   const Matrix<Scalar>& gram() const { return G_; }
 
   /// Solves with g = Dᵀb, btb = bᵀb; lo/hi must be ±inf on the always-free
@@ -460,8 +458,7 @@ class BoxLsqSchur {
                              const LsqResidual<Scalar>& residual = {}) const {
     using ::flexinv::detail::message;
     const auto t0 = std::chrono::steady_clock::now();
-    const Eigen::Index n = G_.rows(), nu = static_cast<Eigen::Index>(U_.size()),
-                       nb = static_cast<Eigen::Index>(B_.size());
+    const Eigen::Index n = n_, nu = static_cast<Eigen::Index>(U_.size()), nb = static_cast<Eigen::Index>(B_.size());
     ::flexinv::detail::require_size("g", g.size(), n, "g = D^T b has one entry per unknown");
     ::flexinv::detail::require_all_finite("g (D^T b)", g);
     ::flexinv::detail::require(std::isfinite(btb) && btb >= 0, "btb = b^T b must be finite and >= 0 (got ", btb, ")");
@@ -498,50 +495,27 @@ class BoxLsqSchur {
       Luu_.transpose().template triangularView<Eigen::Upper>().solveInPlace(t);
       return t;
     };
-    // with SchurOperators: G⁻¹ and G_UU⁻¹ from the caller; v then holds x_U of
-    // the free minimizer (G_UU⁻¹ g_U) and recover_u re-solves with G_UU
-    const bool ops = static_cast<bool>(solve_);
-    auto full_of = [&](const Vector<Scalar>& hu, const Vector<Scalar>& hb) {
-      Vector<Scalar> h(n);
-      for (Eigen::Index i = 0; i < nu; ++i) h(U_[i]) = hu(i);
-      for (Eigen::Index i = 0; i < nb; ++i) h(B_[i]) = hb(i);
-      return h;
-    };
-    auto ops_reduce = [&](const Vector<Scalar>& hu, const Vector<Scalar>& hb, Vector<Scalar>& vu) {
-      const Vector<Scalar> xf = solve_free_(full_of(hu, hb));  // zero on B
-      vu = hu;  // recover solves with G_UU from h_U itself
-      const Vector<Scalar> Gx = G_ * xf;
-      Vector<Scalar> ht(nb);
-      for (Eigen::Index i = 0; i < nb; ++i) ht(i) = hb(i) - Gx(B_[i]);
-      return ht;
-    };
-    auto ops_recover = [&](const Vector<Scalar>& hu, const Vector<Scalar>& xb_part) {  // G_UU⁻¹ (h_U − G_UB x_B)
-      Vector<Scalar> xfull = Vector<Scalar>::Zero(n);
-      for (Eigen::Index i = 0; i < nb; ++i) xfull(B_[i]) = xb_part(i);
-      const Vector<Scalar> Gx = G_ * xfull;
-      Vector<Scalar> r = Vector<Scalar>::Zero(n);
-      for (Eigen::Index i = 0; i < nu; ++i) r(U_[i]) = hu(i) - Gx(U_[i]);
-      const Vector<Scalar> xf = solve_free_(r);
-      Vector<Scalar> t(nu);
-      for (Eigen::Index i = 0; i < nu; ++i) t(i) = xf(U_[i]);
-      return t;
-    };
-    auto ops_solve_B = [&](const Vector<Scalar>& hu, const Vector<Scalar>& hb) {  // (G⁻¹ h)_B = S⁻¹ h̃
-      const Vector<Scalar> xf = solve_(full_of(hu, hb));
-      Vector<Scalar> t(nb);
-      for (Eigen::Index i = 0; i < nb; ++i) t(i) = xf(B_[i]);
-      return t;
-    };
-    Vector<Scalar> v;
-    const Vector<Scalar> gt = ops ? ops_reduce(gu, gb, v) : reduce(gu, gb, v);
+    // with SchurOperators: the unconstrained minimizer from G⁻¹ (xfull), no reduction
+    const bool ops = static_cast<bool>(ops_);
+    Vector<Scalar> v, xfull, gt;
+    if (ops) {
+      xfull = ops_->solve(g);
+    } else {
+      gt = reduce(gu, gb, v);
+    }
     detail::FreeCholesky<Scalar> chol(Sinv_, tol_);
     Vector<Scalar> xb(nb);
     std::vector<BoundState> stb;
     detail::ActiveSetOutcome guess, bvls;
     bvls.converged = true;
     if (nb > 0) {
-      const Scalar gscale = gt.cwiseAbs().maxCoeff(), gdiag = Sdiag_.maxCoeff();
-      const Vector<Scalar> xu = ops ? ops_solve_B(gu, gb) : solve_S(gt);
+      const Scalar gscale = ops ? g.cwiseAbs().maxCoeff() : gt.cwiseAbs().maxCoeff(), gdiag = Sdiag_.maxCoeff();
+      Vector<Scalar> xu(nb);
+      if (ops) {
+        for (Eigen::Index i = 0; i < nb; ++i) xu(i) = xfull(B_[i]);
+      } else {
+        xu = solve_S(gt);
+      }
       std::vector<BoundState> start;
       if (warm.x.size() == n) {
         for (Eigen::Index i = 0; i < nb; ++i) xb(i) = warm.x(B_[i]);
@@ -559,45 +533,58 @@ class BoxLsqSchur {
     }
     Vector<Scalar> x(n);
     for (Eigen::Index i = 0; i < nb; ++i) x(B_[i]) = xb(i);
-    if (nu > 0) {
-      const Vector<Scalar> xu = ops ? ops_recover(v, xb) : recover_u(v, xb);
-      for (Eigen::Index i = 0; i < nu; ++i) x(U_[i]) = xu(i);
-    }
     BoxLsqResult<Scalar> res;
     Vector<Scalar> h;
-    if (residual) {
-      // corrected semi-normal refinement: one Newton step on the free unknowns, on D itself
-      std::vector<char> fixed;
-      if (solve_fixed_) {  // the bound unknowns (and the pinned ones) stay where they are
-        fixed.assign(static_cast<size_t>(n), 0);
-        for (Eigen::Index i = 0; i < nb; ++i)
-          fixed[static_cast<size_t>(B_[i])] = stb[static_cast<size_t>(i)] != BoundState::free || lob(i) == hib(i);
+    bool free_singular = false;  // SchurOperators: G_FF could not be factored
+    if (ops) {
+      // Newton steps on the free unknowns (U and the free bounded ones) from the
+      // active set's x_B and the unconstrained x_U, by a factorization of G_FF: the
+      // first solves (a quadratic), then refinement_steps more refine on D
+      for (Eigen::Index i = 0; i < nu; ++i) x(U_[i]) = xfull(U_[i]);
+      std::vector<char> fixed(static_cast<size_t>(n), 0);
+      for (Eigen::Index i = 0; i < nb; ++i)
+        fixed[static_cast<size_t>(B_[i])] = stb[static_cast<size_t>(i)] != BoundState::free || lob(i) == hib(i);
+      const auto free_solve = ops_->factor_free(fixed);
+      free_singular = !free_solve;
+      for (int step = 0; free_solve && step < 1 + settings.refinement_steps; ++step) {
+        if (residual) {
+          residual(x, h);  // h = Dᵀ(b − D x)
+          ::flexinv::detail::require_size("residual h", h.size(), n, "the residual operator must return D^T (b - D x)");
+          ::flexinv::detail::require_all_finite("residual h (D^T (b - D x))", h);
+        } else {
+          h = g - ops_->multiply(x);
+        }
+        const Vector<Scalar> dx = free_solve(h);
+        for (Eigen::Index i = 0; i < nb; ++i) {
+          if (fixed[static_cast<size_t>(B_[i])]) continue;
+          const Scalar moved = x(B_[i]) + dx(B_[i]), kept = std::min(std::max(moved, lob(i)), hib(i));
+          if (kept != moved) ++res.refinement_clipped;
+          x(B_[i]) = kept;
+        }
+        for (Eigen::Index i = 0; i < nu; ++i) x(U_[i]) += dx(U_[i]);
       }
+      if (residual) {
+        res.objective = residual(x, h);
+      } else {
+        const Vector<Scalar> Gx = ops_->multiply(x);
+        h = g - Gx;
+        res.objective = std::max(Scalar(0), x.dot(Gx) - 2 * g.dot(x) + btb);
+      }
+    } else if (nu > 0) {
+      const Vector<Scalar> xu = recover_u(v, xb);
+      for (Eigen::Index i = 0; i < nu; ++i) x(U_[i]) = xu(i);
+    }
+    if (!ops && residual) {
+      // corrected semi-normal refinement: one Newton step on the free unknowns, on D itself
       for (int step = 0; step < settings.refinement_steps; ++step) {
         residual(x, h);  // h = Dᵀ(b − D x)
         ::flexinv::detail::require_size("residual h", h.size(), n, "the residual operator must return D^T (b - D x)");
         ::flexinv::detail::require_all_finite("residual h (D^T (b - D x))", h);
-        if (solve_fixed_) {
-          const Vector<Scalar> dx = solve_fixed_(h, fixed);
-          for (Eigen::Index i = 0; i < nb; ++i) {
-            const Scalar moved = x(B_[i]) + dx(B_[i]), kept = std::min(std::max(moved, lob(i)), hib(i));
-            if (kept != moved) ++res.refinement_clipped;
-            x(B_[i]) = kept;
-          }
-          for (Eigen::Index i = 0; i < nu; ++i) x(U_[i]) += dx(U_[i]);
-          continue;
-        }
         Vector<Scalar> hu(nu), hb(nb), vu;
         for (Eigen::Index i = 0; i < nu; ++i) hu(i) = h(U_[i]);
         for (Eigen::Index i = 0; i < nb; ++i) hb(i) = h(B_[i]);
-        Vector<Scalar> db;
-        if (ops) {  // δ = S⁻¹ h̃ by the same S⁻¹ as the projection below: their roundings cancel
-          const Vector<Scalar> ht = ops_reduce(hu, hb, vu);
-          db = nb > 0 ? Vector<Scalar>(Sinv_ * ht) : Vector<Scalar>(0);
-        } else {
-          const Vector<Scalar> ht = reduce(hu, hb, vu);
-          db = nb > 0 ? solve_S(ht) : Vector<Scalar>(0);
-        }
+        const Vector<Scalar> ht = reduce(hu, hb, vu);
+        Vector<Scalar> db = nb > 0 ? solve_S(ht) : Vector<Scalar>(0);
         if (nb > 0 && !bvls.stuck) detail::project_to_free(Sinv_, chol, db);
         for (Eigen::Index i = 0; i < nb; ++i) {
           const Scalar moved = x(B_[i]) + db(i), kept = std::min(std::max(moved, lob(i)), hib(i));
@@ -606,12 +593,12 @@ class BoxLsqSchur {
           x(B_[i]) = kept;
         }
         if (nu > 0) {
-          const Vector<Scalar> du = ops ? ops_recover(vu, db) : recover_u(vu, db);
+          const Vector<Scalar> du = recover_u(vu, db);
           for (Eigen::Index i = 0; i < nu; ++i) x(U_[i]) += du(i);
         }
       }
       res.objective = residual(x, h);  // and h = −gradient, evaluated on D itself
-    } else {
+    } else if (!ops) {
       h = g - G_ * x;
       res.objective = std::max(Scalar(0), x.dot(G_ * x) - 2 * g.dot(x) + btb);
     }
@@ -628,7 +615,7 @@ class BoxLsqSchur {
       if (rj > r) { r = rj; worst = j; }
     }
     res.kkt_residual = r;
-    res.kkt_scale = std::max({g.cwiseAbs().maxCoeff(), G_.diagonal().maxCoeff() * x.cwiseAbs().maxCoeff(),
+    res.kkt_scale = std::max({g.cwiseAbs().maxCoeff(), Gdiag_.maxCoeff() * x.cwiseAbs().maxCoeff(),
                               std::numeric_limits<Scalar>::min()});
     const Scalar limit = settings.kkt_tolerance * res.kkt_scale;
     const std::string kkt = message("KKT residual ", r, " (worst at unknown ", worst, ") against ", limit,
@@ -656,6 +643,10 @@ class BoxLsqSchur {
       res.message = message("iteration cap: ", bvls.iterations, " single changes (max_iterations = ",
                             settings.max_iterations, ", 0 means 10 (n + 1)); ", kkt,
                             "; raise max_iterations or warm-start from this result");
+    } else if (free_singular) {
+      res.status = BoxLsqStatus::inaccurate;
+      res.message = message("inaccurate: the free block of G (this active set) is numerically singular, so the free "
+                            "unknowns were not solved for; ", kkt, "; D is nearly rank deficient: scale or drop dependent columns");
     } else if (res.refinement_clipped > 0) {
       res.status = BoxLsqStatus::refinement_clipped;
       res.message = message("the refinement on D moved ", res.refinement_clipped,
@@ -675,10 +666,10 @@ class BoxLsqSchur {
 
  private:
   Matrix<Scalar> G_, Luu_, W_, Ls_, Sinv_;  ///< Luu_, Ls_: factors in their lower triangles (upper: stale)
+  Eigen::Index n_ = 0;                        ///< unknowns
+  Vector<Scalar> Gdiag_;                      ///< diagonal of G
   Vector<Scalar> Sdiag_;                      ///< diagonal of the Schur complement S (with SchurOperators: of G_BB)
-  /// with SchurOperators: G⁻¹ and G_UU⁻¹ (empty: the dense factors above)
-  std::function<Vector<Scalar>(const Vector<Scalar>&)> solve_, solve_free_;
-  std::function<Vector<Scalar>(const Vector<Scalar>&, const std::vector<char>&)> solve_fixed_;
+  std::shared_ptr<const SchurOperators<Scalar>> ops_;  ///< null: the dense factors above
   std::vector<int> U_, B_;
   Scalar tol_;
 };

@@ -69,14 +69,113 @@ class StagedNormalEquations {
                         Index window)
       : phi_(std::move(phi)), Ct_(std::move(Ct)), cols_(std::move(cols)), m_(m), W_(std::max<Index>(window, 1)) {
     const Index n = phi_.rows();
-    pw_.push_back(Matrix<Scalar>::Identity(n, n));
-    for (Index s = 1; s <= W_; ++s) pw_.push_back(phi_ * pw_.back());
-    obs_.resize(W_);
-    for (Index s = 0; s < W_; ++s) obs_[static_cast<size_t>(s)] = Ct_ * pw_[static_cast<size_t>(s)];
-    by_first_.resize(cols_.size());
-    std::iota(by_first_.begin(), by_first_.end(), 0);
-    std::stable_sort(by_first_.begin(), by_first_.end(),
+    std::vector<Matrix<Scalar>> pw{Matrix<Scalar>::Identity(n, n)}, obs;
+    for (Index s = 1; s <= W_; ++s) pw.push_back(phi_ * pw.back());
+    for (Index s = 0; s < W_; ++s) obs.push_back(Ct_ * pw[static_cast<size_t>(s)]);
+    std::vector<int> by_first(cols_.size());
+    std::iota(by_first.begin(), by_first.end(), 0);
+    std::stable_sort(by_first.begin(), by_first.end(),
                      [&](int a, int b) { return cols_[static_cast<size_t>(a)].first < cols_[static_cast<size_t>(b)].first; });
+    // every column's rows in each window it meets, and what it leaves in z' (for
+    // all unknowns: a factorization over a subset takes its columns from these)
+    std::vector<int> T;
+    size_t ptr = 0;
+    for (Index K0 = 0; K0 < m_; K0 += W_) {
+      const Index K1 = std::min(m_, K0 + W_), w = K1 - K0;
+      Window win;
+      win.present = T;
+      win.nT = static_cast<Index>(T.size());
+      for (; ptr < by_first.size() && cols_[static_cast<size_t>(by_first[ptr])].first < K1; ++ptr)
+        win.present.push_back(by_first[ptr]);
+      const Index np = static_cast<Index>(win.present.size());
+      win.Ls.resize(2 * w, n);
+      for (Index k = K0; k < K1; ++k) win.Ls.middleRows(2 * (k - K0), 2) = obs[static_cast<size_t>(k - K0)];
+      win.Lc.setZero(2 * w, np);
+      win.tail.setZero(n, np);
+      win.stays.assign(static_cast<size_t>(np), 0);
+      win.Phw = pw[static_cast<size_t>(w)];
+      std::vector<int> Tn;
+      for (Index p = 0; p < np; ++p) {
+        const auto& c = cols_[static_cast<size_t>(win.present[static_cast<size_t>(p)])];
+        for (Index k = std::max(K0, c.first); k < K1; ++k) {
+          if (k < c.end)
+            win.Lc.block(2 * (k - K0), p, 2, 1) = c.values.col(k - c.first);
+          else if (c.tail)
+            win.Lc.block(2 * (k - K0), p, 2, 1).noalias() = obs[static_cast<size_t>(k - c.end)] * c.X;
+        }
+        if (c.end > K1) {
+          win.stays[static_cast<size_t>(p)] = 1;
+          Tn.push_back(win.present[static_cast<size_t>(p)]);
+        } else if (c.tail) {
+          win.tail.col(p).noalias() = pw[static_cast<size_t>(K1 - c.end)] * c.X;
+        }
+      }
+      windows_.push_back(std::move(win));
+      T = std::move(Tn);
+    }
+  }
+
+  /// D θ (2 rows per sample: output 0, output 1), window by window.
+  Vector<Scalar> apply(const Vector<Scalar>& theta) const {
+    const Index n = phi_.rows();
+    Vector<Scalar> r(2 * m_), sv = Vector<Scalar>::Zero(n), s1(n), tp;
+    Index row = 0;
+    for (const Window& win : windows_) {
+      tp.resize(static_cast<Index>(win.present.size()));
+      for (Index p = 0; p < tp.size(); ++p) tp(p) = theta(win.present[static_cast<size_t>(p)]);
+      auto rr = r.segment(row, win.Ls.rows());
+      rr.noalias() = win.Ls * sv;
+      rr.noalias() += win.Lc * tp;
+      s1.noalias() = win.Phw * sv;
+      s1.noalias() += win.tail * tp;
+      sv.swap(s1);
+      row += win.Ls.rows();
+    }
+    return r;
+  }
+  /// Dᵀ r (the adjoint of apply).
+  Vector<Scalar> apply_transpose(const Vector<Scalar>& r) const {
+    const Index n = phi_.rows();
+    Vector<Scalar> g = Vector<Scalar>::Zero(unknowns()), lam = Vector<Scalar>::Zero(n), l1(n), tp;
+    Index row = 2 * m_;
+    for (size_t I = windows_.size(); I-- > 0;) {
+      const Window& win = windows_[I];
+      row -= win.Ls.rows();
+      const auto rr = r.segment(row, win.Ls.rows());
+      tp.noalias() = win.Lc.transpose() * rr;
+      tp.noalias() += win.tail.transpose() * lam;
+      for (Index p = 0; p < tp.size(); ++p) g(win.present[static_cast<size_t>(p)]) += tp(p);
+      l1.noalias() = win.Ls.transpose() * rr;
+      l1.noalias() += win.Phw.transpose() * lam;
+      lam.swap(l1);
+    }
+    return g;
+  }
+
+  /// G's diagonal, ‖D e_j‖², from the structure (the tails by the observability
+  /// sums of C̃ Φ^s, accumulated backward in time): O(m n³ + ℓ n²).
+  Vector<Scalar> gram_diagonal() const {
+    const Index n = phi_.rows();
+    Vector<Scalar> d(unknowns());
+    std::vector<Index> order(cols_.size());
+    std::iota(order.begin(), order.end(), Index(0));
+    std::sort(order.begin(), order.end(),
+              [&](Index a, Index b) { return cols_[static_cast<size_t>(a)].end > cols_[static_cast<size_t>(b)].end; });
+    const Matrix<Scalar> Q = Ct_.transpose() * Ct_;
+    Matrix<Scalar> Wo = Matrix<Scalar>::Zero(n, n), tmp(n, n);  // Wo = Σ_{k ≥ K} Φ^(k−K)ᵀ Q Φ^(k−K) at K
+    Index K = m_;
+    for (const Index j : order) {
+      const auto& c = cols_[static_cast<size_t>(j)];
+      d(j) = c.values.squaredNorm();
+      if (!c.tail) continue;
+      for (; K > c.end; --K) {
+        tmp.noalias() = Wo * phi_;
+        Wo = Q;
+        Wo.noalias() += phi_.transpose() * tmp;
+      }
+      d(j) += c.X.dot(Wo * c.X);
+    }
+    return d;
   }
 
   Index unknowns() const { return static_cast<Index>(cols_.size()); }
@@ -110,57 +209,63 @@ class StagedNormalEquations {
   Factor factor(const std::vector<char>& active, const Vector<Scalar>& diag, Scalar tol) const {
     const Index n = phi_.rows();
     Factor f;
-    std::vector<int> T;  // straddlers at the current window start
-    size_t ptr = 0;
-    for (Index K0 = 0; K0 < m_; K0 += W_) {
-      const Index K1 = std::min(m_, K0 + W_), w = K1 - K0;
-      typename Factor::Stage st;
-      st.present = T;
-      st.nT = static_cast<Index>(T.size());
-      for (; ptr < by_first_.size() && cols_[static_cast<size_t>(by_first_[ptr])].first < K1; ++ptr)
-        if (active[static_cast<size_t>(by_first_[ptr])]) st.present.push_back(by_first_[ptr]);
-      const Index np = static_cast<Index>(st.present.size()), nz = n + st.nT, nn = np - st.nT;
-      st.L.setZero(2 * w, nz + nn);
-      for (Index k = K0; k < K1; ++k) st.L.block(2 * (k - K0), 0, 2, n) = obs_[static_cast<size_t>(k - K0)];
-      std::vector<int> Tn;
-      for (Index p = 0; p < np; ++p) {
-        const auto& c = cols_[static_cast<size_t>(st.present[static_cast<size_t>(p)])];
-        for (Index k = std::max(K0, c.first); k < K1; ++k) {
-          if (k < c.end)
-            st.L.block(2 * (k - K0), n + p, 2, 1) = c.values.col(k - c.first);
-          else if (c.tail)
-            st.L.block(2 * (k - K0), n + p, 2, 1).noalias() = obs_[static_cast<size_t>(k - c.end)] * c.X;
-        }
-        if (c.end > K1) Tn.push_back(st.present[static_cast<size_t>(p)]);
-      }
-      const Index nz1 = n + static_cast<Index>(Tn.size());
-      Matrix<Scalar> Pi = Matrix<Scalar>::Zero(nz1, nz + nn);
-      Pi.topLeftCorner(n, n) = pw_[static_cast<size_t>(w)];
+    f.stages_.resize(windows_.size());
+    std::vector<Index> cz, cn;  // the window's present columns in z (active straddlers) and new ones
+    for (size_t I = 0; I < windows_.size(); ++I) {
+      const Window& win = windows_[I];
+      auto& st = f.stages_[I];
+      cz.clear();
+      cn.clear();
+      for (Index p = 0; p < static_cast<Index>(win.present.size()); ++p)
+        if (active[static_cast<size_t>(win.present[static_cast<size_t>(p)])]) (p < win.nT ? cz : cn).push_back(p);
+      const Index nT = static_cast<Index>(cz.size()), nn = static_cast<Index>(cn.size()), nz = n + nT;
+      st.nT = nT;
+      st.present.clear();
+      for (const Index p : cz) st.present.push_back(win.present[static_cast<size_t>(p)]);
+      for (const Index p : cn) st.present.push_back(win.present[static_cast<size_t>(p)]);
+      // rows: [new | z] (the QR below eliminates the new unknowns first)
+      st.L.resize(win.Ls.rows(), nn + nz);
+      for (Index a = 0; a < nn; ++a) st.L.col(a) = win.Lc.col(cn[static_cast<size_t>(a)]);
+      st.L.middleCols(nn, n) = win.Ls;
+      for (Index a = 0; a < nT; ++a) st.L.col(nn + n + a) = win.Lc.col(cz[static_cast<size_t>(a)]);
+      // z' = Π [z; new]: the state part, then the straddlers that stay (active ones, in order)
+      Index nT1 = 0;
+      for (Index p = 0; p < static_cast<Index>(win.present.size()); ++p)
+        nT1 += win.stays[static_cast<size_t>(p)] && active[static_cast<size_t>(win.present[static_cast<size_t>(p)])];
+      st.Pz.setZero(n + nT1, nz);
+      st.Pn.setZero(n + nT1, nn);
+      st.Pz.topLeftCorner(n, n) = win.Phw;
       Index t = 0;
-      for (Index p = 0; p < np; ++p) {
-        const int id = st.present[static_cast<size_t>(p)];
-        const auto& c = cols_[static_cast<size_t>(id)];
-        if (c.end > K1) {
-          Pi(n + t++, n + p) = 1;
-        } else if (c.tail) {
-          Pi.block(0, n + p, n, 1).noalias() = pw_[static_cast<size_t>(K1 - c.end)] * c.X;
+      auto place = [&](Index p, auto&& col) {
+        if (win.stays[static_cast<size_t>(p)])
+          col(n + t++) = 1;
+        else
+          col.head(n) = win.tail.col(p);
+      };
+      // straddlers that stay keep their order in present; z' lists them before new ones
+      for (Index p = 0; p < static_cast<Index>(win.present.size()); ++p) {
+        if (!active[static_cast<size_t>(win.present[static_cast<size_t>(p)])]) continue;
+        if (p < win.nT) {
+          const Index a = static_cast<Index>(std::find(cz.begin(), cz.end(), p) - cz.begin());
+          auto col = st.Pz.col(n + a);
+          place(p, col);
+        } else {
+          const Index a = static_cast<Index>(std::find(cn.begin(), cn.end(), p) - cn.begin());
+          auto col = st.Pn.col(a);
+          place(p, col);
         }
       }
-      st.Pz = Pi.leftCols(nz);
-      st.Pn = Pi.rightCols(nn);
-      f.stages_.push_back(std::move(st));
-      T = std::move(Tn);
     }
+    const Index nlast = f.stages_.empty() ? n : f.stages_.back().Pz.rows();
     // backward sweep in square-root form: P = RᵀR, and per stage the QR of
     // [L_I; R Π] with the new unknowns first gives R_nn (H_nn = R_nnᵀR_nn), R_nz
     // and the next R (never LᵀL: the conditioning of D, not of G)
-    Matrix<Scalar> R(0, n + static_cast<Index>(T.size())), M;
+    Matrix<Scalar> R(0, nlast), M;
     for (size_t I = f.stages_.size(); I-- > 0;) {
       auto& st = f.stages_[I];
       const Index nz = st.Pz.cols(), nn = st.Pn.cols(), rl = st.L.rows(), rr = R.rows();
       M.resize(rl + rr, nn + nz);
-      M.topLeftCorner(rl, nn) = st.L.rightCols(nn);
-      M.topRightCorner(rl, nz) = st.L.leftCols(nz);
+      M.topRows(rl) = st.L;
       if (rr > 0) {
         M.bottomLeftCorner(rr, nn).noalias() = R * st.Pn;
         M.bottomRightCorner(rr, nz).noalias() = R * st.Pz;
@@ -227,63 +332,76 @@ class StagedNormalEquations {
   /// increasing order of c: the covariances carried forward through z.
   Matrix<Scalar> covariance(const Factor& f, const std::vector<char>& wanted) const {
     const Index n = phi_.rows();
-    std::vector<Index> pos(cols_.size(), -1);
-    Index nw = 0;
-    for (size_t c = 0; c < cols_.size(); ++c)
-      if (wanted[c]) pos[c] = nw++;
-    Matrix<Scalar> out = Matrix<Scalar>::Zero(nw, nw);
-    Matrix<Scalar> Sig = Matrix<Scalar>::Zero(n, n), C(n, 0), A, KS, Hinv, M, S1, C1, KC, Kw;
-    std::vector<Index> done;  // output positions of the columns of C
-    std::vector<Index> rows;  // rows of K (stage-local) that are wanted
+    Index nw = 0, nzmax = n;
+    for (size_t c = 0; c < cols_.size(); ++c) nw += wanted[c] ? 1 : 0;
+    for (const auto& st : f.stages_) nzmax = std::max(nzmax, st.Pz.rows());
+    // acc: G⁻¹ over the wanted unknowns in their order of appearance (upper
+    // triangle, written by column blocks); order[i]: the unknown that appeared i-th
+    Matrix<Scalar> acc(nw, nw);
+    std::vector<int> order;
+    order.reserve(static_cast<size_t>(nw));
+    Matrix<Scalar> Sig = Matrix<Scalar>::Zero(n, n), A, KS, Hinv, M, S1, Kw, PnH;
+    Matrix<Scalar> Cbuf(nzmax, nw), Cnext(nzmax, nw);  // C = Cov(z, earlier wanted): the top-left nz × nd block
+    Index nzc = n, nd = 0;
+    std::vector<Index> rows;
     for (const auto& st : f.stages_) {
-      const Index nz = st.Pz.cols(), nn = st.Pn.cols(), nd = static_cast<Index>(done.size());
+      const Index nz = st.Pz.cols(), nn = st.Pn.cols(), nz1 = st.Pz.rows();
       A = st.Pz;
-      if (nn == 0) {
-        C1.noalias() = A * C;
-        C.swap(C1);
-        S1.noalias() = A * Sig * A.transpose();
-        Sig = Scalar(0.5) * (S1 + S1.transpose());
-        continue;
-      }
-      A.noalias() += st.Pn * st.K;
-      Hinv = st.hsolve(Matrix<Scalar>::Identity(nn, nn));
-      KS.noalias() = st.K * Sig;
+      if (nn > 0) A.noalias() += st.Pn * st.K;
       rows.clear();
       for (Index j = 0; j < nn; ++j)
-        if (pos[static_cast<size_t>(st.present[static_cast<size_t>(st.nT + j)])] >= 0) rows.push_back(j);
+        if (wanted[static_cast<size_t>(st.present[static_cast<size_t>(st.nT + j)])]) rows.push_back(j);
       const Index nr = static_cast<Index>(rows.size());
+      if (nn > 0) {
+        Hinv = st.hsolve(Matrix<Scalar>::Identity(nn, nn));
+        KS.noalias() = st.K * Sig;
+      }
       if (nr > 0) {
         Kw.resize(nr, nz);
         for (Index a = 0; a < nr; ++a) Kw.row(a) = st.K.row(rows[static_cast<size_t>(a)]);
-        if (nd > 0) {
-          KC.noalias() = Kw * C;  // Cov(θ_new, earlier wanted)
-          for (Index a = 0; a < nr; ++a) {
-            const Index pa = pos[static_cast<size_t>(st.present[static_cast<size_t>(st.nT + rows[static_cast<size_t>(a)])])];
-            for (Index b = 0; b < nd; ++b) out(pa, done[static_cast<size_t>(b)]) = out(done[static_cast<size_t>(b)], pa) = KC(a, b);
-          }
-        }
+        if (nd > 0) acc.block(0, nd, nd, nr).noalias() = Cbuf.topLeftCorner(nzc, nd).transpose() * Kw.transpose();
         for (Index a = 0; a < nr; ++a)
-          for (Index b = 0; b < nr; ++b) {
+          for (Index b = 0; b <= a; ++b) {
             const Index ja = rows[static_cast<size_t>(a)], jb = rows[static_cast<size_t>(b)];
-            out(pos[static_cast<size_t>(st.present[static_cast<size_t>(st.nT + ja)])],
-                pos[static_cast<size_t>(st.present[static_cast<size_t>(st.nT + jb)])]) =
-                KS.row(ja).dot(st.K.row(jb)) + Hinv(ja, jb);
+            acc(nd + b, nd + a) = KS.row(ja).dot(st.K.row(jb)) + Hinv(ja, jb);
           }
       }
-      // Cov(z', θ_new) = A Σ Kᵀ + Π_n H⁻¹, wanted columns only; C' = [A C, that]
-      M.noalias() = A * KS.transpose();
-      M.noalias() += st.Pn * Hinv;
-      C1.resize(A.rows(), nd + nr);
-      if (nd > 0) C1.leftCols(nd).noalias() = A * C;
-      for (Index a = 0; a < nr; ++a) {
-        C1.col(nd + a) = M.col(rows[static_cast<size_t>(a)]);
-        done.push_back(pos[static_cast<size_t>(st.present[static_cast<size_t>(st.nT + rows[static_cast<size_t>(a)])])]);
+      // C' = [A C, Cov(z', θ_new,wanted)], Cov(z', θ_new) = A Σ Kᵀ + Π_n H⁻¹
+      if (nd > 0) Cnext.topLeftCorner(nz1, nd).noalias() = A * Cbuf.topLeftCorner(nzc, nd);
+      if (nr > 0) {
+        M.noalias() = A * KS.transpose();
+        M.noalias() += st.Pn * Hinv;
+        for (Index a = 0; a < nr; ++a) {
+          Cnext.block(0, nd + a, nz1, 1) = M.col(rows[static_cast<size_t>(a)]);
+          order.push_back(st.present[static_cast<size_t>(st.nT + rows[static_cast<size_t>(a)])]);
+        }
       }
-      C.swap(C1);
+      Cbuf.swap(Cnext);
+      nzc = nz1;
+      nd += nr;
       S1.noalias() = A * Sig * A.transpose();
-      S1.noalias() += st.Pn * Hinv * st.Pn.transpose();
+      if (nn > 0) {
+        PnH.noalias() = st.Pn * Hinv;
+        S1.noalias() += PnH * st.Pn.transpose();
+      }
       Sig = Scalar(0.5) * (S1 + S1.transpose());
+      (void)nz;
     }
+    acc.template triangularView<Eigen::StrictlyLower>() = acc.transpose();
+    // back to increasing order of the unknowns
+    std::vector<Index> pos(cols_.size(), -1), perm(static_cast<size_t>(nw));
+    Index k = 0;
+    for (size_t c = 0; c < cols_.size(); ++c)
+      if (wanted[c]) pos[c] = k++;
+    bool identity = true;
+    for (Index i = 0; i < nw; ++i) {
+      perm[static_cast<size_t>(i)] = pos[static_cast<size_t>(order[static_cast<size_t>(i)])];
+      identity = identity && perm[static_cast<size_t>(i)] == i;
+    }
+    if (identity) return acc;
+    Matrix<Scalar> out(nw, nw);
+    for (Index j = 0; j < nw; ++j)
+      for (Index i = 0; i < nw; ++i) out(perm[static_cast<size_t>(i)], perm[static_cast<size_t>(j)]) = acc(i, j);
     return out;
   }
 
@@ -291,8 +409,16 @@ class StagedNormalEquations {
   Matrix<Scalar> phi_, Ct_;
   std::vector<StagedColumn<Scalar>> cols_;
   Index m_ = 0, W_ = 1;
-  std::vector<Matrix<Scalar>> pw_, obs_;  ///< Φ^s (s ≤ W), C̃ Φ^s (s < W)
-  std::vector<int> by_first_;
+  /// One window of samples with every column it meets (present: the
+  /// straddlers at its start, nT of them, then the new ones).
+  struct Window {
+    std::vector<int> present;
+    Index nT = 0;
+    Matrix<Scalar> Ls, Lc;    ///< its rows of D: for the state s, for the present columns
+    Matrix<Scalar> tail, Phw; ///< what each present column adds to s' (if its tail starts here); Φ^w
+    std::vector<char> stays;  ///< the column straddles the window's end (it stays in z')
+  };
+  std::vector<Window> windows_;
 };
 
 }  // namespace flexinv::inversion::detail
