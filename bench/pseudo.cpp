@@ -190,7 +190,7 @@ void BM_Pipeline(benchmark::State& state) {
 }
 
 // The whole pipeline with the factorization forced (range 1: 0 dense, 1 staged):
-// where PseudoFactorization::automatic switches (ℓ ≥ 320).
+// where PseudoFactorization::automatic switches (ℓ ≥ 160).
 void BM_PipelineFactorization(benchmark::State& state) {
   const auto loop = paper_loop();
   auto s = paper_settings(int(state.range(0)), 3);
@@ -222,5 +222,5 @@ BENCHMARK(BM_BoxSolveWarm)->Args({120, 3})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SolveTransition)->Args({120, 3})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Pipeline)->Args({120, 3})->Args({240, 3})->Args({480, 3})->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_PipelineFactorization)
-    ->ArgsProduct({{120, 240, 320, 480}, {0, 1}})
+    ->ArgsProduct({{120, 160, 200, 240, 320, 480}, {0, 1}})
     ->Unit(benchmark::kMillisecond);

@@ -194,6 +194,12 @@ void bind_jetto(nb::module_& m) {
   nb::enum_<EffortBound>(m, "EffortBound", "Which effort constraint CA enforces.")
       .value("CONTROL_POINTS", EffortBound::control_points)
       .value("SAMPLES", EffortBound::samples);
+  nb::enum_<PseudoFactorization>(m, "PseudoFactorization",
+                                            "How CA factors D^T D: AUTOMATIC (staged from 160 control points), "
+                                            "DENSE (O(l^3)) or STAGED (time windows, O(l^2 n)).")
+      .value("AUTOMATIC", PseudoFactorization::automatic)
+      .value("DENSE", PseudoFactorization::dense)
+      .value("STAGED", PseudoFactorization::staged);
 
   using BS = opt::BoxLsqSettings<double>;
   nb::class_<BS>(m, "BoxLsqSettings")
@@ -216,6 +222,7 @@ void bind_jetto(nb::module_& m) {
       .def_rw("effort_bound", &PSet::effort_bound)
       .def_rw("pin_final", &PSet::pin_final)
       .def_rw("dc_gain_tolerance", &PSet::dc_gain_tolerance)
+      .def_rw("factorization", &PSet::factorization)
       .def_rw("box", &PSet::box);
 
   using PI = PseudoInverter<double>;

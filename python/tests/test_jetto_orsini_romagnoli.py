@@ -69,6 +69,26 @@ def test_ca_through_scipy_lsim_stays_in_the_bounds_and_tracks(paper):
     assert np.max(np.abs(yu[t >= 6, 0] - 1.0)) < 0.02
 
 
+def test_staged_and_dense_factorizations_agree_and_simulate_alike(paper):
+    # the time-staged factorization (no O(l^3) step) against the dense one on the
+    # paper problem at l = 240: the same control points, checked again by lsim
+    ex, s, loop, _, desired = paper
+    out = {}
+    for fac in (flexinv.PseudoFactorization.DENSE, flexinv.PseudoFactorization.STAGED):
+        st = ex.settings_of(s)
+        st.control_points = 240
+        st.factorization = fac
+        ca = flexinv.PseudoInverter(loop, st).solve(flexinv.Approach.CONSTRAINED, desired)
+        assert ca.box.status == flexinv.BoxLsqStatus.OPTIMAL
+        out[fac] = ca
+    a, b = out[flexinv.PseudoFactorization.DENSE], out[flexinv.PseudoFactorization.STAGED]
+    assert np.max(np.abs(a.c_u - b.c_u)) <= 1e-9 * np.max(np.abs(a.c_u))
+    assert np.max(np.abs(a.c_r - b.c_r)) <= 1e-9 * np.max(np.abs(a.c_r))
+    t = np.linspace(0, s["transient_time"], 15001)
+    _, yu, _ = signal.lsim((loop.A, loop.B, loop.C, loop.D), b.reference(t), t)
+    assert np.max(np.abs(yu[t >= 6, 0] - 1.0)) < 0.02
+
+
 def test_built_once_solved_many(paper):
     ex, s, loop, inv, desired = paper
     first = inv.solve(flexinv.Approach.CONSTRAINED, desired)

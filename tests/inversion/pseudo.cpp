@@ -614,6 +614,13 @@ TEST_CASE("staged normal equations: G^-1 g, G_UU^-1 g and (G^-1)_BB against a lo
     CHECK(eu <= 1e-9);
     CHECK(es <= 1e-8);
     CHECK(ex <= 10 * ex_dense + 1e-12);  // never much worse than the dense Cholesky of G
+    // the structure's own products and diagonal against the dense D
+    const VectorXd Dg = D * g, DtDg = D.transpose() * Dg;
+    VectorXd Dg_rows(2 * m);  // apply() interleaves the two outputs per sample
+    for (long k = 0; k < m; ++k) Dg_rows(2 * k) = Dg(k), Dg_rows(2 * k + 1) = Dg(m + k);
+    CHECK((sne.apply(g) - Dg_rows).cwiseAbs().maxCoeff() <= 1e-13 * Dg.cwiseAbs().maxCoeff());
+    CHECK((sne.apply_transpose(sne.apply(g)) - DtDg).cwiseAbs().maxCoeff() <= 1e-12 * DtDg.cwiseAbs().maxCoeff());
+    CHECK((sne.gram_diagonal() - G.diagonal()).cwiseQuotient(G.diagonal()).cwiseAbs().maxCoeff() <= 1e-12);
     char line[220];
     std::snprintf(line, sizeof line,
                   "staged l = %d%s (window %ld): G^-1 g %.2e, G_UU^-1 g %.2e, (G^-1)_BB %.2e; dense Cholesky of G "
@@ -822,6 +829,14 @@ TEST_CASE("clear errors: A1, A2, t_t <= t_s, too few control points, infeasible 
   few.control_points = 4;
   few.degree = 3;
   CHECK_THROWS_AS(PseudoInverter<double>(sys, few), flexinv::InvalidArgument);
+  // more control points than samples: D is rank deficient, refused by either factorization
+  for (const auto fac : {flexinv::inversion::PseudoFactorization::dense, flexinv::inversion::PseudoFactorization::staged}) {
+    PseudoSettings<double> many = s;
+    many.transient_time = 0.2;  // 21 samples for 30 control points of û
+    many.control_points = 30;
+    many.factorization = fac;
+    CHECK_THROWS_WITH(PseudoInverter<double>(sys, many), Catch::Contains("rank deficient"));
+  }
   // t_t / t_s' not an integer
   PseudoSettings<double> odd = s;
   odd.sample_step = 0.007;

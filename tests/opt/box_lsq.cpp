@@ -278,6 +278,110 @@ TEST_CASE("Schur-eliminated solver agrees with the plain one and with planted so
                               VectorXd::Constant(5, 1.0)), flexinv::InvalidArgument);
 }
 
+namespace {
+// SchurOperators as a caller with its own factorization would pass them: here
+// from dense LLT factors of G (the structure is the caller's business; the
+// solver's side is what these tests check).
+flexinv::opt::SchurOperators<double> dense_operators(const MatrixXd& G, const std::vector<char>& free_) {
+  flexinv::opt::SchurOperators<double> ops;
+  const long n = G.rows();
+  ops.gram_diagonal = G.diagonal();
+  const MatrixXd Gi = G.llt().solve(MatrixXd::Identity(n, n));
+  std::vector<long> B;
+  for (long j = 0; j < n; ++j)
+    if (!free_[static_cast<size_t>(j)]) B.push_back(j);
+  ops.Sinv.resize(static_cast<long>(B.size()), static_cast<long>(B.size()));
+  for (size_t a = 0; a < B.size(); ++a)
+    for (size_t c = 0; c < B.size(); ++c) ops.Sinv(long(a), long(c)) = Gi(B[a], B[c]);
+  ops.solve = [G](const VectorXd& h) { return VectorXd(G.llt().solve(h)); };
+  ops.multiply = [G](const VectorXd& v) { return VectorXd(G * v); };
+  ops.factor_free = [G](const std::vector<char>& fixed) -> std::function<VectorXd(const VectorXd&)> {
+    std::vector<long> F;
+    for (long j = 0; j < G.rows(); ++j)
+      if (!fixed[static_cast<size_t>(j)]) F.push_back(j);
+    MatrixXd Gf(long(F.size()), long(F.size()));
+    for (size_t a = 0; a < F.size(); ++a)
+      for (size_t c = 0; c < F.size(); ++c) Gf(long(a), long(c)) = G(F[a], F[c]);
+    const Eigen::LLT<MatrixXd> llt(Gf);
+    if (llt.info() != Eigen::Success) return {};
+    return [F, llt, n = G.rows()](const VectorXd& h) {
+      VectorXd hf(long(F.size()));
+      for (size_t a = 0; a < F.size(); ++a) hf(long(a)) = h(F[a]);
+      const VectorXd y = llt.solve(hf);
+      VectorXd out = VectorXd::Zero(n);
+      for (size_t a = 0; a < F.size(); ++a) out(F[a]) = y(long(a));
+      return out;
+    };
+  };
+  return ops;
+}
+}  // namespace
+
+TEST_CASE("BoxLsqSchur from SchurOperators: planted solutions and active sets, as the dense-factor solver") {
+  // The mode the staged pseudo-inversion uses (no G inside the solver): the
+  // unconstrained minimizer from G⁻¹, the active-set methods on S⁻¹, then Newton
+  // steps on the free block. Planted problems (f, active set and multipliers
+  // chosen) with and without a residual operator.
+  const auto seed = flexinv::testing::seed() + 29;
+  Rng rng(seed);
+  const int count = flexinv::testing::count(30);
+  for (int rep = 0; rep < count; ++rep) {
+    const int n = 4 + rep % 25, m = n + 6 + rep % 9;
+    const Planted p = planted(rng, m, n);
+    std::vector<char> fr(static_cast<size_t>(n), 0);
+    for (int j = 0; j < n; ++j) fr[static_cast<size_t>(j)] = (std::isinf(p.lo(j)) && std::isinf(p.hi(j))) ? 1 : 0;
+    const MatrixXd G = p.D.transpose() * p.D;
+    const VectorXd g = p.D.transpose() * p.b;
+    const flexinv::opt::BoxLsqSchur<double> ops(n, fr, dense_operators(G, fr));
+    CHECK(ops.size() == n);
+    CHECK(ops.gram().size() == 0);
+    CAPTURE(seed, rep, m, n);
+    const auto on_d = ops.solve(g, p.b.squaredNorm(), p.lo, p.hi, {}, {}, &p.D, &p.b);
+    const auto normal = ops.solve(g, p.b.squaredNorm(), p.lo, p.hi);  // no D: residual from G
+    for (const auto* res : {&on_d, &normal}) {
+      REQUIRE(inside(res->x, p.lo, p.hi));
+      CHECK(res->status == BoxLsqStatus::optimal);
+      CHECK(res->state == p.state);
+      CHECK((res->x - p.f).cwiseAbs().maxCoeff() <= 1e-9 * (1 + p.f.cwiseAbs().maxCoeff()));
+    }
+    const auto dense = flexinv::opt::BoxLsqSchur<double>(G, fr).solve(g, p.b.squaredNorm(), p.lo, p.hi, {}, {}, &p.D, &p.b);
+    CHECK(on_d.objective == Approx(dense.objective).epsilon(1e-9).margin(1e-14));
+  }
+}
+
+TEST_CASE("BoxLsqSchur from SchurOperators: clear errors, and a singular free block is reported inaccurate") {
+  using flexinv::DimensionError;
+  using flexinv::InvalidArgument;
+  Rng rng(flexinv::testing::seed() + 31);
+  const Planted p = planted(rng, 14, 6);
+  std::vector<char> fr(6, 0);
+  fr[0] = fr[1] = 1;
+  const MatrixXd G = p.D.transpose() * p.D;
+  auto ops = dense_operators(G, fr);
+  auto bad = ops;
+  bad.Sinv = MatrixXd::Identity(3, 3);
+  CHECK_THROWS_WITH((flexinv::opt::BoxLsqSchur<double>(6, fr, bad)), Catch::Contains("Sinv must be 4x4"));
+  bad = ops;
+  bad.multiply = {};
+  CHECK_THROWS_WITH((flexinv::opt::BoxLsqSchur<double>(6, fr, bad)), Catch::Contains("must all be set"));
+  bad = ops;
+  bad.gram_diagonal(3) = 0;
+  CHECK_THROWS_WITH((flexinv::opt::BoxLsqSchur<double>(6, fr, bad)), Catch::Contains("column 3 is zero"));
+  CHECK_THROWS_AS((flexinv::opt::BoxLsqSchur<double>(0, {}, ops)), DimensionError);
+  CHECK_THROWS_AS((flexinv::opt::BoxLsqSchur<double>(6, std::vector<char>(5, 0), ops)), DimensionError);
+  // a caller whose free-block factorization fails: no Newton step, status inaccurate
+  bad = ops;
+  bad.factor_free = [](const std::vector<char>&) { return std::function<VectorXd(const VectorXd&)>{}; };
+  const flexinv::opt::BoxLsqSchur<double> solver(6, fr, bad);
+  VectorXd lo = p.lo, hi = p.hi;
+  lo.head(2).setConstant(-inf);
+  hi.head(2).setConstant(inf);
+  const auto res = solver.solve(VectorXd(p.D.transpose() * p.b), p.b.squaredNorm(), lo, hi, {}, {}, &p.D, &p.b);
+  CHECK(res.status == BoxLsqStatus::inaccurate);
+  CHECK_THAT(res.message, Catch::Contains("numerically singular"));
+  CHECK(inside(res.x, lo, hi));
+}
+
 // ---------------------------------------------------------------------------
 // Statuses: each one produced by a problem built for it.
 

@@ -61,13 +61,14 @@ enum class EffortBound {
 
 /// How the constrained approach factors its normal equations G = DᵀD.
 enum class PseudoFactorization {
-  /// staged for ℓ ≥ 320 control points, dense below (the measured crossover on
-  /// the section V loop: bench/pseudo.cpp, docs/benchmarks.md)
+  /// staged for ℓ ≥ 160 control points, dense below (the crossover measured on
+  /// the section V loop, n = 7, 1501 samples: BM_PipelineFactorization in
+  /// bench/pseudo.cpp, docs/pseudo_inversion.md)
   automatic,
   /// dense Cholesky factors of G_UU and of the Schur complement S, and S⁻¹: O(ℓ³)
   dense,
-  /// time stages on D's rows in square-root form (detail/pseudo_stages.hpp): O(ℓ² n),
-  /// no O(ℓ³) step, G never factored
+  /// time windows on D's rows in square-root form (detail/pseudo_stages.hpp):
+  /// O(ℓ² (n + d)) for S⁻¹, O(ℓ (n + d)²) per factorization, G never formed
   staged,
 };
 
@@ -608,20 +609,21 @@ void PseudoInverter<Scalar>::build() {
   std::vector<char> always_free(static_cast<size_t>(2 * ell), 0);
   for (int i = 0; i < (s_.pin_final ? ell - 1 : ell); ++i) always_free[static_cast<size_t>(i)] = 1;
   const bool staged = s_.factorization == PseudoFactorization::staged ||
-                      (s_.factorization == PseudoFactorization::automatic && ell >= 320);
+                      (s_.factorization == PseudoFactorization::automatic && ell >= 160);
   if (!staged) {
     schur_.emplace(ca_gram(), always_free, s_.box.rank_tolerance);
     return;
   }
   // G is neither formed nor factored densely: the time-staged sweeps
   // (detail/pseudo_stages.hpp) give G⁻¹, S⁻¹ = (G⁻¹)_BB in O(ℓ² n) and the free
-  // blocks' factors, on D's rows (square-root form). Windows of about 8 knot
-  // spans: 8 new control points of each kind per stage.
+  // blocks' factors, on D's rows (square-root form). Windows of about 6 knot
+  // spans (6 new control points of each kind per stage: the fastest of 4-16
+  // spans at l = 120 and 480 in BM_PipelineFactorization).
   std::vector<detail::StagedColumn<Scalar>> cols;
   resp_.staged_columns(w1_, w2_, cols);
   bu_.staged_columns(-w2_, cols);
   const Scalar span_samples = s_.transient_time / Scalar(ell - d) / s_.sample_step;
-  const Index window = std::max<Index>(8, static_cast<Index>(std::ceil(8 * span_samples)));
+  const Index window = std::max<Index>(8, static_cast<Index>(std::ceil(6 * span_samples)));
   using Staged = detail::StagedNormalEquations<Scalar>;
   auto sne = std::make_shared<const Staged>(resp_.phi(), resp_.output_map(w1_, w2_), std::move(cols), m, window);
   const Scalar tol = s_.box.rank_tolerance;

@@ -340,12 +340,20 @@ class StagedNormalEquations {
     Matrix<Scalar> acc(nw, nw);
     std::vector<int> order;
     order.reserve(static_cast<size_t>(nw));
-    Matrix<Scalar> Sig = Matrix<Scalar>::Zero(n, n), A, KS, Hinv, M, S1, Kw, PnH;
-    Matrix<Scalar> Cbuf(nzmax, nw), Cnext(nzmax, nw);  // C = Cov(z, earlier wanted): the top-left nz × nd block
-    Index nzc = n, nd = 0;
+    // Cov(z_J, earlier wanted) = [Π C_b, C_r]: C_b at a base stage (its columns
+    // are the first nb of acc), Π = A_{J-1}···A_base, C_r the columns new since,
+    // carried every stage; re-based every kRebase columns. So the z-transition
+    // touches every earlier column once per kRebase new ones, not once per stage.
+    constexpr Index kRebase = 64;
+    Matrix<Scalar> Sig = Matrix<Scalar>::Zero(n, n), A, KS, Hinv, M, S1, Kw, PnH, T;
+    Index nnmax = 0;
+    for (const auto& st : f.stages_) nnmax = std::max(nnmax, st.Pn.cols());
+    Matrix<Scalar> Cb(nzmax, nw), Cr(nzmax, nw), Crn(nzmax, nw), Pi = Matrix<Scalar>::Identity(n, n);
+    Matrix<Scalar> Y(kRebase + nnmax, nzmax);  // rows K_w Π of the columns new since the base
+    Index nzb = n, nb = 0, nr_ = 0, nzc = n;  // base rows / columns, recent columns, rows of z now
     std::vector<Index> rows;
     for (const auto& st : f.stages_) {
-      const Index nz = st.Pz.cols(), nn = st.Pn.cols(), nz1 = st.Pz.rows();
+      const Index nz = st.Pz.cols(), nn = st.Pn.cols(), nz1 = st.Pz.rows(), nd = nb + nr_;
       A = st.Pz;
       if (nn > 0) A.noalias() += st.Pn * st.K;
       rows.clear();
@@ -359,33 +367,47 @@ class StagedNormalEquations {
       if (nr > 0) {
         Kw.resize(nr, nz);
         for (Index a = 0; a < nr; ++a) Kw.row(a) = st.K.row(rows[static_cast<size_t>(a)]);
-        if (nd > 0) acc.block(0, nd, nd, nr).noalias() = Cbuf.topLeftCorner(nzc, nd).transpose() * Kw.transpose();
+        if (nb > 0) Y.block(nr_, 0, nr, nzb).noalias() = Kw * Pi;  // the base block waits for the re-base (one product)
+        if (nr_ > 0) acc.block(nb, nd, nr_, nr).noalias() = Cr.topLeftCorner(nzc, nr_).transpose() * Kw.transpose();
         for (Index a = 0; a < nr; ++a)
           for (Index b = 0; b <= a; ++b) {
             const Index ja = rows[static_cast<size_t>(a)], jb = rows[static_cast<size_t>(b)];
             acc(nd + b, nd + a) = KS.row(ja).dot(st.K.row(jb)) + Hinv(ja, jb);
           }
       }
-      // C' = [A C, Cov(z', θ_new,wanted)], Cov(z', θ_new) = A Σ Kᵀ + Π_n H⁻¹
-      if (nd > 0) Cnext.topLeftCorner(nz1, nd).noalias() = A * Cbuf.topLeftCorner(nzc, nd);
+      // z' = A z + Π_n ε: Π ← A Π, C_r ← [A C_r, Cov(z', θ_new,wanted)] with
+      // Cov(z', θ_new) = A Σ Kᵀ + Π_n H⁻¹
+      T.noalias() = A * Pi;
+      Pi.swap(T);
+      if (nr_ > 0) Crn.topLeftCorner(nz1, nr_).noalias() = A * Cr.topLeftCorner(nzc, nr_);
       if (nr > 0) {
         M.noalias() = A * KS.transpose();
         M.noalias() += st.Pn * Hinv;
         for (Index a = 0; a < nr; ++a) {
-          Cnext.block(0, nd + a, nz1, 1) = M.col(rows[static_cast<size_t>(a)]);
+          Crn.block(0, nr_ + a, nz1, 1) = M.col(rows[static_cast<size_t>(a)]);
           order.push_back(st.present[static_cast<size_t>(st.nT + rows[static_cast<size_t>(a)])]);
         }
       }
-      Cbuf.swap(Cnext);
+      Cr.swap(Crn);
       nzc = nz1;
-      nd += nr;
+      nr_ += nr;
+      if (nr_ >= kRebase || &st == &f.stages_.back()) {  // C_b ← [Π C_b, C_r], Π ← I
+        if (nb > 0 && nr_ > 0)
+          acc.block(0, nb, nb, nr_).noalias() = Cb.topLeftCorner(nzb, nb).transpose() * Y.topLeftCorner(nr_, nzb).transpose();
+        if (nb > 0) Crn.topLeftCorner(nz1, nb).noalias() = Pi * Cb.topLeftCorner(nzb, nb);
+        Crn.block(0, nb, nz1, nr_) = Cr.topLeftCorner(nz1, nr_);
+        Cb.swap(Crn);
+        nb += nr_;
+        nr_ = 0;
+        nzb = nz1;
+        Pi.setIdentity(nz1, nz1);
+      }
       S1.noalias() = A * Sig * A.transpose();
       if (nn > 0) {
         PnH.noalias() = st.Pn * Hinv;
         S1.noalias() += PnH * st.Pn.transpose();
       }
       Sig = Scalar(0.5) * (S1 + S1.transpose());
-      (void)nz;
     }
     acc.template triangularView<Eigen::StrictlyLower>() = acc.transpose();
     // back to increasing order of the unknowns
