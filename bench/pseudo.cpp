@@ -113,12 +113,15 @@ void export_qp(const Problem& p, int ell) {
   put(extra, 3);
 }
 
+// The inverter's constructor: D's structure and CA's factorization (dense
+// from the Gram matrix below l = 160, staged from D's rows above).
 void BM_BuildDesign(benchmark::State& state) {
   const auto loop = paper_loop();
   const auto s = paper_settings(int(state.range(0)), int(state.range(1)));
   for (auto _ : state) {
     inversion::PseudoInverter<double> inv(loop, s);
-    benchmark::DoNotOptimize(inv.gram(Approach::constrained).data());
+    benchmark::DoNotOptimize(&inv);
+    benchmark::ClobberMemory();
   }
 }
 

@@ -447,8 +447,9 @@ TEST_CASE("CA on Jetto, Orsini & Romagnoli section V: optimal on the dense D, u 
 }
 
 TEST_CASE("CA at l = 240 and 480: the structured Schur solve equals a dense reference (KKT on D, planted optimum)") {
-  // The CA solver eliminates the reference points with a Schur complement that
-  // exploits the zeros of D^T D (responses are causal, basis functions local).
+  // At l = 240 and 480 the CA solver runs the staged factorization (automatic
+  // from l = 160: time windows of D's rows, no dense D^T D; the dense Schur path
+  // is compared with it at l = 120 in "CA staged and dense factorizations ...").
   // Reference path: the dense D formed column by column (checked against RK4 and
   // a 50-digit build above), its Gram matrix by a plain product, an LDLT of it
   // for the planted problem, and a solve with the reference points shuffled (no

@@ -61,9 +61,11 @@ enum class EffortBound {
 
 /// How the constrained approach factors its normal equations G = DᵀD.
 enum class PseudoFactorization {
-  /// staged for ℓ ≥ 160 control points, dense below (the crossover measured on
-  /// the section V loop, n = 7, 1501 samples: BM_PipelineFactorization in
-  /// bench/pseudo.cpp, docs/pseudo_inversion.md)
+  /// staged for ℓ ≥ 160 control points, dense below (the crossover of build +
+  /// solve measured on the section V loop, n = 7, 1501 samples:
+  /// BM_PipelineFactorization in bench/pseudo.cpp, docs/pseudo_inversion.md).
+  /// A staged solve factors its free block each time, so for many re-solves on
+  /// one inverter dense is faster up to ℓ ≈ 480 (0.6 vs 1.4 ms at ℓ = 240).
   automatic,
   /// dense Cholesky factors of G_UU and of the Schur complement S, and S⁻¹: O(ℓ³)
   dense,

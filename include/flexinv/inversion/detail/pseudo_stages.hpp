@@ -421,10 +421,11 @@ class StagedNormalEquations {
       identity = identity && perm[static_cast<size_t>(i)] == i;
     }
     if (identity) return acc;
-    Matrix<Scalar> out(nw, nw);
-    for (Index j = 0; j < nw; ++j)
-      for (Index i = 0; i < nw; ++i) out(perm[static_cast<size_t>(i)], perm[static_cast<size_t>(j)]) = acc(i, j);
-    return out;
+    Eigen::PermutationMatrix<Eigen::Dynamic, Eigen::Dynamic, Index> P(nw);  // P e_i = e_perm[i], applied in place
+    for (Index i = 0; i < nw; ++i) P.indices()(i) = perm[static_cast<size_t>(i)];
+    acc = P * acc;
+    acc = acc * P.transpose();
+    return acc;
   }
 
  private:

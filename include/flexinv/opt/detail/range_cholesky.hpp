@@ -22,7 +22,7 @@ namespace flexinv::opt::detail {
 template <class Scalar>
 class FreeCholesky {
  public:
-  FreeCholesky(const Matrix<Scalar>& G, Scalar rank_tol) : G_(G), tol_(rank_tol), L_(G.rows(), G.rows()) {}
+  FreeCholesky(const Matrix<Scalar>& G, Scalar rank_tol) : G_(G), tol_(rank_tol) {}
 
   const std::vector<int>& free() const { return F_; }
   int size() const { return static_cast<int>(F_.size()); }
@@ -31,6 +31,7 @@ class FreeCholesky {
   bool factor(const std::vector<int>& F) {
     F_ = F;
     const int k = size();
+    reserve(k);
     for (int c = 0; c < k; ++c)
       for (int r = c; r < k; ++r) L_(r, c) = G_(F_[r], F_[c]);
     auto block = L_.topLeftCorner(k, k);
@@ -52,6 +53,7 @@ class FreeCholesky {
   /// Appends variable j; false (and no change) when it would make the block singular.
   bool add(int j) {
     const int k = size();
+    reserve(k + 1);
     Vector<Scalar> l(k);
     for (int r = 0; r < k; ++r) l(r) = G_(F_[r], j);
     if (k > 0) L_.topLeftCorner(k, k).template triangularView<Eigen::Lower>().solveInPlace(l);
@@ -114,6 +116,15 @@ class FreeCholesky {
   }
 
  private:
+  /// L_ holds at least k rows and columns (grown by doubling, contents kept):
+  /// the factor is as large as the bound list, not as G.
+  void reserve(int k) {
+    const Eigen::Index cap = L_.rows();
+    if (k <= cap) return;
+    const Eigen::Index want = std::min<Eigen::Index>(G_.rows(), std::max<Eigen::Index>({Eigen::Index(k), 2 * cap, 32}));
+    L_.conservativeResize(want, want);
+  }
+
   const Matrix<Scalar>& G_;
   Scalar tol_;
   Matrix<Scalar> L_;
