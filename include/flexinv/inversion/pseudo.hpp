@@ -70,7 +70,7 @@ enum class PseudoFactorization {
   /// dense Cholesky factors of G_UU and of the Schur complement S, and S⁻¹: O(ℓ³)
   dense,
   /// time windows on D's rows in square-root form (detail/pseudo_stages.hpp):
-  /// O(ℓ² (n + d)) for S⁻¹, O(ℓ (n + d)²) per factorization, G never formed
+  /// O(ℓ² (n + 2d)) for S⁻¹, O(ℓ (n + 2d)²) per factorization, G never formed
   staged,
 };
 
@@ -219,7 +219,8 @@ class PseudoInverter {
   /// The residual operator of min ‖D f − b‖² for approach a (see opt::LsqResidual);
   /// holds a copy of b and a reference to this inverter.
   opt::LsqResidual<Scalar> residual(Approach a, Vector<Scalar> b) const;
-  /// The CA box solver (reference control points eliminated by a Schur complement).
+  /// The CA box solver (reference control points eliminated by a Schur complement;
+  /// built from SchurOperators, its gram() empty, with the staged factorization).
   const opt::BoxLsqSchur<Scalar>& ca_solver() const { return *schur_; }
   /// DᵀD of design_matrix(a) (CA: the one the dense factorization uses; staged and UA: computed on request).
   Matrix<Scalar> gram(Approach a) const;
