@@ -13,20 +13,24 @@
 ///   explicit rows straddle K_I;
 /// and z_I+1 = Π_z z_I + Π_n θ_new is linear in z_I and the unknowns new in
 /// window I (first ∈ window). So ½θᵀGθ − gᵀθ = Σ_I ½‖L_I (z_I, θ_new,I)‖² −
-/// g_newᵀθ_new: a discrete-time LQ problem, solved by a backward Riccati sweep
-/// (the cost to go ½zᵀP z − qᵀz) and a forward pass. Each stage Hessian H_nn
-/// is a Schur complement of G (the unknowns eliminated in reverse order of
-/// time), so it is positive definite when G is and its Cholesky pivots are
-/// pivots of G (the rank check).
+/// g_newᵀθ_new: a discrete-time LQ problem, solved by a backward sweep (the
+/// cost to go ½zᵀP z − qᵀz) and a forward pass. The sweep is in square-root
+/// form, P = RᵀR: per window one Householder QR of [L_I; R Π] with the new
+/// unknowns first, so it works at D's conditioning, never at DᵀD's (the
+/// normal-equation Riccati, H = LᵀL + ΠᵀPΠ, lost up to 38× the dense
+/// Cholesky's accuracy). Each stage Hessian H_nn = R_nnᵀR_nn is a Schur
+/// complement of G (the unknowns eliminated in reverse order of time), so it
+/// is positive definite when G is and its pivots R_nn(j,j)² are pivots of G
+/// (the rank check).
 ///
 /// G⁻¹ is the covariance of θ ~ N(0, G⁻¹), and the sweep writes θ_new,I =
 /// K_I z_I + ε_I with independent ε_I ~ N(0, H_nn,I⁻¹): the covariances follow
 /// forward through the n + |T| states z (covariance()), so a dense block of G⁻¹
-/// costs O(ℓ² (n + |T|)) and no O(ℓ³) step.
+/// costs O(ℓ² (n + |T|)) and no O(ℓ³) step. Here |T| ≤ 2(d + 1), k = n + |T|
+/// plus the window's new unknowns.
 
 #include "flexinv/common.hpp"
 
-#include <Eigen/Cholesky>
 #include <Eigen/Core>
 #include <Eigen/QR>
 
