@@ -305,7 +305,7 @@ class StagedNormalEquations {
     Vector<Scalar> q = Vector<Scalar>::Zero(p > 0 ? f.stages_.back().Pz.rows() : n), h;
     for (size_t I = p; I-- > 0;) {
       const auto& st = f.stages_[I];
-      const Index nz = st.Pz.cols(), nn = st.Pn.cols();
+      const Index nn = st.Pn.cols();
       Vector<Scalar> hn = st.Pn.transpose() * q;
       for (Index j = 0; j < nn; ++j) hn(j) += g(st.present[static_cast<size_t>(st.nT + j)]);
       h.noalias() = st.Pz.transpose() * q;
@@ -314,7 +314,6 @@ class StagedNormalEquations {
         h.noalias() += st.K.transpose() * hn;
       }
       q.swap(h);
-      (void)nz;
     }
     Vector<Scalar> x = Vector<Scalar>::Zero(unknowns()), z = Vector<Scalar>::Zero(n), th, z1;
     for (size_t I = 0; I < p; ++I) {
