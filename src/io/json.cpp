@@ -24,9 +24,31 @@ std::string line_column(const std::string& text, std::size_t pos) {
   return detail::message("line ", line, ", column ", col);
 }
 
+/// The parser's message without nlohmann's "[json.exception.parse_error.101] "
+/// id, which names no key and means nothing to the user.
+std::string without_id(const char* what) {
+  std::string s = what;
+  if (s.rfind("[json.exception.", 0) == 0) {
+    const auto end = s.find("] ");
+    if (end != std::string::npos) s.erase(0, end + 2);
+  }
+  return s;
+}
+
+/// Throws when `text` holds a NUL byte: the parser would stop there and ignore
+/// the rest (an unknown key after it included), so a scenario file is text.
+void check_no_nul(const std::string& text, const std::string& where) {
+  const auto pos = text.find('\0');
+  if (pos != std::string::npos)
+    throw ScenarioError(detail::message(where, ": ", line_column(text, pos),
+                                        ": a NUL byte; a scenario file is text (remove it, or save the file as UTF-8)"));
+}
+
 /// Throws unless arrays/objects nest at most `max_depth` deep. A flat scan
 /// (strings and comments skipped) before parsing: a 200,000-deep array would
 /// otherwise parse fine and overflow the stack when copied or destroyed.
+/// Comments end where the parser ends them: `//` at LF or CR (check_no_nul
+/// has refused NUL before), so no bracket hides from the scan.
 void check_depth(const std::string& text, const std::string& where, int max_depth) {
   int depth = 0;
   const std::size_t n = text.size();
@@ -36,7 +58,7 @@ void check_depth(const std::string& text, const std::string& where, int max_dept
       for (++i; i < n && text[i] != '"'; ++i)
         if (text[i] == '\\') ++i;
     } else if (c == '/' && i + 1 < n && text[i + 1] == '/') {
-      while (i < n && text[i] != '\n') ++i;
+      while (i < n && text[i] != '\n' && text[i] != '\r') ++i;
     } else if (c == '/' && i + 1 < n && text[i + 1] == '*') {
       for (i += 2; i + 1 < n && !(text[i] == '*' && text[i + 1] == '/'); ++i) {
       }
@@ -73,6 +95,7 @@ Json parse_json(const std::string& text, const std::string& where, const ReadLim
   if (text.size() > limits.max_bytes)
     throw ScenarioError(detail::message(where, ": ", text.size(), " bytes, more than the limit of ", limits.max_bytes,
                                         " bytes for a scenario file"));
+  check_no_nul(text, where);
   check_depth(text, where, limits.max_depth);
   std::vector<Frame> stack;
   auto element_done = [&stack] {
@@ -102,6 +125,10 @@ Json parse_json(const std::string& text, const std::string& where, const ReadLim
         element_done();
         break;
       case Json::parse_event_t::value:
+        // "\u0000" in a string: a file name would end there ("flexarm.json\u0000x" is flexarm.json)
+        if (parsed.is_string() && parsed.get_ref<const std::string&>().find('\0') != std::string::npos)
+          throw ScenarioError(detail::message(where, ": the string at '", child_path(stack),
+                                              "' holds \\u0000 (a NUL character); remove it"));
         element_done();
         break;
     }
@@ -110,13 +137,13 @@ Json parse_json(const std::string& text, const std::string& where, const ReadLim
   try {
     return Json::parse(text, cb, true, /*ignore_comments=*/true);
   } catch (const nlohmann::json::parse_error& e) {
-    throw ScenarioError(detail::message(where, ": not valid JSON (", e.what(), ")"));
+    throw ScenarioError(detail::message(where, ": not valid JSON (", without_id(e.what()), ")"));
   } catch (const nlohmann::json::out_of_range& e) {
     // 406: a literal such as 1e400 beyond the range of double
-    throw ScenarioError(detail::message(where, ": a number is outside the range of double (", e.what(),
+    throw ScenarioError(detail::message(where, ": a number is outside the range of double (", without_id(e.what()),
                                         "); numbers must be finite, below 1.8e308 in magnitude"));
   } catch (const nlohmann::json::exception& e) {
-    throw ScenarioError(detail::message(where, ": cannot read (", e.what(), ")"));
+    throw ScenarioError(detail::message(where, ": cannot read (", without_id(e.what()), ")"));
   }
 }
 

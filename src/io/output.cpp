@@ -63,13 +63,51 @@ std::string OutputFolder::path(const std::string& name) {
 }
 
 void OutputFolder::commit() {
+  // Transactional: every check before the first rename, then the previous
+  // files moved aside, the new ones moved in, the previous ones deleted. A
+  // failure at any step undoes the steps before it, so a failed commit leaves
+  // the folder exactly as it was.
   std::error_code ec;
+  const fs::path d(dir_);
   for (const auto& f : files_) {
-    fs::rename(f.second, fs::path(dir_) / f.first, ec);
-    if (ec)
-      throw ScenarioError(detail::message("cannot move '", f.second, "' to '", f.first, "' in '", dir_,
-                                          "': ", ec.message()));
+    const auto st = fs::symlink_status(d / f.first, ec);
+    if (fs::exists(st) && !fs::is_regular_file(st))
+      throw ScenarioError(detail::message("cannot write '", f.first, "' in output folder '", dir_, "': ",
+                                          fs::is_directory(st) ? "a folder" : "something other than a file",
+                                          " of that name is there; move it away or choose another --out"));
   }
+  std::vector<std::pair<fs::path, fs::path>> aside;  // (final, backup) of the previous run's files
+  std::vector<fs::path> placed;                      // finals moved in, still undoable
+  auto undo = [&] {
+    std::error_code e;
+    for (auto it = placed.rbegin(); it != placed.rend(); ++it) fs::remove(*it, e);
+    for (auto it = aside.rbegin(); it != aside.rend(); ++it) fs::rename(it->second, it->first, e);
+  };
+  for (const auto& f : files_) {
+    const fs::path final_path = d / f.first;
+    if (!fs::exists(fs::symlink_status(final_path, ec))) continue;
+    const fs::path backup = d / ("." + f.first + ".previous-" + std::to_string(static_cast<long>(::getpid())));
+    fs::rename(final_path, backup, ec);
+    if (ec) {
+      const std::string why = ec.message();
+      undo();
+      throw ScenarioError(detail::message("cannot replace '", f.first, "' in '", dir_, "': ", why,
+                                          " (the folder is unchanged)"));
+    }
+    aside.emplace_back(final_path, backup);
+  }
+  for (const auto& f : files_) {
+    const fs::path final_path = d / f.first;
+    fs::rename(f.second, final_path, ec);
+    if (ec) {
+      const std::string why = ec.message();
+      undo();
+      throw ScenarioError(detail::message("cannot move '", f.second, "' to '", f.first, "' in '", dir_, "': ",
+                                          why, " (the folder is unchanged)"));
+    }
+    placed.push_back(final_path);
+  }
+  for (const auto& a : aside) fs::remove(a.second, ec);
   committed_ = true;
 }
 

@@ -49,6 +49,51 @@ TEST_CASE("deep nesting is refused before parsing (200,000 levels used to overfl
   REQUIRE_THROWS_AS(io::parse_json("[" + at + "]", "mem"), ScenarioError);
 }
 
+TEST_CASE("the depth scan and the parser agree on where a comment ends (CR), and NUL is refused") {
+  // Hardening finding (#26): a // comment ended by CR or NUL hid the brackets after
+  // it from the depth scan (the parser ends the comment there, the scan ran to LF);
+  // 200,000 levels then ended in std::bad_alloc or the OOM killer.
+  const std::string deep = std::string(200000, '[') + std::string(200000, ']');
+  for (const char* end : {"\r", "\r\n"}) {
+    CAPTURE(std::string(end) == "\r" ? "CR" : "CRLF");
+    const std::string text = std::string("{\"a\": 1 // comment") + end + "\"units\": " + deep + "}";
+    REQUIRE_THROWS_WITH(io::parse_json(text, "mem"), Contains("nest deeper than 32"));
+    // 40 levels under a free-form key are refused as well, not read past
+    const std::string forty = std::string("{\"a\": 1 // c") + end + "\"units\": " + std::string(40, '[') +
+                              std::string(40, ']') + "}";
+    REQUIRE_THROWS_WITH(io::parse_json(forty, "mem"), Contains("nest deeper than 32"));
+    // and a CR-ended comment is a comment to both: the key after it is read
+    const auto j = io::parse_json(std::string("{\"a\": 1, // c") + end + "\"b\": [[2]]}", "mem");
+    REQUIRE(j["b"][0][0] == 2);
+  }
+  // a NUL byte, anywhere (after a // comment, or between keys), is an error naming its place,
+  // never the end of the document (an unknown key after it used to be ignored)
+  const std::string nul_comment = std::string("{\"a\": 1 // c") + '\0' + "\"units\": " + deep + "}";
+  REQUIRE_THROWS_WITH(io::parse_json(nul_comment, "mem"), Contains("NUL byte") && Contains("line 1, column 13"));
+  const std::string nul_between = std::string("{\"a\": 1}") + '\0' + "{\"typo\": 2}";
+  REQUIRE_THROWS_WITH(io::parse_json(nul_between, "mem"), Contains("NUL byte"));
+  const auto p = scratch("nul.json", nul_between);
+  REQUIRE_THROWS_WITH(io::read_json(p), Contains(p) && Contains("NUL byte"));
+  // "\u0000" inside a string would cut a file name short ("flexarm.json\u0000x" loaded flexarm.json)
+  REQUIRE_THROWS_WITH(io::parse_json(R"({"arm": {"model": "flexarm.json\u0000x"}})", "mem"),
+                      Contains("arm.model") && Contains("NUL"));
+}
+
+TEST_CASE("parse errors carry no nlohmann exception ids") {
+  for (const std::string text : {"{\"a\": x}", "{\"a\": 1e400}", "{\"a\": ", "[1, 2"}) {
+    CAPTURE(text);
+    try {
+      io::parse_json(text, "mem");
+      FAIL("accepted");
+    } catch (const ScenarioError& e) {
+      const std::string what = e.what();
+      CAPTURE(what);
+      REQUIRE(what.find("json.exception") == std::string::npos);
+      REQUIRE(what.find("mem") == 0);
+    }
+  }
+}
+
 TEST_CASE("file-level problems name the file") {
   REQUIRE_THROWS_WITH(io::read_json("/nonexistent/x.json"), Contains("no such file") && Contains("/nonexistent/x.json"));
   const auto dir = std::filesystem::temp_directory_path().string();

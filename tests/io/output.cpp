@@ -74,3 +74,46 @@ TEST_CASE("folders created by an abandoned run are removed again, bad folders fa
   out.path("x.csv");
   REQUIRE_THROWS_AS(out.path("x.csv"), ScenarioError);  // written twice
 }
+
+TEST_CASE("a failed commit leaves the folder exactly as it was (a folder in the way of one output)") {
+  // Hardening finding (#26): with one output name taken by a folder, the commit
+  // renamed file by file and stopped there, after summary.json had been replaced.
+  const auto d = fresh("in_the_way");
+  fs::create_directories(d / "tip.csv");
+  std::ofstream(d / "tip.csv" / "inside") << "keep\n";
+  std::ofstream(d / "summary.json") << "{\"run\": 1}\n";
+  std::ofstream(d / "other.csv") << "old\n";
+  {
+    io::OutputFolder out(d.string());
+    io::write_json(out.path("summary.json"), io::Json{{"run", 2}});
+    std::ofstream(out.path("other.csv")) << "new\n";
+    std::ofstream(out.path("tip.csv")) << "new\n";
+    REQUIRE_THROWS_WITH(out.commit(), Catch::Matchers::Contains("tip.csv") && Catch::Matchers::Contains("folder"));
+  }
+  REQUIRE(slurp(d / "summary.json") == "{\"run\": 1}\n");
+  REQUIRE(slurp(d / "other.csv") == "old\n");
+  REQUIRE(slurp(d / "tip.csv" / "inside") == "keep\n");
+  REQUIRE(entries(d) == 3);  // no temporary or backup left
+}
+
+TEST_CASE("a rename that fails half way is undone: the previous files come back") {
+  // The last output's temporary is removed before commit, so its rename fails after
+  // the earlier files were moved in; the commit must put the previous ones back.
+  const auto d = fresh("half_way");
+  fs::create_directories(d);
+  std::ofstream(d / "summary.json") << "{\"run\": 1}\n";
+  std::ofstream(d / "a.csv") << "old\n";
+  {
+    io::OutputFolder out(d.string());
+    io::write_json(out.path("summary.json"), io::Json{{"run", 2}});
+    std::ofstream(out.path("a.csv")) << "new\n";
+    const auto last = out.path("b.csv");
+    std::ofstream(last) << "new\n";
+    fs::remove(last);
+    REQUIRE_THROWS_WITH(out.commit(), Catch::Matchers::Contains("b.csv") && Catch::Matchers::Contains("unchanged"));
+  }
+  REQUIRE(slurp(d / "summary.json") == "{\"run\": 1}\n");
+  REQUIRE(slurp(d / "a.csv") == "old\n");
+  REQUIRE(!fs::exists(d / "b.csv"));
+  REQUIRE(entries(d) == 2);
+}
