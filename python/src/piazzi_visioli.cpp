@@ -133,7 +133,8 @@ void bind_piazzi_visioli(nb::module_& m) {
   nb::class_<AnalyticSettings<double>>(m, "AnalyticSettings")
       .def(nb::init<>())
       .def_rw("imag_axis_tolerance", &AnalyticSettings<double>::imag_axis_tolerance)
-      .def_rw("repeated_tolerance", &AnalyticSettings<double>::repeated_tolerance);
+      .def_rw("repeated_tolerance", &AnalyticSettings<double>::repeated_tolerance)
+      .def_rw("max_time_constant", &AnalyticSettings<double>::max_time_constant);
 
   nb::class_<Expansion>(m, "InverseExpansion",
                         "G(s)⁻¹ = P(s) + Σ ρᵢ/(s − zᵢ): the plant part of the inversion, built once per plant.")

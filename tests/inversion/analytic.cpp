@@ -134,11 +134,48 @@ TEST_CASE("plants the method does not apply to give errors that say what to do")
     const auto g = ZpkPlant<double>::with_dc_gain(z, p, 1.0);  // r = 2
     CHECK_THROWS_WITH(ExactInversion<double>(g, 1, 1.0, 1.0), Catch::Contains("use l >= 2"));
   }
+  SECTION("a zero near the origin is refused with its time constant, not run for 1e13 s") {
+    // Hardening finding (#26): zeros = [1e-12, -6.93] on the paper scenario ran for more
+    // than 300 s (truncate split a 1e13-wide tail down to the spacing of double forever)
+    for (double z0 : {1e-12, -1e-12, 1e-9, -1e-6}) {
+      CAPTURE(z0);
+      CVector<double> z(2);
+      z << z0, -6.93;
+      const auto g = ZpkPlant<double>::with_dc_gain(z, p, 1.0);
+      CHECK_THROWS_AS(InverseExpansion<double>::from_plant(g), NotApplicable);
+      CHECK_THROWS_WITH(InverseExpansion<double>::from_plant(g),
+                        Catch::Contains("max_time_constant") && Catch::Contains("time constant"));
+    }
+    // the default keeps a slow but runnable zero (time constant 500 s)
+    CVector<double> z(2);
+    z << 2e-3, -6.93;
+    CHECK_NOTHROW(InverseExpansion<double>::from_plant(ZpkPlant<double>::with_dc_gain(z, p, 1.0)));
+  }
   SECTION("zero without conjugate partner") {
     CVector<double> z(1);
     z << C(1.0, 1.0);
     CHECK_THROWS_AS(ZpkPlant<double>::with_dc_gain(z, p, 1.0).validate(), InvalidArgument);
   }
+}
+
+TEST_CASE("truncate ends on the tail of a zero near the origin (max_time_constant raised)") {
+  // With the cap raised, a zero at +1e-9 leaves a left tail ~3e10 s long, where the
+  // spacing of double exceeds truncate's resolution: the cell split must stop there.
+  CVector<double> z(2), p(2);
+  z << 1e-9, -6.93;
+  p << C(-1.16, 2.99), C(-1.16, -2.99);
+  const auto g = ZpkPlant<double>::with_dc_gain(z, p, 1.0);
+  AnalyticSettings<double> as;
+  as.max_time_constant = 1e10;
+  const InverseExpansion<double> e = InverseExpansion<double>::from_plant(g, as);
+  const ExactInversion<double> inv(e, traj::TransitionPolynomial<double>(2, 0.1, 1.0));
+  const auto tr = truncate(inv, 2e-4, 2e-4);
+  CAPTURE(tr.preaction_start, tr.t_f);
+  // |θ| ≤ ε0 before t_s and |θ(t_s⁺)| has reached ε0 within the spacing of t there: the
+  // preaction starts on the 1e9 s scale of the mode (ln(|θ(0)|/ε0)/1e-9), checked on θ itself
+  REQUIRE(tr.preaction_start < -1e8);
+  CHECK(std::abs(inv(tr.preaction_start)) <= 2e-4);
+  CHECK(std::abs(inv(tr.preaction_start * (1 - 1e-3))) > 2e-4);
 }
 
 TEST_CASE("slow zeros (|z tau| small) keep their accuracy through the Taylor form") {

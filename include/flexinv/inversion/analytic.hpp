@@ -144,6 +144,12 @@ struct AnalyticSettings {
   /// Two zeros closer than this (relative) count as one repeated zero, which
   /// this implementation does not handle. Default: Tolerances::root_merge.
   Scalar repeated_tolerance = Tolerances<Scalar>::root_merge;
+  /// Longest time constant 1/|Re z| of a zero's mode (s); default 1e3. A zero
+  /// nearer the imaginary axis makes the preaction (unstable zero) or the
+  /// settling (stable zero) last about ln(1/ε)/|Re z|: 1e-12 gives 1e13 s, a
+  /// command no arm can run and no sampling can hold. Such a zero is usually a
+  /// fit or rounding artefact of a zero at the origin.
+  Scalar max_time_constant = Scalar(1e3);
 };
 
 /// G(s)⁻¹ = P(s) + Σᵢ ρᵢ/(s − zᵢ): the plant-only part of the inversion,
@@ -199,6 +205,14 @@ struct InverseExpansion {
           " relative of) the imaginary axis: the analytic stable inversion needs none (its mode "
           "neither decays forward nor backward); use the B-spline pseudo-inversion "
           "(inversion/pseudo.hpp)");
+      flexinv::detail::require<NotApplicable>(
+          std::abs(std::real(z)) * settings.max_time_constant >= Scalar(1), "zero at ", std::real(z),
+          (std::imag(z) < 0 ? "" : "+"), std::imag(z), "i is ", std::abs(std::real(z)),
+          " rad/s from the imaginary axis: its mode's time constant 1/|Re z| = ", Scalar(1) / std::abs(std::real(z)),
+          " s exceeds max_time_constant = ", settings.max_time_constant,
+          " s, and the ", (std::real(z) > 0 ? "preaction" : "settling"), " would last about 30 times that; a zero "
+          "this near the origin is usually an artefact of a zero at s = 0 (a plant that blocks DC has no bounded "
+          "inverse): remove it from the plant, or raise max_time_constant if the arm can run such a command");
       for (Eigen::Index j = 0; j < i; ++j)
         flexinv::detail::require<NotApplicable>(
             std::abs(z - g.zeros[j]) > settings.repeated_tolerance * std::max(Scalar(1), std::abs(z)),

@@ -1185,13 +1185,17 @@ Scalar first_exceedance(const ExpPolyRegion<Scalar>& R, Scalar a, Scalar b, Scal
     const Scalar h = c.b - c.a;
     const Scalar pad = R.abs_bound(c.a, c.b, 2) * h * h / 8;
     if (std::max(std::abs(fa), std::abs(fb)) + pad <= level) continue;
-    if (h < res) {
+    const Scalar m = (c.a + c.b) / 2;
+    // h < res, or a cell that double cannot split any more (|s| ~ 1e13 on the tail of a
+    // zero near the origin, where the spacing of s exceeds res: the midpoint equals an
+    // end, and splitting pushed the same cell forever)
+    if (h < res || !(m > c.a && m < c.b)) {
       // the crossing (or an undecided stretch) lies in this cell, after its
       // near end, which is clear: return the near end, so the returned point
       // keeps |f − ref| ≤ level on its side, and is within res of the crossing
+      // (or within the spacing of s there)
       return direction > 0 ? c.a : c.b;
     }
-    const Scalar m = (c.a + c.b) / 2;
     if (direction > 0) { stack.push_back({m, c.b}); stack.push_back({c.a, m}); }
     else { stack.push_back({c.a, m}); stack.push_back({m, c.b}); }
   }
