@@ -84,8 +84,8 @@ bool stable(const ZpkPlant<double>& g) {
 
 Json extrema_json(const inversion::Extrema<double>& e) {
   auto num = [](double v) { return std::isfinite(v) ? Json(v) : Json(v > 0 ? "+inf" : "-inf"); };
-  return Json{{"max", e.max_lower}, {"max_upper_bound", e.max_upper}, {"t_max", num(e.t_max)},
-              {"min", e.min_upper}, {"min_lower_bound", e.min_lower}, {"t_min", num(e.t_min)},
+  return Json{{"max", e.max_value}, {"max_upper_bound", e.max_upper}, {"t_max", num(e.t_max)},
+              {"min", e.min_value}, {"min_lower_bound", e.min_lower}, {"t_min", num(e.t_min)},
               {"certified_bound", e.bound}, {"evaluations", e.evaluations}};
 }
 
@@ -179,14 +179,14 @@ int run(const std::string& scenario_path, std::string out_dir) {
   summary["t_f"] = tr.t_f;
   summary["hub_motion_time"] = tr.t_f - tr.preaction_start;
   summary["theta_f"] = inv.theta_f();
-  summary["peak_theta"] = ex[0].max_lower;
-  summary["min_theta"] = ex[0].min_upper;
-  summary["peak_theta_dot"] = std::max(ex[1].max_lower, -ex[1].min_upper);
-  summary["peak_theta_ddot"] = std::max(ex[2].max_lower, -ex[2].min_upper);
+  summary["peak_theta"] = ex[0].max_value;
+  summary["min_theta"] = ex[0].min_value;
+  summary["peak_theta_dot"] = std::max(ex[1].max_value, -ex[1].min_value);
+  summary["peak_theta_ddot"] = std::max(ex[2].max_value, -ex[2].min_value);
   summary["extrema"] = Json{{"theta", extrema_json(ex[0])}, {"theta_dot", extrema_json(ex[1])},
                             {"theta_ddot", extrema_json(ex[2])}};
   if (lim.has_jerk()) {
-    summary["peak_theta_dddot"] = std::max(ex[3].max_lower, -ex[3].min_upper);
+    summary["peak_theta_dddot"] = std::max(ex[3].max_value, -ex[3].min_value);
     summary["extrema"]["theta_dddot"] = extrema_json(ex[3]);
   }
   summary["tip_error_design"] = design.tip_error;
@@ -287,7 +287,7 @@ int run(const std::string& scenario_path, std::string out_dir) {
   std::printf("  t_s = %.4f s (paper %s), t_f = %.4f s (paper %s), theta_f = %.5f rad\n", tr.preaction_start,
               paper_value("t_s").dump().c_str(), tr.t_f, paper_value("t_f").dump().c_str(), inv.theta_f());
   std::printf("  peaks: theta %.5f rad, |theta_dot| %.4f rad/s, |theta_ddot| %.4f rad/s^2\n",
-              ex[0].max_lower, summary["peak_theta_dot"].get<double>(), summary["peak_theta_ddot"].get<double>());
+              ex[0].max_value, summary["peak_theta_dot"].get<double>(), summary["peak_theta_ddot"].get<double>());
   std::printf("  tip error on design plant %.3g m (untruncated %.3g m)", design.tip_error, exact.tip_error);
   if (summary.contains("residual_true")) std::printf(", residual on true plant %.4g m", summary["residual_true"].get<double>());
   if (acc.status != inversion::AccuracyStatus::accurate)

@@ -83,6 +83,8 @@ void bind_results(nb::module_& m) {
       .def_ro("rounding", &E::rounding)
       .def_ro("max_lower", &E::max_lower, "attained value ≤ sup")
       .def_ro("max_upper", &E::max_upper, "certified ≥ sup")
+      .def_ro("max_value", &E::max_value, "the value at t_max (attained)")
+      .def_ro("min_value", &E::min_value, "the value at t_min (attained)")
       .def_ro("t_max", &E::t_max)
       .def_ro("min_lower", &E::min_lower, "certified ≤ inf")
       .def_ro("min_upper", &E::min_upper, "attained value ≥ inf")

@@ -68,7 +68,7 @@ TEST_CASE("certified brackets contain the 50-digit extremum on random plants up 
   testing::Rng rng(testing::seed(43));
   const double tol = 1e-9;
   std::vector<double> widths, relative;
-  int certified = 0, wide = 0;
+  int certified = 0, wide = 0, values = 0, values_1e12 = 0;
   for (int k = 0; k < 9; ++k) {
     const Case c = random_case(rng, k);
     const ExactInversion<double> inv(c.g, c.l, 1.0, c.tau);
@@ -93,6 +93,19 @@ TEST_CASE("certified brackets contain the 50-digit extremum on random plants up 
       const testing::Mp at_min = std::isfinite(x.t_min) ? mp.derivative(x.t_min, d) : (x.t_min > 0 ? lim_hi : testing::Mp(0));
       CHECK(testing::Mp(x.max_lower) <= at_max);
       CHECK(testing::Mp(x.min_upper) >= at_min);
+      // max_value / min_value are the values at t_max / t_min (#26: the summary's max/min
+      // were bracket ends), within the rounding bound of that evaluation, and inside the bracket
+      const double val_tol_max = std::max(x.rounding, 1e-12 * std::max(1.0, std::abs(double(at_max))));
+      const double val_tol_min = std::max(x.rounding, 1e-12 * std::max(1.0, std::abs(double(at_min))));
+      CAPTURE(x.max_value, double(at_max), x.min_value, double(at_min), x.rounding);
+      CHECK(double(abs(testing::Mp(x.max_value) - at_max)) <= val_tol_max);
+      CHECK(double(abs(testing::Mp(x.min_value) - at_min)) <= val_tol_min);
+      CHECK(x.max_lower <= x.max_value);
+      CHECK(x.max_value <= x.max_upper);
+      CHECK(x.min_lower <= x.min_value);
+      CHECK(x.min_value <= x.min_upper);
+      if (double(abs(testing::Mp(x.max_value) - at_max)) <= 1e-12 * std::max(1.0, std::abs(double(at_max)))) ++values_1e12;
+      ++values;
       if (x.status == ExtremaStatus::certified) {
         CHECK(x.bound <= tol);
         ++certified;
@@ -111,6 +124,8 @@ TEST_CASE("certified brackets contain the 50-digit extremum on random plants up 
   std::printf("extrema brackets: %d certified to 1e-9, %d wider (status says so); width median %.3g, max %.3g; "
               "relative width median %.3g, max %.3g\n",
               certified, wide, widths[widths.size() / 2], widths.back(), relative[relative.size() / 2], relative.back());
+  std::printf("attained max values within 1e-12 (relative to max(1, |value|)) of the 50-digit value: %d of %d\n",
+              values_1e12, values);
 }
 
 TEST_CASE("a bracket that rounding keeps wide says so, and check_bounds never decides it wrongly") {

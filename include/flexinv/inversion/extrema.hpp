@@ -73,9 +73,14 @@ struct Extrema {
   Scalar max_lower = -std::numeric_limits<Scalar>::infinity();  ///< attained (or limit) value ≤ sup
   Scalar max_upper = -std::numeric_limits<Scalar>::infinity();  ///< certified ≥ sup
   Scalar t_max = 0;   ///< where max_lower is attained (±inf when it is a limit)
+  /// The value of the derivative at t_max (the limit 0 or θ_f at ±inf): attained, so
+  /// max_lower ≤ max_value ≤ max_upper up to its rounding; what a summary reports as "max".
+  Scalar max_value = -std::numeric_limits<Scalar>::infinity();
   Scalar min_lower = std::numeric_limits<Scalar>::infinity();   ///< certified ≤ inf
   Scalar min_upper = std::numeric_limits<Scalar>::infinity();   ///< attained (or limit) value ≥ inf
   Scalar t_min = 0;   ///< where min_upper is attained
+  /// The value of the derivative at t_min (attained; see max_value).
+  Scalar min_value = std::numeric_limits<Scalar>::infinity();
   Scalar bound = 0;   ///< guaranteed: max(max_upper − max_lower, min_upper − min_lower)
   long evaluations = 0;  ///< closed-form evaluations used
 };
@@ -157,8 +162,8 @@ Extrema<Scalar> certified_extrema(const ExactInversion<Scalar>& inv, int d,
   const Scalar right_limit = d == 0 ? inv.theta_f() : Scalar(0);
   const Scalar right_err = d == 0 ? inv.theta_f_error() : Scalar(0);
   auto note_limit = [&](Scalar v, Scalar err, Scalar where) {
-    if (v - err > e.max_lower) { e.max_lower = v - err; e.t_max = where; }
-    if (v + err < e.min_upper) { e.min_upper = v + err; e.t_min = where; }
+    if (v - err > e.max_lower) { e.max_lower = v - err; e.max_value = v; e.t_max = where; }
+    if (v + err < e.min_upper) { e.min_upper = v + err; e.min_value = v; e.t_min = where; }
     e.max_upper = std::max(e.max_upper, v + err + tail);
     e.min_lower = std::min(e.min_lower, v - err - tail);
   };
@@ -172,8 +177,8 @@ Extrema<Scalar> certified_extrema(const ExactInversion<Scalar>& inv, int d,
     const int n0 = settings.initial_cells;
     auto sample = [&](Scalar s, Scalar v, Scalar err) {
       e.rounding = std::max(e.rounding, err);
-      if (v - err > e.max_lower) { e.max_lower = v - err; e.t_max = s * inv.tau(); }
-      if (v + err < e.min_upper) { e.min_upper = v + err; e.t_min = s * inv.tau(); }
+      if (v - err > e.max_lower) { e.max_lower = v - err; e.max_value = v; e.t_max = s * inv.tau(); }
+      if (v + err < e.min_upper) { e.min_upper = v + err; e.min_value = v; e.t_min = s * inv.tau(); }
     };
     auto point = [&](int k) { return k == n0 ? sp.b : sp.a + (sp.b - sp.a) * Scalar(k) / Scalar(n0); };
     Scalar fprev, eprev;
@@ -234,6 +239,8 @@ Extrema<Scalar> certified_extrema(const ExactInversion<Scalar>& inv, int d,
   e.min_lower = detail::outward(e.min_lower * scale, ds, false);
   e.min_upper = detail::outward(e.min_upper * scale, ds, true);
   e.rounding *= scale * (1 + ds);
+  e.max_value *= scale;
+  e.min_value *= scale;
   e.max_upper = std::max(e.max_upper, e.max_lower);
   e.min_lower = std::min(e.min_lower, e.min_upper);
   e.bound = std::max(e.max_upper - e.max_lower, e.min_upper - e.min_lower);
