@@ -10,6 +10,7 @@
 #include "flexinv/inversion/min_time.hpp"
 #include "flexinv/inversion/verify.hpp"
 #include "flexinv/inversion/pseudo.hpp"
+#include "flexinv/inversion/robust_pseudo.hpp"
 #include "flexinv/inversion/setpoint.hpp"
 #include "flexinv/inversion/ilc.hpp"
 #include "flexinv/inversion/regulation.hpp"

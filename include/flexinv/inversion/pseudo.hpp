@@ -224,6 +224,20 @@ class PseudoInverter {
   const opt::BoxLsqSchur<Scalar>& ca_solver() const { return *schur_; }
   /// DᵀD of design_matrix(a) (CA: the one the dense factorization uses; staged and UA: computed on request).
   Matrix<Scalar> gram(Approach a) const;
+  /// The sampled responses y(t_k) = R_y c_r and u(t_k) = R_u c_r to the reference with
+  /// control points c_r (ℓ), from rest, unweighted (the forward recursion of D's structure).
+  void responses(const Vector<Scalar>& c_r, Vector<Scalar>& y, Vector<Scalar>& u) const {
+    ::flexinv::detail::require_size("c_r", c_r.size(), s_.control_points, "one entry per control point of r_t");
+    resp_.apply(c_r, y, u);
+  }
+  /// Row k of R_y (output 0) or R_u (output 1), unweighted: every basis function's response at t_k.
+  Vector<Scalar> response_row(int output, Eigen::Index k) const {
+    ::flexinv::detail::require(output == 0 || output == 1, "response_row: output must be 0 (y) or 1 (u) (got ",
+                               output, ")");
+    ::flexinv::detail::require(k >= 0 && k < times_.size(), "response_row: sample k must be in [0, ", times_.size(),
+                               ") (got ", k, ")");
+    return resp_.row(output, k);
+  }
 
   /// The weighted observation vector b of eq. (34) for y_d and x(0) = x0 (empty: 0).
   Vector<Scalar> rhs(Approach a, const std::function<Scalar(Scalar)>& y_d, const Vector<Scalar>& x0 = {}) const;

@@ -1,0 +1,279 @@
+#pragma once
+/// \file inversion/robust_pseudo.hpp
+/// Robust B-spline pseudo-inversion: Jetto, Orsini & Romagnoli's constrained
+/// approach (CA, eqs. (23), (31)–(35)) with the sampled cost summed over a set
+/// of plant variants, so that one reference r_t serves the nominal closed loop
+/// and the loops whose modal frequencies are off by a band.
+///
+/// Variants: the closed loop with every pole and zero scaled by k (W(s/k),
+/// realized exactly as (kA, kB, C): the DC gains, hence r̃ and ũ of eq. (21),
+/// are those of the nominal loop), for k = 1 ± band·j/points, j = 1..points.
+/// This is the frequency scaling the comparison's robustness and sweep apply
+/// (compare::perturbed), and the least-squares counterpart of the derivative
+/// constraints that make ZVD insensitive: the residual is pressed down on a
+/// band of frequencies instead of at one.
+///
+/// Problem (unknowns f = [c_r; c_u]; û is the image of the nominal effort):
+///   min  w_0 ‖D_0 f − b_0‖² + Σ_v w_v ‖w1 (R_y^v c_r − y_d)‖²
+///   s.t. u_min ≤ c_u ≤ u_max                        (eq. (35))
+///        u_min ≤ u_v(t_k) ≤ u_max  for every sample k and every variant v (eq. (16))
+/// with D_0, b_0 the nominal loop's CA design matrix and observation vector
+/// (tracking and effort image, eqs. (31)–(34)) and R_y^v the tracking rows of
+/// variant v (its UA design matrix; PseudoInverter, one per variant: no second
+/// copy of the design-matrix builder; the variants' efforts are bounded, not fitted), the last control points pinned to r̃, ũ (PseudoSettings::pin_final),
+/// solved by opt::lsq_linear_ineq on Σ w_v D_vᵀD_v with the effort rows taken
+/// from each variant's structure. w_0 = 1 weighs the nominal loop; exactness
+/// there (residual after t_t) is what the tail of t_t buys, as for the nominal
+/// design, and nominal_weight > 1 tilts the fit towards it.
+
+#include "flexinv/common.hpp"
+#include "flexinv/error.hpp"
+#include "flexinv/inversion/pseudo.hpp"
+#include "flexinv/lti/state_space.hpp"
+#include "flexinv/opt/lsq_linear_ineq.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace flexinv::inversion {
+
+/// Settings of the robust pseudo-inversion: the nominal design's settings and
+/// how much robustness. The effort bound is always enforced at the samples of
+/// every variant (EffortBound::samples); nominal.effort_bound is ignored.
+template <class Scalar = double>
+struct RobustPseudoSettings {
+  PseudoSettings<Scalar> nominal;  ///< ℓ, d, t_t, t_s', Q1, Q2, u_min, u_max of the design (required fields as there)
+  /// The robustness: variants at frequency scales 1 ± band·j/points, j = 1..points
+  /// (default 0.15: ±15 %). In (0, 0.9].
+  Scalar band = Scalar(0.15);
+  int points = 2;                  ///< variants on each side of 1 (default 2: 1 ± band/2, 1 ± band); ≥ 1
+  Scalar nominal_weight = 1;       ///< w_0 of the nominal loop's rows (default 1); > 0
+  Scalar variant_weight = 1;       ///< w_v of every variant's rows (default 1: each weighs as the nominal); > 0
+  opt::LinearIneqSettings<Scalar> ineq;  ///< settings of the inequality-constrained solver
+};
+
+/// One robust transition: the PseudoSolution fields (command, status, figures of
+/// the nominal loop) and the figures of every variant.
+template <class Scalar = double>
+struct RobustPseudoSolution : PseudoSolution<Scalar> {
+  std::vector<Scalar> frequency_scales;        ///< k of each loop (index 0: the nominal, k = 1)
+  std::vector<Scalar> variant_tracking_cost;   ///< Σ Q1 e1(t_k)² t_s' of each loop
+  std::vector<Scalar> variant_max_abs_u;       ///< max_k |u(t_k)| of each loop
+  /// max over the loops and samples of the amount u(t_k) leaves [u_min, u_max] (0 inside).
+  Scalar max_u_violation = 0;
+};
+
+/// The robust pseudo-inversion of one closed loop r → (y, u = F x). Builds a
+/// PseudoInverter for the nominal loop and each frequency variant once, then
+/// solves transitions. Invariant: every variant satisfies A1 and A2 (they share
+/// the nominal's eigenvalue signs and DC gains).
+template <class Scalar = double>
+class RobustPseudoInverter {
+ public:
+  /// closed_loop as for PseudoInverter. Throws what PseudoInverter throws, and
+  /// InvalidArgument naming the field for band, points or a weight out of range.
+  RobustPseudoInverter(const lti::StateSpace<Scalar>& closed_loop, RobustPseudoSettings<Scalar> settings)
+      : s_(std::move(settings)) {
+    const auto t0 = std::chrono::steady_clock::now();
+    ::flexinv::detail::require(std::isfinite(s_.band) && s_.band > 0 && s_.band <= Scalar(0.9),
+                               "RobustPseudoSettings::band must be in (0, 0.9] (got ", s_.band,
+                               "); it is the half width of the frequency-scale band, e.g. 0.15 for +/-15 %");
+    ::flexinv::detail::require(s_.points >= 1 && s_.points <= 50, "RobustPseudoSettings::points must be in [1, 50] (got ",
+                               s_.points, "); variants on each side of the nominal frequency scale");
+    ::flexinv::detail::require_positive("RobustPseudoSettings::nominal_weight", s_.nominal_weight);
+    ::flexinv::detail::require_positive("RobustPseudoSettings::variant_weight", s_.variant_weight);
+    s_.nominal.effort_bound = EffortBound::samples;
+    scales_.push_back(Scalar(1));
+    for (int j = 1; j <= s_.points; ++j)
+      for (Scalar sign : {Scalar(-1), Scalar(1)}) scales_.push_back(1 + sign * s_.band * Scalar(j) / Scalar(s_.points));
+    for (Scalar k : scales_) {
+      lti::StateSpace<Scalar> v = closed_loop;
+      v.A *= k;
+      v.B *= k;
+      loops_.push_back(std::make_unique<const PseudoInverter<Scalar>>(std::move(v), s_.nominal));
+    }
+    design_wall_time_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  }
+
+  /// The settings in use.
+  const RobustPseudoSettings<Scalar>& settings() const { return s_; }
+  /// k of each loop (index 0 the nominal, k = 1).
+  const std::vector<Scalar>& frequency_scales() const { return scales_; }
+  /// The pseudo-inverter of loop i (0: the nominal).
+  const PseudoInverter<Scalar>& loop(size_t i) const { return *loops_.at(i); }
+  /// The nominal loop's pseudo-inverter.
+  const PseudoInverter<Scalar>& nominal() const { return *loops_.front(); }
+  /// Wall time of the constructor (every variant's design matrix).
+  double design_wall_time_s() const { return design_wall_time_s_; }
+
+  /// Solves one transition from rest: y_d on [0, transition_time] reaching
+  /// y_d_final, then constant (as PseudoInverter::solve, constrained approach).
+  /// Status infeasible when ũ violates the box; solver_limited when the
+  /// inequality solver stops short of optimal (its status in ineq).
+  RobustPseudoSolution<Scalar> solve(const std::function<Scalar(Scalar)>& y_d, Scalar y_d_final,
+                                     Scalar transition_time) const;
+
+ private:
+  Scalar weight(size_t i) const { return i == 0 ? s_.nominal_weight : s_.variant_weight; }
+
+  RobustPseudoSettings<Scalar> s_;
+  std::vector<Scalar> scales_;
+  std::vector<std::unique_ptr<const PseudoInverter<Scalar>>> loops_;
+  double design_wall_time_s_ = 0;
+};
+
+template <class Scalar>
+RobustPseudoSolution<Scalar> RobustPseudoInverter<Scalar>::solve(const std::function<Scalar(Scalar)>& y_d,
+                                                                 Scalar y_d_final, Scalar transition_time) const {
+  using Index = Eigen::Index;
+  const auto t_call = std::chrono::steady_clock::now();
+  const PseudoSettings<Scalar>& ps = s_.nominal;
+  const PseudoInverter<Scalar>& nom = nominal();
+  ::flexinv::detail::require_finite("y_d_final", y_d_final);
+  ::flexinv::detail::require(std::isfinite(transition_time) && transition_time >= 0,
+                             "transition_time (t_s of eq. (18)) must be finite and >= 0 (got ", transition_time, ")");
+  ::flexinv::detail::require(ps.transient_time > transition_time, "transient_time t_t = ", ps.transient_time,
+                             " must be > transition_time t_s = ", transition_time,
+                             " (eq. (18)); take t_t several closed-loop time constants beyond t_s");
+  RobustPseudoSolution<Scalar> sol;
+  sol.approach = Approach::constrained;
+  sol.effort_bound = EffortBound::samples;
+  sol.frequency_scales = scales_;
+  sol.r_ss = y_d_final / nom.dc_gain_y();
+  sol.u_ss = nom.dc_gain_u() * sol.r_ss;
+  if (!(sol.u_ss >= ps.u_min && sol.u_ss <= ps.u_max)) {
+    sol.status = PseudoStatus::infeasible;
+    sol.message = ::flexinv::detail::message("the steady state u~ = W_ru(0) y~_d = ", sol.u_ss,
+                                             " violates the bounds [", ps.u_min, ", ", ps.u_max,
+                                             "] (eq. (21)); choose a smaller move or widen the bounds");
+    sol.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_call).count();
+    return sol;
+  }
+  const int ell = ps.control_points;
+  const Index m = nom.sample_times().size(), nv = 2 * ell, L = static_cast<Index>(loops_.size());
+  // Σ w_i D_iᵀD_i, Σ w_i D_iᵀ b_i, Σ w_i |b_i|²
+  const auto t0 = std::chrono::steady_clock::now();
+  Matrix<Scalar> G = Matrix<Scalar>::Zero(nv, nv);
+  Vector<Scalar> g = Vector<Scalar>::Zero(nv);
+  std::vector<Vector<Scalar>> b(loops_.size());
+  for (size_t i = 0; i < loops_.size(); ++i) {
+    const Approach a = i == 0 ? Approach::constrained : Approach::unconstrained;  // variants: tracking rows only
+    b[i] = loops_[i]->rhs(a, y_d);
+    g.head(a == Approach::constrained ? nv : ell) += weight(i) * loops_[i]->design_apply_transpose(a, b[i]);
+    G.topLeftCorner(a == Approach::constrained ? nv : ell, a == Approach::constrained ? nv : ell) +=
+        weight(i) * loops_[i]->gram(a);
+  }
+  G = Scalar(0.5) * (G + G.transpose()).eval();  // exact symmetry for the solver's check
+  sol.rhs_wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const auto t1 = std::chrono::steady_clock::now();
+  // bounds of the unknowns: û in the box (eq. (35)), the last control points pinned
+  const Scalar inf = std::numeric_limits<Scalar>::infinity();
+  Vector<Scalar> lo = Vector<Scalar>::Constant(nv, -inf), hi = Vector<Scalar>::Constant(nv, inf);
+  lo.tail(ell).setConstant(ps.u_min);
+  hi.tail(ell).setConstant(ps.u_max);
+  if (ps.pin_final) {
+    lo(ell - 1) = hi(ell - 1) = sol.r_ss;
+    lo(nv - 1) = hi(nv - 1) = sol.u_ss;
+  }
+  std::vector<Index> freev, pinned;
+  for (Index j = 0; j < nv; ++j) (lo(j) == hi(j) ? pinned : freev).push_back(j);
+  const Index nf = static_cast<Index>(freev.size());
+  Vector<Scalar> fpin = Vector<Scalar>::Zero(nv);
+  for (Index j : pinned) fpin(j) = lo(j);
+  const Vector<Scalar> Gp = G * fpin;
+  Matrix<Scalar> Gr(nf, nf);
+  Vector<Scalar> gr(nf);
+  for (Index a = 0; a < nf; ++a) {
+    gr(a) = g(freev[a]) - Gp(freev[a]);
+    for (Index c = 0; c < nf; ++c) Gr(a, c) = G(freev[a], freev[c]);
+  }
+  std::vector<Index> uhat_rows;  // positions in freev of the bounded û unknowns
+  for (Index a = 0; a < nf; ++a)
+    if (freev[a] >= ell && (std::isfinite(lo(freev[a])) || std::isfinite(hi(freev[a])))) uhat_rows.push_back(a);
+  // rows: u_i(t_k) of loop i at row i m + k, then the free control points of û
+  opt::LinearConstraints<Scalar> con;
+  con.rows = L * m + static_cast<Index>(uhat_rows.size());
+  con.lower.resize(con.rows);
+  con.upper.resize(con.rows);
+  {
+    Vector<Scalar> y0, u0;
+    for (Index i = 0; i < L; ++i) {
+      loops_[static_cast<size_t>(i)]->responses(fpin.head(ell), y0, u0);  // u of the pinned part
+      con.lower.segment(i * m, m) = Vector<Scalar>::Constant(m, ps.u_min) - u0;
+      con.upper.segment(i * m, m) = Vector<Scalar>::Constant(m, ps.u_max) - u0;
+    }
+  }
+  for (size_t r = 0; r < uhat_rows.size(); ++r) {
+    con.lower(L * m + static_cast<Index>(r)) = lo(freev[uhat_rows[r]]);
+    con.upper(L * m + static_cast<Index>(r)) = hi(freev[uhat_rows[r]]);
+  }
+  con.values = [&, this](const Vector<Scalar>& x, Vector<Scalar>& v) {
+    Vector<Scalar> cr = Vector<Scalar>::Zero(ell), yy, uu;
+    for (Index a = 0; a < nf; ++a)
+      if (freev[a] < ell) cr(freev[a]) = x(a);
+    v.resize(con.rows);
+    for (Index i = 0; i < L; ++i) {
+      loops_[static_cast<size_t>(i)]->responses(cr, yy, uu);
+      v.segment(i * m, m) = uu;
+    }
+    for (size_t r = 0; r < uhat_rows.size(); ++r) v(L * m + static_cast<Index>(r)) = x(uhat_rows[r]);
+  };
+  con.row = [&, this](Index k, Vector<Scalar>& row) {
+    row.setZero(nf);
+    if (k < L * m) {
+      const Vector<Scalar> full = loops_[static_cast<size_t>(k / m)]->response_row(1, k % m);
+      for (Index a = 0; a < nf; ++a)
+        if (freev[a] < ell) row(a) = full(freev[a]);
+    } else {
+      row(uhat_rows[static_cast<size_t>(k - L * m)]) = 1;
+    }
+  };
+  sol.ineq = opt::lsq_linear_ineq<Scalar>(Gr, gr, con, s_.ineq);
+  Vector<Scalar> f = fpin;
+  for (Index a = 0; a < nf; ++a) f(freev[a]) = sol.ineq.x(a);
+  // the box of eq. (35) exactly (its rows hold within the solver's feasibility tolerance)
+  for (Index j = ell; j < nv; ++j) f(j) = std::min(std::max(f(j), lo(j)), hi(j));
+  sol.solve_wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t1).count();
+  sol.box.x = f;
+  sol.c_r = f.head(ell);
+  sol.c_u = f.tail(ell);
+  sol.r_t = traj::BSpline<Scalar>::scalar(nom.basis(), sol.c_r);
+  sol.u_hat = traj::BSpline<Scalar>::scalar(nom.basis(), sol.c_u);
+  sol.iterations = sol.ineq.iterations;
+  // figures of every loop from its own structure
+  Vector<Scalar> yy, uu;
+  sol.cost = 0;
+  for (size_t i = 0; i < loops_.size(); ++i) {
+    const Vector<Scalar> e = i == 0 ? Vector<Scalar>(b[i] - loops_[i]->design_apply(Approach::constrained, f))
+                                    : Vector<Scalar>(b[i] - loops_[i]->design_apply(Approach::unconstrained, sol.c_r));
+    sol.cost += weight(i) * e.squaredNorm();
+    sol.variant_tracking_cost.push_back(e.head(m).squaredNorm());
+    loops_[i]->responses(sol.c_r, yy, uu);
+    sol.variant_max_abs_u.push_back(uu.cwiseAbs().maxCoeff());
+    const Scalar viol = std::max({Scalar(0), uu.maxCoeff() - ps.u_max, ps.u_min - uu.minCoeff()});
+    sol.max_u_violation = std::max(sol.max_u_violation, viol);
+    if (i == 0) {
+      sol.tracking_cost = sol.variant_tracking_cost.front();
+      sol.max_abs_u = sol.variant_max_abs_u.front();
+      sol.u_violation = viol;
+    }
+  }
+  sol.max_abs_uhat = sol.c_u.cwiseAbs().maxCoeff();
+  sol.uhat_violation = std::max({Scalar(0), sol.c_u.maxCoeff() - ps.u_max, ps.u_min - sol.c_u.minCoeff()});
+  if (!sol.ineq.ok()) {
+    sol.status = PseudoStatus::solver_limited;
+    sol.message = std::string("lsq_linear_ineq ended ") + opt::to_string(sol.ineq.status) + ": " + sol.ineq.message;
+  }
+  sol.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_call).count();
+  return sol;
+}
+
+extern template class RobustPseudoInverter<double>;
+
+}  // namespace flexinv::inversion
