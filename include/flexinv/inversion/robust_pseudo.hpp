@@ -55,6 +55,17 @@ struct RobustPseudoSettings {
   int points = 2;                  ///< variants on each side of 1 (default 2: 1 ± band/2, 1 ± band); ≥ 1
   Scalar nominal_weight = 1;       ///< w_0 of the nominal loop's rows (default 1); > 0
   Scalar variant_weight = 1;       ///< w_v of every variant's rows (default 1: each weighs as the nominal); > 0
+  /// The reference is held at r̃ (and û at ũ) over the last hold_time seconds of t_t:
+  /// every control point whose basis function reaches into (t_t − hold_time, t_t] is
+  /// pinned, so the vibration each loop keeps after the move is inside the fitted
+  /// window instead of past it (default 0: only pin_final's last point). In [0, t_t − t_s).
+  Scalar hold_time = 0;
+  /// Exactness at the nominal loop as equalities: its output y(t_k) = ỹ_d at the last
+  /// exact_samples samples up to t_t (0: none, the nominal only weighted; default 0). With
+  /// the reference held there (hold_time ≥ exact_samples t_s') and at least as many
+  /// samples as the loop has states, y constant on them means the nominal loop is at
+  /// rest (sampled observability): no residual vibration at the design point. In [0, 1000].
+  int exact_samples = 0;
   opt::LinearIneqSettings<Scalar> ineq;  ///< settings of the inequality-constrained solver
 };
 
@@ -64,6 +75,7 @@ template <class Scalar = double>
 struct RobustPseudoSolution : PseudoSolution<Scalar> {
   std::vector<Scalar> frequency_scales;        ///< k of each loop (index 0: the nominal, k = 1)
   std::vector<Scalar> variant_tracking_cost;   ///< Σ Q1 e1(t_k)² t_s' of each loop
+  std::vector<Scalar> variant_settle_cost;     ///< the same over t_k ≥ t_s only (the rows a variant is fitted on)
   std::vector<Scalar> variant_max_abs_u;       ///< max_k |u(t_k)| of each loop
   /// max over the loops and samples of the amount u(t_k) leaves [u_min, u_max] (0 inside).
   Scalar max_u_violation = 0;
@@ -88,6 +100,12 @@ class RobustPseudoInverter {
                                s_.points, "); variants on each side of the nominal frequency scale");
     ::flexinv::detail::require_positive("RobustPseudoSettings::nominal_weight", s_.nominal_weight);
     ::flexinv::detail::require_positive("RobustPseudoSettings::variant_weight", s_.variant_weight);
+    ::flexinv::detail::require(s_.exact_samples >= 0 && s_.exact_samples <= 1000,
+                               "RobustPseudoSettings::exact_samples must be in [0, 1000] (got ", s_.exact_samples, ")");
+    ::flexinv::detail::require(std::isfinite(s_.hold_time) && s_.hold_time >= 0 &&
+                                   s_.hold_time < s_.nominal.transient_time,
+                               "RobustPseudoSettings::hold_time must be in [0, transient_time = ",
+                               s_.nominal.transient_time, ") (got ", s_.hold_time, ")");
     s_.nominal.effort_bound = EffortBound::samples;
     scales_.push_back(Scalar(1));
     for (int j = 1; j <= s_.points; ++j)
@@ -97,6 +115,8 @@ class RobustPseudoInverter {
       v.A *= k;
       v.B *= k;
       loops_.push_back(std::make_unique<const PseudoInverter<Scalar>>(std::move(v), s_.nominal));
+      // a variant's tracking rows w1 R_y, dense (it is fitted on the rows after the transition only)
+      if (k != Scalar(1)) tracking_.push_back(loops_.back()->design_matrix(Approach::unconstrained));
     }
     design_wall_time_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   }
@@ -125,6 +145,7 @@ class RobustPseudoInverter {
   RobustPseudoSettings<Scalar> s_;
   std::vector<Scalar> scales_;
   std::vector<std::unique_ptr<const PseudoInverter<Scalar>>> loops_;
+  std::vector<Matrix<Scalar>> tracking_;  ///< w1 R_y of each variant (index i − 1 for loop i)
   double design_wall_time_s_ = 0;
 };
 
@@ -157,17 +178,21 @@ RobustPseudoSolution<Scalar> RobustPseudoInverter<Scalar>::solve(const std::func
   }
   const int ell = ps.control_points;
   const Index m = nom.sample_times().size(), nv = 2 * ell, L = static_cast<Index>(loops_.size());
-  // Σ w_i D_iᵀD_i, Σ w_i D_iᵀ b_i, Σ w_i |b_i|²
   const auto t0 = std::chrono::steady_clock::now();
-  Matrix<Scalar> G = Matrix<Scalar>::Zero(nv, nv);
-  Vector<Scalar> g = Vector<Scalar>::Zero(nv);
   std::vector<Vector<Scalar>> b(loops_.size());
-  for (size_t i = 0; i < loops_.size(); ++i) {
-    const Approach a = i == 0 ? Approach::constrained : Approach::unconstrained;  // variants: tracking rows only
-    b[i] = loops_[i]->rhs(a, y_d);
-    g.head(a == Approach::constrained ? nv : ell) += weight(i) * loops_[i]->design_apply_transpose(a, b[i]);
-    G.topLeftCorner(a == Approach::constrained ? nv : ell, a == Approach::constrained ? nv : ell) +=
-        weight(i) * loops_[i]->gram(a);
+  // the nominal loop: its CA rows (tracking over [0, t_t] and the effort image)
+  b[0] = nom.rhs(Approach::constrained, y_d);
+  Vector<Scalar> g = s_.nominal_weight * nom.design_apply_transpose(Approach::constrained, b[0]);
+  Matrix<Scalar> G = s_.nominal_weight * nom.gram(Approach::constrained);
+  // each variant: its tracking rows after the transition (t_k ≥ t_s), where the tip
+  // should be at rest; during the transition a detuned loop lags or leads by nature
+  Index k0 = 0;
+  while (k0 < m && nom.sample_times()(k0) < transition_time) ++k0;
+  for (size_t i = 1; i < loops_.size(); ++i) {
+    b[i] = loops_[i]->rhs(Approach::unconstrained, y_d);
+    const auto T = tracking_[i - 1].bottomRows(m - k0);
+    G.topLeftCorner(ell, ell).noalias() += s_.variant_weight * (T.transpose() * T);
+    g.head(ell).noalias() += s_.variant_weight * (T.transpose() * b[i].segment(k0, m - k0));
   }
   G = Scalar(0.5) * (G + G.transpose()).eval();  // exact symmetry for the solver's check
   sol.rhs_wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -177,9 +202,16 @@ RobustPseudoSolution<Scalar> RobustPseudoInverter<Scalar>::solve(const std::func
   Vector<Scalar> lo = Vector<Scalar>::Constant(nv, -inf), hi = Vector<Scalar>::Constant(nv, inf);
   lo.tail(ell).setConstant(ps.u_min);
   hi.tail(ell).setConstant(ps.u_max);
-  if (ps.pin_final) {
-    lo(ell - 1) = hi(ell - 1) = sol.r_ss;
-    lo(nv - 1) = hi(nv - 1) = sol.u_ss;
+  ::flexinv::detail::require(s_.hold_time < ps.transient_time - transition_time, "hold_time = ", s_.hold_time,
+                             " must be < transient_time - transition_time = ", ps.transient_time - transition_time,
+                             ": the reference cannot be held at its final value during the transition");
+  const Scalar t_hold = ps.transient_time - s_.hold_time;
+  const auto& knots = nom.basis().knots();
+  for (int i = 0; i < ell; ++i) {
+    const bool last = i == ell - 1 && ps.pin_final;
+    if (!last && !(s_.hold_time > 0 && knots(i + ps.degree + 1) > t_hold)) continue;
+    lo(i) = hi(i) = sol.r_ss;
+    lo(ell + i) = hi(ell + i) = sol.u_ss;
   }
   std::vector<Index> freev, pinned;
   for (Index j = 0; j < nv; ++j) (lo(j) == hi(j) ? pinned : freev).push_back(j);
@@ -196,17 +228,26 @@ RobustPseudoSolution<Scalar> RobustPseudoInverter<Scalar>::solve(const std::func
   std::vector<Index> uhat_rows;  // positions in freev of the bounded û unknowns
   for (Index a = 0; a < nf; ++a)
     if (freev[a] >= ell && (std::isfinite(lo(freev[a])) || std::isfinite(hi(freev[a])))) uhat_rows.push_back(a);
-  // rows: u_i(t_k) of loop i at row i m + k, then the free control points of û
+  // samples of the nominal exactness rows: the last exact_samples ones (≥ t_s)
+  std::vector<Index> exact_k;
+  for (Index k = std::max(k0, m - s_.exact_samples); k < m; ++k) exact_k.push_back(k);
+  // rows: u_i(t_k) of loop i at row i m + k, then the free control points of û, then
+  // the nominal y(t_k) at the exactness samples (equalities)
+  const Index U = L * m + static_cast<Index>(uhat_rows.size());
   opt::LinearConstraints<Scalar> con;
-  con.rows = L * m + static_cast<Index>(uhat_rows.size());
+  con.rows = U + static_cast<Index>(exact_k.size());
   con.lower.resize(con.rows);
   con.upper.resize(con.rows);
   {
     Vector<Scalar> y0, u0;
     for (Index i = 0; i < L; ++i) {
-      loops_[static_cast<size_t>(i)]->responses(fpin.head(ell), y0, u0);  // u of the pinned part
+      loops_[static_cast<size_t>(i)]->responses(fpin.head(ell), y0, u0);  // u (and y) of the pinned part
       con.lower.segment(i * m, m) = Vector<Scalar>::Constant(m, ps.u_min) - u0;
       con.upper.segment(i * m, m) = Vector<Scalar>::Constant(m, ps.u_max) - u0;
+      if (i == 0)
+        for (size_t r = 0; r < exact_k.size(); ++r)
+          con.lower(U + static_cast<Index>(r)) = con.upper(U + static_cast<Index>(r)) =
+              y_d(nom.sample_times()(exact_k[r])) - y0(exact_k[r]);
     }
   }
   for (size_t r = 0; r < uhat_rows.size(); ++r) {
@@ -221,6 +262,8 @@ RobustPseudoSolution<Scalar> RobustPseudoInverter<Scalar>::solve(const std::func
     for (Index i = 0; i < L; ++i) {
       loops_[static_cast<size_t>(i)]->responses(cr, yy, uu);
       v.segment(i * m, m) = uu;
+      if (i == 0)
+        for (size_t r = 0; r < exact_k.size(); ++r) v(U + static_cast<Index>(r)) = yy(exact_k[r]);
     }
     for (size_t r = 0; r < uhat_rows.size(); ++r) v(L * m + static_cast<Index>(r)) = x(uhat_rows[r]);
   };
@@ -230,8 +273,12 @@ RobustPseudoSolution<Scalar> RobustPseudoInverter<Scalar>::solve(const std::func
       const Vector<Scalar> full = loops_[static_cast<size_t>(k / m)]->response_row(1, k % m);
       for (Index a = 0; a < nf; ++a)
         if (freev[a] < ell) row(a) = full(freev[a]);
-    } else {
+    } else if (k < U) {
       row(uhat_rows[static_cast<size_t>(k - L * m)]) = 1;
+    } else {
+      const Vector<Scalar> full = nom.response_row(0, exact_k[static_cast<size_t>(k - U)]);
+      for (Index a = 0; a < nf; ++a)
+        if (freev[a] < ell) row(a) = full(freev[a]);
     }
   };
   sol.ineq = opt::lsq_linear_ineq<Scalar>(Gr, gr, con, s_.ineq);
@@ -252,8 +299,9 @@ RobustPseudoSolution<Scalar> RobustPseudoInverter<Scalar>::solve(const std::func
   for (size_t i = 0; i < loops_.size(); ++i) {
     const Vector<Scalar> e = i == 0 ? Vector<Scalar>(b[i] - loops_[i]->design_apply(Approach::constrained, f))
                                     : Vector<Scalar>(b[i] - loops_[i]->design_apply(Approach::unconstrained, sol.c_r));
-    sol.cost += weight(i) * e.squaredNorm();
+    sol.cost += i == 0 ? weight(i) * e.squaredNorm() : weight(i) * e.tail(m - k0).squaredNorm();
     sol.variant_tracking_cost.push_back(e.head(m).squaredNorm());
+    sol.variant_settle_cost.push_back(e.segment(k0, m - k0).squaredNorm());
     loops_[i]->responses(sol.c_r, yy, uu);
     sol.variant_max_abs_u.push_back(uu.cwiseAbs().maxCoeff());
     const Scalar viol = std::max({Scalar(0), uu.maxCoeff() - ps.u_max, ps.u_min - uu.minCoeff()});
