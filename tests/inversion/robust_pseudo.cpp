@@ -119,8 +119,10 @@ TEST_CASE("robust pseudo-inversion, four-mode link behind a hub servo: exact at 
   const auto zvd = shaping::design(shaping::ShaperType::ZVD, sc.modes, sc.shaping);
   const auto cz = compare::input_bounded_command("zvd", &zvd.shaper, sc.theta_f(), sc.limits, ib);
   REQUIRE(cz.limits_respected);
-  const auto mr = testing::measure_method(sc, rob);
-  const auto mz = testing::measure_method(sc, cz);
+  auto coarse = sc;  // the insensitivity scanned in steps of 0.05 (then bisected), to keep the case short under ASan
+  coarse.robustness.frequency_points = 21;
+  const auto mr = testing::measure_method(coarse, rob);
+  const auto mz = testing::measure_method(coarse, cz);
   // exact at the design point: the residual after the command on the true plant
   CHECK(mr.on_true.residual_vibration <= 1e-4);
   // settles no later than ZVD, and at least as insensitive, by the comparison's measure and
@@ -128,7 +130,7 @@ TEST_CASE("robust pseudo-inversion, four-mode link behind a hub servo: exact at 
   CHECK(mr.on_true.move_start + mr.on_true.settle_time <= mz.on_true.move_start + mz.on_true.settle_time);
   CHECK(mr.frequency_insensitivity.width() >= mz.frequency_insensitivity.width());
   const double t_c = mz.on_true.command_end;
-  CHECK(testing::band_after(sc, rob.u, t_c).width() >= testing::band_after(sc, cz.u, t_c).width());
+  CHECK(testing::band_after(coarse, rob.u, t_c).width() >= testing::band_after(coarse, cz.u, t_c).width());
 }
 
 TEST_CASE("robust pseudo-inversion: bad settings are refused with the field named") {
