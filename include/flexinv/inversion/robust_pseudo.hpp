@@ -14,17 +14,30 @@
 /// band of frequencies instead of at one.
 ///
 /// Problem (unknowns f = [c_r; c_u]; û is the image of the nominal effort):
-///   min  w_0 ‖D_0 f − b_0‖² + Σ_v w_v ‖w1 (R_y^v c_r − y_d)‖²
-///   s.t. u_min ≤ c_u ≤ u_max                        (eq. (35))
-///        u_min ≤ u_v(t_k) ≤ u_max  for every sample k and every variant v (eq. (16))
+///   min  w_0 ‖D_0 f − b_0‖² + Σ_v w_v Σ_{t_k ≥ t_s} Q1 t_s' (y_v(t_k) − y_d(t_k))²
+///   s.t. u_min ≤ c_u ≤ u_max                                  (eq. (35))
+///        u_min ≤ u_v(t_k) ≤ u_max  at every sample of every loop (eq. (16))
+///        y_0(t_k) = y_d(t_k) on the last exact_samples samples  (optional)
 /// with D_0, b_0 the nominal loop's CA design matrix and observation vector
-/// (tracking and effort image, eqs. (31)–(34)) and R_y^v the tracking rows of
-/// variant v (its UA design matrix; PseudoInverter, one per variant: no second
-/// copy of the design-matrix builder; the variants' efforts are bounded, not fitted), the last control points pinned to r̃, ũ (PseudoSettings::pin_final),
-/// solved by opt::lsq_linear_ineq on Σ w_v D_vᵀD_v with the effort rows taken
-/// from each variant's structure. w_0 = 1 weighs the nominal loop; exactness
-/// there (residual after t_t) is what the tail of t_t buys, as for the nominal
-/// design, and nominal_weight > 1 tilts the fit towards it.
+/// (tracking over [0, t_t] and the effort image, eqs. (31)–(34)) and y_v the
+/// output of variant v: only its rows after the transition are fitted (during
+/// the transition a detuned loop lags or leads by nature), its effort is
+/// bounded, not fitted. Each loop is a PseudoInverter (no second copy of the
+/// design-matrix builder): its Gram matrix, D f, Dᵀ v and single effort rows.
+/// The last control points are pinned to r̃, ũ (PseudoSettings::pin_final), and
+/// those reaching into the last hold_time seconds too; solved by
+/// opt::lsq_linear_ineq (dual active set) with the effort rows on demand.
+///
+/// Exactness at the design point: with exact_samples ≥ the loop order and
+/// hold_time ≥ exact_samples t_s', the nominal loop is at rest at t_t, so its
+/// residual after the command vanishes (4e-13 of the move on the four-mode
+/// link of docs/comparison.md). The nominal output between t_s and t_t is fitted,
+/// not pinned: the sum trades a small nominal vibration there for quieter
+/// variants (docs/comparison.md, "Robust pseudo-inversion", reads the figures).
+///
+/// Cost: one design matrix per loop (1 + 2 points of them) and their effort
+/// rows in the inequality solve: design + solve 2.5–3.6× the nominal design's
+/// CPU time at points = 1…2 on the paper's loop (bench/robust_pseudo.cpp).
 
 #include "flexinv/common.hpp"
 #include "flexinv/error.hpp"
@@ -50,11 +63,14 @@ template <class Scalar = double>
 struct RobustPseudoSettings {
   PseudoSettings<Scalar> nominal;  ///< ℓ, d, t_t, t_s', Q1, Q2, u_min, u_max of the design (required fields as there)
   /// The robustness: variants at frequency scales 1 ± band·j/points, j = 1..points
-  /// (default 0.15: ±15 %). In (0, 0.9].
+  /// (default 0.15: ±15 %). In (0, 0.9]. Its price in settle time is measured per band
+  /// in docs/comparison.md ("Robust pseudo-inversion").
   Scalar band = Scalar(0.15);
   int points = 2;                  ///< variants on each side of 1 (default 2: 1 ± band/2, 1 ± band); ≥ 1
   Scalar nominal_weight = 1;       ///< w_0 of the nominal loop's rows (default 1); > 0
-  Scalar variant_weight = 1;       ///< w_v of every variant's rows (default 1: each weighs as the nominal); > 0
+  /// w_v of every variant's rows (default 1: each weighs as the nominal); > 0. Larger buys
+  /// band at the price of nominal vibration before t_t (docs/comparison.md measures 0.3).
+  Scalar variant_weight = 1;
   /// The reference is held at r̃ (and û at ũ) over the last hold_time seconds of t_t:
   /// every control point whose basis function reaches into (t_t − hold_time, t_t] is
   /// pinned, so the vibration each loop keeps after the move is inside the fitted
