@@ -195,7 +195,10 @@ inline compare::MethodReport measure_method(const compare::CompareScenario& sc, 
     };
   };
   m.frequency_insensitivity = shaping::insensitivity_of<double>(curve(sc.true_plant), is);
-  m.design_frequency_insensitivity = shaping::insensitivity_of<double>(curve(sc.design), is);
+  const bool same = sc.design.zeros == sc.true_plant.zeros && sc.design.poles == sc.true_plant.poles &&
+                    sc.design.gain == sc.true_plant.gain;
+  m.design_frequency_insensitivity =
+      same ? m.frequency_insensitivity : shaping::insensitivity_of<double>(curve(sc.design), is);
   m.command = std::move(cmd);
   return m;
 }
