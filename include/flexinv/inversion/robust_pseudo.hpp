@@ -36,8 +36,8 @@
 /// variants (docs/comparison.md, "Robust pseudo-inversion", reads the figures).
 ///
 /// Cost: one design matrix per loop (1 + 2 points of them) and their effort
-/// rows in the inequality solve: design + solve 2.5–3.6× the nominal design's
-/// CPU time at points = 1…2 on the paper's loop (bench/robust_pseudo.cpp).
+/// rows in the inequality solve: design + solve 2.3× (points = 1) and 3.6×
+/// (points = 2) the nominal design's CPU time on the paper's loop (bench/robust_pseudo.cpp).
 
 #include "flexinv/common.hpp"
 #include "flexinv/error.hpp"
