@@ -1,6 +1,7 @@
 #include "flexinv/inversion/learning.hpp"
 
 #include <Eigen/LU>
+#include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
 #include <algorithm>
@@ -116,11 +117,14 @@ void LearningSettings::validate() const {
           "learning.uncertainty_samples must be odd and in [1, 101] (got ", uncertainty_samples, ")");
   require(std::isfinite(gain) && gain >= 0 && gain < 2, "learning.gain (γ) must be in (0, 2), or 0 for the rule (got ",
           gain, ")");
+  require(std::isfinite(max_gain) && max_gain >= 0.05 && max_gain < 2,
+          "learning.max_gain (the rule's largest γ) must be in [0.05, 2) (got ", max_gain, ")");
   require(std::isfinite(cutoff) && cutoff >= 0, "learning.cutoff (ω_c, rad/s) must be >= 0, 0 for the rule (got ",
           cutoff, ")");
   require(q_order >= 1 && q_order <= 8, "learning.q_order must be in [1, 8] (got ", q_order, ")");
   require(band_contraction > 0 && band_contraction < 1, "learning.band_contraction must be in (0, 1) (got ",
           band_contraction, ")");
+  flexinv::detail::require_positive("learning.trust_factor", trust_factor);
   require(check_margin > 0 && check_margin < 1, "learning.check_margin must be in (0, 1) (got ", check_margin, ")");
   require(std::isfinite(delay_s) && delay_s >= 0, "learning.delay_s must be >= 0 s (got ", delay_s, ")");
   flexinv::detail::require_positive("learning.max_delay_s", max_delay_s);
@@ -192,12 +196,12 @@ Learner::Learner(const model::FlexibleModel& model, const Window& window, Matrix
   check_.contraction.resize(nf);
   check_.gains.resize(nf);
   const int ns = settings_.uncertainty_samples;
-  // γ candidates: the setting, or the rule's grid 0.05, 0.10, …, 1.
+  // γ candidates: the setting, or the rule's grid 0.05, 0.10, …, max_gain.
   std::vector<double> gammas;
   if (settings_.gain > 0)
     gammas.push_back(settings_.gain);
   else
-    for (int i = 1; i <= 20; ++i) gammas.push_back(0.05 * i);
+    for (int i = 1; 0.05 * i <= settings_.max_gain + 1e-12; ++i) gammas.push_back(0.05 * i);
   CMatrixXd mt, mth;
   std::vector<CMatrixXd> pms(static_cast<std::size_t>(ns));
   for (int q = 0; q < nf; ++q) {
@@ -226,11 +230,20 @@ Learner::Learner(const model::FlexibleModel& model, const Window& window, Matrix
   }
   check_.gain = check_.gains[0];
 
-  // The rule: the band where ρ <= band_contraction, then (C) with margin.
+  // The trust weight w(ω): 1 where ρ <= band_contraction, 0 where ρ >= 1, linear between.
+  check_.trust.resize(nf);
+  for (int q = 0; q < nf; ++q)
+    check_.trust[q] = std::clamp((1.0 - check_.contraction[q]) / (1.0 - settings_.band_contraction), 0.0, 1.0);
+  // The model's flexible modes (free joints): the generalized eigenvalues of (K, B̄).
+  {
+    Eigen::GeneralizedSelfAdjointEigenSolver<MatrixXd> es(arm_end.k, arm_end.b, Eigen::EigenvaluesOnly);
+    check_.highest_mode = std::sqrt(std::max(0.0, es.eigenvalues().maxCoeff()));
+  }
   auto sup_of = [&](double wc, double& at) {
     double sup = 0;
     for (int q = 0; q < nf; ++q)
-      if (const double v = q_gain(check_.frequencies[q], wc, settings_.q_order) * check_.contraction[q]; v > sup) {
+      if (const double v = q_gain(check_.frequencies[q], wc, settings_.q_order) * check_.trust[q] * check_.contraction[q];
+          v > sup) {
         sup = v;
         at = check_.frequencies[q];
       }
@@ -240,18 +253,29 @@ Learner::Learner(const model::FlexibleModel& model, const Window& window, Matrix
     check_.cutoff = settings_.cutoff;
   } else {
     flexinv::detail::require<NotApplicable>(
-        check_.contraction[0] <= settings_.band_contraction, "the learning update does not contract even at DC "
-        "within the stated frequency uncertainty (ρ(0) = ", check_.contraction[0], " > band_contraction ",
-        settings_.band_contraction, "): lower learning.gain (now ", check_.gain, ") or learning.frequency_uncertainty (now ",
-        settings_.frequency_uncertainty, ")");
+        check_.contraction[0] < 1.0, "the learning update does not contract even at DC within the stated frequency "
+        "uncertainty (ρ(0) = ", check_.contraction[0], "): lower learning.frequency_uncertainty (now ",
+        settings_.frequency_uncertainty, ") or set learning.gain");
+    // The band: from DC up to the first run of two or more bins that do not
+    // contract (an isolated one is only notched out by w), capped at
+    // trust_factor (1 + Δ) × the highest modeled mode: above it the modes are not modeled.
     int last = 0;
-    while (last + 1 < nf && check_.contraction[last + 1] < 1.0) ++last;
-    check_.cutoff = std::max(check_.frequencies[std::max(last, 1)], omega_q(window_, 1));
+    for (int q = 1; q < nf; ++q) {
+      if (check_.contraction[q] < 1.0) {
+        last = q;
+        continue;
+      }
+      if (q + 1 < nf && check_.contraction[q + 1] < 1.0) continue;
+      break;
+    }
+    const double cap = settings_.trust_factor * (1.0 + settings_.frequency_uncertainty) * check_.highest_mode;
+    check_.cutoff = std::min(std::max(check_.frequencies[std::max(last, 1)], omega_q(window_, 1)), cap);
     double at = 0;
     for (int it = 0; it < 200 && sup_of(check_.cutoff, at) > settings_.check_margin; ++it) check_.cutoff *= 0.9;
   }
   check_.q.resize(nf);
-  for (int q = 0; q < nf; ++q) check_.q[q] = q_gain(check_.frequencies[q], check_.cutoff, settings_.q_order);
+  for (int q = 0; q < nf; ++q)
+    check_.q[q] = q_gain(check_.frequencies[q], check_.cutoff, settings_.q_order) * check_.trust[q];
   q_ = check_.q;
   check_.sup = sup_of(check_.cutoff, check_.sup_frequency);
   check_.monotone = check_.sup < 1.0;
@@ -307,25 +331,40 @@ MatrixXd Learner::shifted(const MatrixXd& x, double delay) const {
   return out;
 }
 
-double Learner::estimate_delay(const MatrixXd& joint) const {
+double Learner::estimate_delay(const MatrixXd& tip) const {
+  // Least squares over d: Σ_j ‖tip(t_j) − y_d(t_j − d)‖² (linear interpolation,
+  // held before t_begin), on a grid of step/8, then a parabola through the
+  // best three. The tip's tracking error biases it; learning removes that.
   const int N = window_.samples;
-  const MatrixXd ref = command().theta;
-  const int lmax = std::min(N - 3, static_cast<int>(std::ceil(settings_.max_delay_s / window_.step())) + 1);
-  VectorXd r(lmax + 1);
-  for (int l = 0; l <= lmax; ++l) {
+  const MatrixXd& ref = y_d_;
+  const double h = window_.step() / 8;
+  const int m = static_cast<int>(std::ceil(settings_.max_delay_s / h));
+  VectorXd cost(m + 1);
+  for (int l = 0; l <= m; ++l) {
+    const double s = l * h / window_.step();
     double acc = 0;
-    for (int j = 0; j + l + 1 < N; ++j)
-      acc += (joint.col(j + l + 1) - joint.col(j + l)).dot(ref.col(j + 1) - ref.col(j));
-    r[l] = acc;
+    for (int j = 0; j < N; ++j) {
+      const double t = j - s;
+      VectorXd r;
+      if (t <= 0) {
+        r = ref.col(0);
+      } else {
+        const int i0 = static_cast<int>(std::floor(t));
+        const double f = t - i0;
+        r = (1.0 - f) * ref.col(i0) + f * ref.col(std::min(i0 + 1, N - 1));
+      }
+      acc += (tip.col(j) - r).squaredNorm();
+    }
+    cost[l] = acc;
   }
   Eigen::Index l;
-  r.maxCoeff(&l);
+  cost.minCoeff(&l);
   double frac = 0;
-  if (l > 0 && l < lmax) {
-    const double den = r[l - 1] - 2 * r[l] + r[l + 1];
-    if (den < 0) frac = 0.5 * (r[l - 1] - r[l + 1]) / den;
+  if (l > 0 && l < m) {
+    const double den = cost[l - 1] - 2 * cost[l] + cost[l + 1];
+    if (den > 0) frac = 0.5 * (cost[l - 1] - cost[l + 1]) / den;
   }
-  return std::max(0.0, (static_cast<double>(l) + frac) * window_.step());
+  return std::max(0.0, (static_cast<double>(l) + frac) * h);
 }
 
 LearningStatus Learner::update(const TrialRecord& record) {
@@ -343,20 +382,23 @@ LearningStatus Learner::update(const TrialRecord& record) {
 
   TrialSummary sum;
   sum.trial = state_.trials + 1;
-  sum.delay_s = settings_.estimate_delay ? estimate_delay(record.joint) : settings_.delay_s;
   const MatrixXd y = record.tip_is_deflection ? MatrixXd(record.joint + record.tip) : record.tip;
+  sum.delay_s = settings_.estimate_delay ? estimate_delay(y) : settings_.delay_s;
   const MatrixXd e = y_d_ - (sum.delay_s > 0 ? shifted(y, sum.delay_s) : y);
   const CMatrixXd es = PeriodicSignal::spectrum_of(window_, e);
 
-  // σ̂: the error content above noise_band × Nyquist, scaled to the whole band.
+  // σ̂: the content of the unshifted error (the shift's interpolation filters
+  // the noise) above noise_band × Nyquist, scaled to the whole band.
   const int q_noise = std::clamp(static_cast<int>(std::ceil(settings_.noise_band * nf)), 1, nf - 1);
-  CMatrixXd hf = es;
+  CMatrixXd hf = sum.delay_s > 0 ? CMatrixXd(PeriodicSignal::spectrum_of(window_, MatrixXd(y_d_ - y))) : es;
   hf.leftCols(q_noise).setZero();
   const MatrixXd ehf = PeriodicSignal::samples_of(window_, hf);
   const double frac = static_cast<double>(nf - q_noise) / nf;
   for (int i = 0; i < n_; ++i)
     sum.noise_floor = std::max(sum.noise_floor, std::sqrt(ehf.row(i).squaredNorm() / N / frac));
 
+  // the in-band floor: white noise through Q, rms σ̂ (Σ Q² / (N/2))^½
+  sum.noise_floor_in_band = sum.noise_floor * std::sqrt(q_.squaredNorm() / nf);
   CMatrixXd ef = es;
   for (int q = 0; q < nf; ++q) ef.col(q) *= q_[q];
   const MatrixXd efs = PeriodicSignal::samples_of(window_, ef);
@@ -398,13 +440,16 @@ LearningStatus Learner::update(const TrialRecord& record) {
     stop(LearningStatus::converged, flexinv::detail::message("max |Q e| = ", err * kDeg, "° <= tolerance ",
                                                              S.tolerance * kDeg, "° at trial ", sum.trial, "; ",
                                                              floor_text));
-  } else if (err <= S.noise_factor * sum.noise_floor) {
+  } else if (err <= S.noise_factor * sum.noise_floor_in_band) {
     stop(LearningStatus::noise_floor,
-         flexinv::detail::message("max |Q e| = ", err * kDeg, "° is within ", S.noise_factor, " × the ", floor_text,
+         flexinv::detail::message("max |Q e| = ", err * kDeg, "° is within ", S.noise_factor, " × the in-band noise floor ",
+                                  sum.noise_floor_in_band * kDeg, "° (", floor_text, ")",
                                   " at trial ", sum.trial, " (tolerance ", S.tolerance * kDeg,
                                   "° is below what this sensor resolves: average repeated records or use a "
                                   "quieter sensor to go lower)"));
-  } else if (err > S.divergence_growth * best_before || (err > 1.05 * prev && prev > 1.05 * prev2)) {
+  } else if (const double noise = S.noise_factor * sum.noise_floor_in_band;  // rises within it are noise
+             err > S.divergence_growth * best_before + noise ||
+             (err > 1.05 * prev + noise && prev > 1.05 * prev2 + noise)) {
     // Where the in-band error grew: the frequency of the largest change.
     CMatrixXd de = es;
     if (last_error.size() == e.size()) de -= PeriodicSignal::spectrum_of(window_, last_error);
@@ -423,7 +468,15 @@ LearningStatus Learner::update(const TrialRecord& record) {
     double best_then = std::numeric_limits<double>::infinity();
     if (k >= S.stall_trials)
       for (int i = 0; i <= k - S.stall_trials; ++i) best_then = std::min(best_then, state_.history[i].max_filtered_error);
-    if (std::isfinite(best_then) && state_.best_error > S.stall_ratio * best_then) {
+    if (std::isfinite(best_then) && state_.best_error > S.stall_ratio * best_then &&
+        state_.best_error <= 3 * S.noise_factor * sum.noise_floor_in_band) {
+      stop(LearningStatus::noise_floor,
+           flexinv::detail::message("max |Q e| stalls at ", state_.best_error * kDeg, "° (trial ", state_.best_trial,
+                                    "), within 3 × ", S.noise_factor, " × the in-band noise floor ",
+                                    sum.noise_floor_in_band * kDeg, "° (", floor_text,
+                                    "): the update now learns the sensor's noise; average repeated records or use a "
+                                    "quieter sensor to go lower; returning the command of trial ", state_.best_trial));
+    } else if (std::isfinite(best_then) && state_.best_error > S.stall_ratio * best_then) {
       const double w = dominant(ef);
       stop(LearningStatus::stalled,
            flexinv::detail::message(
@@ -432,8 +485,11 @@ LearningStatus Learner::update(const TrialRecord& record) {
                "; the remaining in-band error is mostly at ω ≈ ", w, " rad/s with ω_c = ", check_.cutoff,
                " rad/s: ", w > 0.5 * check_.cutoff ? "it sits where Q rolls off; a better model (smaller "
                "learning.frequency_uncertainty, now " + flexinv::detail::message(S.frequency_uncertainty) +
-               ") widens the band" : "raise learning.gain (now " + flexinv::detail::message(check_.gain) +
-               ") or learning.stall_trials (now " + flexinv::detail::message(S.stall_trials) + ")",
+               ") widens the band"
+               : "well inside the band, so the record limits it (a delay error — " +
+                     flexinv::detail::message(S.estimate_delay ? "estimated " : "stated ", sum.delay_s) +
+                     " s —, noise or quantization): state the delay exactly (learning.delay_s) or raise "
+                     "learning.stall_trials (now " + flexinv::detail::message(S.stall_trials) + ")",
                "; returning the command of trial ", state_.best_trial));
     } else if (state_.trials >= S.max_trials) {
       stop(LearningStatus::trial_cap,

@@ -33,10 +33,16 @@
 /// (frequency_uncertainty): every plant P_d with every flexible stiffness
 /// × (1+d)² and every flexible damping × (1+d), d ∈ [−Δ, Δ] (sampled at
 /// uncertainty_samples points), at the start and the end configuration.
-/// ρ(ω) = max_d ‖I − γ P_d M‖₂. γ = 0.7 (default); ω_c = the largest grid
-/// frequency below which ρ ≤ band_contraction everywhere, then lowered by
-/// 10 % steps until (C) holds over the whole grid with margin
-/// (sup Q ρ ≤ check_margin). LearningCheck reports ρ, Q, the sup and where.
+/// ρ(ω, γ) = max_d ‖I − γ P_d M‖₂ at θ̄. γ(ω) = the γ of least ρ on the grid
+/// 0.05, 0.10, …, max_gain (default 0.5); ρ(ω) = ρ(ω, γ(ω)). A trust weight
+/// w(ω) = 1 where ρ ≤ band_contraction, 0 where ρ ≥ 1, linear between, notches
+/// out single grid frequencies that do not contract; ω_c = the frequency
+/// below the first run of two or more such frequencies, capped at
+/// trust_factor (1 + Δ) × the model's highest flexible mode (unmodeled modes
+/// above), then lowered by 10 % steps until sup Q ρ ≤ check_margin; Q =
+/// w / (1 + (ω/ω_c)^{2m}). LearningCheck reports ρ, γ, w, Q, the sup and where.
+/// The family is LTI at θ̄: the change of configuration along the path and a
+/// payload change are not in it (max_gain < 1 leaves them a margin).
 /// Noise and unmodeled modes above ω_c are not learned (Q ≈ 0 there).
 ///
 /// Delay: a known sensor delay (delay_s) is removed by shifting the record
@@ -49,11 +55,14 @@
 /// in-band part Q e (the learner's stopping quantity, noise mostly filtered),
 /// the estimated noise floor σ̂ (rms of the error's content above
 /// noise_band × Nyquist, scaled to the whole band: white noise and
-/// quantization), the delay used, the torque change. Stops: converged
-/// (max |Q e| ≤ tolerance), noise_floor (max |Q e| ≤ noise_factor σ̂),
-/// stalled (no 1 − stall_ratio improvement over stall_trials trials),
+/// quantization), its in-band part σ̂ (Σ Q²/(N/2))^½, the delay used, the
+/// torque change. Stops: converged (max |Q e| ≤ tolerance), noise_floor
+/// (max |Q e| ≤ noise_factor × the in-band floor),
+/// stalled (no 1 − stall_ratio improvement over stall_trials trials; a
+/// stall within 3 × the noise threshold is reported as noise_floor: the noise
+/// the update keeps learning holds the in-band error there),
 /// diverging (the in-band error grows past divergence_growth × the best, or
-/// twice in a row by 5 %, or the NEXT command's |τ_ff| would exceed
+/// twice in a row by 5 %, either by more than the noise threshold, or the NEXT command's |τ_ff| would exceed
 /// (1 − torque_margin) × torque_limit: it is not returned), trial_cap. On any
 /// stop command() is the last good command (the trial with the lowest in-band
 /// error). The update is deterministic; LearnerState (plain matrices and
@@ -99,14 +108,20 @@ struct LearningSettings {
   double frequency_uncertainty = 0.2;
   /// Points sampling d ∈ [−Δ, Δ] for the rule and the check, odd in [1, 101]; default 9.
   int uncertainty_samples = 9;
-  /// γ of (L), in (0, 2); 0 (default): the rule, 0.7.
+  /// γ of (L), in (0, 2), the same at every frequency; 0 (default): the rule, γ(ω).
   double gain = 0.0;
+  /// The rule's largest γ, in [0.05, 2); default 0.5: a margin for what the
+  /// uncertainty family leaves out (the configuration changing along the path,
+  /// payload, the nonlinear terms) and for the noise the update learns.
+  double max_gain = 0.5;
   /// ω_c of Q (rad/s), >= 0; 0 (default): the rule.
   double cutoff = 0.0;
   /// m, the order of the Butterworth run forward and backward, in [1, 8]; default 2.
   int q_order = 2;
   /// The rule's band: ρ(ω) <= band_contraction below ω_c, in (0, 1); default 0.9.
   double band_contraction = 0.9;
+  /// The rule caps ω_c at trust_factor (1 + Δ) × the model's highest mode (> 0); default 2.
+  double trust_factor = 2.0;
   /// The rule's check: sup Q ρ <= check_margin, in (0, 1); default 0.98.
   double check_margin = 0.98;
   /// Known sensor delay (s), >= 0, removed from every record; default 0.
@@ -115,10 +130,13 @@ struct LearningSettings {
   bool estimate_delay = false;
   /// Largest delay searched by estimate_delay (s), > 0; default 0.02.
   double max_delay_s = 0.02;
-  /// Converged when max |Q e| <= tolerance (rad, > 0); default 1e-4 (0.0057°).
-  double tolerance = 1e-4;
-  /// noise_floor when max |Q e| <= noise_factor σ̂ (> 0); default 3.
-  double noise_factor = 3.0;
+  /// Converged when max |Q e| <= tolerance (rad, > 0); default 3e-5 (0.0017°).
+  double tolerance = 3e-5;
+  /// noise_floor when max |Q e| <= noise_factor × the in-band noise floor (> 0); default 6:
+  /// the max of 2048 correlated Gaussian samples is 3–4 rms, × √2 for the last
+  /// record's noise that the update learned. Rises of the error within
+  /// noise_factor × that floor do not count as diverging.
+  double noise_factor = 6.0;
   /// σ̂ from the error content above noise_band × Nyquist, in (0, 1); default 0.5.
   double noise_band = 0.5;
   /// Trial cap (records, the model-based trial 1 included), >= 1; default 15.
@@ -151,7 +169,9 @@ struct LearningCheck {
   double cutoff = 0.0;            ///< ω_c used (rad/s).
   VectorXd frequencies;           ///< ω_q of the grid (rad/s), q = 0..N/2−1.
   VectorXd contraction;           ///< ρ(ω_q) = max_d ‖I − γ P_d M‖₂ within the stated uncertainty.
-  VectorXd q;                     ///< Q(ω_q).
+  VectorXd trust;                 ///< w(ω_q): 1 where ρ <= band_contraction, 0 where ρ >= 1, linear between.
+  VectorXd q;                     ///< Q(ω_q) = w(ω_q) / (1 + (ω_q/ω_c)^{2m}).
+  double highest_mode = 0.0;      ///< The model's highest flexible mode at θ̄, joints free (rad/s).
   double sup = 0.0;               ///< sup_q Q ρ: < 1 means monotone within the uncertainty.
   double sup_frequency = 0.0;     ///< where (rad/s).
   bool monotone = false;          ///< sup < 1.
@@ -164,7 +184,8 @@ struct TrialSummary {
   VectorXd max_error;             ///< max_j |e_i(t_j)| per output, measured (rad).
   VectorXd rms_error;             ///< rms per output, measured (rad).
   double max_filtered_error = 0;  ///< max |Q e| over outputs (rad): the stopping quantity.
-  double noise_floor = 0;         ///< σ̂ (rad), largest over outputs.
+  double noise_floor = 0;         ///< σ̂ (rad), largest over outputs: the sensor's per-sample noise.
+  double noise_floor_in_band = 0; ///< σ̂ (Σ_q Q² / (N/2))^½ (rad): the rms noise left in Q e.
   double delay_s = 0;             ///< Delay removed (s): the stated or the estimated one.
   double torque_change = 0;       ///< max |τ_ff^{k+1} − τ_ff^k| of the next command (N·m); 0 on a stop.
   double max_command_torque = 0;  ///< max |τ_ff| of the next command (N·m); 0 on a stop.
@@ -215,7 +236,7 @@ class Learner {
   using CMatrixXd = Matrix<std::complex<double>>;
   TrialCommand command_of(const MatrixXd& c) const;
   MatrixXd shifted(const MatrixXd& x, double delay) const;
-  double estimate_delay(const MatrixXd& joint) const;
+  double estimate_delay(const MatrixXd& tip) const;
   const model::FlexibleModel* model_;
   Window window_;
   MatrixXd y_d_;
