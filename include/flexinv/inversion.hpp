@@ -16,3 +16,4 @@
 #include "flexinv/inversion/plant_conversion.hpp"
 #include "flexinv/inversion/tip_path.hpp"
 #include "flexinv/inversion/closed_loop.hpp"
+#include "flexinv/inversion/learning.hpp"
