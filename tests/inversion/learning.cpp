@@ -4,6 +4,14 @@
 // PD loop of eq. (20), read by a sensor with noise 0.002°, a 2 ms delay and
 // quantization; the tracking error checked is that of the simulated tip, not
 // the learner's own history.
+// GCC 12 reports a false -Wmaybe-uninitialized inside Eigen's DenseStorage
+// when a LearningSettings (its std::optional<VectorXd> theta_bar) is copied:
+// silence it for the headers only, as tests/inversion/fft.cpp does.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
+#include <Eigen/Core>
+#pragma GCC diagnostic pop
+
 #include <catch2/catch.hpp>
 
 #include "inversion/learning_arms.hpp"
@@ -119,16 +127,22 @@ TEST_CASE("learning on the three-link arm: -20 % frequency error removed to 0.01
   WARN("k_f = 0.8: " << r.text);
 }
 
-TEST_CASE("learning on the three-link arm: ±20 % payload removed to 0.01°") {
-  for (auto [km, seed] : {std::pair{1.2, 5}, std::pair{0.8, 6}}) {
-    CAPTURE(km, seed);
-    const auto arm = test::true_three_link(1.0, km);
-    LearningSettings s;
-    s.frequency_uncertainty = 0.1;
-    const Run r = learn_on(three_link(), *arm, test::Sensor{.seed = static_cast<std::uint64_t>(seed)}, s, kRtol);
-    check_learned(r, three_link());
-    WARN("payload × " << km << ": " << r.text);
-  }
+TEST_CASE("learning on the three-link arm: +20 % payload removed to 0.01°") {
+  const auto arm = test::true_three_link(1.0, 1.2);
+  LearningSettings s;
+  s.frequency_uncertainty = 0.1;
+  const Run r = learn_on(three_link(), *arm, test::Sensor{.seed = 5}, s, kRtol);
+  check_learned(r, three_link());
+  WARN("payload × 1.2: " << r.text);
+}
+
+TEST_CASE("learning on the three-link arm: -20 % payload removed to 0.01°") {
+  const auto arm = test::true_three_link(1.0, 0.8);
+  LearningSettings s;
+  s.frequency_uncertainty = 0.1;
+  const Run r = learn_on(three_link(), *arm, test::Sensor{.seed = 6}, s, kRtol);
+  check_learned(r, three_link());
+  WARN("payload × 0.8: " << r.text);
 }
 
 TEST_CASE("learning with the delay estimated from the records: 0.01° reached, the estimate within 0.2 ms") {
@@ -290,20 +304,29 @@ TEST_CASE("learning restores from its state bit for bit and its update is determ
 
 TEST_CASE("learning settings and records are validated with messages naming the field") {
   const test::LearningBed& b = three_link();
-  auto make = [&](LearningSettings s) { return Learner(*b.design, b.window, b.y_d, b.base, b.fp, b.fd, b.measure, s); };
-  LearningSettings s;
-  s.frequency_uncertainty = 0.95;
-  CHECK_THROWS_WITH(make(s), Catch::Contains("learning.frequency_uncertainty"));
-  s = {};
-  s.gain = 2.5;
-  CHECK_THROWS_WITH(make(s), Catch::Contains("learning.gain"));
-  s = {};
-  s.torque_limit = VectorXd::Constant(3, -1);
-  CHECK_THROWS_WITH(make(s), Catch::Contains("learning.torque_limit"));
-  s = {};
-  s.torque_limit = VectorXd::Constant(2, 1);
-  CHECK_THROWS_AS(make(s), DimensionError);
-  Learner l = make({});
+  auto make = [&](const LearningSettings& s) { return Learner(*b.design, b.window, b.y_d, b.base, b.fp, b.fd, b.measure, s); };
+  {
+    LearningSettings s;
+    s.frequency_uncertainty = 0.95;
+    CHECK_THROWS_WITH(make(s), Catch::Contains("learning.frequency_uncertainty"));
+  }
+  {
+    LearningSettings s;
+    s.gain = 2.5;
+    CHECK_THROWS_WITH(make(s), Catch::Contains("learning.gain"));
+  }
+  {
+    LearningSettings s;
+    s.torque_limit = VectorXd::Constant(3, -1);
+    CHECK_THROWS_WITH(make(s), Catch::Contains("learning.torque_limit"));
+  }
+  {
+    LearningSettings s;
+    s.torque_limit = VectorXd::Constant(2, 1);
+    CHECK_THROWS_AS(make(s), DimensionError);
+  }
+  const LearningSettings defaults;
+  Learner l = make(defaults);
   TrialRecord r{MatrixXd::Zero(3, 10), MatrixXd::Zero(3, 10)};
   CHECK_THROWS_AS(l.update(r), DimensionError);
   r.joint = MatrixXd::Zero(3, b.window.samples);

@@ -19,10 +19,11 @@
 /// periodic; H the joint measure of the PD loop, so the loop's feedback is
 /// zero on the linear model). The update is the standard Q-filtered ILC
 ///
-///     c^{k+1} = Q (c^k + γ e^k),   e^k = y_d − y^k (measured, delay removed),   (L)
+///     c^{k+1} = Q (c^k + γ(ω) e^k),   e^k = y_d − y^k (measured, delay removed),   (L)
 ///
-/// with Q(ω) = 1/(1 + (ω/ω_c)^{2m}) zero-phase (an m-th order Butterworth
-/// run forward and backward, applied exactly on the grid). With P_true the
+/// with Q(ω) = w(ω)/(1 + (ω/ω_c)^{2m}) real and non-negative: zero-phase (an
+/// m-th order Butterworth run forward and backward, times a trust weight w,
+/// applied exactly on the grid). With P_true the
 /// closed loop from (Δτ, Δθ_r) to y under the PD loop of eq. (20), the error
 /// contracts monotonically (ℓ2, per frequency) iff
 ///
@@ -32,7 +33,7 @@
 /// the stated model uncertainty is a relative frequency error Δ
 /// (frequency_uncertainty): every plant P_d with every flexible stiffness
 /// × (1+d)² and every flexible damping × (1+d), d ∈ [−Δ, Δ] (sampled at
-/// uncertainty_samples points), at the start and the end configuration.
+/// uncertainty_samples points).
 /// ρ(ω, γ) = max_d ‖I − γ P_d M‖₂ at θ̄. γ(ω) = the γ of least ρ on the grid
 /// 0.05, 0.10, …, max_gain (default 0.5); ρ(ω) = ρ(ω, γ(ω)). A trust weight
 /// w(ω) = 1 where ρ ≤ band_contraction, 0 where ρ ≥ 1, linear between, notches
@@ -47,9 +48,10 @@
 ///
 /// Delay: a known sensor delay (delay_s) is removed by shifting the record
 /// (linear interpolation at t + d, the last sample held); with
-/// estimate_delay the delay is estimated per record by cross-correlating the
-/// sample differences of the measured joint angles with the commanded θ_r
-/// (integer lag, parabolic refinement).
+/// estimate_delay the delay is estimated per record by least squares between
+/// the measured tip and y_d shifted by d (grid of step/8 up to max_delay_s,
+/// parabolic refinement). A delay and a tip tracking lag look alike there:
+/// the estimate and the learning settle together on a small bias.
 ///
 /// Per trial (TrialSummary): max / rms of the measured tip error, max of its
 /// in-band part Q e (the learner's stopping quantity, noise mostly filtered),
@@ -62,8 +64,10 @@
 /// stall within 3 × the noise threshold is reported as noise_floor: the noise
 /// the update keeps learning holds the in-band error there),
 /// diverging (the in-band error grows past divergence_growth × the best, or
-/// twice in a row by 5 %, either by more than the noise threshold, or the NEXT command's |τ_ff| would exceed
-/// (1 − torque_margin) × torque_limit: it is not returned), trial_cap. On any
+/// twice in a row by 5 %, either by more than the noise threshold; or the
+/// NEXT command's |τ_ff| would exceed (1 − torque_margin) × torque_limit: it
+/// is not returned — the limit is on the feedforward, the PD feedback's share
+/// is the margin), trial_cap. On any
 /// stop command() is the last good command (the trial with the lowest in-band
 /// error). The update is deterministic; LearnerState (plain matrices and
 /// numbers) restores a learner exactly, so a file-based loop can reproduce the
@@ -118,7 +122,7 @@ struct LearningSettings {
   double cutoff = 0.0;
   /// m, the order of the Butterworth run forward and backward, in [1, 8]; default 2.
   int q_order = 2;
-  /// The rule's band: ρ(ω) <= band_contraction below ω_c, in (0, 1); default 0.9.
+  /// Trust weight w(ω) = 1 where ρ(ω) <= band_contraction, falling linearly to 0 at ρ = 1; in (0, 1); default 0.9.
   double band_contraction = 0.9;
   /// The rule caps ω_c at trust_factor (1 + Δ) × the model's highest mode (> 0); default 2.
   double trust_factor = 2.0;
