@@ -148,7 +148,8 @@ void LearningSettings::validate() const {
 
 Learner::Learner(const model::FlexibleModel& model, const Window& window, MatrixXd y_d, TrialCommand base,
                  const MatrixXd& F_P, const MatrixXd& F_D, sim::JointMeasure measure, const LearningSettings& settings)
-    : model_(&model), window_(window), y_d_(std::move(y_d)), base_(std::move(base)), settings_(settings) {
+    : model_(&model), window_(window), y_d_(std::move(y_d)), base_(std::move(base)), settings_(settings), fp_(F_P),
+      fd_(F_D) {
   window_.validate();
   settings_.validate();
   n_ = model.joints();
@@ -379,6 +380,11 @@ LearningStatus Learner::update(const TrialRecord& record) {
   require_size("record.tip cols", record.tip.cols(), N);
   flexinv::detail::require_all_finite("record.joint", record.joint.reshaped());
   flexinv::detail::require_all_finite("record.tip", record.tip.reshaped());
+  if (record.torque.size()) {
+    require_size("record.torque rows", record.torque.rows(), n_);
+    require_size("record.torque cols", record.torque.cols(), N);
+    flexinv::detail::require_all_finite("record.torque", record.torque.reshaped());
+  }
 
   TrialSummary sum;
   sum.trial = state_.trials + 1;
@@ -407,6 +413,12 @@ LearningStatus Learner::update(const TrialRecord& record) {
   sum.max_filtered_error = max_abs(efs);
   const double err = sum.max_filtered_error;
 
+  sum.max_applied_torque = max_abs(record.torque);
+  int applied_over = -1;
+  for (Eigen::Index i = 0; i < settings_.torque_limit.size() && record.torque.size(); ++i)
+    if (record.torque.row(i).cwiseAbs().maxCoeff() > settings_.torque_limit[i] && applied_over < 0)
+      applied_over = static_cast<int>(i);
+
   ++state_.trials;
   const double prev = state_.history.empty() ? std::numeric_limits<double>::infinity()
                                              : state_.history.back().max_filtered_error;
@@ -414,7 +426,7 @@ LearningStatus Learner::update(const TrialRecord& record) {
                                                  : state_.history[state_.history.size() - 2].max_filtered_error;
   const MatrixXd last_error = state_.last_error;
   state_.last_error = e;
-  const bool improved = err < state_.best_error;
+  const bool improved = err < state_.best_error && applied_over < 0;
   const double best_before = state_.best_error;
   if (improved) {
     state_.best_error = err;
@@ -436,7 +448,19 @@ LearningStatus Learner::update(const TrialRecord& record) {
   const std::string floor_text = flexinv::detail::message("noise floor σ̂ = ", sum.noise_floor * kDeg, "°");
   const auto& S = settings_;
 
-  if (err <= S.tolerance) {
+  if (applied_over >= 0) {
+    stop(LearningStatus::diverging,
+         flexinv::detail::message(
+             "trial ", sum.trial, " applied |τ_", applied_over + 1, "| = ",
+             record.torque.row(applied_over).cwiseAbs().maxCoeff(), " N·m, past torque_limit ",
+             S.torque_limit[applied_over], " N·m (max |Q e| = ", err * kDeg, "°)",
+             sum.trial == 1 ? std::string("; the base command already does on this arm: a slower path, softer "
+                                          "feedback gains or a higher learning.torque_limit") :
+                              flexinv::detail::message("; raise learning.torque_margin (now ", S.torque_margin,
+                                                       ") or lower learning.gain (now ", check_.gain, ")"),
+             state_.best_trial > 0 ? flexinv::detail::message("; returning the command of trial ", state_.best_trial)
+                                   : std::string("; returning the base command")));
+  } else if (err <= S.tolerance) {
     stop(LearningStatus::converged, flexinv::detail::message("max |Q e| = ", err * kDeg, "° <= tolerance ",
                                                              S.tolerance * kDeg, "° at trial ", sum.trial, "; ",
                                                              floor_text));
@@ -518,7 +542,30 @@ LearningStatus Learner::update(const TrialRecord& record) {
         peak = p;
       }
     }
-    if (over >= 0) {
+    // With the applied torque: this trial's plus the change of τ_ff + F_P θ_r +
+    // F_D θ̇_r (the feedback's reaction on the true arm left out; on FLEXARM
+    // ±10 % it predicted 4.72 N·m for 4.58 N·m applied).
+    double predicted = 0;
+    int predicted_over = -1;
+    if (record.torque.size() && S.torque_limit.size() && over < 0) {
+      const MatrixXd next_applied = record.torque + (after.tau - before.tau) + fp_ * (after.theta - before.theta) +
+                                    fd_ * (after.theta_dot - before.theta_dot);
+      for (Eigen::Index i = 0; i < S.torque_limit.size(); ++i)
+        if (const double p = next_applied.row(i).cwiseAbs().maxCoeff(); p > S.torque_limit[i] && predicted_over < 0) {
+          predicted_over = static_cast<int>(i);
+          predicted = p;
+        }
+    }
+    if (predicted_over >= 0) {
+      stop(LearningStatus::diverging,
+           flexinv::detail::message(
+               "the next command's applied torque is predicted at |τ_", predicted_over + 1, "| = ", predicted,
+               " N·m, past torque_limit ", S.torque_limit[predicted_over], " N·m (max |Q e| = ", err * kDeg,
+               "° at trial ", sum.trial, "); not applied: lower learning.gain (now ", check_.gain,
+               ") or learning.cutoff (now ", check_.cutoff, " rad/s), or slow the path down; returning the command "
+               "of trial ", state_.best_trial));
+      sum.torque_change = sum.max_command_torque = 0;
+    } else if (over >= 0) {
       stop(LearningStatus::diverging,
            flexinv::detail::message(
                "the next command's feedforward |τ_", over + 1, "| = ", peak, " N·m would exceed (1 − torque_margin) × "

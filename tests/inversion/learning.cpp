@@ -185,22 +185,26 @@ TEST_CASE("learning divergence is caught: FLEXARM with a 50 % frequency error st
                              << b.torque_limit.transpose());
 }
 
-TEST_CASE("learning divergence is caught: the next command's torque past the limit is never returned (FLEXARM ±10 %)") {
+TEST_CASE("learning divergence is caught: no trial applies a torque past the limit (FLEXARM ±10 %)") {
+  // A limit of 3.75 × the model-based feedforward peak: room to learn, then the
+  // predicted applied torque of the next command stops it.
   const test::LearningBed& b = flexarm();
   const auto arm = test::true_flexarm(1.1);
   LearningSettings s;
   s.frequency_uncertainty = 0.1;
+  s.torque_limit = 2.5 * b.torque_limit;
   const Run r = learn_on(b, *arm, test::Sensor{.seed = 8}, s, kRtol);
   INFO(r.text);
   CAPTURE(r.true_error);
   CHECK(r.result.status == LearningStatus::diverging);
   CHECK(r.result.message.find("torque_limit") != std::string::npos);
   CHECK(r.result.message.find("learning.gain") != std::string::npos);
-  CHECK((r.peak_feedforward.array() <= (1 - s.torque_margin) * b.torque_limit.array()).all());
+  // the applied torque (PD feedback included) stayed inside the limit in every trial
+  CHECK((r.peak_per_joint.array() <= s.torque_limit.array()).all());
   // what it did learn before the stop is kept: the best trial beats the model-based command
-  CHECK(r.true_error[static_cast<std::size_t>(r.result.best_trial - 1)] < 0.5 * r.true_error.front());
+  CHECK(r.true_error[static_cast<std::size_t>(r.result.best_trial - 1)] < 0.7 * r.true_error.front());
   WARN("FLEXARM k_f = 1.1: " << r.text << "\n  applied peak torque " << r.peak_per_joint.transpose() << " N m, limit "
-                             << b.torque_limit.transpose());
+                             << s.torque_limit.transpose());
 }
 
 TEST_CASE("learning with noise above the signal stops at the noise floor on the model-based command") {
@@ -327,7 +331,9 @@ TEST_CASE("learning settings and records are validated with messages naming the 
   }
   const LearningSettings defaults;
   Learner l = make(defaults);
-  TrialRecord r{MatrixXd::Zero(3, 10), MatrixXd::Zero(3, 10)};
+  TrialRecord r;
+  r.joint = MatrixXd::Zero(3, 10);
+  r.tip = r.joint;
   CHECK_THROWS_AS(l.update(r), DimensionError);
   r.joint = MatrixXd::Zero(3, b.window.samples);
   r.tip = r.joint;

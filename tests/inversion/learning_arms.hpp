@@ -164,6 +164,7 @@ inline SimulatedTrial run_trial(const LearningBed& b, const model::FlexibleModel
   SimulatedTrial out;
   out.record.joint.resize(n, N);
   out.record.tip.resize(n, N);
+  out.record.torque.resize(n, N);
   testing::Rng rng(sensor.seed * 1000003ULL + static_cast<std::uint64_t>(trial));
   std::normal_distribution<double> noise(0.0, 1.0);
   auto read = [&](double v) {
@@ -180,6 +181,7 @@ inline SimulatedTrial run_trial(const LearningBed& b, const model::FlexibleModel
     for (int i = 0; i < n; ++i) {
       out.record.joint(i, j) = read(th[i]);
       out.record.tip(i, j) = read(tr.y(i, kd));
+      out.record.torque(i, j) = tr.u(i, kd);  // the drive's torque reading, delayed alike
     }
   }
   out.peak_torque_per_joint = tr.u.cwiseAbs().rowwise().maxCoeff();

@@ -99,6 +99,12 @@ struct TrialRecord {
   /// deflection y − Φ_θ θ measured from the joint (rad), added to Φ_θ·joint.
   MatrixXd tip;
   bool tip_is_deflection = false;
+  /// Optional: the torque applied in the trial (N·m, inputs × N, PD feedback
+  /// included). With it and a torque_limit the learner stops when the trial
+  /// passed the limit, and predicts the next trial's applied torque as this
+  /// plus the change of τ_ff + F_P θ_r + F_D θ̇_r (the feedback's reaction
+  /// left out), stopping before a command predicted past the limit.
+  MatrixXd torque;
 };
 
 /// How the learning stopped (running: apply command() and call update() again).
@@ -193,6 +199,7 @@ struct TrialSummary {
   double delay_s = 0;             ///< Delay removed (s): the stated or the estimated one.
   double torque_change = 0;       ///< max |τ_ff^{k+1} − τ_ff^k| of the next command (N·m); 0 on a stop.
   double max_command_torque = 0;  ///< max |τ_ff| of the next command (N·m); 0 on a stop.
+  double max_applied_torque = 0;  ///< max |τ| applied in this trial (N·m), from TrialRecord::torque; 0 without it.
 };
 
 /// The learner's whole state: restore() of it continues exactly.
@@ -246,6 +253,7 @@ class Learner {
   MatrixXd y_d_;
   TrialCommand base_;
   LearningSettings settings_;
+  MatrixXd fp_, fd_;
   int n_ = 0;
   CMatrixXd m_tau_, m_theta_;  ///< M rows for Δτ and Δθ_r, per frequency q: columns q·n … q·n + n − 1.
   VectorXd q_;                 ///< Q(ω_q).
