@@ -158,7 +158,8 @@ struct LearningSettings {
   /// diverging when max |Q e| > divergence_growth × the best so far (> 1); default 1.5.
   double divergence_growth = 1.5;
   /// Actuator limit |τ| per input (N·m, > 0); empty (default): none. A next
-  /// command with |τ_ff| > (1 − torque_margin) × limit is never returned.
+  /// command with |τ_ff| > (1 − torque_margin) × limit is never returned; with
+  /// TrialRecord::torque also none whose predicted applied torque passes the limit.
   VectorXd torque_limit;
   /// Share of the limit kept for the PD feedback, in [0, 1); default 0.2.
   double torque_margin = 0.2;
