@@ -291,17 +291,8 @@ PeriodicSignal solve_periodic(const LinearDeformation& lin, const Window& window
 }
 
 void FftSettings::validate() const {
-  flexinv::detail::require(samples >= 16 && samples % 2 == 0 && samples <= (1 << 22),
-                           "fft.samples must be even and in [16, 4194304] (got ", samples,
-                           "); more samples than that do not fit the per-sample matrices in memory");
-  flexinv::detail::require_positive("fft.tolerance", tolerance);
-  flexinv::detail::require(max_iterations >= 1, "fft.max_iterations must be >= 1 (got ",
-                           max_iterations, ")");
-  flexinv::detail::require(divergence_factor > 1.0, "fft.divergence_factor must be > 1 (got ",
-                           divergence_factor, ")");
-  flexinv::detail::require_positive("fft.max_tip_deflection", max_tip_deflection);
-  flexinv::detail::require_positive("fft.wrap_tolerance", wrap_tolerance);
-  if (theta_bar) flexinv::detail::require_all_finite("fft.theta_bar", *theta_bar);
+  validate_settings(*this);  // the ranges of FftSettings::fields(), samples even
+  if (theta_bar) flexinv::detail::require_all_finite("FftSettings.theta_bar", *theta_bar);
 }
 
 namespace detail {

@@ -170,26 +170,8 @@ LearningRule learning_rule(const LinearDeformation& lin, const Window& window, d
 }
 
 void IlcSettings::validate() const {
-  flexinv::detail::require(samples >= 16 && samples % 2 == 0 && samples <= (1 << 22),
-                           "ilc.samples must be even and in [16, 4194304] (got ", samples,
-                           "); more samples than that do not fit the per-sample matrices in memory");
-  flexinv::detail::require_positive("ilc.tolerance (epsilon_e, N m)", tolerance);
-  flexinv::detail::require(max_iterations >= 1, "ilc.max_iterations must be >= 1 (got ", max_iterations, ")");
-  flexinv::detail::require(divergence_factor > 1.0, "ilc.divergence_factor must be > 1 (got ",
-                           divergence_factor, ")");
-  flexinv::detail::require_positive("ilc.max_tip_deflection", max_tip_deflection);
-  flexinv::detail::require(std::isfinite(gain_p) && gain_p >= 0,
-                           "ilc.gain_p (K_LP = gain_p K̄⁻¹) must be >= 0 (got ", gain_p, "); 0 takes the rule");
-  flexinv::detail::require(std::isfinite(gain_d) && gain_d >= 0,
-                           "ilc.gain_d (K_LD = gain_d K̄⁻¹, s) must be >= 0 (got ", gain_d, ")");
-  flexinv::detail::require(std::isfinite(cutoff) && cutoff >= 0, "ilc.cutoff must be >= 0 rad/s (got ",
-                           cutoff, "); 0 takes the smallest zero magnitude");
-  flexinv::detail::require(kernel_tolerance >= 0 && kernel_tolerance < 1,
-                           "ilc.kernel_tolerance must be in [0, 1) (got ", kernel_tolerance, ")");
-  flexinv::detail::require(std::isfinite(regularization) && regularization >= 0,
-                           "ilc.regularization must be >= 0 (got ", regularization, ")");
-  flexinv::detail::require_positive("ilc.wrap_tolerance", wrap_tolerance);
-  if (theta_bar) flexinv::detail::require_all_finite("ilc.theta_bar", *theta_bar);
+  validate_settings(*this);  // the ranges of IlcSettings::fields(), samples even
+  if (theta_bar) flexinv::detail::require_all_finite("IlcSettings.theta_bar", *theta_bar);
 }
 
 IlcResult invert_ilc(const DeformationDynamics& dyn, const TipPath& path, double t_begin, double t_end,

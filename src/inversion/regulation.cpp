@@ -37,16 +37,8 @@ void chebyshev(double x, int p, VectorXd& t0, VectorXd& t1, VectorXd& t2) {
 }  // namespace
 
 void RegulationSettings::validate() const {
-  flexinv::detail::require(degree >= 2 && degree <= 200, "regulation.degree must be in [2, 200] (got ", degree,
-                           ")");
-  flexinv::detail::require_positive("regulation.tolerance", tolerance);
-  flexinv::detail::require(max_iterations >= 1, "regulation.max_iterations must be >= 1 (got ", max_iterations,
-                           ")");
-  flexinv::detail::require(divergence_factor > 1.0, "regulation.divergence_factor must be > 1 (got ",
-                           divergence_factor, ")");
-  flexinv::detail::require_positive("regulation.max_tip_deflection", max_tip_deflection);
-  flexinv::detail::require(check_points >= 2, "regulation.check_points must be >= 2 (got ", check_points, ")");
-  if (theta_bar) flexinv::detail::require_all_finite("regulation.theta_bar", *theta_bar);
+  validate_settings(*this);  // the ranges of RegulationSettings::fields()
+  if (theta_bar) flexinv::detail::require_all_finite("RegulationSettings.theta_bar", *theta_bar);
 }
 
 DeformationSample RegulatedDeformation::sample(double t) const {

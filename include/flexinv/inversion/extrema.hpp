@@ -21,6 +21,7 @@
 /// the result says so (ExtremaStatus::rounding_limited) and the bracket stays valid.
 
 #include "flexinv/inversion/analytic.hpp"
+#include "flexinv/settings.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -43,6 +44,18 @@ struct ExtremaSettings {
   /// certified_extrema stops splitting after this many evaluations (the bracket stays
   /// valid, status CellLimited); check_bounds stops and reports Undecided. Default 50000.
   long max_evaluations = 50000;
+
+  /// The field descriptors (settings.hpp): the ranges certified_extrema enforces.
+  static constexpr const char* settings_name = "ExtremaSettings";
+  static constexpr auto fields() {
+    using S = ExtremaSettings;
+    return std::tuple{
+        field("tolerance", &S::tolerance, above(0), "", "absolute tolerance of the extrema (unit of the derivative)"),
+        field("initial_cells", &S::initial_cells, closed(1, 1e6), "", "cells per region at the start"),
+        field("min_cell", &S::min_cell, above(0), "", "cells narrower than this (in s = t/tau) are not split"),
+        field("max_evaluations", &S::max_evaluations, at_least(1), "", "evaluation budget of one search"),
+    };
+  }
 };
 
 /// How a certified extrema search ended; the bracket is valid in every case.
@@ -144,10 +157,7 @@ Extrema<Scalar> certified_extrema(const ExactInversion<Scalar>& inv, int d,
   flexinv::detail::require(d >= 0 && d <= inv.max_continuous_derivative() + 1,
                            "derivative order d = ", d, " must be in [0, l − r + 1] = [0, ",
                            inv.max_continuous_derivative() + 1, "]; raise the transition order l");
-  flexinv::detail::require_positive("ExtremaSettings.tolerance", settings.tolerance);
-  flexinv::detail::require(settings.initial_cells >= 1 && settings.initial_cells <= 1000000,
-                           "ExtremaSettings.initial_cells must be in [1, 1e6] (got ", settings.initial_cells, ")");
-  flexinv::detail::require_positive("ExtremaSettings.min_cell", settings.min_cell);
+  validate_settings(settings);  // the ranges of ExtremaSettings::fields()
   const Scalar scale = std::pow(inv.tau(), Scalar(-d));  // f_t = scale · f_s
   const Scalar tol_s = settings.tolerance / scale;
   const Scalar tail = tol_s / 4;

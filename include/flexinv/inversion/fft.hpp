@@ -18,6 +18,7 @@
 
 #include "flexinv/inversion/deformation.hpp"
 #include "flexinv/progress.hpp"
+#include "flexinv/settings.hpp"
 
 #include <optional>
 
@@ -133,6 +134,25 @@ struct FftSettings {
   /// Called after every iteration (stage "fft", figure = the step
   /// max_t ‖δ^(k+1) − δ^(k)‖∞, total = max_iterations); default: none.
   ProgressCallback progress{};
+
+  /// The field descriptors (settings.hpp). samples ≤ 2^22: more do not fit the
+  /// per-sample matrices in memory.
+  static constexpr const char* settings_name = "FftSettings";
+  static constexpr auto fields() {
+    using S = FftSettings;
+    return std::tuple{
+        field("samples", &S::samples, closed(16, 1 << 22), "", "samples on the window, even"),
+        field("tolerance", &S::tolerance, above(0), "rad", "step size at stop"),
+        field("max_iterations", &S::max_iterations, at_least(1), "", "iteration cap"),
+        field("divergence_factor", &S::divergence_factor, above(1), "", "diverged when a step exceeds this x the first step"),
+        field("max_tip_deflection", &S::max_tip_deflection, above(0), "rad", "diverged above this tip deflection (Assumption 1)"),
+        field("wrap_tolerance", &S::wrap_tolerance, above(0), "", "largest accepted wrap error relative to the peak deformation"),
+    };
+  }
+  /// samples even (the half-spectrum of the FFT).
+  void check_relations(const SettingNames& n) const {
+    if (samples % 2) n.fail("samples", samples, "must be even");
+  }
 
   /// Throws InvalidArgument naming the field unless every setting is valid.
   void validate() const;

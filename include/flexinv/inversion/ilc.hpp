@@ -42,6 +42,7 @@
 /// must let δ return to rest at its ends, which wrap_error reports).
 
 #include "flexinv/inversion/fft.hpp"
+#include "flexinv/settings.hpp"
 
 #include <optional>
 
@@ -55,6 +56,8 @@ enum class LearningFilter {
 
 /// "model_inverse" or "low_pass".
 std::string to_string(LearningFilter filter);
+/// The names of the LearningFilter values, in their order.
+inline constexpr const char* learning_filter_names[] = {"model_inverse", "low_pass"};
 
 /// Settings of the learning method (section 3.3).
 struct IlcSettings {
@@ -96,6 +99,32 @@ struct IlcSettings {
   /// Called after every trial's residual (stage "ilc", iteration = trials done,
   /// figure = max_t ‖e‖∞ in N·m, total = max_iterations + 1); default: none.
   ProgressCallback progress{};
+
+  /// The field descriptors (settings.hpp). samples ≤ 2^22: more do not fit the
+  /// per-sample matrices in memory. gain_p has no upper bound: a gain that
+  /// over-corrects (≥ 2 for model_inverse) is a diverged status, not a bad argument.
+  static constexpr const char* settings_name = "IlcSettings";
+  static constexpr auto fields() {
+    using S = IlcSettings;
+    return std::tuple{
+        field("samples", &S::samples, closed(16, 1 << 22), "", "samples on the window, even"),
+        field("tolerance", &S::tolerance, above(0), "N m", "eps_e of eq. (17)"),
+        field("max_iterations", &S::max_iterations, at_least(1), "", "trial cap"),
+        field("divergence_factor", &S::divergence_factor, above(1), "", "diverged when the residual exceeds this x its first value"),
+        field("max_tip_deflection", &S::max_tip_deflection, above(0), "rad", "diverged above this tip deflection (Assumption 1)"),
+        choice("filter", &S::filter, learning_filter_names, "learning filter"),
+        field("gain_p", &S::gain_p, at_least(0), "", "K_LP = gain_p K^-1 (0: by the documented rule)", "0 takes the rule"),
+        field("gain_d", &S::gain_d, at_least(0), "s", "K_LD = gain_d K^-1"),
+        field("cutoff", &S::cutoff, at_least(0), "rad/s", "low_pass cutoff (0: smallest zero magnitude)"),
+        field("regularization", &S::regularization, at_least(0), "", "model_inverse: rho of mu = (rho ||K||)^2 in (H^H H + mu)^-1 H^H"),
+        field("kernel_tolerance", &S::kernel_tolerance, below(1, 0), "", "FIR taps kept while ||h_m|| >= this x max ||h|| (0: all)"),
+        field("wrap_tolerance", &S::wrap_tolerance, above(0), "", "largest accepted wrap error relative to the peak deformation"),
+    };
+  }
+  /// samples even (the half-spectrum of the FFT).
+  void check_relations(const SettingNames& n) const {
+    if (samples % 2) n.fail("samples", samples, "must be even");
+  }
 
   /// Throws InvalidArgument naming the field unless every setting is valid.
   void validate() const;

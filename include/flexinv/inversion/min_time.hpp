@@ -9,6 +9,7 @@
 #include "flexinv/lti/exp_poly.hpp"
 #include "flexinv/lti/piecewise.hpp"
 #include "flexinv/progress.hpp"
+#include "flexinv/settings.hpp"
 
 #include <algorithm>
 #include <array>
@@ -55,7 +56,8 @@ struct MinTimeSettings {
   Scalar tau_tolerance = Scalar(1e-6);
   Scalar tau_cap = Scalar(1e4);      ///< no feasible τ up to this (≤ 1e9 s): status infeasible; default 1e4
   /// Optional extra grid of τ values below the bisection result checked for an earlier
-  /// feasible island, in [0, 1e6]; default 0 (the certificate below supersedes it).
+  /// feasible island, in [0, 1e4]; default 0 (the certificate below supersedes it, so
+  /// more points only cost time: 1e4 certified checks already take seconds).
   int scan_points = 0;
   /// Prove minimality (Minimality::Certified) by branch and bound on τ; default true.
   bool certify = true;
@@ -73,6 +75,38 @@ struct MinTimeSettings {
   /// Called after every feasibility check (stages "bracket", "bisection") and every
   /// certificate step ("certificate"), figure = the τ checked (s); default: none.
   ProgressCallback progress{};
+
+  /// The field descriptors (settings.hpp): the ranges minimum_time enforces. tau_cap
+  /// ≤ 1e9 s (a slower transition is not a motion) and growth ≥ 1.01 bound the
+  /// bracket to log(1e9 / 1e-9) / log(1.01) < 4200 steps whatever the values; any
+  /// tau_tolerance > 0 terminates (the bisection also stops at adjacent doubles);
+  /// scan_points ≤ 1e4 bounds the optional scan. The scenario files take these ranges.
+  static constexpr const char* settings_name = "MinTimeSettings";
+  static constexpr auto fields() {
+    using S = MinTimeSettings;
+    return std::tuple{
+        field("tau_initial", &S::tau_initial, closed(1e-9, 1e9), "s", "first tau tried for the bracket (<= tau_cap)"),
+        field("growth", &S::growth, closed(1.01, 1e3), "", "bracket growth factor lambda",
+              "a smaller factor needs too many bracket steps; 2 is the usual choice"),
+        field("tau_tolerance", &S::tau_tolerance, above(0), "s", "final bracket width (< tau_cap)"),
+        field("tau_cap", &S::tau_cap, above(0, 1e9), "s", "largest tau searched (no feasible tau up to it: infeasible)",
+              "a transition slower than 1e9 s is not a motion"),
+        field("scan_points", &S::scan_points, closed(0, 1e4), "",
+              "grid points below tau* checked for an earlier feasible tau (0: off)"),
+        flag("certify", &S::certify, "prove minimality by branch and bound on tau"),
+        field("certificate_max_steps", &S::certificate_max_steps, at_least(1), "",
+              "most tau-intervals the certificate may use before giving up"),
+        field("max_relative_tip_error", &S::max_relative_tip_error, above(0), "",
+              "status inaccurate above this predicted relative tip error of the inversion at tau*"),
+    };
+  }
+  /// tau_initial <= tau_cap, tau_tolerance < tau_cap.
+  void check_relations(const SettingNames& n) const {
+    if (!(tau_initial <= tau_cap))
+      n.fail("tau_initial", tau_initial, flexinv::detail::message("must be <= ", n.key("tau_cap"), " (", tau_cap, ")"));
+    if (!(tau_tolerance < tau_cap))
+      n.fail("tau_tolerance", tau_tolerance, flexinv::detail::message("must be < ", n.key("tau_cap"), " (", tau_cap, ")"));
+  }
 };
 
 /// How far the returned τ* is known to be the smallest feasible τ.
@@ -678,20 +712,7 @@ MinTimeResult<Scalar> minimum_time(const InverseExpansion<Scalar>& e, int order,
                                    const MinTimeSettings<Scalar>& s = {}) {
   const auto start = std::chrono::steady_clock::now();
   validate_problem(e, order, y1, lim);
-  flexinv::detail::require(s.tau_cap > 0 && s.tau_cap <= Scalar(1e9), "MinTimeSettings.tau_cap must be in (0, 1e9] s (got ",
-                           s.tau_cap, "); a transition slower than 1e9 s is not a motion");
-  flexinv::detail::require(s.tau_initial >= Scalar(1e-9) && s.tau_initial <= s.tau_cap,
-                           "MinTimeSettings.tau_initial must be in [1e-9, tau_cap = ", s.tau_cap, "] s (got ",
-                           s.tau_initial, ")");
-  flexinv::detail::require(s.growth >= Scalar(1.01) && s.growth <= Scalar(1e3),
-                           "MinTimeSettings.growth (λ) must be in [1.01, 1000] (got ", s.growth,
-                           "): a smaller factor needs too many bracket steps; 2 is the usual choice");
-  flexinv::detail::require_positive("MinTimeSettings.tau_tolerance", s.tau_tolerance);
-  flexinv::detail::require(s.scan_points >= 0 && s.scan_points <= 1000000,
-                           "MinTimeSettings.scan_points must be in [0, 1e6] (got ", s.scan_points, ")");
-  flexinv::detail::require(s.certificate_max_steps >= 1, "MinTimeSettings.certificate_max_steps must be >= 1 (got ",
-                           s.certificate_max_steps, ")");
-  flexinv::detail::require_positive("MinTimeSettings.max_relative_tip_error", s.max_relative_tip_error);
+  validate_settings(s);  // the ranges of MinTimeSettings::fields() and its relations
   MinTimeResult<Scalar> r;
   bool undecided = false;
   long steps = 0;

@@ -21,6 +21,7 @@
 
 #include "flexinv/inversion/deformation.hpp"
 #include "flexinv/progress.hpp"
+#include "flexinv/settings.hpp"
 
 #include <optional>
 
@@ -45,6 +46,20 @@ struct RegulationSettings {
   /// Called after every iteration (stage "regulation", figure = the largest
   /// coefficient change, total = max_iterations); default: none.
   ProgressCallback progress{};
+
+  /// The field descriptors (settings.hpp).
+  static constexpr const char* settings_name = "RegulationSettings";
+  static constexpr auto fields() {
+    using S = RegulationSettings;
+    return std::tuple{
+        field("degree", &S::degree, closed(2, 200), "", "polynomial degree"),
+        field("tolerance", &S::tolerance, above(0), "", "largest coefficient change at stop"),
+        field("max_iterations", &S::max_iterations, at_least(1), "", "iteration cap"),
+        field("divergence_factor", &S::divergence_factor, above(1), "", "diverged when a step exceeds this x the first step"),
+        field("max_tip_deflection", &S::max_tip_deflection, above(0), "rad", "diverged above this tip deflection (Assumption 1)"),
+        field("check_points", &S::check_points, at_least(2), "", "grid points on [0, T] where the final residual is measured"),
+    };
+  }
 
   /// Throws InvalidArgument naming the field unless every setting is valid.
   void validate() const;
