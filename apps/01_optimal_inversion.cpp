@@ -41,41 +41,6 @@ namespace {
 namespace optimal_inversion = flexinv::apps::optimal_inversion;
 using optimal_inversion::kApp;
 
-/// The plant of `p` ({"zeros", "poles"}, {"num", "den" (descending coefficients)}
-/// or {"single_link": {physical parameters}}, then optionally one of "gain" |
-/// "dc_gain" | "theta_f"); library errors are prefixed with the file and key.
-ZpkPlant<double> parse_plant(const optimal_inversion::PlantSpec& p, double y1) try {
-  ZpkPlant<double> g;
-  if (p.single_link) {
-    // the physical model of Piazzi & Visioli section II (eqs. (3)-(6)); G(0) = h
-    model::SingleLinkParameters sp;
-    sp.length = p.length;
-    sp.linear_density = p.linear_density;
-    sp.flexural_rigidity = p.flexural_rigidity;
-    sp.payload_mass = p.payload_mass;
-    sp.modes = p.modes;
-    sp.damping_ratios = p.damping_ratios;
-    sp.damping = p.damping;
-    const model::SingleLink link(sp);
-    g = ZpkPlant<double>::with_dc_gain(link.zeros(), link.poles(), link.dc_gain());
-  } else if (p.coefficients) {
-    g = inversion::to_zpk(lti::TransferFunction<double>::from_coefficients(p.num, p.den));
-  } else {
-    g.zeros = p.zeros;
-    g.poles = p.poles;
-    g.gain = 1;
-  }
-  if (p.gain) g.gain = *p.gain;
-  if (p.dc_gain) g = ZpkPlant<double>::with_dc_gain(g.zeros, g.poles, *p.dc_gain);
-  if (p.theta_f) g = ZpkPlant<double>::with_dc_gain(g.zeros, g.poles, y1 / *p.theta_f);
-  g.validate();
-  return g;
-} catch (const ScenarioError&) {
-  throw;
-} catch (const Error& e) {
-  throw ScenarioError(p.where + ": " + e.what());
-}
-
 bool stable(const ZpkPlant<double>& g) {
   for (Eigen::Index i = 0; i < g.poles.size(); ++i)
     if (std::real(g.poles[i]) >= 0) return false;
@@ -114,7 +79,7 @@ int run(const std::string& scenario_path, std::string out_dir) {
 
   const double y1 = S.y1;
   const int order = S.order;
-  const auto plant = parse_plant(S.plant, y1);
+  const auto plant = scenario::build_plant(S.plant, y1);
   const inversion::HubLimits<double> lim = S.limits;
   const double eps0 = S.eps0;
   const double eps1 = S.eps1;
@@ -125,9 +90,9 @@ int run(const std::string& scenario_path, std::string out_dir) {
   const Json paper = S.paper;
   auto paper_value = [&](const char* key) { return paper.contains(key) ? paper.at(key) : Json(nullptr); };
   std::optional<ZpkPlant<double>> true_plant;
-  if (S.true_plant) true_plant = parse_plant(*S.true_plant, y1);
+  if (S.true_plant) true_plant = scenario::build_plant(*S.true_plant, y1);
   std::vector<ZpkPlant<double>> variant_plants;
-  for (const auto& v : S.variants) variant_plants.push_back(parse_plant(v, y1));
+  for (const auto& v : S.variants) variant_plants.push_back(scenario::build_plant(v, y1));
   io::OutputFolder out(out_dir);
 
   // --- design: expansion, τ* search, certified peaks, truncation

@@ -19,6 +19,7 @@
 #include "flexinv/io/json.hpp"
 #include "flexinv/io/output.hpp"
 #include "flexinv/model/flexarm.hpp"
+#include "flexinv/scenario/arm.hpp"
 #include "flexinv/model/manipulator.hpp"
 #include "flexinv/sim/simulate.hpp"
 #include "flexinv/version.hpp"
@@ -74,28 +75,6 @@ struct Arm {
   Json perturbation;
 };
 
-// An N-link arm from beams (validated by the scenario schema): {"type":
-// "manipulator", "links": [{length, mass, modes (0 = rigid), flexural_rigidity,
-// damping_ratio, hub_inertia, hub_mass}], payload_mass, payload_inertia}.
-model::ManipulatorParameters manipulator_from_json(const Json& j) {
-  model::ManipulatorParameters p;
-  for (const Json& jl : j.at("links")) {
-    model::LinkParameters l;
-    l.length = jl.at("length").get<double>();
-    l.mass = jl.at("mass").get<double>();
-    l.modes = jl.value("modes", 0);
-    l.flexible = l.modes > 0;
-    l.flexural_rigidity = jl.value("flexural_rigidity", 0.0);
-    if (l.flexible) l.damping_ratio = VectorXd::Constant(l.modes, jl.value("damping_ratio", 0.0));
-    l.hub_inertia = jl.value("hub_inertia", 0.0);
-    l.hub_mass = jl.value("hub_mass", 0.0);
-    p.links.push_back(l);
-  }
-  p.payload_mass = j.value("payload_mass", 0.0);
-  p.payload_inertia = j.value("payload_inertia", 0.0);
-  return p;
-}
-
 // The models of the validated settings; a model the library refuses becomes a
 // ScenarioError naming where it came from.
 Arm load_arm(const manipulator_inversion::Settings& S, const std::string& where) {
@@ -111,7 +90,7 @@ Arm load_arm(const manipulator_inversion::Settings& S, const std::string& where)
   Arm a;
   if (S.manipulator) {
     // Perturbed: every EI and the payload scaled (modal frequencies scale as √EI).
-    const model::ManipulatorParameters par = manipulator_from_json(S.model);
+    const model::ManipulatorParameters par = scenario::manipulator_parameters_from_json(S.model);
     model::ManipulatorParameters ppar = par;
     for (model::LinkParameters& l : ppar.links) l.flexural_rigidity *= S.ei_scale;
     ppar.payload_mass *= S.payload_scale;
@@ -122,7 +101,7 @@ Arm load_arm(const manipulator_inversion::Settings& S, const std::string& where)
     a.perturbation = Json{{"flexural_rigidity_scale", S.ei_scale}, {"payload_scale", S.payload_scale}};
     return a;
   }
-  const model::LumpedArmParameters par = model::lumped_parameters_from_json(S.model, S.model_where);
+  const model::LumpedArmParameters par = scenario::lumped_parameters_from_json(S.model, S.model_where);
   // Perturbed: modal frequencies and h1, h2 scaled.
   model::LumpedArmParameters ppar = par;
   ppar.frequency_hz *= S.fscale;

@@ -8,6 +8,7 @@
 #include "flexinv/inversion/ilc.hpp"
 #include "flexinv/inversion/regulation.hpp"
 #include "flexinv/io/schema.hpp"
+#include "flexinv/scenario/settings.hpp"
 
 #include <cmath>
 #include <filesystem>
@@ -70,9 +71,6 @@ inline const io::Schema& schema() {
   static const io::Schema s = [] {
     using io::Key;
     using T = io::KeyType;
-    const RegulationSettings rs;
-    const FftSettings fs;
-    const IlcSettings is;
     io::Schema s{kApp, "1", {}};
     s.add(Key("app", T::string, "the app this file is for").one_of({kApp}));
     s.add(Key("description", T::text, "free text"));
@@ -103,22 +101,11 @@ inline const io::Schema& schema() {
     s.add(Key("feedback.measure", T::string, "joint measure fed back").one_of({"collocated", "coordinates"}).def("collocated"));
     s.add(Key("methods", T::object, "deformation methods to run (at least one)").req());
     s.add(Key("methods.regulation", T::object, "method 1, regulation (Chebyshev collocation)"));
-    s.add(Key("methods.regulation.degree", T::integer, "polynomial degree").in(2, 64).def(rs.degree));
-    s.add(Key("methods.regulation.tolerance", T::number, "largest coefficient change at stop").below(1, 1e-15).def(rs.tolerance));
-    s.add(Key("methods.regulation.max_iterations", T::integer, "iteration cap").in(1, 1000).def(rs.max_iterations));
+    scenario::add_setting_keys<RegulationSettings>(s, "methods.regulation");
     s.add(Key("methods.fft", T::object, "method 2, iterative FFT"));
-    s.add(Key("methods.fft.samples", T::integer, "samples on the window, even").in(16, 65536).def(fs.samples));
-    s.add(Key("methods.fft.tolerance", T::number, "step size at stop").below(1, 1e-15).def(fs.tolerance).with_unit("rad"));
-    s.add(Key("methods.fft.max_iterations", T::integer, "iteration cap").in(1, 1000).def(fs.max_iterations));
+    scenario::add_setting_keys<FftSettings>(s, "methods.fft");
     s.add(Key("methods.ilc", T::object, "method 3, iterative learning"));
-    s.add(Key("methods.ilc.samples", T::integer, "samples on the window, even").in(16, 65536).def(is.samples));
-    s.add(Key("methods.ilc.tolerance", T::number, "eps_e of eq. (17)").in(1e-15, 1e3).def(is.tolerance).with_unit("N m"));
-    s.add(Key("methods.ilc.max_iterations", T::integer, "trial cap").in(1, 1000).def(is.max_iterations));
-    s.add(Key("methods.ilc.gain_p", T::number, "K_LP = gain_p K^-1 (0: by the documented rule)").in(0, 2).def(is.gain_p));
-    s.add(Key("methods.ilc.gain_d", T::number, "K_LD = gain_d K^-1").in(0, 10).def(is.gain_d).with_unit("s"));
-    s.add(Key("methods.ilc.filter", T::string, "learning filter").one_of({"model_inverse", "low_pass"}).def("model_inverse"));
-    s.add(Key("methods.ilc.regularization", T::number, "model_inverse: rho of mu = (rho ||K||)^2 in (H^H H + mu)^-1 H^H").in(0, 1).def(is.regularization));
-    s.add(Key("methods.ilc.cutoff", T::number, "low_pass cutoff (0: smallest zero magnitude)").in(0, 1e6).def(is.cutoff).with_unit("rad/s"));
+    scenario::add_setting_keys<IlcSettings>(s, "methods.ilc");
     s.add(Key("perturbation", T::object, "perturbed model for the robustness run"));
     s.add(Key("perturbation.frequency_scale", T::number, "lumped model: modal frequencies scaled by").in(0.1, 10).def(1.1));
     s.add(Key("perturbation.h_scale", T::number, "lumped model: h1, h2 scaled by").in(0.1, 10).def(1.1));
@@ -224,34 +211,9 @@ inline Settings read(const std::string& file) {
     sc.fail("simulation.output_step", "(path.T + 2 delta) / output_step is above the limit 1e5 samples");
   if (!sc.has("methods.regulation") && !sc.has("methods.fft") && !sc.has("methods.ilc"))
     sc.fail("methods", "names no method: give at least one of \"regulation\", \"fft\", \"ilc\"");
-  if (sc.has("methods.regulation")) {
-    RegulationSettings r;
-    r.degree = sc.integer("methods.regulation.degree");
-    r.tolerance = sc.number("methods.regulation.tolerance");
-    r.max_iterations = sc.integer("methods.regulation.max_iterations");
-    s.regulation = r;
-  }
-  if (sc.has("methods.fft")) {
-    FftSettings f;
-    f.samples = sc.integer("methods.fft.samples");
-    if (f.samples % 2) sc.fail("methods.fft.samples", "must be even");
-    f.tolerance = sc.number("methods.fft.tolerance");
-    f.max_iterations = sc.integer("methods.fft.max_iterations");
-    s.fft = f;
-  }
-  if (sc.has("methods.ilc")) {
-    IlcSettings i;
-    i.samples = sc.integer("methods.ilc.samples");
-    if (i.samples % 2) sc.fail("methods.ilc.samples", "must be even");
-    i.tolerance = sc.number("methods.ilc.tolerance");
-    i.max_iterations = sc.integer("methods.ilc.max_iterations");
-    i.gain_p = sc.number("methods.ilc.gain_p");
-    i.gain_d = sc.number("methods.ilc.gain_d");
-    i.filter = sc.string("methods.ilc.filter") == "low_pass" ? LearningFilter::low_pass : LearningFilter::model_inverse;
-    i.cutoff = sc.number("methods.ilc.cutoff");
-    i.regularization = sc.number("methods.ilc.regularization");
-    s.ilc = i;
-  }
+  if (sc.has("methods.regulation")) s.regulation = scenario::read_settings<RegulationSettings>(sc, "methods.regulation");
+  if (sc.has("methods.fft")) s.fft = scenario::read_settings<FftSettings>(sc, "methods.fft");
+  if (sc.has("methods.ilc")) s.ilc = scenario::read_settings<IlcSettings>(sc, "methods.ilc");
   if (sc.has("paper")) s.paper = sc.json("paper");
   return s;
 }

@@ -21,9 +21,11 @@ set(FLEXINV_FUZZ_ENGINE ${default_engine} CACHE STRING "libfuzzer (clang) or sta
 set(sanitizers -fsanitize=address,undefined -fno-sanitize-recover=undefined -fno-omit-frame-pointer)
 
 set(root ${CMAKE_CURRENT_SOURCE_DIR}/..)
-# Only the compiled I/O parts of flexinv: the readers need nothing else.
+# Only the compiled I/O parts of flexinv and the scenario layer's readers
+# (src/scenario/plant.cpp; the settings readers are headers): the readers need
+# nothing else (src/scenario/plant_build.cpp and arm.cpp build models: not here).
 add_library(flexinv_fuzz_io STATIC ${root}/src/io/json.cpp ${root}/src/io/schema.cpp ${root}/src/version.cpp
-            ${root}/src/compare/schema.cpp)
+            ${root}/src/scenario/plant.cpp ${root}/src/compare/schema.cpp)
 target_include_directories(flexinv_fuzz_io PUBLIC ${root}/include ${root}/apps ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(flexinv_fuzz_io PUBLIC Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_features(flexinv_fuzz_io PUBLIC cxx_std_20)

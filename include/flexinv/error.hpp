@@ -40,7 +40,7 @@ class NotApplicable : public Error {
 };
 
 /// Constraints inconsistent on their face (a lower bound above its upper bound):
-/// a bad argument. Infeasibility that a search finds (no τ up to tau_cap, a steady
+/// a bad argument. Infeasibility that a search finds (no τ up to the search cap, a steady
 /// state outside the bounds) is a status of the solver's Result, not this
 /// exception (docs/conventions.md).
 class Infeasible : public InvalidArgument {

@@ -7,6 +7,9 @@
 #include "flexinv/compare/schema.hpp"
 #include "flexinv/inversion/analytic.hpp"
 #include "flexinv/model/flexarm.hpp"
+#include "flexinv/scenario/arm.hpp"
+#include "flexinv/scenario/plant.hpp"
+#include "flexinv/scenario/settings.hpp"
 
 #include "flexinv/lti/balance.hpp"
 #include "flexinv/lti/pole_placement.hpp"
@@ -146,7 +149,7 @@ void parse_arm(const Json& j, const std::string& where, ArmSpec& a) {
                                               "(the schema of scenarios/flexarm.json)"));
         a.design = model::flexarm_parameters();
       } else if (m.is_object()) {
-        a.design = model::lumped_parameters_from_json(m, where + ": model");
+        a.design = scenario::lumped_parameters_from_json(m, where + ": model");
       } else {
         throw ScenarioError(where + ": model must be \"flexarm\" or an object of lumped coefficients");
       }
@@ -215,49 +218,11 @@ void parse_arm(const Json& j, const std::string& where, ArmSpec& a) {
     a.T_tolerance = positive(iv, "T_tolerance", 1e-3, w);
     if (!(a.T_tolerance < 0.5)) throw ScenarioError(detail::message(w, ": T_tolerance must be < 0.5 (got ", a.T_tolerance, ")"));
     a.delta = positive(iv, "delta", 0.5, w);
-    auto samples = [&](const Json& o, const std::string& wo, int fallback) {
-      const int v = int(integer_or(o, "samples", fallback, 16, wo));
-      if (v % 2 || v > (1 << 22))
-        throw ScenarioError(detail::message(wo, ": samples must be even and <= 2^22 (got ", v, ")"));
-      return v;
-    };
-    {
-      const std::string wf = w + ": fft";
-      const Json f = io::get_or<Json>(iv, "fft", Json::object(), w);
-      a.fft.samples = samples(f, wf, a.fft.samples);
-      a.fft.tolerance = positive(f, "tolerance", a.fft.tolerance, wf);
-      a.fft.max_iterations = int(integer_or(f, "max_iterations", a.fft.max_iterations, 1, wf));
-    }
-    {
-      const std::string wi = w + ": ilc";
-      const Json f = io::get_or<Json>(iv, "ilc", Json::object(), w);
-      a.ilc.samples = samples(f, wi, a.ilc.samples);
-      a.ilc.tolerance = positive(f, "tolerance", a.ilc.tolerance, wi);
-      a.ilc.max_iterations = int(integer_or(f, "max_iterations", a.ilc.max_iterations, 1, wi));
-      a.ilc.gain_p = number_or(f, "gain_p", a.ilc.gain_p, wi);
-      if (!(a.ilc.gain_p >= 0 && a.ilc.gain_p <= 2))
-        throw ScenarioError(detail::message(wi, ": gain_p must be in [0, 2] (got ", a.ilc.gain_p, ")"));
-      const std::string fl = io::get_or<std::string>(f, "filter", "model_inverse", wi);
-      if (fl != "model_inverse" && fl != "low_pass")
-        throw ScenarioError(detail::message(wi, ": filter is '", fl, "'; expected \"model_inverse\" or \"low_pass\""));
-      a.ilc.filter = fl == "low_pass" ? inversion::LearningFilter::low_pass : inversion::LearningFilter::model_inverse;
-    }
-    {
-      const std::string wr = w + ": regulation";
-      const Json f = io::get_or<Json>(iv, "regulation", Json::object(), w);
-      a.regulation.degree = int(integer_or(f, "degree", a.regulation.degree, 2, wr));
-      if (a.regulation.degree > 200)
-        throw ScenarioError(detail::message(wr, ": degree must be <= 200 (got ", a.regulation.degree, ")"));
-      a.regulation.tolerance = positive(f, "tolerance", a.regulation.tolerance, wr);
-      a.regulation.max_iterations = int(integer_or(f, "max_iterations", a.regulation.max_iterations, 1, wr));
-    }
-    try {
-      a.fft.validate();
-      a.ilc.validate();
-      a.regulation.validate();
-    } catch (const Error& e) {
-      throw ScenarioError(w + ": " + e.what());
-    }
+    // the method settings (validated by check_scenario against their descriptors' rows)
+    auto method = [&](const char* m) { return iv.contains(m) ? iv.at(m) : Json(); };
+    a.fft = scenario::read_settings(method("fft"), where, "inversion.fft", a.fft);
+    a.ilc = scenario::read_settings(method("ilc"), where, "inversion.ilc", a.ilc);
+    a.regulation = scenario::read_settings(method("regulation"), where, "inversion.regulation", a.regulation);
   }
   {
     const std::string w = where + ": true_arm";
@@ -295,42 +260,6 @@ double Distribution::draw(double u1, double u2) const {
     case Type::Normal: return a + b * std::sqrt(-2 * std::log(u1)) * std::cos(6.283185307179586 * u2);
   }
   return a;
-}
-
-inversion::ZpkPlant<double> parse_plant(const Json& j, const std::string& where, double y1) {
-  check_keys(j, where, {"zeros", "poles", "num", "den", "gain", "dc_gain", "theta_f"});
-  inversion::ZpkPlant<double> g;
-  const bool zp = j.contains("zeros") || j.contains("poles"), nd = j.contains("num") || j.contains("den");
-  if (zp == nd)
-    throw ScenarioError(where + ": give either 'zeros' and 'poles' or 'num' and 'den' (descending coefficients)");
-  try {
-    if (nd) {
-      const auto tf = lti::TransferFunction<double>::from_coefficients(io::get_vector(j, "num", where),
-                                                                       io::get_vector(j, "den", where));
-      g.zeros = tf.zeros();
-      g.poles = tf.poles();
-      g.gain = tf.num().leading() / tf.den().leading();
-    } else {
-      g.zeros = io::get_complex_vector(j, "zeros", where);
-      g.poles = io::get_complex_vector(j, "poles", where);
-      g.gain = 1;
-    }
-    const int given = int(j.contains("gain")) + int(j.contains("dc_gain")) + int(j.contains("theta_f"));
-    if (given > 1) throw ScenarioError(where + ": give at most one of 'gain', 'dc_gain', 'theta_f'");
-    if (j.contains("gain")) g.gain = number(j, "gain", where);
-    if (j.contains("dc_gain")) g = inversion::ZpkPlant<double>::with_dc_gain(g.zeros, g.poles, number(j, "dc_gain", where));
-    if (j.contains("theta_f")) {
-      const double thf = number(j, "theta_f", where);
-      if (thf == 0) throw ScenarioError(where + ": theta_f must be nonzero (got 0)");
-      g = inversion::ZpkPlant<double>::with_dc_gain(g.zeros, g.poles, y1 / thf);
-    }
-    g.validate();
-  } catch (const ScenarioError&) {
-    throw;
-  } catch (const Error& e) {
-    throw ScenarioError(where + ": " + e.what());
-  }
-  return g;
 }
 
 inversion::ZpkPlant<double> perturbed(const inversion::ZpkPlant<double>& g, double kf, double kd, Overdamped ov) {
@@ -387,6 +316,8 @@ inversion::ZpkPlant<double> close_loop(ClosedLoopSpec& cl) {
 
 CompareScenario parse_scenario(const Json& j, const std::string& where) {
   check_scenario(j, where);  // types, ranges, unknown keys, work limits: before any model is built
+  const io::Scenario sc(j, where, scenario_schema());  // the readers of the scenario layer
+  auto plant = [&](const char* at, double y1) { return scenario::build_plant(scenario::read_plant(sc, at), y1); };
   CompareScenario s;
   if (j.contains("app") && io::get<std::string>(j, "app", where) != "flexinv-compare")
     throw ScenarioError(detail::message(where, ": app is '", j.at("app").get<std::string>(),
@@ -415,7 +346,7 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
                                             "closed_loop.reference_shape; the true plant is the design loop); remove it"));
     auto& cl = s.closed_loop;
     cl.enabled = true;
-    cl.open_loop = parse_plant(io::get<Json>(j, "plant", where), where + ": plant", s.y1);
+    cl.open_loop = plant("plant", s.y1);
     {
       const std::string wc = w + ": controller";
       const Json& c = io::get<Json>(cj, "controller", w);
@@ -447,8 +378,8 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
     s.limits.theta_ddot_max = positive(rs, "acceleration", 1, ws);
     s.limits.theta_dddot_max = rs.contains("jerk") ? positive(rs, "jerk", 1, ws) : std::numeric_limits<double>::infinity();
   } else if (!s.arm.enabled) {
-    s.design = parse_plant(io::get<Json>(j, "plant", where), where + ": plant", s.y1);
-    s.true_plant = j.contains("true_plant") ? parse_plant(j.at("true_plant"), where + ": true_plant", s.y1) : s.design;
+    s.design = plant("plant", s.y1);
+    s.true_plant = j.contains("true_plant") ? plant("true_plant", s.y1) : s.design;
   }
   if (j.contains("pseudo_inversion")) {
     const std::string w = where + ": pseudo_inversion";
@@ -587,15 +518,8 @@ CompareScenario parse_scenario(const Json& j, const std::string& where) {
     s.inversion.eps0 = positive(ei, "eps0", 2e-4, w);
     s.inversion.eps1 = positive(ei, "eps1", 2e-4, w);
     s.inversion.hermite_step = positive(ei, "hermite_step", 1e-3, w);
-    const Json se = io::get_or<Json>(ei, "search", Json::object(), w);
-    const std::string ws = w + ": search";
-    auto& ms = s.inversion.search;
-    ms.tau_initial = positive(se, "tau_initial", ms.tau_initial, ws);
-    ms.growth = positive(se, "growth", ms.growth, ws);
-    if (!(ms.growth > 1)) throw ScenarioError(detail::message(ws, ": growth must be > 1 (got ", ms.growth, ")"));
-    ms.tau_tolerance = positive(se, "tau_tolerance", ms.tau_tolerance, ws);
-    ms.tau_cap = positive(se, "tau_cap", ms.tau_cap, ws);
-    ms.scan_points = int(integer_or(se, "scan_points", ms.scan_points, 0, ws));
+    s.inversion.search = scenario::read_settings(ei.contains("search") ? ei.at("search") : Json(), where,
+                                                 "exact_inversion.search", s.inversion.search);
   }
 
   const Json rb = io::get_or<Json>(j, "robustness", Json::object(), where);

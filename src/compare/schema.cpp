@@ -1,9 +1,18 @@
 // The scenario schema of flexinv-compare and the checks that need no model.
-// The defaults written here are the library's (tests/compare/schema.cpp checks
-// them against the Settings structs): this unit includes only io/, so that the
+// The method settings' rows come from their field descriptors (settings.hpp,
+// scenario/settings.hpp: keys, ranges, defaults written once, beside the
+// structs); the other defaults written here are the library's (tests/compare/
+// schema.cpp checks them). This unit needs headers only beyond io/, so that the
 // fuzz target (fuzz/) builds it without the rest of the library.
 
 #include "flexinv/compare/schema.hpp"
+
+#include "flexinv/inversion/fft.hpp"
+#include "flexinv/inversion/ilc.hpp"
+#include "flexinv/inversion/min_time.hpp"
+#include "flexinv/inversion/regulation.hpp"
+#include "flexinv/scenario/plant.hpp"
+#include "flexinv/scenario/settings.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -31,18 +40,6 @@ void section(io::Schema& s, const std::string& path, const std::string& doc, boo
   if (required) k.req();
   s.add(k);
   s.add(Key(path + ".comment", T::text, "free text"));
-}
-
-/// The plant keys under `at` ("plant", "true_plant").
-void add_plant_keys(io::Schema& s, const std::string& at) {
-  s.add(Key(at + ".comment", T::text, "free text"));
-  s.add(Key(at + ".zeros", T::complex_array, "zeros of G(s) (with \"poles\")").in(-1e6, 1e6).items(0, 40).with_unit("rad/s"));
-  s.add(Key(at + ".poles", T::complex_array, "poles of G(s) (with \"zeros\"), at least as many as zeros").in(-1e6, 1e6).items(1, 40).with_unit("rad/s"));
-  s.add(Key(at + ".num", T::number_array, "numerator coefficients, descending powers (with \"den\")").in(-1e100, 1e100).items(1, 41));
-  s.add(Key(at + ".den", T::number_array, "denominator coefficients, descending powers (with \"num\")").in(-1e100, 1e100).items(2, 41));
-  s.add(Key(at + ".gain", T::number, "leading gain of the zeros/poles form (at most one of gain, dc_gain, theta_f)").in(-1e100, 1e100));
-  s.add(Key(at + ".dc_gain", T::number, "G(0), nonzero").in(-1e100, 1e100));
-  s.add(Key(at + ".theta_f", T::number, "final hub angle: G(0) = y1/theta_f, nonzero").in(-1e3, 1e3).with_unit("rad"));
 }
 
 /// A sweep distribution under `at`: a number (fixed) or {"distribution", ...}.
@@ -106,19 +103,11 @@ void add_arm_keys(io::Schema& s) {
   s.add(open(Key("arm.inversion.T_tolerance", T::number, "relative bracket width of that search"), 0, 0.5).def(1e-3));
   s.add(Key("arm.inversion.delta", T::number, "FFT/ILC window margin: window [-delta, T + delta]").above(0, 30).def(0.5).with_unit("s"));
   section(s, "arm.inversion.fft", "method 2, iterative FFT");
-  s.add(Key("arm.inversion.fft.samples", T::integer, "samples on the window, even").in(16, 65536).def(2048));
-  s.add(Key("arm.inversion.fft.tolerance", T::number, "step size at stop").below(1, 1e-15).def(1e-12).with_unit("rad"));
-  s.add(Key("arm.inversion.fft.max_iterations", T::integer, "iteration cap").in(1, 1000).def(100));
+  scenario::add_setting_keys<inversion::FftSettings>(s, "arm.inversion.fft");
   section(s, "arm.inversion.ilc", "method 3, iterative learning");
-  s.add(Key("arm.inversion.ilc.samples", T::integer, "samples on the window, even").in(16, 65536).def(2048));
-  s.add(Key("arm.inversion.ilc.tolerance", T::number, "eps_e of eq. (17)").in(1e-15, 1e3).def(1e-6).with_unit("N m"));
-  s.add(Key("arm.inversion.ilc.max_iterations", T::integer, "trial cap").in(1, 1000).def(100));
-  s.add(Key("arm.inversion.ilc.gain_p", T::number, "K_LP = gain_p K^-1 (0: by the documented rule)").in(0, 2).def(0.0));
-  s.add(Key("arm.inversion.ilc.filter", T::string, "learning filter").one_of({"model_inverse", "low_pass"}).def("model_inverse"));
+  scenario::add_setting_keys<inversion::IlcSettings>(s, "arm.inversion.ilc");
   section(s, "arm.inversion.regulation", "method 1, regulation (Chebyshev collocation)");
-  s.add(Key("arm.inversion.regulation.degree", T::integer, "polynomial degree").in(2, 200).def(24));
-  s.add(Key("arm.inversion.regulation.tolerance", T::number, "largest coefficient change at stop").below(1, 1e-15).def(1e-12));
-  s.add(Key("arm.inversion.regulation.max_iterations", T::integer, "iteration cap").in(1, 1000).def(100));
+  scenario::add_setting_keys<inversion::RegulationSettings>(s, "arm.inversion.regulation");
   section(s, "arm.true_arm", "the arm the methods are measured on: the design arm scaled");
   s.add(Key("arm.true_arm.frequency_scale", T::number, "flexible frequencies x this (stiffness x its square)").in(0.01, 100).def(1.0));
   s.add(Key("arm.true_arm.damping_scale", T::number, "modal damping ratios x this").in(0.01, 100).def(1.0));
@@ -141,9 +130,9 @@ io::Schema build() {
   s.add(Key("units.input", T::text, "the plant input (default: the command's unit; with closed_loop \"rad\")"));
   s.add(Key("y1", T::number, "tip move (nonzero; required unless arm)").in(-1e3, 1e3).with_unit("m"));
   s.add(Key("plant", T::object, "design plant: zeros+poles or num+den, then at most one of gain/dc_gain/theta_f (required unless arm; with closed_loop the open loop u -> y)"));
-  add_plant_keys(s, "plant");
+  scenario::add_plant_keys(s, "plant");
   s.add(Key("true_plant", T::object, "the plant the methods are measured on (keys as plant; default: plant)"));
-  add_plant_keys(s, "true_plant");
+  scenario::add_plant_keys(s, "true_plant");
   section(s, "limits", "hub limits (15)-(17) of Piazzi & Visioli (required without closed_loop and arm)");
   s.add(Key("limits.theta_min", T::number, "lowest hub angle (< min(0, theta_f))").req().in(-1e3, 1e3).with_unit("rad"));
   s.add(Key("limits.theta_max", T::number, "highest hub angle (> max(0, theta_f))").req().in(-1e3, 1e3).with_unit("rad"));
@@ -167,11 +156,7 @@ io::Schema build() {
   s.add(Key("exact_inversion.eps1", T::number, "truncation tolerance after the transition").below(1, 1e-14).def(2e-4).with_unit("rad"));
   s.add(Key("exact_inversion.hermite_step", T::number, "widest Hermite piece of the sampled command; search.tau_cap / hermite_step <= 1e7").in(1e-5, 1).def(1e-3).with_unit("s"));
   section(s, "exact_inversion.search", "the minimum-time search");
-  s.add(Key("exact_inversion.search.tau_initial", T::number, "first tau tried (<= tau_cap)").above(0, 1e5).def(1.0).with_unit("s"));
-  s.add(Key("exact_inversion.search.growth", T::number, "bracket growth factor").in(1.1, 1e3).def(2.0));
-  s.add(Key("exact_inversion.search.tau_tolerance", T::number, "final bracket width (>= 1e-9 keeps the bisection finite)").in(1e-9, 1).def(1e-6).with_unit("s"));
-  s.add(Key("exact_inversion.search.tau_cap", T::number, "largest tau searched").above(0, 1e5).def(1e4).with_unit("s"));
-  s.add(Key("exact_inversion.search.scan_points", T::integer, "grid points below tau* checked for an earlier feasible tau (0: off)").in(0, 10000).def(0));
+  scenario::add_setting_keys<inversion::MinTimeSettings<double>>(s, "exact_inversion.search");
   section(s, "closed_loop", "the loop of Jetto, Orsini & Romagnoli around plant; the command is its reference r (excludes limits, true_plant)");
   section(s, "closed_loop.controller", "the controller", true);
   s.add(Key("closed_loop.controller.type", T::string, "controller kind").req().one_of({"state_feedback_with_integrator"}));
@@ -303,14 +288,10 @@ void check_scenario(const io::Json& j, const std::string& file) {
   }
   if (j.contains("exact_inversion")) {
     const io::Json& e = j.at("exact_inversion");
-    const double cap = e.contains("search") && e.at("search").contains("tau_cap") ? e.at("search").at("tau_cap").get<double>() : 1e4;
+    const auto search = scenario::read_settings<inversion::MinTimeSettings<double>>(
+        e.contains("search") ? e.at("search") : io::Json(), file, "exact_inversion.search");  // its relations
+    const double cap = search.tau_cap;
     const double h = e.contains("hermite_step") ? e.at("hermite_step").get<double>() : 1e-3;
-    if (e.contains("search") && e.at("search").contains("tau_initial") && e.at("search").at("tau_initial").get<double>() > cap)
-      fail("exact_inversion.search.tau_initial", e.at("search").at("tau_initial"),
-           detail::message("must be <= exact_inversion.search.tau_cap (", cap, ")"));
-    if (e.contains("search") && e.at("search").contains("tau_tolerance") && e.at("search").at("tau_tolerance").get<double>() >= cap)
-      fail("exact_inversion.search.tau_tolerance", e.at("search").at("tau_tolerance"),
-           detail::message("must be < exact_inversion.search.tau_cap (", cap, ")"));
     if (cap / h > 1e7 * (1 + 1e-12))
       fail("exact_inversion.hermite_step", io::Json(h),
            detail::message("search.tau_cap / hermite_step = ", cap / h, ": at most 1e7 Hermite pieces"));
@@ -323,10 +304,11 @@ void check_scenario(const io::Json& j, const std::string& file) {
     if (!(n <= 1e5))
       fail("arm.simulation.output_step", io::Json(step),
            detail::message("(T + 2 delta + tail) / output_step = ", n, ": at most 1e5 output samples"));
-    for (const char* m : {"fft", "ilc"})
-      if (a.contains("inversion") && a.at("inversion").contains(m) && a.at("inversion").at(m).contains("samples") &&
-          a.at("inversion").at(m).at("samples").get<long>() % 2)
-        fail(detail::message("arm.inversion.", m, ".samples"), a.at("inversion").at(m).at("samples"), "must be even");
+    const io::Json iv = a.contains("inversion") ? a.at("inversion") : io::Json::object();
+    auto method = [&](const char* m) { return iv.contains(m) ? iv.at(m) : io::Json(); };
+    (void)scenario::read_settings<inversion::FftSettings>(method("fft"), file, "arm.inversion.fft");  // relations
+    (void)scenario::read_settings<inversion::IlcSettings>(method("ilc"), file, "arm.inversion.ilc");
+    (void)scenario::read_settings<inversion::RegulationSettings>(method("regulation"), file, "arm.inversion.regulation");
     if (j.contains("sweep") && j.at("sweep").contains("runs") && j.at("sweep").at("runs").get<long>() > 2000)
       fail("sweep.runs", j.at("sweep").at("runs"), "with an arm at most 2000 runs (each a CVODE run per method)");
     long points = 0;

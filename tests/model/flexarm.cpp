@@ -4,6 +4,7 @@
 // energy, the modes with the joints held, the preset file, bad parameters.
 
 #include "flexinv/model/flexarm.hpp"
+#include "flexinv/scenario/arm.hpp"
 #include "flexinv/sim/simulate.hpp"
 #include "support/random.hpp"
 
@@ -17,6 +18,9 @@
 using flexinv::MatrixXd;
 using flexinv::VectorXd;
 using namespace flexinv::model;
+using flexinv::scenario::load_lumped_model;
+using flexinv::scenario::lumped_parameters_from_json;
+using flexinv::scenario::to_json;
 namespace ft = flexinv::testing;
 
 namespace {

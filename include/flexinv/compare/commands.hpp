@@ -150,7 +150,7 @@ struct ExactInversionInfo {
 /// Piazzi & Visioli's minimum-time exact inversion of `design` for the tip
 /// move y1, truncated (ε0, ε1), as cubic Hermite pieces (inversion/verify.hpp);
 /// peaks from the certified extrema of θ_a. Throws NotApplicable (the comparison
-/// records it as a note) when no τ ≤ search.tau_cap meets the limits.
+/// records it as a note) when no τ up to the search cap meets the limits.
 Command exact_inversion_command(const inversion::ZpkPlant<double>& design, double y1, const HubLimits& lim,
                                 const ExactInversionSettings& st, ExactInversionInfo* info = nullptr);
 

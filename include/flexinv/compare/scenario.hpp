@@ -170,9 +170,7 @@ CompareScenario read_scenario(const std::string& path);
 /// Validates an already parsed JSON object; `where` names it in messages.
 CompareScenario parse_scenario(const io::Json& j, const std::string& where);
 
-/// The plant from {"zeros", "poles"} or {"num", "den"} and at most one of
-/// "gain" | "dc_gain" | "theta_f" (with y1: G(0) = y1/θ_f).
-inversion::ZpkPlant<double> parse_plant(const io::Json& j, const std::string& where, double y1);
+// Plants are read by the scenario layer (scenario/plant.hpp: read_plant, build_plant).
 
 /// The servo loop of Jetto, Orsini & Romagnoli around cl.open_loop with the
 /// placed cl.poles (lti::servo_design on the balanced companion realization):

@@ -7,7 +7,6 @@
 /// Cristofaro, Palumbo & De Luca (CDC 2022). The same numbers are in
 /// scenarios/flexarm.json.
 
-#include "flexinv/io/json.hpp"
 #include "flexinv/model/lumped.hpp"
 
 #include <string>
@@ -23,18 +22,8 @@ LumpedArmParameters flexarm_parameters(InertiaForm form = InertiaForm::full);
 /// InertiaForm::undeformed gives Assumption 3 of De Luca, Panzieri & Ulivi).
 LumpedArm flexarm(InertiaForm form = InertiaForm::full);
 
-/// Lumped coefficients from a JSON object (the schema of scenarios/flexarm.json:
-/// J1, J2, h3, h, frequency_hz, damping_ratio, mode_slope_at_base, mode_at_tip,
-/// l1, l2, optional inertia_form "full" | "undeformed"); ScenarioError naming
-/// `where` and the key when a key is missing or has the wrong type.
-LumpedArmParameters lumped_parameters_from_json(const io::Json& j, const std::string& where);
-
-/// The lumped model in the JSON file at `path` (ScenarioError if unreadable,
-/// InvalidArgument if a coefficient is out of range). A top-level "model"
-/// object is used when present, so a scenario can embed the preset.
-LumpedArm load_lumped_model(const std::string& path);
-
-/// `p` as a JSON object in the schema that lumped_parameters_from_json reads.
-io::Json to_json(const LumpedArmParameters& p);
+// Reading these coefficients from a scenario file (the schema of
+// scenarios/flexarm.json) is scenario::lumped_parameters_from_json
+// (scenario/arm.hpp): the model knows nothing of JSON.
 
 }  // namespace flexinv::model
