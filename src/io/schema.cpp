@@ -33,10 +33,14 @@ const char* type_name(KeyType t) {
 std::string num(double v) {
   if (v == std::numeric_limits<double>::max()) return "inf";
   if (v == -std::numeric_limits<double>::max()) return "-inf";
-  std::ostringstream os;
-  os.precision(6);
-  os << v;
-  return os.str();
+  // 6 significant digits unless they do not give v back (4194304 = 2^22, 1000001)
+  for (const int digits : {6, 17}) {
+    std::ostringstream os;
+    os.precision(digits);
+    os << v;
+    if (digits == 17 || std::stod(os.str()) == v) return os.str();
+  }
+  return "";
 }
 
 bool has_range(const Key& k) {
@@ -93,8 +97,9 @@ std::string expected(const Key& k) {
   }
   if (has_range(k)) {
     const bool array = k.type != KeyType::number && k.type != KeyType::integer && k.type != KeyType::number_or_object;
-    e += array ? " with entries in " : " in ";
-    e += range_text(k);
+    const std::string r = range_text(k);  // "[1, 100]", "(0, 1)" read "in ..."; "> 0" reads as it is
+    e += array ? " with entries " : " ";
+    e += (r[0] == '>' || r[0] == '<' ? "" : "in ") + r;
   }
   if (!k.unit.empty()) e += " (" + k.unit + ")";
   return e;

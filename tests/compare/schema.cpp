@@ -109,7 +109,7 @@ TEST_CASE("bad comparison inputs name the file, the key, the value and the allow
   refused("piazzi-visioli", [](Json& j) { j["settle_band"] = -0.0; }, {"settle_band = -0.0", "(0, 1)"});
   // counts out of range
   refused("flexarm", [](Json& j) { j["arm"]["inversion"]["fft"]["samples"] = 16777216; },
-          {"arm.inversion.fft.samples = 16777216", "out of range", "[16, 65536]"});
+          {"arm.inversion.fft.samples = 16777216", "out of range", "[16, 4194304]"});  // the library's range
   refused("piazzi-visioli", [](Json& j) { j["robustness"]["frequency_scale"]["points"] = 2147483647; },
           {"robustness.frequency_scale.points = 2147483647", "[3, 1001]"});
   refused("flexarm", [](Json& j) { j["arm"]["inversion"]["ilc"]["samples"] = 2049; },
@@ -126,8 +126,8 @@ TEST_CASE("bad comparison inputs name the file, the key, the value and the allow
           {"exact_inversion.hermite_step = 1e-05", "at most 1e7"});
   refused("piazzi-visioli", [](Json& j) { j["exact_inversion"]["search"]["tau_initial"] = 5e4; },
           {"exact_inversion.search.tau_initial = 50000", "<= exact_inversion.search.tau_cap"});
-  refused("piazzi-visioli", [](Json& j) { j["exact_inversion"]["search"]["tau_tolerance"] = 1e-300; },
-          {"exact_inversion.search.tau_tolerance = 1e-300", "[1e-09, 1] (s)"});
+  refused("piazzi-visioli", [](Json& j) { j["exact_inversion"]["search"]["tau_tolerance"] = 0.0; },
+          {"exact_inversion.search.tau_tolerance = 0", "> 0 (s)"});  // the library's range (MinTimeSettings::fields)
   refused("jetto", [](Json& j) { j["closed_loop"]["controller"]["poles"][0][0] = 5e-324; },  // was std::bad_alloc
           {"closed_loop.controller.poles[0] = [5e-324,0]", "open left half-plane"});
   refused("jetto", [](Json& j) { j["closed_loop"]["controller"]["poles"][5][0] = -1e-5; },
