@@ -24,6 +24,14 @@ foreach(src IN LISTS FLEXINV_TEST_SOURCES)
   catch_discover_tests(${name} TEST_PREFIX "${name}: " EXTRA_ARGS --warn NoTests)
 endforeach()
 
+# The app tests spawn the apps: when they are part of the build a missing binary
+# fails them (FLEXINV_APPS_BUILT); without FLEXINV_BUILD_APPS they are skipped.
+if(FLEXINV_BUILD_APPS)
+  foreach(t test_apps_run_apps test_apps_compare)
+    target_compile_definitions(${t} PRIVATE FLEXINV_APPS_BUILT=1)
+  endforeach()
+endif()
+
 # tests/sim/cvode.cpp runs stock CVODE beside sim::integrate (bit-for-bit check
 # of the wrapper's own error weights and N_Vector operations).
 target_link_libraries(test_sim_cvode PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial

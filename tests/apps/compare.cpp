@@ -105,11 +105,19 @@ void check_contract(const Json& j, const std::vector<std::string>& methods) {
   CHECK(j["sweep"].contains("runs"));
   CHECK(j["sweep"].contains("seed"));
 }
+/// A skip (with a warning) when the apps are not part of the build; a failure when
+/// they are (FLEXINV_BUILD_APPS) and flexinv-compare is missing.
+void missing_app() {
+#ifdef FLEXINV_APPS_BUILT
+  FAIL("the apps are part of this build (FLEXINV_BUILD_APPS) but " << app() << " is missing");
+#endif
+  WARN("flexinv-compare not built next to the tests: skipped");
+}
 }  // namespace
 
 TEST_CASE("flexinv-compare on compare-jetto: the contract, and |u| <= 4 N m recomputed from responses.csv") {
   if (!fs::exists(app())) {
-    WARN("flexinv-compare not built next to the tests: skipped");
+    missing_app();
     return;
   }
   const fs::path out = run_app("compare-jetto.json", 40);
@@ -139,7 +147,7 @@ TEST_CASE("flexinv-compare on compare-jetto: the contract, and |u| <= 4 N m reco
 
 TEST_CASE("flexinv-compare on compare-piazzi-visioli: the contract, and the hub limits recomputed from responses.csv") {
   if (!fs::exists(app())) {
-    WARN("flexinv-compare not built next to the tests: skipped");
+    missing_app();
     return;
   }
   const fs::path out = run_app("compare-piazzi-visioli.json", 40);
@@ -176,7 +184,7 @@ fs::path run_flexarm(const std::string& tag, const std::function<void(Json&)>& e
 
 TEST_CASE("flexinv-compare on compare-flexarm: the contract, and the torque bound recomputed from responses.csv") {
   if (!fs::exists(app())) {
-    WARN("flexinv-compare not built next to the tests: skipped");
+    missing_app();
     return;
   }
   const fs::path out = run_flexarm("contract", [](Json& s) {
@@ -241,7 +249,7 @@ TEST_CASE("flexinv-compare on compare-flexarm: the contract, and the torque boun
 
 TEST_CASE("flexinv-compare on compare-flexarm: --shard 0/2 and 1/2 merged give the single run's percentiles") {
   if (!fs::exists(app())) {
-    WARN("flexinv-compare not built next to the tests: skipped");
+    missing_app();
     return;
   }
   auto small = [](Json& s) {

@@ -1,7 +1,8 @@
 // The app binaries on good and bad scenarios (spawned as processes): exit
 // statuses, --version/--check, and all-or-nothing output — an error, including
 // a failed write, leaves the previous run's files intact and no new file.
-// Skipped (with a warning) when the apps are not built next to the tests.
+// Skipped (with a warning) when the apps are not part of the build; a failure
+// when they are (FLEXINV_BUILD_APPS) but a binary is missing.
 #include <catch2/catch.hpp>
 
 #include "support/files.hpp"
@@ -38,6 +39,9 @@ fs::path app(const std::string& name) {
 bool have_apps() {
   for (const char* a : {"flexinv-optimal-inversion", "flexinv-bspline-pseudoinversion", "flexinv-manipulator-inversion"})
     if (!fs::exists(app(a))) {
+#ifdef FLEXINV_APPS_BUILT
+      FAIL("the apps are part of this build (FLEXINV_BUILD_APPS) but " << app(a) << " is missing");
+#endif
       WARN("apps not built next to the tests (" << app(a) << "): skipped");
       return false;
     }
@@ -236,6 +240,9 @@ TEST_CASE("inputs that crashed or hung the apps now end in one error line") {
 namespace {
 bool have_compare() {
   if (fs::exists(app("flexinv-compare"))) return true;
+#ifdef FLEXINV_APPS_BUILT
+  FAIL("the apps are part of this build (FLEXINV_BUILD_APPS) but " << app("flexinv-compare") << " is missing");
+#endif
   WARN("flexinv-compare not built next to the tests: skipped");
   return false;
 }
@@ -262,7 +269,7 @@ TEST_CASE("flexinv-compare: --version, --schema, --check, and usage errors exit 
   const Outcome sc = run({"flexinv-compare", "--schema"});
   CHECK(sc.status == 0);
   CHECK(sc.out.find("| key | type | range |") == 0);
-  CHECK(sc.out.find("| `arm.inversion.fft.samples` | integer | [16, 65536] |") != std::string::npos);
+  CHECK(sc.out.find("| `arm.inversion.fft.samples` | integer | [16, 4194304] |") != std::string::npos);  // FftSettings::fields()
   for (const char* f : {"compare-piazzi-visioli.json", "compare-jetto.json", "compare-flexarm.json"}) {
     CAPTURE(f);
     const Outcome ok = run({"flexinv-compare", "--check", kSource + "/scenarios/" + f});
