@@ -3,6 +3,7 @@
 // deformation dynamics, the three methods (regulation, FFT, ILC), the nominal
 // torque of eq. (6) and CVODE runs of the nonlinear model under eq. (20).
 #include "bindings.hpp"
+#include "settings_fields.hpp"
 
 #include "flexinv/inversion/closed_loop.hpp"
 #include "flexinv/inversion/deformation.hpp"
@@ -11,6 +12,7 @@
 #include "flexinv/inversion/nominal.hpp"
 #include "flexinv/inversion/regulation.hpp"
 #include "flexinv/model/flexarm.hpp"
+#include "flexinv/scenario/arm.hpp"
 #include "flexinv/model/lumped.hpp"
 #include "flexinv/model/manipulator.hpp"
 #include "flexinv/sim/simulate.hpp"
@@ -179,7 +181,7 @@ void bind_models(nb::module_& m) {
   m.def("flexarm_parameters", &model::flexarm_parameters, nb::arg("form") = model::InertiaForm::full,
         "The published FLEXARM coefficients (De Luca, Panzieri & Ulivi, section 4).");
   m.def("flexarm", &model::flexarm, nb::arg("form") = model::InertiaForm::full, "The FLEXARM model.");
-  m.def("load_lumped_model", &model::load_lumped_model, nb::arg("path"),
+  m.def("load_lumped_model", &scenario::load_lumped_model, nb::arg("path"),
         "The lumped model in a JSON file (schema of scenarios/flexarm.json).");
 
   using L = model::LinkParameters;
@@ -278,50 +280,29 @@ void bind_deluca(nb::module_& m) {
            "B̄, D̄, K̄ and the zeros about the joint configuration θ̄ (eqs. (9)–(10)).");
 
   using RS = RegulationSettings;
-  nb::class_<RS>(m, "RegulationSettings", "Method 1 (regulation) settings.")
+  auto rs_cls = nb::class_<RS>(m, "RegulationSettings", "Method 1 (regulation) settings.")
       .def(nb::init<>())
-      .def_rw("degree", &RS::degree)
-      .def_rw("tolerance", &RS::tolerance)
-      .def_rw("max_iterations", &RS::max_iterations)
-      .def_rw("divergence_factor", &RS::divergence_factor)
-      .def_rw("max_tip_deflection", &RS::max_tip_deflection)
       .def_prop_rw("theta_bar", [](const RS& s) { return s.theta_bar.value_or(VectorXd()); },
                    [](RS& s, const VectorXd& v) { if (v.size()) s.theta_bar = v; else s.theta_bar.reset(); },
-                   "θ̄ of the linearization (empty: the default, at rest at the final tip position)")
-      .def_rw("check_points", &RS::check_points);
+                   "θ̄ of the linearization (empty: the default, at rest at the final tip position)");
+  def_fields(rs_cls);  // one attribute per field descriptor (settings.hpp)
   using FS = FftSettings;
-  nb::class_<FS>(m, "FftSettings", "Method 2 (iterative FFT) settings.")
+  auto fs_cls = nb::class_<FS>(m, "FftSettings", "Method 2 (iterative FFT) settings.")
       .def(nb::init<>())
-      .def_rw("samples", &FS::samples)
-      .def_rw("tolerance", &FS::tolerance)
-      .def_rw("max_iterations", &FS::max_iterations)
-      .def_rw("divergence_factor", &FS::divergence_factor)
-      .def_rw("max_tip_deflection", &FS::max_tip_deflection)
       .def_prop_rw("theta_bar", [](const FS& s) { return s.theta_bar.value_or(VectorXd()); },
                    [](FS& s, const VectorXd& v) { if (v.size()) s.theta_bar = v; else s.theta_bar.reset(); },
-                   "θ̄ of the linearization (empty: the default, at rest at the final tip position)")
-      .def_rw("wrap_tolerance", &FS::wrap_tolerance);
+                   "θ̄ of the linearization (empty: the default, at rest at the final tip position)");
+  def_fields(fs_cls);  // one attribute per field descriptor (settings.hpp)
   nb::enum_<LearningFilter>(m, "LearningFilter")
       .value("MODEL_INVERSE", LearningFilter::model_inverse)
       .value("LOW_PASS", LearningFilter::low_pass);
   using IS = IlcSettings;
-  nb::class_<IS>(m, "IlcSettings", "Method 3 (iterative learning) settings.")
+  auto is_cls = nb::class_<IS>(m, "IlcSettings", "Method 3 (iterative learning) settings.")
       .def(nb::init<>())
-      .def_rw("samples", &IS::samples)
-      .def_rw("tolerance", &IS::tolerance)
-      .def_rw("max_iterations", &IS::max_iterations)
-      .def_rw("divergence_factor", &IS::divergence_factor)
-      .def_rw("max_tip_deflection", &IS::max_tip_deflection)
-      .def_rw("filter", &IS::filter)
-      .def_rw("gain_p", &IS::gain_p)
-      .def_rw("gain_d", &IS::gain_d)
-      .def_rw("cutoff", &IS::cutoff)
-      .def_rw("regularization", &IS::regularization)
-      .def_rw("kernel_tolerance", &IS::kernel_tolerance)
       .def_prop_rw("theta_bar", [](const IS& s) { return s.theta_bar.value_or(VectorXd()); },
                    [](IS& s, const VectorXd& v) { if (v.size()) s.theta_bar = v; else s.theta_bar.reset(); },
-                   "θ̄ of the linearization (empty: the default, at rest at the final tip position)")
-      .def_rw("wrap_tolerance", &IS::wrap_tolerance);
+                   "θ̄ of the linearization (empty: the default, at rest at the final tip position)");
+  def_fields(is_cls);  // one attribute per field descriptor (settings.hpp)
 
   m.def("invert_regulation",
         [](const DeformationDynamics& dyn, const PyTipPath& p, double T, const RS& s) {

@@ -2,6 +2,7 @@
 // inversion": exact stable inversion, certified extrema, the minimum-time
 // search and the truncation, with the exact-response check (inversion/verify.hpp).
 #include "bindings.hpp"
+#include "settings_fields.hpp"
 
 #include "flexinv/inversion/analytic.hpp"
 #include "flexinv/inversion/extrema.hpp"
@@ -160,25 +161,14 @@ void bind_piazzi_visioli(nb::module_& m) {
       .def("has_jerk", &HubLimits<double>::has_jerk);
 
   using ES = ExtremaSettings<double>;
-  nb::class_<ES>(m, "ExtremaSettings")
-      .def(nb::init<>())
-      .def_rw("tolerance", &ES::tolerance, "absolute tolerance of the extrema (default 1e-9)")
-      .def_rw("initial_cells", &ES::initial_cells)
-      .def_rw("min_cell", &ES::min_cell)
-      .def_rw("max_evaluations", &ES::max_evaluations);
+  auto es = nb::class_<ES>(m, "ExtremaSettings");
+  es.def(nb::init<>());
+  def_fields(es);  // one attribute per field descriptor (settings.hpp)
 
   using MS = MinTimeSettings<double>;
-  nb::class_<MS>(m, "MinTimeSettings", "Settings of the τ* search (defaults as in C++).")
-      .def(nb::init<>())
-      .def_rw("tau_initial", &MS::tau_initial)
-      .def_rw("growth", &MS::growth)
-      .def_rw("tau_tolerance", &MS::tau_tolerance)
-      .def_rw("tau_cap", &MS::tau_cap)
-      .def_rw("scan_points", &MS::scan_points)
-      .def_rw("certify", &MS::certify)
-      .def_rw("certificate_max_steps", &MS::certificate_max_steps)
-      .def_rw("max_relative_tip_error", &MS::max_relative_tip_error)
-      .def_rw("extrema", &MS::extrema);
+  auto ms = nb::class_<MS>(m, "MinTimeSettings", "Settings of the τ* search (defaults as in C++).");
+  ms.def(nb::init<>()).def_rw("extrema", &MS::extrema);
+  def_fields(ms);
 
   m.def("minimum_time",
         [](const Expansion& e, int order, double y1, const HubLimits<double>& lim, const MS& s) {
