@@ -15,4 +15,5 @@
 #include "flexinv/inversion.hpp"
 #include "flexinv/sim.hpp"
 #include "flexinv/io.hpp"
+#include "flexinv/scenario.hpp"
 #include "flexinv/shaping.hpp"
