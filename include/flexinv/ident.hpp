@@ -3,6 +3,7 @@
 /// flexinv::ident — linear identification from measured records and
 /// frequency responses: subspace start, output-error refinement, intervals.
 
+#include "flexinv/ident/frequency_fit.hpp"
 #include "flexinv/ident/levenberg_marquardt.hpp"
 #include "flexinv/ident/output_error.hpp"
 #include "flexinv/ident/record.hpp"

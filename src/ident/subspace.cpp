@@ -133,7 +133,8 @@ SubspaceResult subspace_identify(const Record& r, const SubspaceSettings& st) {
     std::nth_element(tail.begin(), tail.begin() + tail.size() / 2, tail.end());
     const double floor = tail.empty() ? 0.0 : tail[tail.size() / 2];
     n_sv = 0;
-    while (n_sv < nmax && sv(n_sv) > st.noise_factor * floor) ++n_sv;
+    // (and above 1e-8 s_1: on noiseless data the floor is rounding, not noise)
+    while (n_sv < nmax && sv(n_sv) > std::max(st.noise_factor * floor, 1e-8 * sv(0))) ++n_sv;
     n_sv = std::max(n_sv, 1);
   } else {
     flexinv::detail::require<DataError>(
