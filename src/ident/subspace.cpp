@@ -68,8 +68,10 @@ double wn(Complex s) { return std::abs(s); }
 double zeta(Complex s) { return std::abs(s) > 0 ? -s.real() / std::abs(s) : 1.0; }
 
 bool same_mode(Complex a, Complex b, const SubspaceSettings& st) {
+  // Heavily damped poles (real ones at the extreme) are less well determined: the
+  // frequency tolerance grows with the damping, (1 + 10 zeta) frequency_tol.
   const double w = wn(a);
-  if (std::abs(wn(b) - w) > st.frequency_tol * w) return false;
+  if (std::abs(wn(b) - w) > (1 + 10 * std::abs(zeta(a))) * st.frequency_tol * w) return false;
   const double za = zeta(a), zb = zeta(b);
   return std::abs(za - zb) <= st.damping_tol * std::abs(za) + 0.003;
 }

@@ -23,7 +23,7 @@ struct SubspaceSettings {
   int horizon = 0;     ///< [0 = automatic: ceil(2 max(order, max_order) / outputs) + 2] block rows i
   double noise_factor = 3;  ///< [3] automatic order: singular values above noise_factor × the noise floor (median of those past max_order) and above 1e-8 s_1 count
   int stabilization_orders = 4;  ///< [4] a mode is kept if it reappears in ≥ 3/4 of the next this many orders, 0 = no test
-  double frequency_tol = 0.01;   ///< [0.01] relative tolerance on ω_n for "the same mode" across orders
+  double frequency_tol = 0.01;   ///< [0.01] relative tolerance on ω_n for "the same mode" across orders, times (1 + 10 ζ)
   double damping_tol = 0.3;      ///< [0.3] relative tolerance on ζ (plus 0.003 absolute) for the same
   double zero_limit = 10;        ///< [10] channel zeros beyond zero_limit × max|pole| (or Nyquist) are dropped (gain kept at DC)
 };
