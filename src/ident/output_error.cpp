@@ -49,16 +49,22 @@ Fit fit(const Record& r, const ZpkModel& start, const VectorXd& scale, const LmS
 /// fitted by linear least squares: for fixed poles the output of channel (i, j) is
 /// linear in its numerator coefficients, Σ_k b_k s^k/den(s) u_j, whose basis
 /// responses are the states of the canonical realization of 1/den (and, for
-/// k = n, u − Σ a_k x_k). The start point of each relative-degree trial.
+/// k = n, u − Σ a_k x_k), computed in the scaled variable s/w0. The start point of each relative-degree trial.
 ZpkModel ls_start(const Record& r, const CVector<double>& poles, const std::vector<int>& counts) {
   const Eigen::Index n = poles.size(), m = r.input_count(), p = r.output_count(), N = r.samples();
-  const lti::Polynomial<double> den = lti::Polynomial<double>::from_roots(poles);
+  // In s' = s / w0 (w0 the geometric mean of |p|) the companion realization stays
+  // well scaled: den'(s') = Π(s' − p/w0), time runs w0 times faster (step w0 h).
+  double w0 = 0;
+  for (Eigen::Index q = 0; q < n; ++q) w0 += std::log(std::max(std::abs(poles(q)), 1e-12));
+  w0 = std::exp(w0 / double(std::max<Eigen::Index>(n, 1)));
+  const lti::Polynomial<double> den = lti::Polynomial<double>::from_roots(CVector<double>(poles / w0));
   const VectorXd a = den.coefficients() / den.leading();  // ascending, monic
   MatrixXd A = MatrixXd::Zero(n, n), B = MatrixXd::Zero(n, 1);
   for (Eigen::Index q = 0; q + 1 < n; ++q) A(q, q + 1) = 1;
   for (Eigen::Index q = 0; q < n; ++q) A(n - 1, q) = -a(q);
   B(n - 1, 0) = 1;
-  const auto d = lti::discretize(lti::StateSpace<double>(A, B, MatrixXd::Identity(n, n), MatrixXd::Zero(n, 1)), r.step());
+  const auto d = lti::discretize(lti::StateSpace<double>(A, B, MatrixXd::Identity(n, n), MatrixXd::Zero(n, 1)),
+                                 w0 * r.step());
   std::vector<MatrixXd> basis;  // per input: N x (n + 1), column k = s^k/den u_j
   for (Eigen::Index j = 0; j < m; ++j) {
     MatrixXd X(N, n + 1);
@@ -96,8 +102,8 @@ ZpkModel ls_start(const Record& r, const CVector<double>& poles, const std::vect
     for (Eigen::Index j = 0; j < m; ++j) {
       const int nz = counts[std::size_t(i * m + j)];
       const lti::Polynomial<double> num{VectorXd(b.segment(c, nz + 1))};
-      zm.gains(i, j) = b(c + nz);
-      zm.zeros[std::size_t(i * m + j)] = nz > 0 ? num.roots() : CVector<double>(0);
+      zm.gains(i, j) = b(c + nz) * std::pow(w0, double(n - nz));
+      zm.zeros[std::size_t(i * m + j)] = nz > 0 ? CVector<double>(num.roots() * w0) : CVector<double>(0);
       c += nz + 1;
     }
   }
