@@ -6,6 +6,10 @@
 
 #include <benchmark/benchmark.h>
 
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+
 using namespace flexinv;
 using namespace flexinv::testing;
 
@@ -45,6 +49,30 @@ void BM_frequency_fit(benchmark::State& st) {
   for (auto _ : st) benchmark::DoNotOptimize(ident::fit_frequency_response(d, s));
   st.SetLabel(t.name);
 }
+
+// FLEXINV_IDENT_RECORDS=dir (bench/ident_peers.py sets it): identify every dir/*.csv
+// (columns t, u, y) and write its poles and zeros to dir/<stem>.flexinv.txt.
+const int register_csv_records = [] {
+  const char* dir = std::getenv("FLEXINV_IDENT_RECORDS");
+  if (!dir) return 0;
+  for (const auto& f : std::filesystem::directory_iterator(dir)) {
+    if (f.path().extension() != ".csv") continue;
+    const std::string path = f.path().string(), stem = f.path().stem().string();
+    const std::string out = (f.path().parent_path() / (stem + ".flexinv.txt")).string();
+    benchmark::RegisterBenchmark(("BM_identify_csv/" + stem).c_str(), [path, out](benchmark::State& st) {
+      const auto rec = ident::read_record(path, "t", {"u"}, {"y"});
+      ident::IdentifyResult r;
+      for (auto _ : st) r = ident::identify(rec);
+      std::ofstream o(out);
+      o.precision(17);
+      for (Eigen::Index k = 0; k < r.refined.model.poles.size(); ++k)
+        o << "pole " << r.refined.model.poles(k).real() << " " << r.refined.model.poles(k).imag() << "\n";
+      for (Eigen::Index k = 0; k < r.refined.model.zeros[0].size(); ++k)
+        o << "zero " << r.refined.model.zeros[0](k).real() << " " << r.refined.model.zeros[0](k).imag() << "\n";
+    })->Unit(benchmark::kMillisecond)->Iterations(3);
+  }
+  return 0;
+}();
 
 }  // namespace
 
