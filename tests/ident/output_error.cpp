@@ -38,9 +38,8 @@ struct Case {
   double noise;
 };
 
-void check_plant(const TruePlant& t, double noise, std::uint64_t seed) {
+void check_plant(const TruePlant& t, double noise, std::uint64_t seed, Eigen::Index N = 3000) {
   const double h = 0.02;
-  const Eigen::Index N = 3000;
   const auto est = measured_record(t, N, h, noise, seed);
   const auto val = measured_record(t, N, h, noise, seed + 1000);
   const auto r = ident::identify(est);
