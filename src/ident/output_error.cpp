@@ -28,11 +28,41 @@ Fit fit(const Record& r, const ZpkModel& start, const VectorXd& scale, const LmS
   const ZpkLayout& l = f.layout;
   const double h = r.step();
   const Eigen::Index p = r.output_count(), N = r.samples();
-  Residual res = [&](const VectorXd& th, VectorXd& out) {
+  // Channel outputs cached by (pole parameters, channel parameters): a Jacobian
+  // column for a channel's zero or gain re-simulates that channel only.
+  const Eigen::Index m_in = r.input_count(), np_poles = 2 * l.pole_pairs + l.real_poles;
+  struct Entry {
+    VectorXd key, y;
+  };
+  std::vector<std::vector<Entry>> cache(std::size_t(p * m_in));
+  const std::vector<VectorXd> u_rows = [&] {
+    std::vector<VectorXd> v;
+    for (Eigen::Index j = 0; j < m_in; ++j) v.push_back(r.inputs.row(j).transpose());
+    return v;
+  }();
+  Residual res = [&, m_in, np_poles](const VectorXd& th, VectorXd& out) {
     const ZpkModel m = l.unpack(th);
     for (Eigen::Index k = 0; k < m.poles.size(); ++k)
       if (!(m.poles(k).real() < 0)) return false;
-    MatrixXd e = r.outputs - simulate_zoh(m, r.inputs, h);
+    MatrixXd e = r.outputs;
+    for (Eigen::Index i = 0; i < p; ++i)
+      for (Eigen::Index j = 0; j < m_in; ++j) {
+        const std::size_t c = std::size_t(i * m_in + j);
+        const Eigen::Index c0 = l.channel_index(c), c1 = l.channel_index(c + 1);
+        VectorXd key(np_poles + c1 - c0);
+        key << th.head(np_poles), th.segment(c0, c1 - c0);
+        auto& slot = cache[c];
+        const Entry* hit = nullptr;
+        for (const auto& en : slot)
+          if (en.key == key) hit = &en;
+        if (!hit) {
+          if (slot.size() >= 3) slot.erase(slot.begin());
+          slot.push_back({key, simulate_channel_zoh(m.channel_zeros(i, j), m.poles, m.gains(i, j),
+                                                    u_rows[std::size_t(j)], h)});
+          hit = &slot.back();
+        }
+        e.row(i) -= hit->y.transpose();
+      }
     e = scale.cwiseInverse().asDiagonal() * e;
     out = Eigen::Map<const VectorXd>(e.data(), e.size());
     return out.allFinite();

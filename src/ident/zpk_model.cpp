@@ -128,26 +128,31 @@ CVector<double> ZpkModel::frequency_response(const VectorXd& omega, Eigen::Index
   return g;
 }
 
+VectorXd simulate_channel_zoh(const CVector<double>& zeros, const CVector<double>& poles, double gain,
+                              const VectorXd& u, double h) {
+  const auto ss = zpk_realization(zeros, poles, gain);
+  const auto d = lti::discretize(ss, h);
+  const Eigen::Index n = ss.states(), N = u.size();
+  VectorXd x = VectorXd::Zero(n), xn(n), y(N);
+  const VectorXd g = d.Gamma0.col(0), c = ss.C.row(0).transpose();
+  const double dd = ss.D(0, 0);
+  for (Eigen::Index k = 0; k < N; ++k) {
+    y(k) = c.dot(x) + dd * u(k);
+    xn.noalias() = d.Phi * x;
+    x = xn + g * u(k);
+  }
+  return y;
+}
+
 MatrixXd simulate_zoh(const ZpkModel& model, const MatrixXd& inputs, double h) {
   flexinv::detail::require_size("simulate_zoh: input rows", inputs.rows(), model.inputs,
                                 "one row per model input");
-  const Eigen::Index N = inputs.cols();
-  MatrixXd y = MatrixXd::Zero(model.outputs, N);
+  MatrixXd y = MatrixXd::Zero(model.outputs, inputs.cols());
   for (Eigen::Index i = 0; i < model.outputs; ++i)
-    for (Eigen::Index j = 0; j < model.inputs; ++j) {
-      const auto ss = zpk_realization(model.channel_zeros(i, j), model.poles, model.gains(i, j));
-      const auto d = lti::discretize(ss, h);
-      const Eigen::Index n = ss.states();
-      VectorXd x = VectorXd::Zero(n), xn(n);
-      const VectorXd g = d.Gamma0.col(0), c = ss.C.row(0).transpose();
-      const double dd = ss.D(0, 0);
-      for (Eigen::Index k = 0; k < N; ++k) {
-        const double u = inputs(j, k);
-        y(i, k) += c.dot(x) + dd * u;
-        xn.noalias() = d.Phi * x;
-        x = xn + g * u;
-      }
-    }
+    for (Eigen::Index j = 0; j < model.inputs; ++j)
+      y.row(i) += simulate_channel_zoh(model.channel_zeros(i, j), model.poles, model.gains(i, j),
+                                       VectorXd(inputs.row(j).transpose()), h)
+                      .transpose();
   return y;
 }
 

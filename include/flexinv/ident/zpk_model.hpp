@@ -42,6 +42,11 @@ struct ZpkModel {
 lti::StateSpace<double> zpk_realization(const CVector<double>& zeros, const CVector<double>& poles,
                                         double gain);
 
+/// Output (N) of the SISO k Π(s − z) / Π(s − p) to the zero-order-held input u
+/// (N samples, step h) from rest, exact (lti::discretize of zpk_realization).
+VectorXd simulate_channel_zoh(const CVector<double>& zeros, const CVector<double>& poles, double gain,
+                              const VectorXd& u, double h);
+
 /// Output (outputs x N) of the model to the zero-order-held inputs (inputs x
 /// N) on the uniform step h from rest, exact (lti::discretize per channel).
 MatrixXd simulate_zoh(const ZpkModel& model, const MatrixXd& inputs, double h);
