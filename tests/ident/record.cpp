@@ -74,7 +74,7 @@ TEST_CASE("require_order_supported: too few samples, horizon, persistent excitat
   REQUIRE_THROWS_WITH(ident::subspace_identify(s, st), Contains("not persistently exciting"));
 }
 
-TEST_CASE("read_record: columns by name; missing and non-numeric cells named") {
+TEST_CASE("read_record: columns by name, missing and non-numeric cells named") {
   const auto dir = std::filesystem::temp_directory_path() / "flexinv_test_ident_record";
   std::filesystem::create_directories(dir);
   const std::string path = (dir / "run1.csv").string();
