@@ -4,15 +4,16 @@
 The records: the three SISO test plants of tests/ident (same zeros, poles, DC gain),
 sampled with an exact zero-order hold (scipy.signal.cont2discrete, an independent
 path from flexinv's), random steps held 5 samples, N = 3000, h = 0.02 s, 1 % output
-noise, seeds 11 + k. They are written to a temporary folder as CSV; flexinv identifies
+noise, SEEDS seeds per plant (argument 2, default 5). They are written to a temporary folder as CSV; flexinv identifies
 them through bench_ident (FLEXINV_IDENT_RECORDS, automatic order and relative degree),
 the peers with the TRUE order given (an advantage to them) and 20 block rows. Errors
 are the largest relative errors of the natural frequencies, damping ratios and zeros
 (each true root matched to the closest estimate, continuous model by the exact
 inverse ZOH); CPU time by time.process_time (peers, one run) and Google Benchmark's
-cpu_time (flexinv, mean of 3 runs). Printed as a table with ratios peer / flexinv.
+cpu_time (flexinv, mean of 3 runs). Printed per plant as medians over the seeds,
+with ratios peer / flexinv.
 
-Run:  .venv/bin/python bench/ident_peers.py [build/release/bench/bench_ident]
+Run:  .venv/bin/python bench/ident_peers.py [build/release/bench/bench_ident [seeds]]
 """
 import json
 import os
@@ -102,19 +103,23 @@ def peer_sippy(t, u, y, n):
 
 def main():
     bench = sys.argv[1] if len(sys.argv) > 1 else "build/release/bench/bench_ident"
+    seeds = int(sys.argv[2]) if len(sys.argv) > 2 else 5
     folder = tempfile.mkdtemp(prefix="flexinv_ident_peers_")
     data = {}
-    for k, (name, (z, p)) in enumerate(PLANTS.items()):
-        t, u, y = record(z, p, 11 + k)
-        pd.DataFrame({"t": t, "u": u, "y": y}).to_csv(os.path.join(folder, name + ".csv"), index=False,
-                                                       float_format="%.17g")
-        data[name] = (t, u, y)
+    for k, (plant, (z, p)) in enumerate(PLANTS.items()):
+        for q in range(seeds):
+            name = f"{plant}__{q}"
+            t, u, y = record(z, p, 11 + k + 100 * q)
+            pd.DataFrame({"t": t, "u": u, "y": y}).to_csv(os.path.join(folder, name + ".csv"), index=False,
+                                                           float_format="%.17g")
+            data[name] = (t, u, y)
     out = subprocess.run([bench, "--benchmark_filter=BM_identify_csv", "--benchmark_format=json"],
                          env=dict(os.environ, FLEXINV_IDENT_RECORDS=folder), check=True, capture_output=True,
                          text=True).stdout
     cpu_flexinv = {b["name"].split("/")[1]: b["cpu_time"] / 1e3 for b in json.loads(out)["benchmarks"]}
     rows = []
-    for name, (z, p) in PLANTS.items():
+    for name in data:
+        z, p = PLANTS[name.split("__")[0]]
         z_true, p_true = np.array(z, complex), np.array(p, complex)
         res = {}
         with open(os.path.join(folder, name + ".flexinv.txt")) as f:
@@ -133,6 +138,14 @@ def main():
                 res[peer] = (np.nan, np.nan, np.nan, np.nan)
                 print(f"{peer} on {name}: {e!r}", file=sys.stderr)
         rows.append((name, res))
+    merged = {}
+    for name, res in rows:
+        plant = name.split("__")[0]
+        for method, r in res.items():
+            merged.setdefault(plant, {}).setdefault(method, []).append(r)
+    rows = [(plant, {m: tuple(np.median(np.array(v), axis=0)) for m, v in res.items()})
+            for plant, res in merged.items()]
+    print(f"medians over {seeds} seeds per plant")
     print(f"{'plant':20s} {'method':12s} {'max dw/w':>10s} {'max dz/z':>10s} {'max dzero':>10s} {'CPU s':>8s}"
           f" {'err ratio w/z/zero vs flexinv':>32s} {'CPU ratio':>9s}")
     for name, res in rows:

@@ -181,6 +181,10 @@ OutputErrorResult refine_output_error(const Record& r, const ZpkModel& start,
     for (const auto& z : m.zeros) c.push_back(int(z.size()));
     return c;
   };
+  flexinv::detail::require(s.search_iterations >= 1, "OutputErrorSettings::search_iterations must be >= 1 (got ",
+                           s.search_iterations, ")");
+  LmSettings screen = s.lm;  // search trials: a short budget; the chosen structure is polished below
+  screen.max_iterations = std::min(s.lm.max_iterations, s.search_iterations);
   Fit best;
   if (s.relative_degree >= 0) {
     std::vector<int> counts = counts_of(start);
@@ -188,11 +192,11 @@ OutputErrorResult refine_output_error(const Record& r, const ZpkModel& start,
     best = fit(r, ls_start(r, start.poles, counts), scale, s.lm);
     log_trial(best);
   } else {
-    best = fit(r, start, scale, s.lm);
+    best = fit(r, start, scale, screen);
     log_trial(best);
     if (best.lm.status != LmStatus::not_finite) {
       // The same zero counts from the least-squares numerators; keep the better.
-      Fit f = fit(r, ls_start(r, best.layout.unpack(best.lm.x).poles, counts_of(start)), scale, s.lm);
+      Fit f = fit(r, ls_start(r, best.layout.unpack(best.lm.x).poles, counts_of(start)), scale, screen);
       log_trial(f);
       if (f.bic < best.bic) best = std::move(f);
     }
@@ -204,7 +208,7 @@ OutputErrorResult refine_output_error(const Record& r, const ZpkModel& start,
       int worse = 0;
       for (int d = 0; d < s.max_zero_drops && worse < 2 && counts[c] > 0; ++d) {
         --counts[c];
-        Fit f = fit(r, ls_start(r, best.layout.unpack(best.lm.x).poles, counts), scale, s.lm);
+        Fit f = fit(r, ls_start(r, best.layout.unpack(best.lm.x).poles, counts), scale, screen);
         log_trial(f);
         if (f.bic < best.bic) {
           best = std::move(f);
@@ -215,6 +219,12 @@ OutputErrorResult refine_output_error(const Record& r, const ZpkModel& start,
           worse = f.bic > best.bic + 10 * std::log(double(N * p)) ? 2 : worse + 1;
         }
       }
+    }
+    // Polish the chosen structure to the full stop rules.
+    if (best.lm.status != LmStatus::not_finite && !best.lm.ok()) {
+      Fit f = fit(r, best.layout.unpack(best.lm.x), scale, s.lm);
+      log_trial(f);
+      if (f.lm.status != LmStatus::not_finite) best = std::move(f);
     }
   }
   out.layout = best.layout;

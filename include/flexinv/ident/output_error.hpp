@@ -23,7 +23,8 @@ struct OutputErrorSettings {
   LmSettings lm;            ///< the Levenberg–Marquardt stop rules
   int relative_degree = -1; ///< [-1 = estimate] poles − zeros of every channel, 0..n when given
   double confidence = 0.95; ///< [0.95] two-sided level of the intervals, in (0, 1)
-  int max_zero_drops = 8;   ///< [8] zero groups (real zero or pair) the relative-degree search may drop per channel
+  int max_zero_drops = 8;   ///< [8] zeros the relative-degree search may drop per channel
+  int search_iterations = 30;  ///< [30] LM budget of each search trial (the chosen one is then run to lm's stop rules), >= 1
 };
 
 /// How refine_output_error ended.
