@@ -1,8 +1,6 @@
 // The 95 % intervals cover the truth at their stated rate: a seeded Monte Carlo over
 // noise realizations (and inputs) of the biproper test plant at 5 % output noise.
-// ctest runs FLEXINV_TEST_COUNT seeds (default 60, CI runs it under ASan); the full
-// 200-seed check is `FLEXINV_TEST_COUNT=200 build/release/tests/test_ident_uncertainty`
-// (docs/identification.md gives its figures). The pass band is the Monte Carlo's own
+// FLEXINV_TEST_COUNT seeds, default 200 (3 s in release, 16 s under ASan + UBSan at -O1). The pass band is the Monte Carlo's own
 // error: 95 % ± 3 binomial standard deviations sqrt(0.95 · 0.05 / S). A seed whose
 // identified structure is wrong (mode or zero count) counts as a miss for every quantity.
 #include "flexinv/ident.hpp"
@@ -28,7 +26,7 @@ TEST_CASE("normal_quantile_two_sided") {
 
 TEST_CASE("intervals cover the truth at 95 % over noise seeds (biproper plant, 5 % noise)") {
   const auto t = plant_biproper();
-  const int S = count(60);
+  const int S = count(200);
   const std::uint64_t base = seed(1000);
   // truth: mode (6, 0.02), real pole -3, zero pair 9 / 0.03, real zero 12
   const double wn = 6.0, zeta = 0.02, preal = -3.0;
