@@ -32,6 +32,23 @@ Json vec(const std::vector<double>& v) {
 
 }  // namespace
 
+shaping::Insensitivity<double> frequency_insensitivity(const CompareScenario& sc,
+                                                       const inversion::ZpkPlant<double>& base,
+                                                       const lti::PiecewisePolynomial<double>& u) {
+  const auto& rb = sc.robustness;
+  shaping::InsensitivitySettings<double> is;
+  is.tolerance = rb.tolerance;
+  is.step = (rb.frequency_max - rb.frequency_min) / (rb.frequency_points - 1);
+  is.max_scale = rb.frequency_max;
+  is.slack = 0;
+  return shaping::insensitivity_of<double>(
+      [&](double k) {
+        if (k < rb.frequency_min) return 1e300;
+        return measure(ModalPlant(perturbed(base, k, 1, rb.overdamped)), u, sc.y1, sc.measure).residual_vibration;
+      },
+      is);
+}
+
 Comparison run_comparison(const CompareScenario& sc) {
   detail::require(!sc.arm.enabled, "run_comparison: the scenario has an arm block; use run_arm_comparison (compare/arm.hpp)");
   const auto t0 = std::chrono::steady_clock::now();
@@ -125,23 +142,11 @@ Comparison run_comparison(const CompareScenario& sc) {
     m.on_true = measure(gt, cmd.u, sc.y1, sc.measure);
     for (const auto& g : gf) m.frequency_residual.push_back(measure(g, cmd.u, sc.y1, sc.measure).residual_vibration);
     for (const auto& g : gz) m.damping_residual.push_back(measure(g, cmd.u, sc.y1, sc.measure).residual_vibration);
-    // insensitivity: bisected on the measured residual itself (not the sampled curve)
-    shaping::InsensitivitySettings<double> is;
-    is.tolerance = rb.tolerance;
-    is.step = (rb.frequency_max - rb.frequency_min) / (rb.frequency_points - 1);
-    is.max_scale = rb.frequency_max;
-    is.slack = 0;
-    auto curve = [&](const inversion::ZpkPlant<double>& base) {
-      return [&, base](double k) {
-        if (k < rb.frequency_min) return 1e300;
-        return measure(ModalPlant(perturbed(base, k, 1, rb.overdamped)), cmd.u, sc.y1, sc.measure).residual_vibration;
-      };
-    };
-    m.frequency_insensitivity = shaping::insensitivity_of<double>(curve(sc.true_plant), is);
+    m.frequency_insensitivity = frequency_insensitivity(sc, sc.true_plant, cmd.u);
     for (double k : c.frequency_scales)
       m.design_frequency_residual.push_back(
           measure(ModalPlant(perturbed(sc.design, k, 1, rb.overdamped)), cmd.u, sc.y1, sc.measure).residual_vibration);
-    m.design_frequency_insensitivity = shaping::insensitivity_of<double>(curve(sc.design), is);
+    m.design_frequency_insensitivity = frequency_insensitivity(sc, sc.design, cmd.u);
     m.command = std::move(cmd);
     c.methods.push_back(std::move(m));
   }

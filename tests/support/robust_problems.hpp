@@ -179,26 +179,13 @@ inline compare::Command robust_command(const compare::CompareScenario& sc, inver
 /// true plant, the frequency-scale insensitivity bisected on the measured residual).
 inline compare::MethodReport measure_method(const compare::CompareScenario& sc, compare::Command cmd) {
   using namespace compare;
-  const auto& rb = sc.robustness;
   MethodReport m;
   m.on_design = measure(ModalPlant(sc.design), cmd.u, sc.y1, sc.measure);
   m.on_true = measure(ModalPlant(sc.true_plant), cmd.u, sc.y1, sc.measure);
-  shaping::InsensitivitySettings<double> is;
-  is.tolerance = rb.tolerance;
-  is.step = (rb.frequency_max - rb.frequency_min) / (rb.frequency_points - 1);
-  is.max_scale = rb.frequency_max;
-  is.slack = 0;
-  auto curve = [&](const inversion::ZpkPlant<double>& base) {
-    return [&, base](double k) {
-      if (k < rb.frequency_min) return 1e300;
-      return measure(ModalPlant(perturbed(base, k, 1, rb.overdamped)), cmd.u, sc.y1, sc.measure).residual_vibration;
-    };
-  };
-  m.frequency_insensitivity = shaping::insensitivity_of<double>(curve(sc.true_plant), is);
+  m.frequency_insensitivity = frequency_insensitivity(sc, sc.true_plant, cmd.u);
   const bool same = sc.design.zeros == sc.true_plant.zeros && sc.design.poles == sc.true_plant.poles &&
                     sc.design.gain == sc.true_plant.gain;
-  m.design_frequency_insensitivity =
-      same ? m.frequency_insensitivity : shaping::insensitivity_of<double>(curve(sc.design), is);
+  m.design_frequency_insensitivity = same ? m.frequency_insensitivity : frequency_insensitivity(sc, sc.design, cmd.u);
   m.command = std::move(cmd);
   return m;
 }

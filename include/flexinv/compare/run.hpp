@@ -55,6 +55,13 @@ struct Comparison {
   double wall_time_s = 0;
 };
 
+/// The width of the frequency-scale band around 1 where the residual of `u` on `base`
+/// (every mode's frequency scaled by k) stays under sc.robustness.tolerance: bisected on
+/// the measured residual itself (not the sampled curve), as run_comparison reports it.
+shaping::Insensitivity<double> frequency_insensitivity(const CompareScenario& sc,
+                                                       const inversion::ZpkPlant<double>& base,
+                                                       const lti::PiecewisePolynomial<double>& u);
+
 /// Designs, builds and measures every method of the scenario.
 Comparison run_comparison(const CompareScenario& sc);
 
